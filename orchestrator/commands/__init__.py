@@ -1,0 +1,1 @@
+"""Subcommands of the ``gearcosim`` command line, one module each (see :mod:`gearcosim.cli`)."""
