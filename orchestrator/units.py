@@ -1,0 +1,592 @@
+"""Units: one interface over which the master runs, with an FMU and an in-process implementation.
+
+A :class:`Unit` is one simulator in the coupled system (the gear, a damper, a user's bearing...). It
+exposes FMI 2.0 co-simulation semantics, nothing more:
+
+- a variable table (name, causality, variability, type, start, description);
+- ``initialize`` (instantiate, set parameters, initialization mode), with a hook between entering and
+  leaving initialization mode so the master can set consistent initial inputs;
+- ``set_real`` / ``get_real`` through pre-resolved :class:`Channel` objects (value references and
+  buffers resolved once, so the per-step cost is one call);
+- ``do_step(t, h)``;
+- ``get_state`` / ``set_state`` / ``free_state`` (FMU state for rollback);
+- ``terminate``.
+
+Implementations:
+
+- :class:`FmuUnit` drives an ``.fmu`` file through fmpy's FMI 2.0 API (:class:`fmpy.fmi2.FMU2Slave`);
+  any FMI 2.0 co-simulation FMU works, not only ours.
+- :class:`InProcessUnit` drives a pythonfmu ``Fmi2Slave`` subclass instantiated directly in this
+  process, with the same calls the pythonfmu C wrapper makes (``setup_experiment``,
+  ``enter_initialization_mode``, ``do_step``, ``_get_fmu_state`` ...), so both paths run the same code.
+
+Decisions (also in docs/orchestrator.md):
+
+- Inputs set before ``do_step(t, h)`` are the values at the END of the step (t + h). A unit that
+  interpolates its inputs (our gear FMU) does so between the value it held at t (set before the previous
+  step or during initialization) and the new value. This is what makes the iterated coupling
+  second-order.
+- A unit flagged ``memoryless`` has outputs that depend only on its current inputs and parameters (our
+  ERSFD damper); the master then skips saving and restoring its state. Every other unit that takes part
+  in an iteration must support FMU state (``canGetAndSetFMUstate``), checked by the scenario validator.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import shutil
+import tempfile
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "Channel",
+    "FmuUnit",
+    "InProcessUnit",
+    "Unit",
+    "UnitError",
+    "Variable",
+    "describe_fmu",
+    "describe_slave",
+]
+
+
+class UnitError(RuntimeError):
+    """A unit refused a call (bad parameter, failed step, missing capability)."""
+
+
+@dataclass(frozen=True)
+class Variable:
+    """One scalar variable of a unit (FMI 2.0 ``ScalarVariable``).
+
+    Attributes
+    ----------
+    name : str
+    value_reference : int
+    causality : str
+        ``parameter``, ``calculatedParameter``, ``input``, ``output``, ``local``, ``independent``.
+    variability : str
+        ``constant``, ``fixed``, ``tunable``, ``discrete``, ``continuous``.
+    type : str
+        ``Real``, ``Integer``, ``Boolean``, ``String`` or ``Enumeration``.
+    start : Any
+        Start value, or None.
+    description : str
+    min, max : float or None
+        Declared range, when the FMU declares one.
+    """
+
+    name: str
+    value_reference: int
+    causality: str
+    variability: str
+    type: str
+    start: Any = None
+    description: str = ""
+    min: float | None = None
+    max: float | None = None
+
+
+@dataclass(frozen=True)
+class Interface:
+    """What a unit offers, known before instantiating it (model description)."""
+
+    model_name: str
+    variables: dict[str, Variable]
+    can_get_and_set_state: bool
+    fmi_version: str = "2.0"
+
+    def names(self, causality: str) -> list[str]:
+        """Names of the variables of one causality, in declaration order."""
+        return [v.name for v in self.variables.values() if v.causality == causality]
+
+
+def describe_fmu(path: str | Path) -> Interface:
+    """Read an FMU's interface from its model description.
+
+    Raises
+    ------
+    UnitError
+        If the file is not an FMI 2.0 co-simulation FMU.
+    """
+    from fmpy import read_model_description
+
+    path = Path(path)
+    try:
+        md = read_model_description(str(path), validate=False)
+    except Exception as exc:  # fmpy raises many kinds; the user needs the file and the reason
+        raise UnitError(f"{path}: not a readable FMU ({exc})") from exc
+    if not str(md.fmiVersion).startswith("2."):
+        raise UnitError(f"{path}: FMI version {md.fmiVersion}, only FMI 2.0 is supported")
+    if md.coSimulation is None:
+        raise UnitError(f"{path}: not a co-simulation FMU (model exchange only)")
+    variables = {}
+    for v in md.modelVariables:
+        variables[v.name] = Variable(
+            name=v.name,
+            value_reference=int(v.valueReference),
+            causality=v.causality or "local",
+            variability=v.variability or ("continuous" if v.type == "Real" else "discrete"),
+            type=v.type,
+            start=_parse_start(v.type, v.start),
+            description=v.description or "",
+            min=_to_float(getattr(v, "min", None)),
+            max=_to_float(getattr(v, "max", None)),
+        )
+    return Interface(
+        model_name=md.modelName,
+        variables=variables,
+        can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
+        fmi_version=str(md.fmiVersion),
+    )
+
+
+def _to_float(value: Any) -> float | None:
+    try:
+        return None if value is None else float(value)
+    except (TypeError, ValueError):
+        return None
+
+
+def _parse_start(vtype: str, start: Any) -> Any:
+    if start is None:
+        return None
+    try:
+        if vtype == "Real":
+            return float(start)
+        if vtype in ("Integer", "Enumeration"):
+            return int(start)
+        if vtype == "Boolean":
+            return str(start).lower() in ("true", "1")
+    except (TypeError, ValueError):
+        return start
+    return str(start)
+
+
+def describe_slave(slave: Any) -> Interface:
+    """Interface of an instantiated pythonfmu ``Fmi2Slave`` (in-process path)."""
+    from pythonfmu.variables import Boolean, Integer, Real, String
+
+    kinds = ((Real, "Real"), (Integer, "Integer"), (Boolean, "Boolean"), (String, "String"))
+    variables = {}
+    for vr, var in slave.vars.items():
+        vtype = next(name for cls, name in kinds if isinstance(var, cls))
+        causality = var.causality.name if var.causality is not None else "local"
+        variability = (
+            var.variability.name
+            if var.variability is not None
+            else ("continuous" if vtype == "Real" else "discrete")
+        )
+        try:
+            start = var.getter()
+        except Exception:
+            start = var.start
+        variables[var.name] = Variable(
+            name=var.name,
+            value_reference=int(vr),
+            causality=causality,
+            variability=variability,
+            type=vtype,
+            start=start,
+            description=var.description or "",
+        )
+    return Interface(
+        model_name=getattr(slave, "modelName", type(slave).__name__) or type(slave).__name__,
+        variables=variables,
+        can_get_and_set_state=True,
+    )
+
+
+class Channel:
+    """A fixed list of Real variables of one unit, resolved once for fast repeated access.
+
+    Attributes
+    ----------
+    names : tuple of str
+    value_references : tuple of int
+    """
+
+    def __init__(self, names: Sequence[str], value_references: Sequence[int]) -> None:
+        self.names = tuple(names)
+        self.value_references = tuple(int(v) for v in value_references)
+        n = len(self.names)
+        self._c_vr = (ctypes.c_uint * n)(*self.value_references)
+        self._c_val = (ctypes.c_double * n)()
+        self._np_val = np.frombuffer(self._c_val, dtype=np.float64) if n else np.zeros(0)
+
+    def __len__(self) -> int:
+        return len(self.names)
+
+
+class Unit(ABC):
+    """One simulator in the coupled system, with FMI 2.0 co-simulation semantics.
+
+    Parameters
+    ----------
+    name : str
+        Instance name in the scenario (``gear``, ``damper_p``...).
+    interface : Interface
+    memoryless : bool
+        The unit's outputs depend only on its current inputs and parameters; the master does not save
+        and restore its state.
+    """
+
+    def __init__(self, name: str, interface: Interface, memoryless: bool = False) -> None:
+        self.name = name
+        self.interface = interface
+        self.memoryless = memoryless
+        self.time = math.nan
+
+    # -- description ------------------------------------------------------------------------------
+    @property
+    def variables(self) -> dict[str, Variable]:
+        """Variable table by name."""
+        return self.interface.variables
+
+    @property
+    def inputs(self) -> list[str]:
+        return self.interface.names("input")
+
+    @property
+    def outputs(self) -> list[str]:
+        return self.interface.names("output")
+
+    @property
+    def parameters(self) -> list[str]:
+        return self.interface.names("parameter")
+
+    def channel(self, names: Iterable[str]) -> Channel:
+        """Resolve Real variables by name into a :class:`Channel`."""
+        names = list(names)
+        refs = []
+        for n in names:
+            var = self.variables.get(n)
+            if var is None:
+                raise UnitError(f"unit {self.name!r} has no variable {n!r}")
+            if var.type != "Real":
+                raise UnitError(f"unit {self.name!r}: variable {n!r} is {var.type}, coupling needs Real")
+            refs.append(var.value_reference)
+        return Channel(names, refs)
+
+    # -- life cycle -------------------------------------------------------------------------------
+    def initialize(
+        self,
+        start_time: float,
+        stop_time: float | None,
+        parameters: Mapping[str, Any],
+        in_initialization: Callable[[Unit], None] | None = None,
+    ) -> None:
+        """Instantiate, set parameters and run initialization mode.
+
+        Parameters
+        ----------
+        start_time, stop_time : float
+            Simulation span (s).
+        parameters : mapping
+            Parameter values by FMU variable name (already converted to SI and to the variable type).
+        in_initialization : callable, optional
+            Called with this unit between entering and exiting initialization mode (set initial inputs,
+            read initial outputs).
+        """
+        self._instantiate()
+        self._setup(start_time, stop_time)
+        for pname, value in parameters.items():
+            self.set_value(pname, value)
+        self._enter_init()
+        if in_initialization is not None:
+            in_initialization(self)
+        self._exit_init()
+        self.time = start_time
+
+    def set_value(self, name: str, value: Any) -> None:
+        """Set one variable of any type by name (parameters, start values)."""
+        var = self.variables.get(name)
+        if var is None:
+            raise UnitError(f"unit {self.name!r} has no variable {name!r}")
+        if var.type == "Real":
+            value = float(value)
+        elif var.type in ("Integer", "Enumeration"):
+            value = int(value)
+        elif var.type == "Boolean":
+            value = bool(value)
+        else:
+            value = str(value)
+        try:
+            self._set_typed(var, value)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r} refused {name} = {value!r}: {exc}") from exc
+
+    def get_value(self, name: str) -> Any:
+        """Get one variable of any type by name."""
+        var = self.variables.get(name)
+        if var is None:
+            raise UnitError(f"unit {self.name!r} has no variable {name!r}")
+        return self._get_typed(var)
+
+    @abstractmethod
+    def set_real(self, channel: Channel, values: np.ndarray) -> None:
+        """Set the Real variables of ``channel`` to ``values``."""
+
+    @abstractmethod
+    def get_real(self, channel: Channel) -> np.ndarray:
+        """Get the Real variables of ``channel`` (a new array)."""
+
+    @abstractmethod
+    def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
+        """Advance from ``t`` by ``h`` seconds; raise :class:`UnitError` if the unit fails."""
+
+    @abstractmethod
+    def get_state(self) -> Any:
+        """Save the full unit state; the token is freed with :meth:`free_state`."""
+
+    @abstractmethod
+    def set_state(self, state: Any) -> None:
+        """Restore a state saved by :meth:`get_state` (may be restored many times)."""
+
+    def free_state(self, state: Any) -> None:
+        """Release a saved state (the default keeps nothing to release)."""
+        del state
+
+    @abstractmethod
+    def terminate(self) -> None:
+        """End the simulation and release every resource (idempotent)."""
+
+    # -- implementation hooks ---------------------------------------------------------------------
+    @abstractmethod
+    def _instantiate(self) -> None: ...
+
+    @abstractmethod
+    def _setup(self, start_time: float, stop_time: float | None) -> None: ...
+
+    @abstractmethod
+    def _enter_init(self) -> None: ...
+
+    @abstractmethod
+    def _exit_init(self) -> None: ...
+
+    @abstractmethod
+    def _set_typed(self, var: Variable, value: Any) -> None: ...
+
+    @abstractmethod
+    def _get_typed(self, var: Variable) -> Any: ...
+
+    def __enter__(self) -> Unit:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.terminate()
+
+
+class FmuUnit(Unit):
+    """A unit driven through fmpy's FMI 2.0 co-simulation API.
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    path : str or Path
+        The ``.fmu`` file.
+    memoryless : bool
+        See :class:`Unit`.
+    interface : Interface, optional
+        Already-read model description (saves re-reading it).
+    """
+
+    def __init__(
+        self, name: str, path: str | Path, memoryless: bool = False, interface: Interface | None = None
+    ) -> None:
+        self.path = Path(path)
+        super().__init__(name, interface or describe_fmu(self.path), memoryless)
+        self._fmu: Any = None
+        self._unzipdir: str | None = None
+
+    def _instantiate(self) -> None:
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        md = read_model_description(str(self.path), validate=False)
+        self._unzipdir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"gcs_{self.name}_"))
+        self._fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=self._unzipdir,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=self.name,
+        )
+        try:
+            self._fmu.instantiate()
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r}: cannot instantiate {self.path}: {exc}") from exc
+        self._set_real_fn = self._fmu.fmi2SetReal
+        self._get_real_fn = self._fmu.fmi2GetReal
+        self._component = self._fmu.component
+
+    def _setup(self, start_time: float, stop_time: float | None) -> None:
+        self._fmu.setupExperiment(startTime=start_time, stopTime=stop_time)
+
+    def _enter_init(self) -> None:
+        self._call("enterInitializationMode")
+
+    def _exit_init(self) -> None:
+        self._call("exitInitializationMode")
+
+    def _call(self, method: str, *args: Any) -> Any:
+        try:
+            return getattr(self._fmu, method)(*args)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r} ({self.path.name}): {method} failed: {exc}") from exc
+
+    def _set_typed(self, var: Variable, value: Any) -> None:
+        vr = [var.value_reference]
+        if var.type == "Real":
+            self._fmu.setReal(vr, [value])
+        elif var.type in ("Integer", "Enumeration"):
+            self._fmu.setInteger(vr, [value])
+        elif var.type == "Boolean":
+            self._fmu.setBoolean(vr, [value])
+        else:
+            self._fmu.setString(vr, [value])
+
+    def _get_typed(self, var: Variable) -> Any:
+        vr = [var.value_reference]
+        if var.type == "Real":
+            return self._fmu.getReal(vr)[0]
+        if var.type in ("Integer", "Enumeration"):
+            return self._fmu.getInteger(vr)[0]
+        if var.type == "Boolean":
+            return self._fmu.getBoolean(vr)[0]
+        return self._fmu.getString(vr)[0]
+
+    def set_real(self, channel: Channel, values: np.ndarray) -> None:
+        channel._np_val[:] = values
+        try:
+            self._set_real_fn(self._component, channel._c_vr, len(channel), channel._c_val)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r}: setReal {channel.names} failed: {exc}") from exc
+
+    def get_real(self, channel: Channel) -> np.ndarray:
+        try:
+            self._get_real_fn(self._component, channel._c_vr, len(channel), channel._c_val)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r}: getReal {channel.names} failed: {exc}") from exc
+        return channel._np_val.copy()
+
+    def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
+        try:
+            self._fmu.doStep(t, h, noSetFMUStatePriorToCurrentPoint=0 if rollback_possible else 1)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r}: doStep(t={t:.9g} s, h={h:.3g} s) failed: {exc}") from exc
+        self.time = t + h
+
+    def get_state(self) -> Any:
+        if not self.interface.can_get_and_set_state:
+            raise UnitError(f"unit {self.name!r} ({self.path}) cannot save its state (canGetAndSetFMUstate)")
+        return self._call("getFMUstate")
+
+    def set_state(self, state: Any) -> None:
+        self._call("setFMUstate", state)
+
+    def free_state(self, state: Any) -> None:
+        self._call("freeFMUstate", state)
+
+    def terminate(self) -> None:
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            for step in ("terminate", "freeInstance"):
+                try:
+                    getattr(fmu, step)()
+                except Exception:
+                    pass
+        if self._unzipdir is not None:
+            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            self._unzipdir = None
+
+
+class InProcessUnit(Unit):
+    """A pythonfmu slave class run directly in this process (no FMU file, no C layer).
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    slave_class : type
+        A ``pythonfmu.Fmi2Slave`` subclass (e.g. ``Gear8Dof``, ``ErsfdDamper``).
+    memoryless : bool
+        See :class:`Unit`.
+    resources : str, optional
+        Resources folder passed to the slave, as the FMU wrapper does.
+    """
+
+    def __init__(
+        self, name: str, slave_class: type, memoryless: bool = False, resources: str | None = None
+    ) -> None:
+        self.slave_class = slave_class
+        self._resources = resources
+        self._slave = slave_class(instance_name=name, resources=resources)
+        super().__init__(name, describe_slave(self._slave), memoryless)
+        self._fresh = True
+
+    @property
+    def slave(self) -> Any:
+        """The slave instance."""
+        return self._slave
+
+    def _instantiate(self) -> None:
+        if not self._fresh:  # re-initialising: start from a new instance, as an FMU would
+            self._slave = self.slave_class(instance_name=self.name, resources=self._resources)
+        self._fresh = False
+        self._vars = self._slave.vars
+
+    def _setup(self, start_time: float, stop_time: float | None) -> None:
+        self._guard("setup_experiment", start_time, stop_time, None)
+
+    def _enter_init(self) -> None:
+        self._guard("enter_initialization_mode")
+
+    def _exit_init(self) -> None:
+        self._guard("exit_initialization_mode")
+
+    def _guard(self, method: str, *args: Any) -> Any:
+        try:
+            return getattr(self._slave, method)(*args)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r} ({self.slave_class.__name__}): {method}: {exc}") from exc
+
+    def _set_typed(self, var: Variable, value: Any) -> None:
+        self._slave.vars[var.value_reference].setter(value)
+
+    def _get_typed(self, var: Variable) -> Any:
+        return self._slave.vars[var.value_reference].getter()
+
+    def set_real(self, channel: Channel, values: np.ndarray) -> None:
+        self._slave.set_real(channel.value_references, [float(v) for v in values])
+
+    def get_real(self, channel: Channel) -> np.ndarray:
+        return np.array(self._slave.get_real(channel.value_references), dtype=np.float64)
+
+    def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
+        try:
+            ok = self._slave.do_step(t, h)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r}: do_step(t={t:.9g} s, h={h:.3g} s) failed: {exc}") from exc
+        if ok is False:
+            raise UnitError(f"unit {self.name!r}: do_step(t={t:.9g} s, h={h:.3g} s) returned False")
+        self.time = t + h
+
+    def get_state(self) -> Any:
+        return self._guard("_get_fmu_state")
+
+    def set_state(self, state: Any) -> None:
+        self._guard("_set_fmu_state", state)
+
+    def terminate(self) -> None:
+        if self._slave is not None:
+            try:
+                self._slave.terminate()
+            except Exception:
+                pass
