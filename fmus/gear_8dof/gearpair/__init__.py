@@ -1,1 +1,45 @@
-"""gearpair: 8-DOF spiral bevel gear pair dynamics (SI), RK4 and modal analysis."""
+"""gearpair: 8-DOF spiral bevel gear pair dynamics (SI), RK4 and modal analysis.
+
+Public API (see ``docs/gearpair.md``): :class:`GearParams`, :class:`GearPair`, the compiled kernels
+:func:`rhs`, :func:`jac`, :func:`rk4_step`, :func:`step_interpolated`, :func:`simulate`, the Python-level
+:func:`integrate` with a force callback, the normalised form, and the modal analysis.
+"""
+
+from .dynamics import FORCE_DOF, jac, rhs, rk4_step, simulate, step_interpolated
+from .geometry import BevelGeometry
+from .integrate import integrate
+from .layout import GEAR_SPIN_SENSE, P_LEN
+from .mesh import backlash, excitation, mesh_state
+from .modal import CriticalSpeed, ModalResult, campbell, critical_speeds, modal_analysis
+from .normalised import from_normalised, normalised_parameters, rhs_normalised, to_normalised
+from .pair import STATE_NAMES, GearPair
+from .params import MAX_HARMONICS, GearParams
+
+__all__ = [
+    "FORCE_DOF",
+    "GEAR_SPIN_SENSE",
+    "MAX_HARMONICS",
+    "P_LEN",
+    "STATE_NAMES",
+    "BevelGeometry",
+    "CriticalSpeed",
+    "GearPair",
+    "GearParams",
+    "ModalResult",
+    "backlash",
+    "campbell",
+    "critical_speeds",
+    "excitation",
+    "from_normalised",
+    "integrate",
+    "jac",
+    "mesh_state",
+    "modal_analysis",
+    "normalised_parameters",
+    "rhs",
+    "rhs_normalised",
+    "rk4_step",
+    "simulate",
+    "step_interpolated",
+    "to_normalised",
+]

@@ -1,0 +1,78 @@
+"""Python-level fixed-step RK4 with a force callback at every stage (monolithic coupling).
+
+For any damper model written in Python: ``force_fn(t, y) -> F`` (4,) is called at each of the four
+RK4 stage times with the stage state, so the damper is coupled monolithically (no splitting error).
+The equations are the compiled :func:`gearpair.dynamics.rhs`; for a compiled damper, the orchestrator's
+native engine runs its own compiled loop around the same kernel.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .dynamics import rhs
+
+ForceFn = Callable[[float, np.ndarray], np.ndarray]
+
+
+def integrate(pair, t0: float, y0: np.ndarray, dt: float, n_steps: int, force_fn: ForceFn | None = None,
+              record_every: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate the pair with classical RK4, calling ``force_fn`` at every stage.
+
+    Parameters
+    ----------
+    pair : GearPair
+        The model (its ``packed`` array is used).
+    t0 : float
+        Start time (s).
+    y0 : ndarray (16,)
+        Initial state (SI).
+    dt : float
+        Step (s), > 0.
+    n_steps : int
+        Number of steps, >= 0.
+    force_fn : callable, optional
+        ``force_fn(t, y) -> [Fpx, Fpy, Fgx, Fgy]`` (N, body frames); zero forces if omitted.
+    record_every : int
+        Keep every k-th state (the initial state is always kept).
+
+    Returns
+    -------
+    t : ndarray (n,)
+        Recorded times (s).
+    y : ndarray (n, 16)
+        Recorded states.
+    """
+    if not dt > 0:
+        raise ValueError(f"integrate: dt = {dt!r} must be > 0 (s)")
+    if n_steps < 0 or record_every < 1:
+        raise ValueError(
+            f"integrate: n_steps = {n_steps} must be >= 0 and record_every = {record_every} >= 1"
+        )
+    p = pair.packed
+    y = np.array(y0, dtype=float)
+    if y.shape != (16,):
+        raise ValueError(f"integrate: y0 has shape {y.shape}; expected (16,)")
+    zero = np.zeros(4)
+
+    def force(t: float, state: np.ndarray) -> np.ndarray:
+        return zero if force_fn is None else np.asarray(force_fn(t, state), dtype=float)
+
+    ts = [float(t0)]
+    ys = [y.copy()]
+    for k in range(n_steps):
+        t = t0 + k * dt
+        k1 = rhs(t, y, force(t, y), p)
+        y2 = y + 0.5 * dt * k1
+        k2 = rhs(t + 0.5 * dt, y2, force(t + 0.5 * dt, y2), p)
+        y3 = y + 0.5 * dt * k2
+        k3 = rhs(t + 0.5 * dt, y3, force(t + 0.5 * dt, y3), p)
+        y4 = y + dt * k3
+        k4 = rhs(t + dt, y4, force(t + dt, y4), p)
+        y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        if (k + 1) % record_every == 0:
+            ts.append(t0 + (k + 1) * dt)
+            ys.append(y.copy())
+    return np.array(ts), np.array(ys)

@@ -1,0 +1,77 @@
+"""Layout of the packed float64 parameter array that the compiled kernels read (index constants).
+
+The kernels see the model as ``M q'' + C q' + K q = f0 + f_unb(t) + B F - g F_n`` with diagonal M, C, K
+over the 8 coordinates ``q = [x_p, y_p, z_p, theta_p, x_g, y_g, z_g, theta_g]``, the mesh direction
+``g = [n_p, lambda_p, n_g, lambda_g]`` (so that DTE = g . q), constant loads ``f0`` (gravity, torques),
+the unbalance forces and the damper forces ``F = [Fpx, Fpy, Fgx, Fgy]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .geometry import BevelGeometry
+from .params import MAX_HARMONICS, GearParams
+
+P_M = 0  # 8 diagonal masses / inertias (kg, kg m^2)
+P_K = 8  # 8 support stiffnesses (N/m; 0 for the rotations)
+P_C = 16  # 8 support dampings (N s/m)
+P_G = 24  # 8 mesh direction entries (-, m)
+P_F0 = 32  # 8 constant generalised loads (N, N m)
+P_KM = 40  # mean mesh stiffness (N/m)
+P_XIH = 41  # mesh damping (N s/m)
+P_BC = 42  # half backlash (m)
+P_WP = 43  # pinion spin about +z_p (rad/s)
+P_WG = 44  # gear spin magnitude (rad/s); its sense about +z_g is P_SG
+P_WM = 45  # mesh frequency (rad/s)
+P_UP = 46  # pinion unbalance force amplitude m_p e_p w_p^2 (N)
+P_UG = 47  # gear unbalance force amplitude (N)
+P_SG = 48  # sense of the gear spin about +z_g (-1)
+P_NH = 49  # number of harmonics in use (max of the kh and STE series)
+P_KH = 50  # MAX_HARMONICS pairs (cos, sin) of relative mesh stiffness coefficients
+P_STE = P_KH + 2 * MAX_HARMONICS  # MAX_HARMONICS pairs (cos, sin) of STE coefficients (m)
+P_LEN = P_STE + 2 * MAX_HARMONICS
+
+#: Sense of the gear's nominal spin about its +z axis (it turns opposite to the pinion's sense).
+GEAR_SPIN_SENSE = -1.0
+
+
+def torque_gear(params: GearParams, geo: BevelGeometry) -> float:
+    """Gear torque about +z_g balancing T_p in the mean (N m): ``T_g = T_p lambda_g / lambda_p``.
+
+    From the mean of the rotational equations (``T_p = lambda_p F_n``, ``T_g = lambda_g F_n``); with our
+    frames both radii are positive, so T_g > 0 for T_p > 0: it opposes the gear's nominal (negative) spin.
+    """
+    return params.T_p * geo.lambda_g / geo.lambda_p
+
+
+def pack(params: GearParams, geo: BevelGeometry) -> np.ndarray:
+    """Pack everything the kernels need into one float64 array (see the ``P_*`` indices)."""
+    p = np.zeros(P_LEN)
+    p[P_M:P_M + 8] = [params.m_p] * 3 + [params.I_p] + [params.m_g] * 3 + [params.I_g]
+    k = [params.k_px, params.k_py, params.k_pz, 0.0, params.k_gx, params.k_gy, params.k_gz, 0.0]
+    p[P_K:P_K + 8] = k
+    m = p[P_M:P_M + 8]
+    p[P_C:P_C + 8] = [2.0 * params.zeta_support * math.sqrt(ki * mi) for ki, mi in zip(k, m, strict=True)]
+    p[P_G:P_G + 8] = [*geo.n_p, geo.lambda_p, *geo.n_g, geo.lambda_g]
+    p[P_F0:P_F0 + 8] = [0.0, params.m_p * params.gravity, 0.0, params.T_p,
+                        0.0, -params.m_g * params.gravity, 0.0, torque_gear(params, geo)]
+    w_p = 2.0 * math.pi * params.speed_rpm / 60.0
+    w_g = w_p * params.z_p / params.z_g
+    p[P_KM], p[P_XIH], p[P_BC] = params.k_m, params.xi_h, params.b_c
+    p[P_WP], p[P_WG], p[P_WM] = w_p, w_g, params.z_p * w_p
+    p[P_UP] = params.m_p * params.e_p * w_p**2
+    p[P_UG] = params.m_g * params.e_g * w_g**2
+    p[P_SG] = GEAR_SPIN_SENSE
+    p[P_NH] = max(len(params.kh_cos), len(params.kh_sin), len(params.ste_cos), len(params.ste_sin))
+    for j, c in enumerate(params.kh_cos):
+        p[P_KH + 2 * j] = c
+    for j, c in enumerate(params.kh_sin):
+        p[P_KH + 2 * j + 1] = c
+    for j, c in enumerate(params.ste_cos):
+        p[P_STE + 2 * j] = c
+    for j, c in enumerate(params.ste_sin):
+        p[P_STE + 2 * j + 1] = c
+    return p

@@ -1,0 +1,183 @@
+"""Linearised modal analysis: natural frequencies, damping ratios, mode shapes, Campbell, criticals.
+
+The model is linearised in drive contact with the mesh at its mean stiffness k_m (DESIGN.md 5); film
+stiffness and damping of the dampers may be added as linear matrices (4 x 4 on [x_p, y_p, x_g, y_g], or
+8 x 8). The rigid rotation mode (zero frequency: the pair turning as a whole, mesh undeformed) is
+decoupled exactly (K phi_r = C phi_r = 0, also with film matrices, which act on translations only): it is
+reported apart (``ModalResult.rigid_mode``) and the 7 flexible modes are found in the M-orthogonal
+complement, by a complex state-space eigenproblem (damped frequencies ``|s|/2pi``, damping ratios
+``-Re s/|s|``) and by the real undamped problem for real mode shapes.
+
+The linear model has no gyroscopic or speed-dependent terms (the source's equations have none), so on a
+Campbell diagram the modes are horizontal lines; with speed-dependent film matrices pass a callable.
+A critical speed is where an excitation order ``k`` of the mesh frequency (``k z_p rpm / 60``) crosses
+a mode: ``rpm = 60 f / (k z_p)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from .linear import matrices, rigid_mode
+
+FilmMatrices = Callable[[float], tuple[np.ndarray | None, np.ndarray | None]]
+
+DOF_NAMES = ("x_p", "y_p", "z_p", "theta_p", "x_g", "y_g", "z_g", "theta_g")
+
+
+@dataclass(frozen=True)
+class ModalResult:
+    """Modes of the linearised pair, sorted by frequency (rigid mode excluded).
+
+    Attributes
+    ----------
+    f_hz : ndarray (7,)
+        Damped natural frequencies |s| / 2 pi (Hz).
+    zeta : ndarray (7,)
+        Damping ratios -Re(s)/|s| (-).
+    f_undamped_hz : ndarray (7,)
+        Undamped natural frequencies (Hz).
+    shapes : ndarray (8, 7)
+        Real undamped mode shapes (mass-normalised columns), coordinates as ``DOF_NAMES``.
+    rigid_mode : ndarray (8,)
+        The zero-frequency rigid rotation mode (mass-normalised).
+    """
+
+    f_hz: np.ndarray
+    zeta: np.ndarray
+    f_undamped_hz: np.ndarray
+    shapes: np.ndarray
+    rigid_mode: np.ndarray
+
+    def dominant_dof(self, k: int) -> str:
+        """Name of the coordinate with the largest kinetic-energy share in mode k."""
+        return DOF_NAMES[int(np.argmax(self._energy_share(k)))]
+
+    def _energy_share(self, k: int) -> np.ndarray:
+        phi = self.shapes[:, k]
+        return phi**2 / np.sum(phi**2)
+
+
+def _expand(film: np.ndarray | None) -> np.ndarray:
+    out = np.zeros((8, 8))
+    if film is None:
+        return out
+    film = np.asarray(film, dtype=float)
+    if film.shape == (8, 8):
+        return film.copy()
+    if film.shape != (4, 4):
+        raise ValueError(
+            f"film matrix has shape {film.shape}; expected (4, 4) on [x_p, y_p, x_g, y_g] or (8, 8)"
+        )
+    idx = [0, 1, 4, 5]
+    out[np.ix_(idx, idx)] = film
+    return out
+
+
+def modal_analysis(pair, film_K: np.ndarray | None = None, film_C: np.ndarray | None = None,
+                   k_mesh: float | None = None) -> ModalResult:
+    """Linearised modes of the pair (mesh at k_m, optional linear film stiffness/damping matrices).
+
+    Parameters
+    ----------
+    pair : GearPair
+    film_K, film_C : ndarray (4, 4) or (8, 8), optional
+        Linear film stiffness (N/m) and damping (N s/m) on [x_p, y_p, x_g, y_g] (or all 8 coordinates).
+    k_mesh : float, optional
+        Mesh stiffness (N/m) of the linearisation (default k_m).
+    """
+    lin = matrices(pair.packed, k_mesh)
+    M = lin["M"]
+    K = lin["K"] + _expand(film_K)
+    C = lin["C"] + _expand(film_C)
+    phi_r = rigid_mode(pair.packed)
+    # M-orthonormal basis of the complement of the rigid mode.
+    L = np.sqrt(np.diag(M))
+    u = L * phi_r  # unit vector in mass-weighted coordinates
+    Q = scipy.linalg.null_space(u[None, :])  # (8, 7), orthonormal
+    T = Q / L[:, None]  # q = T r, T^T M T = I
+    Kr, Cr = T.T @ K @ T, T.T @ C @ T
+    Kr, Cr = 0.5 * (Kr + Kr.T), 0.5 * (Cr + Cr.T)
+    w2, V = np.linalg.eigh(Kr)
+    if np.any(w2 <= 0):
+        raise RuntimeError("modal_analysis: a flexible mode has non-positive stiffness")
+    shapes = T @ V
+    n = Kr.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Kr, -Cr]])
+    s = np.linalg.eigvals(A)
+    s = s[s.imag > 0] if np.count_nonzero(s.imag > 0) == n else _pair_overdamped(s, n)
+    s = s[np.argsort(np.abs(s))]
+    return ModalResult(
+        f_hz=np.abs(s) / (2 * np.pi),
+        zeta=-s.real / np.abs(s),
+        f_undamped_hz=np.sqrt(w2) / (2 * np.pi),
+        shapes=shapes,
+        rigid_mode=phi_r,
+    )
+
+
+def _pair_overdamped(s: np.ndarray, n: int) -> np.ndarray:
+    """Overdamped modes (real pairs): report one per mode (|s| = geometric mean of the pair)."""
+    osc = s[s.imag > 1e-12 * np.abs(s).max()]
+    real = np.sort(s[np.abs(s.imag) <= 1e-12 * np.abs(s).max()].real)
+    pairs = [complex(-np.sqrt(real[2 * i] * real[2 * i + 1]), 0.0) for i in range(len(real) // 2)]
+    out = np.concatenate([osc, np.array(pairs, dtype=complex)])
+    if len(out) != n:
+        raise RuntimeError("modal_analysis: could not pair the state-space eigenvalues")
+    return out
+
+
+@dataclass(frozen=True)
+class CriticalSpeed:
+    """A crossing of mesh order ``order`` with mode ``mode`` (0-based, by frequency) at ``rpm``."""
+
+    rpm: float
+    mode: int
+    order: float
+    f_hz: float
+    zeta: float
+    dominant_dof: str
+
+
+def campbell(pair, rpm: np.ndarray, orders: Sequence[float] = (1.0, 2.0, 3.0),
+             film: FilmMatrices | None = None) -> dict[str, np.ndarray]:
+    """Campbell diagram data: mode frequencies and mesh-order lines against pinion speed.
+
+    Returns ``rpm`` (n,), ``modes_hz`` (n, 7) and ``orders_hz`` (n_orders, n) (= k z_p rpm / 60).
+    ``film(rpm) -> (K, C)`` may give speed-dependent film matrices.
+    """
+    rpm = np.asarray(rpm, dtype=float)
+    z_p = pair.params.z_p
+    if film is None:
+        modes = np.tile(modal_analysis(pair).f_hz, (len(rpm), 1))
+    else:
+        modes = np.array([modal_analysis(pair, *film(r)).f_hz for r in rpm])
+    orders_hz = np.array([k * z_p * rpm / 60.0 for k in orders])
+    return {"rpm": rpm, "modes_hz": modes, "orders_hz": orders_hz, "orders": np.asarray(orders, float)}
+
+
+def critical_speeds(pair, rpm_range: tuple[float, float] = (1000.0, 10000.0),
+                    orders: Sequence[float] = (1.0, 2.0, 3.0),
+                    film_K: np.ndarray | None = None,
+                    film_C: np.ndarray | None = None) -> list[CriticalSpeed]:
+    """Critical speeds (rpm) in ``rpm_range`` where ``order * f_mesh`` equals a natural frequency.
+
+    Uses the damped frequencies (speed-independent linear model): ``rpm = 60 f / (order z_p)``.
+    Sorted by speed.
+    """
+    res = modal_analysis(pair, film_K, film_C)
+    lo, hi = rpm_range
+    out = []
+    for k in orders:
+        if not k > 0:
+            raise ValueError(f"critical_speeds: order {k!r} must be > 0")
+        for i, f in enumerate(res.f_hz):
+            rpm = 60.0 * f / (k * pair.params.z_p)
+            if lo <= rpm <= hi:
+                out.append(CriticalSpeed(float(rpm), i, float(k), float(f), float(res.zeta[i]),
+                                         res.dominant_dof(i)))
+    return sorted(out, key=lambda c: c.rpm)
