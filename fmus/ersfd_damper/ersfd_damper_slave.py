@@ -1,0 +1,293 @@
+"""FMI 2.0 co-simulation slave of the squeeze film damper (ERSFD or plain FLSFD), over ``ersfd``.
+
+The same class runs inside ``ErsfdDamper.fmu`` (pythonfmu) and in-process
+(``ErsfdDamper(instance_name="p")``) with identical results. The damper is memoryless (its ring
+velocity comes from the chain rule, DESIGN.md 3): every ``do_step`` evaluates the film force at the
+inputs set for the end of the step, ``x, y, vx, vy`` (journal centre position m and velocity m/s in the
+damper frame). Outputs (SI): ``Fx, Fy`` (N, film force on the journal), ``eps`` (-), ``beta`` (rad),
+``h_min`` (m), ``p_max_inner, p_max_outer`` (Pa), ``Fx_outer, Fy_outer`` (N, outer film force on the
+ring).
+
+Parameters are ``fixed`` (set before ``exitInitializationMode``; the kernel is built there): the
+geometry of :class:`ersfd.ERSFDParams` (``c1 = c2 = 0`` means "derive from ``h_boss``"), ``model``
+(``ersfd``/``flsfd``), ``backend`` (``surrogate``/``full``), ``film`` (``pi``/``2pi``/``reynolds``),
+``journal_force`` (``inner``/``total``), ``contact`` (``error``/``saturate``), grid ``n_theta, n_z``.
+
+Decisions where the design is silent (also in docs/fmus.md):
+
+- Error statuses. pythonfmu 0.7 maps a Python exception to ``fmi2Fatal`` and ``do_step() == False``
+  to ``fmi2Discard``; ``fmi2Error`` cannot be produced from Python. So: a bad input (NaN/inf) or a
+  state at/past contact makes ``do_step`` log a ``logStatusError`` (bad value) or ``logStatusDiscard``
+  (contact: a smaller step may help) message naming the variable and value and return
+  ``fmi2Discard``; the outputs keep their last valid values (never NaN). Out-of-range parameters are
+  refused at ``exitInitializationMode`` with a message naming the parameter, value and allowed
+  range (``fmi2Fatal`` through pythonfmu: the instance is unusable, the host keeps running).
+- Start values of the outputs are those of the centred journal at rest (zero squeeze velocity gives
+  zero pressure, exactly), so ``initial="exact"`` is honest; ``exitInitializationMode`` evaluates the
+  kernel at the actual start inputs.
+- FMU state (``canGetAndSetFMUstate``, ``canSerializeFMUstate``): a deep copy of every variable and
+  internal value (pythonfmu's default saves registered variables by reference only); pickled for
+  serialisation. The kernel object is rebuilt from the saved parameters when they differ.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from typing import Any, ClassVar
+
+import ersfd
+from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+#: Inputs: name -> description (SI).
+INPUTS: dict[str, str] = {
+    "x": "journal centre x in the damper frame [m]",
+    "y": "journal centre y in the damper frame [m]",
+    "vx": "journal centre velocity dx/dt [m/s]",
+    "vy": "journal centre velocity dy/dt [m/s]",
+}
+
+#: Outputs: name -> description (SI); the names are the contract of docs/contracts.md.
+OUTPUTS: dict[str, str] = {
+    "Fx": "film force on the journal, x component [N]",
+    "Fy": "film force on the journal, y component [N]",
+    "eps": "eccentricity ratio e/c1 [1]",
+    "beta": "attitude angle atan2(y, x) [rad]",
+    "h_min": "minimum film thickness (inner and outer films) [m]",
+    "p_max_inner": "maximum inner film gauge pressure [Pa]",
+    "p_max_outer": "maximum outer film gauge pressure [Pa]",
+    "Fx_outer": "outer film force on the ring, x component [N]",
+    "Fy_outer": "outer film force on the ring, y component [N]",
+}
+
+#: Real geometry parameters: name -> (default, description); defaults of DESIGN.md 3 / ERSFDParams.
+REAL_PARAMS: dict[str, tuple[float, str]] = {
+    "L": (0.020, "ring (film) axial length [m]"),
+    "mu": (0.01844, "oil dynamic viscosity [Pa s]"),
+    "h_boss": (0.20e-3, "boss thickness; sets c1 = c2 = h_boss when they are 0 [m]"),
+    "c1": (0.0, "inner (journal-ring) radial clearance, 0 = h_boss [m]"),
+    "c2": (0.0, "outer (ring-housing) radial clearance, 0 = h_boss [m]"),
+    "boss_width": (math.radians(4.0), "angular width of one boss, excluded from the films [rad]"),
+    "Rj": (0.050, "journal (bearing outer race) radius [m]"),
+    "t": (1.0e-3, "ring radial thickness; ring outer radius R = Rj + c1 + t [m]"),
+    "E": (2.1e11, "ring Young's modulus [Pa]"),
+    "theta0": (0.0, "angle of inner boss 0 in the damper frame [rad]"),
+    "eps_limit": (0.99, "contact limit on eps (and on each film thickness ratio) [1]"),
+}
+
+#: Integer parameters: name -> (default, description).
+INT_PARAMS: dict[str, tuple[int, str]] = {
+    "n_boss": (8, "number of inner bosses (= outer bosses); half pitch gamma = pi/n_boss [1]"),
+    "n_theta": (16, "FD intervals in theta per cavity (ERSFD) or per 360 deg (FLSFD), even >= 4 [1]"),
+    "n_z": (8, "FD intervals over the length L, even >= 2 [1]"),
+}
+
+#: String parameters: name -> (default, allowed values, description).
+STRING_PARAMS: dict[str, tuple[str, tuple[str, ...], str]] = {
+    "model": ("ersfd", ("ersfd", "flsfd"), "damper model: elastic ring SFD or plain finite-length SFD"),
+    "backend": ("surrogate", ("surrogate", "full"), "shipped RBF surrogate or the full Reynolds model"),
+    "film": ("pi", ("pi", "2pi", "reynolds"), "cavitation: half-Sommerfeld, uncavitated, Reynolds"),
+    "journal_force": ("inner", ("inner", "total"), "force on the journal: inner film, or + outer + ring"),
+    "contact": ("error", ("error", "saturate"), "at eps >= eps_limit: refuse the step, or clamp"),
+    "feed_holes": ("ignore", ("ignore", "ambient"), "oil feed holes: ignored, or ambient-pressure points"),
+}
+
+
+class ErsfdDamper(Fmi2Slave):
+    """Squeeze film damper slave (FMI 2.0 co-simulation, pythonfmu); see the module docstring."""
+
+    author = "gearcosim"
+    description = "Elastic ring squeeze film damper (ERSFD) / plain finite-length SFD, SI units"
+
+    #: Internal (unregistered) attributes saved in the FMU state besides the variables.
+    _STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_initialized",)
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._model: Any = None
+        self._model_key: tuple | None = None
+        self._initialized = False
+        for name, desc in INPUTS.items():
+            setattr(self, name, 0.0)
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                     description=desc)
+            )
+        for name, (default, desc) in REAL_PARAMS.items():
+            setattr(self, name, float(default))
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                     description=desc)
+            )
+        for name, (default, desc) in INT_PARAMS.items():
+            setattr(self, name, int(default))
+            self.register_variable(
+                Integer(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                        description=desc)
+            )
+        for name, (default, allowed, desc) in STRING_PARAMS.items():
+            setattr(self, name, default)
+            self.register_variable(
+                String(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+                       description=f"{desc}: {' | '.join(allowed)}")
+            )
+        self._set_rest_outputs()
+        for name, desc in OUTPUTS.items():
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                     initial=Fmi2Initial.exact, description=desc)
+            )
+        # value reference -> attribute name, for the fast get_real/set_real below
+        self._real_names = {vr: v.name for vr, v in self.vars.items() if isinstance(v, Real)}
+
+    # ------------------------------------------------------------------ parameters and kernel
+    def _set_rest_outputs(self) -> None:
+        """Outputs of the centred journal at rest: zero velocity gives zero pressure exactly."""
+        c1 = self.c1 if self.c1 > 0 else self.h_boss
+        c2 = self.c2 if self.c2 > 0 else self.h_boss
+        self.Fx = self.Fy = self.Fx_outer = self.Fy_outer = 0.0
+        self.p_max_inner = self.p_max_outer = 0.0
+        self.eps = self.beta = 0.0
+        self.h_min = float(min(c1, c2)) if self.model == "ersfd" else float(c1)
+
+    def _param_key(self) -> tuple:
+        names = (*REAL_PARAMS, *INT_PARAMS, *STRING_PARAMS)
+        return tuple(getattr(self, n) for n in names)
+
+    def _build_model(self) -> None:
+        """Validate the parameters and build the damper kernel; ValueError names the bad one."""
+        for name, (_, allowed, _) in STRING_PARAMS.items():
+            value = getattr(self, name)
+            if value not in allowed:
+                raise ValueError(f"parameter {name} = {value!r} is not one of {allowed}")
+        for name in ("c1", "c2"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"parameter {name} = {value!r} m must be >= 0 (0 = h_boss)")
+        try:
+            params = ersfd.ERSFDParams(
+                L=self.L, mu=self.mu, h_boss=self.h_boss,
+                c1=self.c1 if self.c1 > 0 else None, c2=self.c2 if self.c2 > 0 else None,
+                n_boss=int(self.n_boss), boss_width=self.boss_width, Rj=self.Rj, t=self.t, E=self.E,
+                theta0=self.theta0, feed_holes=self.feed_holes, eps_limit=self.eps_limit,
+            )
+            grid = ersfd.Grid(int(self.n_theta), int(self.n_z))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{self.instance_name}: parameter rejected: {exc}") from exc
+        self._model = make_damper(params, grid, model=self.model, backend=self.backend, film=self.film,
+                                  journal_force=self.journal_force, contact=self.contact)
+        self._model_key = self._param_key()
+
+    # ------------------------------------------------------------------ FMI life cycle
+    def exit_initialization_mode(self) -> None:
+        """Build the kernel from the parameters and evaluate it at the start inputs."""
+        self._build_model()
+        problem = self._evaluate()
+        if problem is not None:
+            raise ValueError(f"{self.instance_name}: start inputs rejected: {problem[1]}")
+        self._initialized = True
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        """Evaluate the film force at the inputs for the end of the step (memoryless damper)."""
+        if self._model is None or self._model_key != self._param_key():
+            self._build_model()
+        problem = self._evaluate()
+        if problem is None:
+            return True
+        status, message = problem
+        self.log(f"{self.instance_name} t={current_time + step_size:.9g} s: {message}", status)
+        return False
+
+    def _evaluate(self) -> tuple[Fmi2Status, str] | None:
+        """Evaluate the kernel at the inputs; set the outputs, or return (status, message) and keep them."""
+        for name in INPUTS:
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                return Fmi2Status.error, f"input {name} = {value!r} is not finite"
+        try:
+            res = self._model.evaluate(self.x, self.y, self.vx, self.vy)
+        except ersfd.ContactError as exc:
+            return Fmi2Status.discard, (
+                f"contact: inputs x = {self.x!r} m, y = {self.y!r} m give eps >= eps_limit = "
+                f"{self.eps_limit!r} ({exc}); a smaller step may help"
+            )
+        except Exception as exc:  # never let a kernel failure reach the host as fmi2Fatal
+            return Fmi2Status.error, (
+                f"damper evaluation failed at x = {self.x!r}, y = {self.y!r}, vx = {self.vx!r}, "
+                f"vy = {self.vy!r}: {type(exc).__name__}: {exc}"
+            )
+        values = {name: float(getattr(res, name)) for name in OUTPUTS}
+        bad = [f"{n} = {v!r}" for n, v in values.items() if not math.isfinite(v)]
+        if bad:
+            return Fmi2Status.error, (
+                f"non-finite outputs {', '.join(bad)} at x = {self.x!r}, y = {self.y!r}, "
+                f"vx = {self.vx!r}, vy = {self.vy!r}"
+            )
+        self.__dict__.update(values)
+        return None
+
+    # ------------------------------------------------------------------ fast variable access
+    def get_real(self, vrs: list[int]) -> list[float]:
+        """Real values by value reference (one dict lookup per variable)."""
+        d, names = self.__dict__, self._real_names
+        return [float(d[names[vr]]) for vr in vrs]
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """Set real variables by value reference (checked later, in do_step / initialisation)."""
+        d, names = self.__dict__, self._real_names
+        for vr, value in zip(vrs, values, strict=True):
+            d[names[vr]] = float(value)
+
+    # ------------------------------------------------------------------ FMU state
+    def _get_fmu_state(self) -> dict[str, Any]:
+        """Deep copy of every variable and internal value (the state owns no live array)."""
+        state = {v.name: getattr(self, v.name) for v in self.vars.values()}
+        state.update({a: getattr(self, a) for a in self._STATE_ATTRS})
+        return copy.deepcopy(state)
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        """Restore a state from :meth:`_get_fmu_state`; the saved object stays untouched."""
+        self.__dict__.update(copy.deepcopy(state))
+        if self._initialized and self._model_key != self._param_key():
+            self._build_model()
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
+        return pickle.loads(state)
+
+
+def make_damper(params: Any, grid: Any, *, model: str, backend: str, film: str, journal_force: str,
+                contact: str) -> Any:
+    """The damper kernel for the slave's parameters (implements ``evaluate(x, y, vx, vy)``).
+
+    Parameters
+    ----------
+    params : ersfd.ERSFDParams
+        Geometry (SI); for ``model="flsfd"`` the reference plain SFD ``FLSFDParams.from_ersfd``.
+    grid : ersfd.Grid
+        FD grid of the full model (and of the model a surrogate was trained on).
+    model, backend, film, journal_force, contact : str
+        See the module docstring.
+    """
+    if model == "flsfd":
+        full = ersfd.FLSFD(ersfd.FLSFDParams.from_ersfd(params), grid=grid, film=film, contact=contact)
+    else:
+        full = ersfd.ERSFD(params, grid=grid, film=film, journal_force=journal_force, contact=contact)
+    if backend == "full":
+        return full
+    return _load_surrogate(full)
+
+
+def _load_surrogate(full: Any) -> Any:
+    """The shipped surrogate trained for ``full``'s parameters (refused if there is none)."""
+    surrogate = getattr(ersfd, "surrogate", None)
+    loader = getattr(surrogate, "load_shipped", None)
+    if loader is None:  # surrogate module not landed yet: the full model behind the same path
+        return full
+    return loader(full)

@@ -1,0 +1,310 @@
+"""FMI 2.0 co-simulation slave of the 8-DOF spiral bevel gear pair, over ``gearpair``.
+
+The same class runs inside ``Gear8Dof.fmu`` (pythonfmu) and in-process (``Gear8Dof(instance_name="g")``)
+with identical results.
+
+Variables (SI; names are the contract of docs/contracts.md):
+
+- inputs ``Fpx, Fpy, Fgx, Fgy`` (N): damper forces on the pinion and gear journals, body frames;
+- outputs: the 16 state entries ``x_p ... dtheta_g`` (m, rad, m/s, rad/s), ``dte`` (m), ``mesh_force``
+  (N), ``lambda_n`` (m);
+- parameters: every field of :class:`gearpair.GearParams` (the Fourier tuples ``kh_cos`` ... as one
+  Real per harmonic, ``kh_cos_1`` ... ``kh_cos_8``), ``n_substeps`` (RK4 sub-steps per communication
+  step). ``speed_rpm``, ``T_p`` and ``n_substeps`` are ``tunable`` (a speed sweep may continue from the
+  current state), the others ``fixed``.
+
+Coupling (DESIGN.md 6): over a communication step ``[t, t + h]`` the damper force is interpolated
+linearly between its previous value (kept as internal state ``F_prev``, part of the FMU state) and the
+value just set; every RK4 stage sees the force at its own time. After an accepted step ``F_prev`` is
+the new input. At ``exitInitializationMode`` the state is the static equilibrium of ``gearpair`` under
+the start inputs and ``F_prev`` is the start input.
+
+Decisions where the design is silent (also in docs/fmus.md):
+
+- Error statuses: pythonfmu 0.7 maps a Python exception to ``fmi2Fatal`` and ``do_step() == False`` to
+  ``fmi2Discard``. A non-finite input, or a step that would leave the state non-finite, logs a message
+  naming the variable and value and returns ``fmi2Discard`` with the state unchanged (the master may
+  retry with a smaller step); out-of-range parameters are refused at ``exitInitializationMode`` (or at
+  the next step for the tunable ones) with the parameter, value and allowed range.
+- The excitations use the absolute time, ``cos(w_m t)``: changing ``speed_rpm`` between steps keeps the
+  state and changes the phase rate from then on.
+- FMU state: a deep copy of every variable and internal array (``y``, ``F_prev``), pickled for
+  serialisation; pythonfmu's default would save registered variables only, by reference.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import pickle
+from dataclasses import fields
+from typing import Any, ClassVar
+
+import numpy as np
+from gearpair.dynamics import step_interpolated
+from gearpair.pair import STATE_NAMES, GearPair
+from gearpair.params import MAX_HARMONICS, GearParams
+from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu.enums import Fmi2Status
+
+#: Inputs: name -> description (SI).
+INPUTS: dict[str, str] = {
+    "Fpx": "damper force on the pinion journal, x_p [N]",
+    "Fpy": "damper force on the pinion journal, y_p [N]",
+    "Fgx": "damper force on the gear journal, x_g [N]",
+    "Fgy": "damper force on the gear journal, y_g [N]",
+}
+
+_STATE_DESC = {
+    "x": "displacement along x_{b} [m]", "y": "displacement along y_{b} [m]",
+    "z": "displacement along z_{b} (axial) [m]", "theta": "vibratory rotation about z_{b} [rad]",
+    "vx": "velocity along x_{b} [m/s]", "vy": "velocity along y_{b} [m/s]",
+    "vz": "velocity along z_{b} [m/s]", "dtheta": "vibratory angular velocity about z_{b} [rad/s]",
+}
+#: Outputs: name -> description (SI).
+OUTPUTS: dict[str, str] = {
+    **{
+        n: ("pinion " if n.endswith("_p") else "gear ") + _STATE_DESC[n[:-2]].format(b=n[-1])
+        for n in STATE_NAMES
+    },
+    "dte": "dynamic transmission error along the line of action [m]",
+    "mesh_force": "normal mesh force F_n [N]",
+    "lambda_n": "relative mesh displacement DTE - e_n(t) [m]",
+}
+
+#: Units of the GearParams fields (descriptions are "<field> [<unit>]").
+_UNITS = {
+    "z_p": "1", "z_g": "1", "m_p": "kg", "m_g": "kg", "I_p": "kg m^2", "I_g": "kg m^2", "e_p": "m",
+    "e_g": "m", "k_m": "N/m", "kh_cos": "1", "kh_sin": "1", "xi_h": "N s/m", "k_px": "N/m",
+    "k_py": "N/m", "k_pz": "N/m", "k_gx": "N/m", "k_gy": "N/m", "k_gz": "N/m", "zeta_support": "1",
+    "ste_cos": "m", "ste_sin": "m", "b_c": "m", "alpha_n_deg": "deg", "beta_m_deg": "deg",
+    "shaft_angle_deg": "deg", "module": "m", "face_width": "m", "side": "drive | coast",
+    "T_p": "N m", "speed_rpm": "rpm", "gravity": "m/s^2",
+}
+_WHAT = {
+    "z_p": "pinion teeth", "z_g": "gear teeth", "m_p": "pinion mass", "m_g": "gear mass",
+    "I_p": "pinion polar inertia", "I_g": "gear polar inertia", "e_p": "pinion mass eccentricity",
+    "e_g": "gear mass eccentricity", "k_m": "mean mesh stiffness",
+    "kh_cos": "relative mesh stiffness Fourier cos coefficient, harmonic",
+    "kh_sin": "relative mesh stiffness Fourier sin coefficient, harmonic",
+    "xi_h": "mesh damping", "k_px": "pinion support stiffness x", "k_py": "pinion support stiffness y",
+    "k_pz": "pinion support stiffness z", "k_gx": "gear support stiffness x",
+    "k_gy": "gear support stiffness y", "k_gz": "gear support stiffness z",
+    "zeta_support": "support damping ratio per direction",
+    "ste_cos": "static transmission error cos coefficient, harmonic",
+    "ste_sin": "static transmission error sin coefficient, harmonic", "b_c": "half backlash",
+    "alpha_n_deg": "normal pressure angle", "beta_m_deg": "mean spiral angle",
+    "shaft_angle_deg": "shaft angle", "module": "outer transverse module", "face_width": "face width",
+    "side": "flank in contact", "T_p": "input torque on the pinion about +z_p",
+    "speed_rpm": "pinion speed", "gravity": "gravitational acceleration",
+}
+#: FMI names of GearParams fields whose own name is taken by an output (``z_p``, ``z_g`` are the axial
+#: displacements of the contract; the teeth numbers become ``n_teeth_p``, ``n_teeth_g``).
+FMI_NAMES = {"z_p": "n_teeth_p", "z_g": "n_teeth_g"}
+#: Parameters a master may change between communication steps.
+TUNABLE = ("speed_rpm", "T_p", "n_substeps")
+_DEFAULTS = GearParams()
+_TUPLE_FIELDS = tuple(f.name for f in fields(GearParams) if isinstance(getattr(_DEFAULTS, f.name), tuple))
+
+
+def harmonic_names(field: str) -> list[str]:
+    """FMI names of the per-harmonic Reals of a Fourier tuple field: ``kh_cos_1`` ... ``kh_cos_8``."""
+    return [f"{field}_{j + 1}" for j in range(MAX_HARMONICS)]
+
+
+class Gear8Dof(Fmi2Slave):
+    """Spiral bevel gear pair slave (FMI 2.0 co-simulation, pythonfmu); see the module docstring."""
+
+    author = "gearcosim"
+    description = "8-DOF spiral bevel gear pair (RK4 sub-steps, linear force interpolation), SI units"
+
+    #: Internal (unregistered) attributes saved in the FMU state besides the variables.
+    _STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_y", "_F_prev", "_initialized")
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__(**kwargs)
+        self._pair: GearPair | None = None
+        self._pair_key: tuple | None = None
+        self._initialized = False
+        self._start_time = 0.0
+        for name, desc in INPUTS.items():
+            setattr(self, name, 0.0)
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.input, variability=Fmi2Variability.continuous,
+                     description=desc)
+            )
+        for f in fields(GearParams):
+            self._register_param(f.name, getattr(_DEFAULTS, f.name))
+        self._model_param_names = tuple(
+            v.name for v in self.vars.values() if v.causality == Fmi2Causality.parameter
+        )
+        self.n_substeps = 8
+        self.register_variable(
+            Integer("n_substeps", causality=Fmi2Causality.parameter, variability=Fmi2Variability.tunable,
+                    description="RK4 sub-steps per communication step, >= 1 [1]")
+        )
+        self._F_prev = np.zeros(4)
+        self._y = self._equilibrium(self._make_pair(), self._F_prev)
+        self._set_outputs(0.0)
+        for name, desc in OUTPUTS.items():
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+                     initial=Fmi2Initial.exact, description=desc)
+            )
+        self._real_names = {vr: v.name for vr, v in self.vars.items() if isinstance(v, Real)}
+
+    def _register_param(self, field: str, default: Any) -> None:
+        variability = Fmi2Variability.tunable if field in TUNABLE else Fmi2Variability.fixed
+        desc = f"{_WHAT[field]} [{_UNITS[field]}]"
+        name = FMI_NAMES.get(field, field)
+        if isinstance(default, tuple):
+            values = list(default) + [0.0] * (MAX_HARMONICS - len(default))
+            for j, (hname, value) in enumerate(zip(harmonic_names(field), values, strict=True)):
+                setattr(self, hname, float(value))
+                self.register_variable(
+                    Real(hname, causality=Fmi2Causality.parameter, variability=variability,
+                         description=f"{_WHAT[field]} {j + 1} [{_UNITS[field]}]")
+                )
+        elif isinstance(default, str):
+            setattr(self, name, default)
+            self.register_variable(
+                String(name, causality=Fmi2Causality.parameter, variability=variability, description=desc)
+            )
+        elif isinstance(default, int):
+            setattr(self, name, default)
+            self.register_variable(
+                Integer(name, causality=Fmi2Causality.parameter, variability=variability, description=desc)
+            )
+        else:
+            setattr(self, name, float(default))
+            self.register_variable(
+                Real(name, causality=Fmi2Causality.parameter, variability=variability, description=desc)
+            )
+
+    # ------------------------------------------------------------------ parameters and model
+    def _gear_params(self) -> GearParams:
+        """Validated GearParams from the parameter variables (ValueError names the bad one)."""
+        values: dict[str, Any] = {}
+        for f in fields(GearParams):
+            if f.name in _TUPLE_FIELDS:
+                coeffs = [float(getattr(self, h)) for h in harmonic_names(f.name)]
+                while coeffs and coeffs[-1] == 0.0:
+                    coeffs.pop()
+                values[f.name] = tuple(coeffs)
+            else:
+                values[f.name] = getattr(self, FMI_NAMES.get(f.name, f.name))
+        try:
+            return GearParams(**values)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{self.instance_name}: parameter rejected: {exc}") from exc
+
+    def _param_key(self) -> tuple:
+        """The values of every model parameter (n_substeps excluded: it is not part of the model)."""
+        return tuple(getattr(self, n) for n in self._model_param_names)
+
+    def _make_pair(self) -> GearPair:
+        pair = GearPair(self._gear_params())
+        self._pair, self._pair_key = pair, self._param_key()
+        return pair
+
+    def _current_pair(self) -> GearPair:
+        if self._pair is None or self._pair_key != self._param_key():
+            return self._make_pair()
+        return self._pair
+
+    @staticmethod
+    def _equilibrium(pair: GearPair, F: np.ndarray) -> np.ndarray:
+        return np.array(pair.static_equilibrium(F), dtype=float)
+
+    def _inputs(self) -> np.ndarray:
+        return np.array([self.Fpx, self.Fpy, self.Fgx, self.Fgy], dtype=float)
+
+    def _set_outputs(self, t: float) -> None:
+        d = self.__dict__
+        for name, value in zip(STATE_NAMES, self._y, strict=True):
+            d[name] = float(value)
+        d.update({k: float(v) for k, v in self._pair.outputs(t, self._y).items()})
+
+    # ------------------------------------------------------------------ FMI life cycle
+    def setup_experiment(self, start_time: float, stop_time: float | None = None,
+                         tolerance: float | None = None) -> None:
+        self._start_time = float(start_time)
+
+    def exit_initialization_mode(self) -> None:
+        """Static equilibrium of the pair under the start inputs; F_prev = start inputs."""
+        F = self._inputs()
+        bad = [f"{n} = {float(v)!r}" for n, v in zip(INPUTS, F, strict=True) if not math.isfinite(v)]
+        if bad:
+            raise ValueError(f"{self.instance_name}: start inputs not finite: {', '.join(bad)}")
+        self._check_substeps()
+        pair = self._make_pair()
+        self._y = self._equilibrium(pair, F)
+        self._F_prev = F
+        self._set_outputs(self._start_time)
+        self._initialized = True
+
+    def _check_substeps(self) -> None:
+        n = self.n_substeps
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f"{self.instance_name}: parameter n_substeps = {n!r} must be an integer >= 1")
+
+    def do_step(self, current_time: float, step_size: float) -> bool:
+        """n_substeps RK4 sub-steps over the step, damper force linear from F_prev to the inputs."""
+        problem = self._step(current_time, step_size)
+        if problem is None:
+            return True
+        status, message = problem
+        self.log(f"{self.instance_name} t={current_time:.9g} s, h={step_size:.6g} s: {message}", status)
+        return False
+
+    def _step(self, t: float, h: float) -> tuple[Fmi2Status, str] | None:
+        F1 = self._inputs()
+        bad = [f"input {n} = {float(v)!r}" for n, v in zip(INPUTS, F1, strict=True) if not math.isfinite(v)]
+        if bad:
+            return Fmi2Status.error, f"{', '.join(bad)} is not finite"
+        if not (math.isfinite(h) and h > 0):
+            return Fmi2Status.error, f"communication step size {h!r} s must be finite and > 0"
+        try:
+            self._check_substeps()
+            pair = self._current_pair()
+        except ValueError as exc:
+            return Fmi2Status.error, str(exc)
+        y1 = step_interpolated(float(t), self._y, float(h), int(self.n_substeps), self._F_prev, F1,
+                               pair.packed)
+        if not np.all(np.isfinite(y1)):
+            return Fmi2Status.discard, "the state became non-finite; a smaller step may help"
+        self._y = y1
+        self._F_prev = F1
+        self._set_outputs(t + h)
+        return None
+
+    # ------------------------------------------------------------------ fast variable access
+    def get_real(self, vrs: list[int]) -> list[float]:
+        """Real values by value reference (one dict lookup per variable)."""
+        d, names = self.__dict__, self._real_names
+        return [float(d[names[vr]]) for vr in vrs]
+
+    def set_real(self, vrs: list[int], values: list[float]) -> None:
+        """Set real variables by value reference (checked in do_step / initialisation)."""
+        d, names = self.__dict__, self._real_names
+        for vr, value in zip(vrs, values, strict=True):
+            d[names[vr]] = float(value)
+
+    # ------------------------------------------------------------------ FMU state
+    def _get_fmu_state(self) -> dict[str, Any]:
+        """Deep copy of every variable and internal array (the state owns no live array)."""
+        state = {v.name: getattr(self, v.name) for v in self.vars.values()}
+        state.update({a: getattr(self, a) for a in self._STATE_ATTRS})
+        return copy.deepcopy(state)
+
+    def _set_fmu_state(self, state: dict[str, Any]) -> None:
+        """Restore a state from :meth:`_get_fmu_state`; the saved object stays untouched."""
+        self.__dict__.update(copy.deepcopy(state))
+
+    @staticmethod
+    def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
+        return pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL)
+
+    @staticmethod
+    def _fmu_state_from_bytes(state: bytes) -> dict[str, Any]:
+        return pickle.loads(state)
