@@ -1,1 +1,25 @@
-"""ersfd: elastic ring squeeze film damper (ERSFD) and plain finite-length SFD film models (SI)."""
+"""ersfd: elastic ring squeeze film damper (ERSFD) and plain finite-length SFD film models (SI).
+
+Public API (docs/contracts.md): :class:`ERSFDParams`, :class:`FLSFDParams`, :class:`Grid`,
+:class:`ERSFD`, :class:`FLSFD`, :class:`DamperResult`, :class:`ContactError`; pressure fields through
+``ERSFD.pressure_field`` / ``FLSFD.pressure_field`` (:class:`FilmField`, :class:`ERSFDField`).
+"""
+
+from .ersfd_model import ERSFD, FILMS, ERSFDField
+from .flsfd_model import FLSFD
+from .forces import FilmField
+from .params import ERSFDParams, FLSFDParams, Grid
+from .result import ContactError, DamperResult
+
+__all__ = [
+    "ERSFD",
+    "FILMS",
+    "FLSFD",
+    "ContactError",
+    "DamperResult",
+    "ERSFDField",
+    "ERSFDParams",
+    "FLSFDParams",
+    "FilmField",
+    "Grid",
+]

@@ -1,0 +1,130 @@
+"""Plain finite-length squeeze film damper (FLSFD): one full 360 deg film, periodic in theta.
+
+Same solver machinery as the ERSFD (:mod:`ersfd.reynolds`): cyclic tridiagonal per axial mode.
+Film ``h = c - x cos theta - y sin theta``, ``dh/dt = -vx cos theta - vy sin theta``.
+
+``approximation`` (validation against the closed forms of DESIGN.md 3):
+
+* ``"finite"`` (default): the full 2-D Reynolds equation.
+* ``"short"``: circumferential flow dropped (short-bearing limit L/D -> 0).
+* ``"long"``: axial flow dropped (long-bearing limit, p independent of z). The periodic problem
+  fixes ``p`` up to a constant; as the closed form assumes, ``p = 0`` at the thinnest film point:
+  the grid starts at ``beta`` rounded to the grid (a node sits on the thinnest point when ``beta``
+  is a multiple of ``2 pi / n_theta``) and is solved as one cavity closing on that node.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .ersfd_model import check_options
+from .forces import Film, FilmField
+from .geometry import FilmLayout, periodic_layout
+from .params import FLSFDParams, Grid
+from .result import ContactError, DamperResult, check_state, check_states, stack_results
+
+__all__ = ["FLSFD"]
+
+_APPROX = ("finite", "short", "long")
+
+
+class FLSFD:
+    """Plain finite-length squeeze film damper.
+
+    Parameters
+    ----------
+    params : FLSFDParams, optional
+        Geometry and oil.
+    grid : Grid, optional
+        Intervals over 360 deg and axially; default :attr:`default_grid`.
+    film : {"pi", "2pi"}
+        Cavitation rule.
+    contact : {"error", "saturate"}
+        Contact policy at ``eps >= eps_limit``.
+    approximation : {"finite", "short", "long"}
+        See the module docstring.
+    """
+
+    #: Default grid: meets 1 % force accuracy against a 4x refined grid over eps <= 0.95
+    #: (measured, docs/ersfd.md).
+    default_grid = Grid(96, 12)
+
+    def __init__(self, params: FLSFDParams | None = None, grid: Grid | None = None, film: str = "pi",
+                 contact: str = "error", approximation: str = "finite") -> None:
+        check_options(film, contact)
+        if approximation not in _APPROX:
+            raise ValueError(f"approximation must be one of {_APPROX}; got {approximation!r}")
+        self.params = params if params is not None else FLSFDParams()
+        self.grid = grid if grid is not None else self.default_grid
+        self.film, self.contact, self.approximation = film, contact, approximation
+        self.layout = periodic_layout(self.grid.n_theta)
+        self._film = self._make_film(self.layout)
+
+    def _make_film(self, layout: FilmLayout) -> Film:
+        p = self.params
+        n_z = 0 if self.approximation == "long" else self.grid.n_z
+        return Film(layout, n_z, p.Rj, p.c, p.L, p.mu, self.film,
+                    theta_term=self.approximation != "short")
+
+    def _pinned(self, beta: float) -> tuple[FilmLayout, Film]:
+        n = self.grid.n_theta
+        d = 2 * math.pi / n
+        start = round(beta / d) * d
+        tn = start + d * np.arange(n + 1)[None, :]
+        tm = start + d * (np.arange(n) + 0.5)[None, :]
+        e = np.zeros((1, 0), dtype=int)
+        lay = FilmLayout(tn, tm, e, e, np.zeros((1, 0)), np.zeros((1, 0)), d)
+        return lay, self._make_film(lay)
+
+    def _admit(self, x: float, y: float) -> tuple[float, float, bool]:
+        p = self.params
+        e = math.hypot(x, y)
+        if e < p.eps_limit * p.c:
+            return x, y, False
+        if self.contact == "error":
+            raise ContactError(
+                f"journal at contact: eps = e/c = {e / p.c:.6g} >= eps_limit = {p.eps_limit} "
+                f"(e = {e:.6g} m, c = {p.c:.6g} m). Use contact='saturate' to clamp instead."
+            )
+        s = p.eps_limit * p.c / e
+        return x * s, y * s, True
+
+    def _solve(self, x: float, y: float, vx: float, vy: float):
+        p = self.params
+        x, y, saturated = self._admit(x, y)
+        lay, film = (self._pinned(math.atan2(y, x)) if self.approximation == "long"
+                     else (self.layout, self._film))
+        h = p.c - x * np.cos(lay.theta_node) - y * np.sin(lay.theta_node)
+        g = -vx * np.cos(lay.theta_node) - vy * np.sin(lay.theta_node)
+        hm = p.c - x * np.cos(lay.theta_mid) - y * np.sin(lay.theta_mid)
+        if lay.periodic:
+            out = film.solve(h, hm, g)
+        else:
+            out = film.solve(h[:, 1:-1], hm, g[:, 1:-1])
+        res = DamperResult(
+            Fx=out.Fx, Fy=out.Fy, eps=math.hypot(x, y) / p.c, beta=math.atan2(y, x),
+            h_min=float(min(h.min(), hm.min())), p_max_inner=out.p_max, p_max_outer=0.0,
+            Fx_outer=0.0, Fy_outer=0.0, Fx_ring=0.0, Fy_ring=0.0, saturated=saturated,
+        )
+        return res, out, film, h
+
+    def evaluate(self, x: float, y: float, vx: float, vy: float) -> DamperResult:
+        """Film force and measures at journal position ``(x, y)`` (m) and velocity ``(vx, vy)`` (m/s)."""
+        return self._solve(*check_state(x, y, vx, vy))[0]
+
+    def forces(self, x: float, y: float, vx: float, vy: float) -> tuple[float, float]:
+        """Force on the journal ``(Fx, Fy)``, N."""
+        r = self.evaluate(x, y, vx, vy)
+        return r.Fx, r.Fy
+
+    def evaluate_many(self, X) -> DamperResult:
+        """Evaluate an ``(n, 4)`` array of states ``[x, y, vx, vy]``; a result of arrays ``(n,)``."""
+        X = check_states(X)
+        return stack_results([self._solve(*row)[0] for row in X.tolist()])
+
+    def pressure_field(self, x: float, y: float, vx: float, vy: float) -> FilmField:
+        """Pressure field (Pa) of the film on the full grid."""
+        _, out, film, h = self._solve(*check_state(x, y, vx, vy))
+        return film.field(out, h)

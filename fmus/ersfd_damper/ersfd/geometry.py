@@ -1,0 +1,133 @@
+"""Film layouts (cavities and grid angles) and film thickness / squeeze velocity of a journal state.
+
+An ERSFD film has ``n_boss`` cavities; the inner cavity ``k`` lies between inner bosses ``k`` and
+``k+1`` (its centre is outer boss ``k``), the outer cavity ``k`` between outer bosses ``k-1`` and ``k``
+(its centre is inner boss ``k``). Every grid angle carries the inner boss whose ring segment it lies
+on and its angle ``alpha`` from that boss, so the ring deflection is a gather.
+
+Kinematics (DESIGN.md 3): journal at ``(x, y)``, velocity ``(vx, vy)``; boss ``k`` displacement
+``delta_k = max(0, x cos theta_k + y sin theta_k)``, rate ``ddelta_k = vx cos theta_k + vy sin theta_k``
+while in contact (``delta_k > 0``), else 0. Inner film ``h1 = c1 - x cos theta - y sin theta + r``,
+``dh1/dt = -vx cos theta - vy sin theta + dr/dt``; outer film ``h2 = c2 - r``, ``dh2/dt = -dr/dt``.
+The tangential-velocity (Couette) term of the source's Reynolds equation, ``6 mu u0 dh/dtheta / R``,
+is dropped: it is O(c/R) against the squeeze term for a translating, non-spinning journal, and the
+closed forms of DESIGN.md 3 (and the classical SFD theory) leave it out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .params import ERSFDParams
+from .ring import ring_deflection, ring_deflection_ddelta
+
+__all__ = ["FilmLayout", "boss_kinematics", "ersfd_layouts", "periodic_layout"]
+
+
+@dataclass(frozen=True)
+class FilmLayout:
+    """Grid angles of one film.
+
+    Attributes
+    ----------
+    theta_node : ndarray (n_cav, n_theta + 1)
+        Node angles including the two cavity edges (periodic: ``n_theta`` nodes, no repeat), rad.
+    theta_mid : ndarray
+        Half-node angles, rad: ``(n_cav, n_theta)``.
+    boss_node, boss_mid : ndarray of int
+        Inner boss whose ring segment holds each angle (ERSFD only, else empty).
+    alpha_node, alpha_mid : ndarray
+        Angle from that boss, rad.
+    dtheta : float
+        Grid spacing, rad.
+    periodic : bool
+        The film closes on itself (FLSFD).
+    """
+
+    theta_node: np.ndarray
+    theta_mid: np.ndarray
+    boss_node: np.ndarray
+    boss_mid: np.ndarray
+    alpha_node: np.ndarray
+    alpha_mid: np.ndarray
+    dtheta: float
+    periodic: bool = False
+
+    @property
+    def interior(self) -> np.ndarray:
+        """Angles of the unknowns, ``(n_cav, n_i)``."""
+        return self.theta_node if self.periodic else self.theta_node[:, 1:-1]
+
+    @property
+    def centre_pins(self) -> np.ndarray:
+        """Flat index (into the interior nodes) of every cavity's centre node."""
+        n_cav, n_i = self.interior.shape
+        return np.arange(n_cav) * n_i + n_i // 2
+
+
+def _segment(theta: np.ndarray, bosses: np.ndarray, gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest inner boss of each angle and the angle from it, wrapped into [-gamma, gamma]."""
+    n = len(bosses)
+    k = np.floor((theta - bosses[0] + gamma) / (2 * gamma)).astype(int)
+    alpha = theta - (bosses[0] + 2 * gamma * k)
+    return np.mod(k, n), np.clip(alpha, -gamma, gamma)
+
+
+def ersfd_layouts(p: ERSFDParams, n_theta: int) -> tuple[FilmLayout, FilmLayout]:
+    """Inner and outer film layouts of an ERSFD with ``n_theta`` intervals per cavity."""
+    g = p.gamma
+    bosses = p.theta0 + 2 * g * np.arange(p.n_boss)
+    span = 2 * g - p.boss_width
+    d = span / n_theta
+    s = np.arange(n_theta + 1) * d
+    sm = (np.arange(n_theta) + 0.5) * d
+    out = []
+    for start in (bosses + p.boss_width / 2, bosses - g + p.boss_width / 2):
+        tn = start[:, None] + s[None, :]
+        tm = start[:, None] + sm[None, :]
+        bn, an = _segment(tn, bosses, g)
+        bm, am = _segment(tm, bosses, g)
+        out.append(FilmLayout(tn, tm, bn, bm, an, am, d))
+    return out[0], out[1]
+
+
+def periodic_layout(n_theta: int, theta_start: float = 0.0) -> FilmLayout:
+    """A full 360 deg film with ``n_theta`` nodes starting at ``theta_start`` (FLSFD)."""
+    d = 2 * np.pi / n_theta
+    tn = theta_start + d * np.arange(n_theta)[None, :]
+    tm = tn + 0.5 * d
+    empty = np.zeros((1, 0), dtype=int)
+    return FilmLayout(tn, tm, empty, empty, np.zeros((1, 0)), np.zeros((1, 0)), d, periodic=True)
+
+
+def boss_kinematics(p: ERSFDParams, x: float, y: float, vx: float, vy: float):
+    """Inner-boss displacements ``delta_k`` (m) and rates ``ddelta_k/dt`` (m/s) of a journal state."""
+    th = p.theta0 + 2 * p.gamma * np.arange(p.n_boss)
+    c, s = np.cos(th), np.sin(th)
+    proj = x * c + y * s
+    delta = np.maximum(proj, 0.0)
+    ddelta = np.where(proj > 0.0, vx * c + vy * s, 0.0)
+    return delta, ddelta
+
+
+def ring_at(p: ERSFDParams, boss: np.ndarray, alpha: np.ndarray, delta: np.ndarray, ddelta: np.ndarray):
+    """Ring deflection ``r`` (m) and velocity ``dr/dt`` (m/s) at angles given by (boss, alpha)."""
+    d = delta[boss]
+    r = ring_deflection(alpha, d, p.R, p.gamma)
+    dr = ring_deflection_ddelta(alpha, d, p.R, p.gamma) * ddelta[boss]
+    return r, dr
+
+
+def inner_film(p: ERSFDParams, theta, boss, alpha, delta, ddelta, x, y, vx, vy):
+    """Inner film thickness ``h1`` (m) and ``dh1/dt`` (m/s) at the given angles."""
+    r, dr = ring_at(p, boss, alpha, delta, ddelta)
+    c, s = np.cos(theta), np.sin(theta)
+    return p.c1 - x * c - y * s + r, -vx * c - vy * s + dr
+
+
+def outer_film(p: ERSFDParams, boss, alpha, delta, ddelta):
+    """Outer film thickness ``h2`` (m) and ``dh2/dt`` (m/s) at the given angles."""
+    r, dr = ring_at(p, boss, alpha, delta, ddelta)
+    return p.c2 - r, -dr

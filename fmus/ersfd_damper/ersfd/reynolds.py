@@ -1,0 +1,242 @@
+"""Finite-difference Reynolds solver for squeeze films: DST-I in z, batched Thomas sweeps in theta.
+
+Normalised equation (film radius ``R``, length ``L``, reference clearance ``c``)::
+
+    d/dtheta(H^3 dP/dtheta) + Lam d/dzeta(H^3 dP/dzeta) = g,
+    H = h / c,  zeta = z / L in [-1/2, 1/2],  Lam = (R / L)^2,
+    P = p c^3 / (12 mu R^2)  (m/s),  g = dh/dt  (m/s).
+
+Discretisation: central differences on a uniform grid, ``H^3`` at the theta half nodes taken from the
+exact film thickness there (flux form), ``p = 0`` on every cavity edge and at ``z = +-L/2``. Because
+``H`` and ``g`` depend on theta only, the axial 3-point operator is the same constant tridiagonal
+matrix at every theta node; it is diagonalised by the discrete sine transform (DST-I):
+``phi_k(j) = sin(pi k j / n_z)``, eigenvalue ``-4 n_z^2 sin^2(pi k / (2 n_z))``. A z-independent right-hand
+side (and a mid-plane point source) excites only the odd modes, so ``n_z / 2`` modes are solved.
+Each mode is one tridiagonal system in theta; all cavities of a film are concatenated into one
+system (no coupling across a boss, Dirichlet there) and all modes are solved in one batched Thomas
+sweep (numba). Periodic films (the FLSFD) use the cyclic variant (Sherman-Morrison). The result is
+identical (to round-off) to solving the assembled 5-point matrix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+__all__ = ["AxialModes", "FilmSolution", "solve_film", "solve_modes"]
+
+
+@dataclass(frozen=True)
+class AxialModes:
+    """The odd DST-I modes of the axial operator on ``n_z`` intervals (or the no-axial-flow limit).
+
+    Attributes
+    ----------
+    n_z : int
+        Axial intervals (0 for the long-bearing limit: axial term dropped, p independent of z).
+    phi : ndarray (n_modes, n_nodes)
+        Mode shapes at the interior axial nodes.
+    src : ndarray (n_modes,)
+        Mode coefficients of a unit z-independent source (``1 = sum_k src_k phi_k``).
+    point : ndarray (n_modes,)
+        Mode coefficients of a unit mid-plane point source (discrete delta at ``j = n_z / 2``).
+    wint : ndarray (n_modes,)
+        Trapezoid z-integral of ``phi_k`` over ``zeta in [-1/2, 1/2]``.
+    wz : ndarray (n_nodes,)
+        Trapezoid weights of the interior nodes (boundary values are zero).
+    eig : ndarray (n_modes,)
+        Minus the eigenvalues of the discrete ``d^2/dzeta^2``.
+    zeta : ndarray (n_nodes,)
+        Interior node positions.
+    """
+
+    n_z: int
+    phi: np.ndarray
+    src: np.ndarray
+    point: np.ndarray
+    wint: np.ndarray
+    wz: np.ndarray
+    eig: np.ndarray
+    zeta: np.ndarray
+
+    @classmethod
+    def build(cls, n_z: int) -> AxialModes:
+        """Modes for ``n_z`` (even) axial intervals; ``n_z = 0`` gives the long-bearing limit."""
+        if n_z == 0:
+            one = np.ones(1)
+            return cls(0, np.ones((1, 1)), one, one, one, one, np.zeros(1), np.zeros(1))
+        k = np.arange(1, n_z, 2, dtype=float)
+        j = np.arange(1, n_z, dtype=float)
+        phi = np.sin(np.pi * np.outer(k, j) / n_z)
+        src = (2.0 / n_z) / np.tan(np.pi * k / (2 * n_z))
+        point = (2.0 / n_z) * phi[:, n_z // 2 - 1]
+        wz = np.full(n_z - 1, 1.0 / n_z)
+        wint = phi @ wz
+        eig = 4.0 * n_z**2 * np.sin(np.pi * k / (2 * n_z)) ** 2
+        return cls(n_z, phi, src, point, wint, wz, eig, -0.5 + j / n_z)
+
+
+@numba.njit(cache=True)
+def _thomas(lo, up, dg, rhs, cp, dp, out):  # pragma: no cover - compiled
+    n = rhs.shape[0]
+    d = dg[0]
+    cp[0] = up[0] / d
+    dp[0] = rhs[0] / d
+    for i in range(1, n):
+        d = dg[i] - lo[i] * cp[i - 1]
+        cp[i] = up[i] / d
+        dp[i] = (rhs[i] - lo[i] * dp[i - 1]) / d
+    out[n - 1] = dp[n - 1]
+    for i in range(n - 2, -1, -1):
+        out[i] = dp[i] - cp[i] * out[i + 1]
+
+
+@numba.njit(cache=True)
+def solve_modes(lo, up, dg0, h3, lam, rhs, periodic):  # pragma: no cover - compiled
+    """Solve ``(T0 - lam_k diag(h3)) x_k = rhs_k`` for every mode ``k`` (batched Thomas).
+
+    Parameters
+    ----------
+    lo, up : ndarray (N,)
+        Sub- and super-diagonal (``lo[i]`` multiplies ``x[i-1]``, ``up[i]`` multiplies ``x[i+1]``);
+        zero across cavity edges. For ``periodic``, ``lo[0]`` couples to ``x[N-1]`` and ``up[N-1]``
+        to ``x[0]`` (cyclic system, Sherman-Morrison).
+    dg0 : ndarray (N,)
+        Diagonal of the theta operator.
+    h3 : ndarray (N,)
+        ``H^3`` at the nodes.
+    lam : ndarray (M,)
+        Mode eigenvalue times ``Lam`` (>= 0).
+    rhs : ndarray (M, N)
+        Right-hand sides.
+    periodic : bool
+        Cyclic system.
+
+    Returns
+    -------
+    ndarray (M, N)
+    """
+    m, n = rhs.shape
+    out = np.empty((m, n))
+    cp = np.empty(n)
+    dp = np.empty(n)
+    dg = np.empty(n)
+    lo_ = lo.copy()
+    up_ = up.copy()
+    if periodic:
+        lo_[0] = 0.0
+        up_[n - 1] = 0.0
+    z = np.empty(n)
+    u = np.zeros(n)
+    for k in range(m):
+        for i in range(n):
+            dg[i] = dg0[i] - lam[k] * h3[i]
+        if not periodic:
+            _thomas(lo_, up_, dg, rhs[k], cp, dp, out[k])
+            continue
+        beta = lo[0]
+        alpha = up[n - 1]
+        gam = -dg[0]
+        dg[0] = dg[0] - gam
+        dg[n - 1] = dg[n - 1] - alpha * beta / gam
+        _thomas(lo_, up_, dg, rhs[k], cp, dp, out[k])
+        u[0] = gam
+        u[n - 1] = alpha
+        _thomas(lo_, up_, dg, u, cp, dp, z)
+        fact = (out[k, 0] + beta * out[k, n - 1] / gam) / (1.0 + z[0] + beta * z[n - 1] / gam)
+        for i in range(n):
+            out[k, i] -= fact * z[i]
+    return out
+
+
+@dataclass
+class FilmSolution:
+    """Normalised solution of one film.
+
+    Attributes
+    ----------
+    P : ndarray (N, n_nodes)
+        Normalised pressure at the interior nodes (after the cavitation rule).
+    zint : ndarray (N,)
+        Its z-integral over ``zeta in [-1/2, 1/2]`` at every theta node.
+    """
+
+    P: np.ndarray
+    zint: np.ndarray
+
+
+def solve_film(
+    h3_node: np.ndarray,
+    h3_mid: np.ndarray,
+    g: np.ndarray,
+    inv_dth2: float,
+    lam: float,
+    modes: AxialModes,
+    film: str,
+    periodic: bool = False,
+    pins: np.ndarray | None = None,
+) -> FilmSolution:
+    """Solve one film (all its cavities at once) and apply the cavitation rule.
+
+    Parameters
+    ----------
+    h3_node : ndarray (n_cav, n_i)
+        ``H^3`` at the interior theta nodes of each cavity (``n_i = n_theta - 1``; periodic films:
+        one "cavity" of ``n_theta`` nodes).
+    h3_mid : ndarray (n_cav, n_i + 1)
+        ``H^3`` at the half nodes (the first between the cavity edge and node 1).
+    g : ndarray (n_cav, n_i)
+        Squeeze velocity ``dh/dt`` at the nodes, m/s.
+    inv_dth2 : float
+        ``1 / dtheta^2`` (0 drops the circumferential term: the short-bearing limit).
+    lam : float
+        ``(R / L)^2``.
+    modes : AxialModes
+        Axial modes.
+    film : {"pi", "2pi"}
+        Half-Sommerfeld (negative pressure clipped) or uncavitated.
+    periodic : bool
+        Periodic in theta (one cavity closing on itself; ``h3_mid`` then has ``n_i`` entries).
+    pins : ndarray of int, optional
+        Flat node indices, one per cavity in cavity order, where ``P = 0`` at the mid-plane node
+        (ambient feed holes); the correction is exact for the linear (uncavitated) problem and the
+        cavitation rule is applied afterwards.
+    """
+    _, n_i = g.shape
+    if periodic:
+        left = h3_mid[:, np.arange(n_i) - 1] * inv_dth2
+        right = h3_mid[:, :n_i] * inv_dth2
+        lo, up = left.ravel(), right.ravel()
+    else:
+        left = h3_mid[:, :-1] * inv_dth2
+        right = h3_mid[:, 1:] * inv_dth2
+        lo = left.copy()
+        up = right.copy()
+        lo[:, 0] = 0.0
+        up[:, -1] = 0.0
+        lo, up = lo.ravel(), up.ravel()
+    dg0 = -(left + right).ravel()
+    h3 = h3_node.ravel()
+    lam_k = lam * modes.eig
+    rhs = np.outer(modes.src, g.ravel())
+    x = solve_modes(lo, up, dg0, h3, lam_k, rhs, periodic)
+    if pins is not None and len(pins):
+        rhs2 = np.zeros_like(rhs)
+        rhs2[:, pins] = modes.point[:, None]
+        x2 = solve_modes(lo, up, dg0, h3, lam_k, rhs2, periodic)
+        jc = modes.phi.shape[1] // 2
+        p0 = modes.phi[:, jc] @ x[:, pins]
+        g0 = modes.phi[:, jc] @ x2[:, pins]
+        coef = np.repeat(p0 / g0, n_i)
+        x = x - coef[None, :] * x2
+    P = x.T @ modes.phi
+    if film == "pi":
+        P = np.maximum(P, 0.0)
+        zint = P @ modes.wz
+    elif film == "2pi":
+        zint = x.T @ modes.wint
+    else:  # pragma: no cover - validated by the models
+        raise ValueError(f"film must be 'pi' or '2pi'; got {film!r}")
+    return FilmSolution(P, zint)
