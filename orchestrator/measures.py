@@ -391,7 +391,12 @@ class ZeroOneResult:
 
 
 def zero_one_test(
-    phi: np.ndarray, n_c: int = 100, seed: int = 1, n_cut: int | None = None
+    phi: np.ndarray,
+    n_c: int = 100,
+    seed: int = 1,
+    n_cut: int | None = None,
+    scale: float | None = None,
+    fixed_point_tol: float = 1e-6,
 ) -> ZeroOneResult:
     """0-1 test for chaos of a scalar observable, correlation method (Gottwald & Melbourne 2009).
 
@@ -405,6 +410,13 @@ def zero_one_test(
         Seed of the frequency draw (results reproduce).
     n_cut : int, optional
         Largest lag of the mean square displacement (default N // 10).
+    scale : float, optional
+        Attractor size of the observable (e.g. peak-to-peak of the continuous orbit). A sequence whose
+        spread is below ``fixed_point_tol * scale`` is a fixed point of the Poincaré map (period-1)
+        and gets K = 0: what is left in it is round-off, and the test would read noise as chaos.
+        Default scale: max |phi|.
+    fixed_point_tol : float
+        See ``scale`` (-).
 
     Returns
     -------
@@ -421,7 +433,8 @@ def zero_one_test(
         raise ValueError(f"n_cut must be in [2, N/2) = [2, {N // 2}), got {ncut}")
     c = np.random.default_rng(seed).uniform(np.pi / 5, 4 * np.pi / 5, n_c)
     spread = np.ptp(x)
-    if spread == 0.0 or spread <= 1e-12 * max(abs(x).max(), 1e-300):
+    ref = float(np.abs(x).max()) if scale is None else float(scale)
+    if spread == 0.0 or spread <= fixed_point_tol * ref:
         # A constant observable (a fixed point of the Poincaré map) is regular; K_c is 0/0 otherwise.
         return ZeroOneResult(K=0.0, K_c=np.zeros(n_c), c=c)
     j = np.arange(1, N + 1)

@@ -24,7 +24,7 @@ def osc_rhs(t, y, p):  # x'' + 2 zeta w x' + w^2 x = f cos(W t); p = (zeta, w, f
 
 @numba.njit
 def osc_jac(t, y, p):
-    return np.array([[0.0, 1.0], [-p[1] ** 2, -2 * p[0] * p[1]]])
+    return np.array([[0.0, 1.0], [-(p[1] ** 2), -2 * p[0] * p[1]]])
 
 
 @numba.njit
@@ -59,8 +59,14 @@ def test_linear_forced_oscillator_is_period_1_with_exponent_minus_zeta_omega():
     assert lyap.err < 0.02 * abs(lyap.lam)
     # same answer with the pure-Python loop (same code, not compiled)
     slow = largest_lyapunov(
-        lambda t, y, q: osc_rhs(t, y, q), lambda t, y, q: osc_jac(t, y, q), orbit[-1], t[-1], T / 64,
-        64 * 40, 16, p,
+        lambda t, y, q: osc_rhs(t, y, q),
+        lambda t, y, q: osc_jac(t, y, q),
+        orbit[-1],
+        t[-1],
+        T / 64,
+        64 * 40,
+        16,
+        p,
     )
     assert slow.lam == pytest.approx(-p[0] * p[1], rel=0.1)
     c = classify(pk, lyap.lam * T, lyap.err * T, zero_one_test(P[:, 0]).K)
@@ -154,3 +160,13 @@ def test_disagreeing_measures_give_unclassified_with_reason():
     c2 = classify(noisy, lam_T=-0.3, lam_err_T=0.01, K=0.95)  # contracting but 0-1 says chaos
     assert c2.label == "unclassified"
     assert "0-1 chaotic" in c2.reason
+
+
+def test_0_1_test_reads_a_fixed_point_with_round_off_as_regular_not_chaos():
+    p = np.array([0.05, 3.0, 1.0, 1.7])
+    _, orbit, P, _ = _osc_poincare(p, 300, 1024)
+    scale = np.ptp(orbit[:, 0])
+    assert 0 < np.ptp(P[:, 0]) < 1e-6 * scale  # a settled period-1 orbit: what is left is round-off
+    assert zero_one_test(P[:, 0], scale=scale).K == 0.0
+    # without the fixed-point floor the test reads the round-off and K is meaningless
+    assert abs(zero_one_test(P[:, 0], fixed_point_tol=0.0).K) > 0.2

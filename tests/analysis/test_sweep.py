@@ -1,0 +1,196 @@
+"""Sweeps: validation, continuation, store/resume after a kill, local processes and Dask."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gearcosim.sweep import SweepError, load_sweep, read_point, run_sweep
+
+FAST = {
+    "transient_periods": 100,
+    "max_transient_periods": 400,
+    "record_periods": 256,
+    "lyapunov_periods": 32,
+    "steps_per_period": 32,
+    "record_every": 1,
+    "settle_block": 64,
+    "poincare_coords": [0, 1],
+    "orbit_periods": 4,
+}
+
+
+def _block(**over):
+    b = {
+        "parameter": "w",
+        "values": {"start": 1.0, "stop": 2.0, "step": 0.1},
+        "point": "duffing",
+        "analysis": dict(FAST),
+    }
+    b.update(over)
+    return b
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _points(out: Path) -> dict[str, Path]:
+    return {str(p.relative_to(out)): p for p in sorted((out / "points").rglob("*.npz"))}
+
+
+# --- validation --------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("over", "match"),
+    [
+        ({"speed": 1}, "unknown key"),
+        ({"values": [3.0, 2.0]}, "strictly increasing"),
+        ({"values": {"start": 1, "stop": 2}}, "start, stop, step"),
+        ({"directions": ["sideways"]}, "directions"),
+        ({"cases": {"w": [1, 2]}}, "continuation parameter"),
+        ({"point": "nonsense"}, "sweep.point"),
+        ({"analysis": {"steps_per_period": 30, "record_every": 4}}, "record_every"),
+        ({"analysis": {"record_periods": 10}}, "record_periods"),
+        ({"analysis": {"transient": 5}}, "unknown key"),
+        ({"workers": 0}, "workers"),
+    ],
+)
+def test_sweep_block_is_validated_with_key_path(over, match):
+    with pytest.raises(SweepError, match=match):
+        load_sweep(_block(**over), where="x.toml: sweep")
+
+
+def test_values_table_includes_stop_and_cases_form_a_product_grid():
+    spec = load_sweep(
+        _block(values={"start": 1000, "stop": 10000, "step": 50}, cases={"a": [1, 2], "b": [3, 4, 5]})
+    )
+    assert spec.values[0] == 1000 and spec.values[-1] == 10000 and len(spec.values) == 181
+    assert len(spec.cases) == 6 and len(spec.chains()) == 12
+
+
+# --- continuation -------------------------------------------------------------------------------------
+
+
+def test_up_and_down_sweeps_show_the_duffing_jump(tmp_path):
+    spec = load_sweep(_block())
+    summary = run_sweep(spec, tmp_path, executor="serial", progress=False)
+    assert summary["computed"] == 22
+    ptp = {}
+    for d in ("up", "down"):
+        ptp[d] = np.array(
+            [read_point(tmp_path / f"points/000_{d}/{i:05d}.npz")["scalars"]["ptp"][0] for i in range(11)]
+        )
+    w = np.array(spec.values)
+    band = (w > 1.25) & (w < 1.55)
+    outside = (w < 1.15) | (w > 1.65)
+    # the up sweep stays on the large branch in the hysteresis band, the down sweep on the small one
+    assert np.all(ptp["up"][band] > 2.0 * ptp["down"][band])
+    np.testing.assert_allclose(ptp["up"][outside], ptp["down"][outside], rtol=1e-6)
+    labels = {read_point(p)["scalars"]["label"] for p in _points(tmp_path).values()}
+    assert labels == {"period-1"}
+    import xarray as xr
+
+    ds = xr.open_dataset(tmp_path / "sweep.nc", engine="h5netcdf")
+    assert ds["done"].all() and ds["poincare"].shape == (1, 2, 11, 256)
+
+
+def test_folder_of_another_sweep_is_refused(tmp_path):
+    run_sweep(load_sweep(_block(values=[1.0, 1.1])), tmp_path, executor="serial", progress=False)
+    with pytest.raises(SweepError, match="different sweep"):
+        run_sweep(load_sweep(_block(values=[1.0, 1.2])), tmp_path, executor="serial", progress=False)
+
+
+# --- kill and resume -----------------------------------------------------------------------------------
+
+
+def test_killed_sweep_resumes_losing_nothing_and_recomputing_nothing(tmp_path):
+    block = _block(cases={"delay_s": [0.25]})
+    out = tmp_path / "killed"
+    script = textwrap.dedent(
+        """
+        import json, sys
+        from gearcosim.sweep import load_sweep, run_sweep
+        run_sweep(load_sweep(json.loads(sys.argv[1])), sys.argv[2], executor="serial", progress=False)
+        """
+    )
+    proc = subprocess.Popen(
+        [sys.executable, "-c", script, json.dumps(block), str(out)], start_new_session=True
+    )
+    try:
+        deadline = time.time() + 120
+        while len(_points(out)) < 5 if (out / "points").exists() else True:
+            assert proc.poll() is None, "the sweep ended before it could be killed"
+            assert time.time() < deadline
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    before = {k: (_digest(p), p.stat().st_mtime_ns) for k, p in _points(out).items()}
+    assert 5 <= len(before) < 22
+    summary = run_sweep(load_sweep(block), out, executor="serial", progress=False)
+    assert summary["skipped"] == len(before)
+    assert summary["computed"] == 22 - len(before)
+    after = _points(out)
+    assert len(after) == 22
+    for k, (dig, mtime) in before.items():  # nothing finished was rewritten
+        assert _digest(after[k]) == dig and after[k].stat().st_mtime_ns == mtime
+    assert not list(out.rglob("*.tmp*"))
+    # and the resumed sweep equals an uninterrupted one
+    ref = tmp_path / "ref"
+    run_sweep(load_sweep(block), ref, executor="serial", progress=False)
+    for k, p in _points(ref).items():
+        a, b = read_point(p), read_point(after[k])
+        np.testing.assert_array_equal(a["y_final"], b["y_final"])
+        np.testing.assert_array_equal(a["poincare"], b["poincare"])
+        assert a["scalars"]["label"] == b["scalars"]["label"]
+
+
+# --- executors -----------------------------------------------------------------------------------------
+
+
+def _results(out: Path) -> dict[str, np.ndarray]:
+    return {k: read_point(p)["poincare"] for k, p in _points(out).items()}
+
+
+def test_local_processes_and_dask_localcluster_give_the_serial_result(tmp_path):
+    block = _block(values=[1.2, 1.4, 1.6], cases={"g": [0.3, 0.4]})
+    ref = tmp_path / "serial"
+    run_sweep(load_sweep(block), ref, executor="serial", progress=False)
+    loc = tmp_path / "local"
+    s = run_sweep(load_sweep(block), loc, progress=False)  # default: 2 local processes
+    assert s["executor"] == "local" and s["computed"] == 12
+    assert len({r["pid"] for r in _chain_logs(loc)}) == 2
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=None) as cl:
+        with Client(cl) as client:
+            das = tmp_path / "dask"
+            s = run_sweep(load_sweep(block), das, executor=client, progress=False)
+            assert s["computed"] == 12
+            # and through the scheduler address, as a scenario would give it (resume: nothing to do)
+            s2 = run_sweep(load_sweep({**block, "scheduler": cl.scheduler_address}), das, progress=False)
+            assert s2["executor"] == "dask" and s2["skipped"] == 12 and s2["computed"] == 0
+    r0 = _results(ref)
+    for other in (loc, das):
+        r = _results(other)
+        assert r.keys() == r0.keys()
+        for k in r0:
+            np.testing.assert_array_equal(r[k], r0[k])
+
+
+def _chain_logs(out: Path) -> list[dict]:
+    rows = []
+    for f in (out / "chains").glob("*.jsonl"):
+        rows += [json.loads(line) for line in f.read_text().splitlines()]
+    return rows
