@@ -18,7 +18,8 @@ def matrices(p: np.ndarray, k_mesh: float | None = None) -> dict[str, np.ndarray
     """Linear matrices (8, 8) and vectors (8,) of the model (SI).
 
     Returns a dict with ``M`` (mass), ``K_s``, ``C_s`` (supports), ``g`` (mesh direction, DTE = g.q),
-    ``f0`` (constant loads), ``K`` and ``C`` (supports + mesh at ``k_mesh`` and ``xi_h``).
+    ``f0`` (constant loads), ``K`` and ``C`` (supports + mesh at ``k_mesh`` and ``xi_h``), and the
+    scalar ``k_mesh`` (N/m) used.
     """
     k = p[P_KM] if k_mesh is None else float(k_mesh)
     g = p[P_G:P_G + 8].copy()
@@ -26,7 +27,7 @@ def matrices(p: np.ndarray, k_mesh: float | None = None) -> dict[str, np.ndarray
     K_s = np.diag(p[P_K:P_K + 8])
     C_s = np.diag(p[P_C:P_C + 8])
     return {"M": M, "K_s": K_s, "C_s": C_s, "g": g, "f0": p[P_F0:P_F0 + 8].copy(),
-            "K": K_s + k * np.outer(g, g), "C": C_s + p[P_XIH] * np.outer(g, g)}
+            "K": K_s + k * np.outer(g, g), "C": C_s + p[P_XIH] * np.outer(g, g), "k_mesh": k}
 
 
 def rigid_mode(p: np.ndarray) -> np.ndarray:

@@ -45,6 +45,9 @@ class ModalResult:
         Real undamped mode shapes (mass-normalised columns), coordinates as ``DOF_NAMES``.
     rigid_mode : ndarray (8,)
         The zero-frequency rigid rotation mode (mass-normalised).
+    mesh_energy : ndarray (7,)
+        Share of each undamped mode's strain energy stored in the mesh, ``k (g.phi)^2 / omega^2``
+        (0: a support mode the mesh cannot excite; the mesh excitation drives ``g.phi`` modes only).
     """
 
     f_hz: np.ndarray
@@ -52,6 +55,7 @@ class ModalResult:
     f_undamped_hz: np.ndarray
     shapes: np.ndarray
     rigid_mode: np.ndarray
+    mesh_energy: np.ndarray
 
     def dominant_dof(self, k: int) -> str:
         """Name of the coordinate with the largest kinetic-energy share in mode k."""
@@ -111,12 +115,14 @@ def modal_analysis(pair, film_K: np.ndarray | None = None, film_C: np.ndarray | 
     s = np.linalg.eigvals(A)
     s = s[s.imag > 0] if np.count_nonzero(s.imag > 0) == n else _pair_overdamped(s, n)
     s = s[np.argsort(np.abs(s))]
+    mesh_energy = lin["k_mesh"] * (lin["g"] @ shapes) ** 2 / w2
     return ModalResult(
         f_hz=np.abs(s) / (2 * np.pi),
         zeta=-s.real / np.abs(s),
         f_undamped_hz=np.sqrt(w2) / (2 * np.pi),
         shapes=shapes,
         rigid_mode=phi_r,
+        mesh_energy=np.clip(mesh_energy, 0.0, 1.0),
     )
 
 
@@ -141,6 +147,12 @@ class CriticalSpeed:
     f_hz: float
     zeta: float
     dominant_dof: str
+    mesh_energy: float
+
+    @property
+    def mesh_coupled(self) -> bool:
+        """True if the mesh stores a non-negligible share (> 1e-6) of the mode's strain energy."""
+        return self.mesh_energy > 1e-6
 
 
 def campbell(pair, rpm: np.ndarray, orders: Sequence[float] = (1.0, 2.0, 3.0),
@@ -179,5 +191,5 @@ def critical_speeds(pair, rpm_range: tuple[float, float] = (1000.0, 10000.0),
             rpm = 60.0 * f / (k * pair.params.z_p)
             if lo <= rpm <= hi:
                 out.append(CriticalSpeed(float(rpm), i, float(k), float(f), float(res.zeta[i]),
-                                         res.dominant_dof(i)))
+                                         res.dominant_dof(i), float(res.mesh_energy[i])))
     return sorted(out, key=lambda c: c.rpm)

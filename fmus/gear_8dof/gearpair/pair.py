@@ -93,8 +93,8 @@ class GearPair:
 
         Mean torque, mean mesh stiffness k_m, zero-mean excitations (STE, stiffness ripple, unbalance)
         dropped, gravity and optional constant damper forces F (4,) included. Solved piecewise for
-        drive contact (lambda_n > b_c), coast contact (< -b_c) or free play (zero torque; the rotations
-        are then put at the backlash centre lambda_n = 0). The rigid rotation, which the statics leave
+        drive contact (T_p > 0, lambda_n > b_c), coast contact (T_p < 0) or free play (T_p = 0; the
+        rotations are then put at the backlash centre lambda_n = 0). The rigid rotation, which the statics leave
         undetermined, is fixed by ``phi_r^T M q = 0`` (the motion from rest keeps it so).
         """
         p = self.packed
@@ -112,21 +112,18 @@ class GearPair:
             A[:n, :n], A[:n, n], A[n, :n] = K, Mphi, Mphi
             return np.linalg.solve(A, np.append(rhs_vec, 0.0))[:n]
 
-        candidates = []
-        for sign in (1.0, -1.0):
+        # The rotational equations fix the static mesh force F_n = T_p / lambda_p, so the sign of T_p
+        # decides the branch: drive contact (> 0), coast contact (< 0), free play (0).
+        T_p = self.params.T_p
+        if T_p != 0.0:
+            sign = 1.0 if T_p > 0 else -1.0
             q = bordered(lin["K"], f + sign * k * b_c * g)
-            lam = g @ q
-            if sign * lam > b_c:
-                candidates.append(q)
-        if not candidates:
-            # Free play: translations from the supports alone; torques must vanish.
-            if abs(f[3]) > 0 or abs(f[7]) > 0:
-                raise RuntimeError("static_equilibrium: no consistent contact state for the given loads")
+        else:
+            # Free play: translations from the supports alone.
             q = np.zeros(n)
             tr = [0, 1, 2, 4, 5, 6]
             q[tr] = f[tr] / np.diag(lin["K_s"])[tr]
             # Rotations: lambda_n = 0 and phi^T M q = 0 (2 x 2 system).
             A2 = np.array([[g[3], g[7]], [Mphi[3], Mphi[7]]])
             q[[3, 7]] = np.linalg.solve(A2, [-(g[tr] @ q[tr]), -(Mphi[tr] @ q[tr])])
-            candidates.append(q)
-        return np.concatenate([candidates[0], np.zeros(8)])
+        return np.concatenate([q, np.zeros(8)])

@@ -1,0 +1,83 @@
+"""Modal analysis: closed-form limits, the rigid mode, agreement with the Jacobian, critical speeds."""
+
+import math
+
+import numpy as np
+import pytest
+
+from gearpair import GearPair, GearParams, critical_speeds, jac, modal_analysis
+from gearpair.linear import matrices
+
+
+def test_rigid_supports_leave_the_torsional_mesh_mode_at_omega_n():
+    stiff = 1e15
+    pair = GearPair(GearParams(k_px=stiff, k_py=stiff, k_pz=stiff, k_gx=stiff, k_gy=stiff, k_gz=stiff,
+                               zeta_support=0.0, xi_h=0.0))
+    res = modal_analysis(pair)
+    assert res.f_hz[0] == pytest.approx(pair.omega_n / (2 * math.pi), rel=1e-5)
+    assert res.mesh_energy[0] == pytest.approx(1.0, rel=1e-5)
+    assert res.zeta[0] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_mesh_damping_ratio_of_the_torsional_mode():
+    """1-DOF torsional limit: zeta = xi_h / (2 sqrt(k_m m_e))."""
+    stiff = 1e15
+    pair = GearPair(GearParams(k_px=stiff, k_py=stiff, k_pz=stiff, k_gx=stiff, k_gy=stiff, k_gz=stiff,
+                               zeta_support=0.0))
+    zeta = pair.params.xi_h / (2 * math.sqrt(pair.params.k_m * pair.equivalent_mass))
+    assert modal_analysis(pair).zeta[0] == pytest.approx(zeta, rel=1e-4)
+
+
+def test_support_modes_the_mesh_cannot_see():
+    pair = GearPair()
+    res = modal_analysis(pair)
+    free = res.mesh_energy < 1e-12
+    assert np.count_nonzero(free) == 4  # two directions per body are orthogonal to its line of action
+    expected = sorted([math.sqrt(3e8 / 1.5)] * 2 + [math.sqrt(3e8 / 0.8)] * 2)
+    np.testing.assert_allclose(np.sort(res.f_hz[free]) * 2 * math.pi, expected, rtol=1e-10)
+    np.testing.assert_allclose(res.zeta[free], pair.params.zeta_support, rtol=1e-8)
+
+
+def test_rigid_mode_is_decoupled_and_has_zero_frequency():
+    pair = GearPair()
+    lin = matrices(pair.packed)
+    phi = pair.rigid_mode
+    assert phi @ lin["M"] @ phi == pytest.approx(1.0)
+    np.testing.assert_allclose(lin["K"] @ phi, 0.0, atol=1e-6)
+    np.testing.assert_allclose(lin["C"] @ phi, 0.0, atol=1e-12)
+    shapes = modal_analysis(pair).shapes
+    np.testing.assert_allclose(phi @ lin["M"] @ shapes, 0.0, atol=1e-12)
+    np.testing.assert_allclose(shapes.T @ lin["M"] @ shapes, np.eye(7), atol=1e-10)
+
+
+def test_modes_equal_the_eigenvalues_of_the_jacobian_at_equilibrium():
+    """Independent path: the compiled analytic Jacobian at the static equilibrium (excitations off)."""
+    pair = GearPair(GearParams(kh_cos=(), ste_sin=(), e_p=0.0, e_g=0.0, speed_rpm=0.0))
+    s = np.linalg.eigvals(jac(0.0, pair.static_equilibrium(), pair.packed))
+    s = s[np.abs(s) > 1.0]  # drop the rigid mode's double zero
+    s = s[s.imag > 0]
+    res = modal_analysis(pair)
+    np.testing.assert_allclose(np.sort(np.abs(s)) / (2 * math.pi), res.f_hz, rtol=1e-9)
+    np.testing.assert_allclose(np.sort(-s.real / np.abs(s)), np.sort(res.zeta), rtol=1e-7)
+
+
+def test_film_matrices_act_like_added_support_stiffness():
+    kf = 1e8
+    base = GearParams(zeta_support=0.0)
+    added = base.replace(k_px=3e8 + kf, k_py=3e8 + kf, k_gx=3e8 + kf, k_gy=3e8 + kf)
+    with_film = modal_analysis(GearPair(base), film_K=kf * np.eye(4))
+    np.testing.assert_allclose(with_film.f_hz, modal_analysis(GearPair(added)).f_hz, rtol=1e-10)
+    with pytest.raises(ValueError, match="film matrix"):
+        modal_analysis(GearPair(base), film_K=np.eye(3))
+
+
+def test_critical_speeds_are_crossings_and_the_first_mesh_critical_is_near_the_source():
+    pair = GearPair()
+    crits = critical_speeds(pair, (1000.0, 10000.0), orders=(1, 2, 3))
+    assert crits and all(1000 <= c.rpm <= 10000 for c in crits)
+    for c in crits:
+        assert c.order * pair.params.z_p * c.rpm / 60.0 == pytest.approx(c.f_hz)
+    first = min((c for c in crits if c.mesh_coupled and c.order == 1), key=lambda c: c.rpm)
+    assert first.rpm == pytest.approx(2200.0, rel=0.1)  # DESIGN.md 5: the module was chosen for this
+    with pytest.raises(ValueError, match="order"):
+        critical_speeds(pair, orders=(0.0,))
