@@ -10,8 +10,9 @@ ring).
 
 Parameters are ``fixed`` (set before ``exitInitializationMode``; the kernel is built there): the
 geometry of :class:`ersfd.ERSFDParams` (``c1 = c2 = 0`` means "derive from ``h_boss``"), ``model``
-(``ersfd``/``flsfd``), ``backend`` (``surrogate``/``full``), ``film`` (``pi``/``2pi``/``reynolds``),
-``journal_force`` (``inner``/``total``), ``contact`` (``error``/``saturate``), grid ``n_theta, n_z``.
+(``ersfd``/``flsfd``), ``backend`` (``surrogate``/``full``), ``film`` (``pi``/``2pi``),
+``journal_force`` (``inner``/``total``), ``contact`` (``error``/``saturate``), grid ``n_theta, n_z``
+(0 = the model's default grid).
 
 Decisions where the design is silent (also in docs/fmus.md):
 
@@ -80,15 +81,16 @@ REAL_PARAMS: dict[str, tuple[float, str]] = {
 #: Integer parameters: name -> (default, description).
 INT_PARAMS: dict[str, tuple[int, str]] = {
     "n_boss": (8, "number of inner bosses (= outer bosses); half pitch gamma = pi/n_boss [1]"),
-    "n_theta": (16, "FD intervals in theta per cavity (ERSFD) or per 360 deg (FLSFD), even >= 4 [1]"),
-    "n_z": (8, "FD intervals over the length L, even >= 2 [1]"),
+    "n_theta": (0, "FD intervals in theta per cavity (ERSFD) or per 360 deg (FLSFD), even >= 4; "
+                   "0 = the model's default grid [1]"),
+    "n_z": (0, "FD intervals over the length L, even >= 2; 0 = the model's default grid [1]"),
 }
 
 #: String parameters: name -> (default, allowed values, description).
 STRING_PARAMS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "model": ("ersfd", ("ersfd", "flsfd"), "damper model: elastic ring SFD or plain finite-length SFD"),
     "backend": ("surrogate", ("surrogate", "full"), "shipped RBF surrogate or the full Reynolds model"),
-    "film": ("pi", ("pi", "2pi", "reynolds"), "cavitation: half-Sommerfeld, uncavitated, Reynolds"),
+    "film": ("pi", tuple(ersfd.FILMS), "cavitation: pi = half-Sommerfeld, 2pi = uncavitated"),
     "journal_force": ("inner", ("inner", "total"), "force on the journal: inner film, or + outer + ring"),
     "contact": ("error", ("error", "saturate"), "at eps >= eps_limit: refuse the step, or clamp"),
     "feed_holes": ("ignore", ("ignore", "ambient"), "oil feed holes: ignored, or ambient-pressure points"),
@@ -131,7 +133,7 @@ class ErsfdDamper(Fmi2Slave):
             setattr(self, name, default)
             self.register_variable(
                 String(name, causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
-                       description=f"{desc}: {' | '.join(allowed)}")
+                       description=f"{desc} [{' | '.join(allowed)}]")
             )
         self._set_rest_outputs()
         for name, desc in OUTPUTS.items():
@@ -173,12 +175,19 @@ class ErsfdDamper(Fmi2Slave):
                 n_boss=int(self.n_boss), boss_width=self.boss_width, Rj=self.Rj, t=self.t, E=self.E,
                 theta0=self.theta0, feed_holes=self.feed_holes, eps_limit=self.eps_limit,
             )
-            grid = ersfd.Grid(int(self.n_theta), int(self.n_z))
+            grid = self._grid()
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{self.instance_name}: parameter rejected: {exc}") from exc
         self._model = make_damper(params, grid, model=self.model, backend=self.backend, film=self.film,
                                   journal_force=self.journal_force, contact=self.contact)
         self._model_key = self._param_key()
+
+    def _grid(self) -> Any:
+        """The FD grid: the parameters, or the model's default grid where they are 0."""
+        default = (ersfd.FLSFD if self.model == "flsfd" else ersfd.ERSFD).default_grid
+        n_theta = int(self.n_theta) if self.n_theta != 0 else default.n_theta
+        n_z = int(self.n_z) if self.n_z != 0 else default.n_z
+        return ersfd.Grid(n_theta, n_z)
 
     # ------------------------------------------------------------------ FMI life cycle
     def exit_initialization_mode(self) -> None:

@@ -1,0 +1,52 @@
+"""Fixtures of the FMU tests: both FMUs built once per session from the current sources, extracted once.
+
+Extracting once matters: the kernels are numba-compiled with ``cache=True`` and a fresh extraction would
+recompile them (docs/fmus.md).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+from gearcosim.fmu_build import REPO_ROOT, build_all
+
+# The slave modules, importable in-process (the same files the FMUs bundle), and the test helpers.
+for path in (REPO_ROOT / "fmus" / "ersfd_damper", REPO_ROOT / "fmus" / "gear_8dof", Path(__file__).parent):
+    if str(path) not in sys.path:
+        sys.path.append(str(path))
+
+from fmu_helpers import FmpySlave  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory) -> dict[str, Path]:
+    """Both FMUs, built into a session folder (``build_all``, the one build implementation)."""
+    return build_all(tmp_path_factory.mktemp("fmus"))
+
+
+@pytest.fixture(scope="session")
+def unzipped(fmus, tmp_path_factory) -> dict[str, Path]:
+    """Each FMU extracted once per session."""
+    from fmpy import extract
+
+    root = tmp_path_factory.mktemp("unzipped")
+    return {name: Path(extract(str(path), str(root / name))) for name, path in fmus.items()}
+
+
+@pytest.fixture
+def make_fmu(unzipped):
+    """Factory of fmpy-driven instances: ``make_fmu("ErsfdDamper", "p", **start_values)``."""
+    made: list[FmpySlave] = []
+
+    def make(name: str, instance: str = "inst", initialize: bool = True, **start) -> FmpySlave:
+        slave = FmpySlave(unzipped[name], instance)
+        made.append(slave)
+        if initialize:
+            slave.initialize(**start)
+        return slave
+
+    yield make
+    for slave in made:
+        slave.free()

@@ -1,0 +1,76 @@
+"""build_all: both FMUs from the sources, rebuilt only when stale, with unique module/package names."""
+
+from __future__ import annotations
+
+import os
+import zipfile
+from pathlib import Path
+
+import pytest
+from gearcosim.commands.build import main as build_main
+from gearcosim.fmu_build import FMU_SOURCES, FmuSource, build_all, is_stale
+
+
+def test_both_fmus_are_built(fmus):
+    assert set(fmus) == {"ErsfdDamper", "Gear8Dof"}
+    for name, path in fmus.items():
+        assert path.name == f"{name}.fmu" and zipfile.is_zipfile(path)
+
+
+def test_up_to_date_fmus_are_not_rebuilt(fmus):
+    before = {n: p.stat().st_mtime_ns for n, p in fmus.items()}
+    again = build_all(next(iter(fmus.values())).parent)
+    assert {n: p.stat().st_mtime_ns for n, p in again.items()} == before
+
+
+def test_staleness_follows_source_mtimes(tmp_path):
+    script = tmp_path / "s.py"
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "m.py").write_text("")
+    script.write_text("")
+    fmu = tmp_path / "S.fmu"
+    source = FmuSource("S", script, (pkg,))
+    assert is_stale(fmu, source)  # missing
+    fmu.write_bytes(b"")
+    old = fmu.stat().st_mtime
+    for f in (script, pkg / "m.py"):
+        os.utime(f, (old - 10, old - 10))
+    assert not is_stale(fmu, source)
+    os.utime(pkg / "m.py", (old + 10, old + 10))
+    assert is_stale(fmu, source)
+
+
+def _resources(path: Path) -> dict[str, bytes]:
+    with zipfile.ZipFile(path) as z:
+        return {n: z.read(n) for n in z.namelist() if n.startswith("resources/")}
+
+
+def test_fmus_bundle_their_slave_and_package_under_unique_names(fmus):
+    damper, gear = _resources(fmus["ErsfdDamper"]), _resources(fmus["Gear8Dof"])
+    assert damper["resources/slavemodule.txt"].decode().strip() == "ersfd_damper_slave"
+    assert gear["resources/slavemodule.txt"].decode().strip() == "gear_8dof_slave"
+
+    def top(names):
+        return {n.split("/")[1] for n in names if n.count("/") >= 2} - {"pythonfmu"}
+
+    assert top(damper) == {"ersfd"} and top(gear) == {"gearpair"}
+    # every file of each physics package is bundled (incl. the shipped surrogates ersfd/data/*.npz)
+    for name, res in (("ErsfdDamper", damper), ("Gear8Dof", gear)):
+        (pkg,) = FMU_SOURCES[name].packages
+        for f in pkg.rglob("*"):
+            if f.is_file() and "__pycache__" not in f.parts:
+                assert f"resources/{pkg.name}/{f.relative_to(pkg).as_posix()}" in res
+
+
+def test_build_command_line(tmp_path, capsys):
+    assert build_main(["--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "ErsfdDamper" in out and (tmp_path / "Gear8Dof.fmu").is_file()
+
+
+def test_unknown_fmu_is_refused():
+    from gearcosim.fmu_build import build_fmu
+
+    with pytest.raises(ValueError, match="unknown FMU 'Nope'"):
+        build_fmu("Nope")

@@ -1,0 +1,142 @@
+"""FMI compliance: fmpy validate, variable attributes, fmpy.simulate_fmu with input signals.
+
+Also the two platform facts of DESIGN.md section 2 that the variable attributes work around, shown on
+a tiny FMU built here: an output without ``initial="exact"`` fails ``fmpy validate`` on
+InitialUnknowns, and a parameter without an explicit variability is refused by fmpy.
+"""
+
+from __future__ import annotations
+
+import re
+import textwrap
+
+import numpy as np
+import pytest
+from ersfd_damper_slave import INPUTS as DAMPER_INPUTS
+from ersfd_damper_slave import OUTPUTS as DAMPER_OUTPUTS
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+from gear_8dof_slave import INPUTS as GEAR_INPUTS
+from gear_8dof_slave import OUTPUTS as GEAR_OUTPUTS
+
+CONTRACT = {
+    "ErsfdDamper": (["x", "y", "vx", "vy"],
+                    ["Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer",
+                     "Fy_outer"]),
+    "Gear8Dof": (["Fpx", "Fpy", "Fgx", "Fgy"],
+                 ["x_p", "y_p", "z_p", "theta_p", "x_g", "y_g", "z_g", "theta_g", "vx_p", "vy_p", "vz_p",
+                  "dtheta_p", "vx_g", "vy_g", "vz_g", "dtheta_g", "dte", "mesh_force", "lambda_n"]),
+}
+
+
+@pytest.mark.parametrize("name", ["ErsfdDamper", "Gear8Dof"])
+def test_fmpy_validate_reports_no_problem(fmus, name):
+    assert validate_fmu(str(fmus[name])) == []
+
+
+@pytest.mark.parametrize("name", ["ErsfdDamper", "Gear8Dof"])
+def test_variables_follow_the_contract(fmus, name):
+    md = read_model_description(str(fmus[name]))
+    by = {c: [v.name for v in md.modelVariables if v.causality == c] for c in ("input", "output")}
+    inputs, outputs = CONTRACT[name]
+    assert by["input"] == inputs and by["output"] == outputs
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    for v in md.modelVariables:
+        assert re.search(r"\[[^\]]+\]", v.description or ""), f"{v.name}: no unit in {v.description!r}"
+        if v.causality == "output":
+            assert v.initial == "exact" and v.start is not None
+        if v.causality == "parameter":
+            assert v.variability in ("fixed", "tunable")
+
+
+def test_slave_tables_match_the_contract():
+    assert list(DAMPER_INPUTS) == CONTRACT["ErsfdDamper"][0]
+    assert list(DAMPER_OUTPUTS) == CONTRACT["ErsfdDamper"][1]
+    assert list(GEAR_INPUTS) == CONTRACT["Gear8Dof"][0]
+    assert list(GEAR_OUTPUTS) == CONTRACT["Gear8Dof"][1]
+
+
+def test_simulate_fmu_damper_with_input_signal(fmus):
+    """A circular orbit as input signal: |F| constant on the orbit (rotational invariance) and finite."""
+    t = np.linspace(0.0, 4e-3, 41)
+    w, e = 2 * np.pi * 500.0, 0.3 * 0.2e-3
+    sig = np.array(list(zip(t, e * np.cos(w * t), e * np.sin(w * t), -e * w * np.sin(w * t),
+                            e * w * np.cos(w * t), strict=True)),
+                   dtype=[("time", float), ("x", float), ("y", float), ("vx", float), ("vy", float)])
+    res = simulate_fmu(str(fmus["ErsfdDamper"]), stop_time=4e-3, step_size=1e-4, output_interval=1e-4,
+                       input=sig, output=["Fx", "Fy", "eps"], start_values={"backend": "full"})
+    assert len(res) >= 40
+    after = res[res["time"] > 1e-4]
+    assert np.allclose(after["eps"], 0.3, rtol=1e-3)
+    force = np.hypot(after["Fx"], after["Fy"])
+    assert np.all(np.isfinite(force)) and force.min() > 0
+
+
+def test_simulate_fmu_gear_with_input_signal(fmus):
+    """A constant force step on the pinion journal moves the pinion the way the support springs say."""
+    t = np.array([0.0, 1e-3, 1e-3, 20e-3])
+    F = np.array([0.0, 0.0, 200.0, 200.0])
+    sig = np.array(list(zip(t, F, 0 * t, 0 * t, 0 * t, strict=True)),
+                   dtype=[("time", float), ("Fpx", float), ("Fpy", float), ("Fgx", float), ("Fgy", float)])
+    res = simulate_fmu(str(fmus["Gear8Dof"]), stop_time=20e-3, step_size=2e-5, output_interval=2e-5,
+                       input=sig, output=["x_p", "mesh_force"],
+                       start_values={"speed_rpm": 0.0, "kh_cos_1": 0.0})
+    assert np.all(np.isfinite(res["x_p"]))
+    before = res["x_p"][res["time"] < 1e-3]
+    assert np.ptp(before) < 1e-12  # static equilibrium: at rest, constant stiffness, no excitation
+    late = res["x_p"][res["time"] > 15e-3]
+    # about 200 N / k_px more along x_p than the equilibrium; mesh coupling changes it by a little
+    assert 0.3 < (late.mean() - before.mean()) / (200.0 / 3e8) < 3.0
+
+
+# ---------------------------------------------------------------------- platform facts (DESIGN.md 2)
+_TINY = '''
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Fmi2Initial, Real
+
+
+class {cls}(Fmi2Slave):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.k = 1.0
+        self.y = 0.0
+        self.register_variable(Real("k", causality=Fmi2Causality.parameter{pvar}))
+        self.register_variable(Real("y", causality=Fmi2Causality.output,
+                                    variability=Fmi2Variability.continuous{init}))
+
+    def do_step(self, t, dt):
+        self.y = {value}
+        return True
+'''
+
+
+def build_tiny(tmp_path, cls: str, module: str, pvar: bool = True, init: bool = True, value: float = 1.0):
+    """A minimal pythonfmu FMU (no numpy), for the platform-fact tests."""
+    from pythonfmu import FmuBuilder
+
+    src = tmp_path / f"{module}.py"
+    src.write_text(textwrap.dedent(_TINY.format(
+        cls=cls, value=value,
+        pvar=", variability=Fmi2Variability.fixed" if pvar else "",
+        init=", initial=Fmi2Initial.exact" if init else "")))
+    import sys
+
+    saved = list(sys.path)
+    try:
+        return FmuBuilder.build_FMU(src, dest=tmp_path / f"{cls}.fmu")
+    finally:
+        sys.path[:] = saved
+        sys.modules.pop(module, None)
+
+
+def test_fact_output_without_initial_exact_fails_validation(tmp_path):
+    fmu = build_tiny(tmp_path, "NoInitial", "no_initial_slave", init=False)
+    problems = validate_fmu(str(fmu))
+    assert any("InitialUnknowns" in p for p in problems)
+    ok = build_tiny(tmp_path, "WithInitial", "with_initial_slave")
+    assert validate_fmu(str(ok)) == []
+
+
+def test_fact_parameter_without_variability_is_refused(tmp_path):
+    fmu = build_tiny(tmp_path, "NoVariability", "no_variability_slave", pvar=False)
+    with pytest.raises(Exception, match="illegal combination of causality=\"parameter\""):
+        read_model_description(str(fmu))
