@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from gearpair import (
     GearPair,
     GearParams,
@@ -169,7 +168,8 @@ def test_static_equilibrium_is_reached_from_rest():
     pair = GearPair(params)
     y_eq = pair.static_equilibrium()
     assert pair.outputs(0.0, y_eq)["lambda_n"] > params.b_c
-    np.testing.assert_allclose(pair.rhs(0.0, y_eq), 0.0, atol=1e-9 * np.abs(pair.rhs(0.0, np.zeros(16))).max())
+    scale = np.abs(pair.rhs(0.0, np.zeros(16))).max()
+    np.testing.assert_allclose(pair.rhs(0.0, y_eq), 0.0, atol=1e-9 * scale)
     _, Y = simulate(0.0, np.zeros(16), 1e-6, 40000, np.zeros(4), pair.packed, 40000)
     np.testing.assert_allclose(Y[-1, :8], y_eq[:8], rtol=1e-6, atol=1e-6 * np.abs(y_eq[:8]).max())
     assert pair.outputs(0.0, y_eq)["mesh_force"] == pytest.approx(params.T_p / pair.geometry.lambda_p)

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from gearpair import GearPair, GearParams, critical_speeds, jac, modal_analysis
 from gearpair.linear import matrices
 

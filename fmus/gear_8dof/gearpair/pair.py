@@ -94,8 +94,8 @@ class GearPair:
         Mean torque, mean mesh stiffness k_m, zero-mean excitations (STE, stiffness ripple, unbalance)
         dropped, gravity and optional constant damper forces F (4,) included. Solved piecewise for
         drive contact (T_p > 0, lambda_n > b_c), coast contact (T_p < 0) or free play (T_p = 0; the
-        rotations are then put at the backlash centre lambda_n = 0). The rigid rotation, which the statics leave
-        undetermined, is fixed by ``phi_r^T M q = 0`` (the motion from rest keeps it so).
+        rotations are then put at the backlash centre lambda_n = 0). The rigid rotation, which the
+        statics leave undetermined, is fixed by ``phi_r^T M q = 0`` (the motion from rest keeps it so).
         """
         p = self.packed
         lin = matrices(p)
