@@ -70,9 +70,10 @@ class ERSFD:
         Contact policy.
     """
 
-    #: Default grid: meets 1 % force accuracy against a 4x refined grid over eps <= 0.95
+    #: Default grid: max force error 0.72 % (pi) / 0.59 % (2pi) against Richardson-extrapolated
+    #: fine grids over eps <= 0.95 on circular orbits
     #: (measured, docs/ersfd.md).
-    default_grid = Grid(24, 12)
+    default_grid = Grid(32, 16)
 
     def __init__(self, params: ERSFDParams | None = None, grid: Grid | None = None, film: str = "pi",
                  journal_force: str = "inner", contact: str = "error") -> None:

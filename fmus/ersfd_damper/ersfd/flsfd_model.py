@@ -47,9 +47,10 @@ class FLSFD:
         See the module docstring.
     """
 
-    #: Default grid: meets 1 % force accuracy against a 4x refined grid over eps <= 0.95
+    #: Default grid: max force error 0.84 % (pi) / 0.42 % (2pi) against Richardson-extrapolated
+    #: fine grids over eps <= 0.95 on circular orbits
     #: (measured, docs/ersfd.md).
-    default_grid = Grid(96, 12)
+    default_grid = Grid(128, 16)
 
     def __init__(self, params: FLSFDParams | None = None, grid: Grid | None = None, film: str = "pi",
                  contact: str = "error", approximation: str = "finite") -> None:
