@@ -151,14 +151,14 @@ class LyapunovResult:
     running: np.ndarray = field(repr=False)
 
 
-def _benettin_loop(rhs, jac, y0, v0, t0, dt, n_steps, renorm_every, p):
+def _benettin_loop(rhs, jac, y0, v0, t0, dt, n_steps, renorm_every, p, proj):
     """RK4 on the state and one tangent vector; returns (y, t, log-growth per renormalisation block).
 
     The tangent stages use the Jacobian at the state's own RK4 stages, so the tangent integration is
     the exact linearisation of the discrete RK4 map of the state.
     """
     y = y0.copy()
-    v = v0.copy()
+    v = proj @ v0
     nv = np.sqrt(np.sum(v * v))
     v = v / nv
     n_blocks = n_steps // renorm_every
@@ -184,6 +184,7 @@ def _benettin_loop(rhs, jac, y0, v0, t0, dt, n_steps, renorm_every, p):
             y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             v = v + (dt / 6.0) * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
             t = t + dt
+        v = proj @ v
         nv = np.sqrt(np.sum(v * v))
         logs[b] = np.log(nv)
         v = v / nv
@@ -272,6 +273,7 @@ def largest_lyapunov(
     renorm_every: int = 1,
     params: np.ndarray | None = None,
     v0: np.ndarray | None = None,
+    projector: np.ndarray | None = None,
 ) -> LyapunovResult:
     """Largest Lyapunov exponent of ``dy/dt = rhs(t, y)`` by Benettin with the variational equations.
 
@@ -293,6 +295,12 @@ def largest_lyapunov(
         Passed as ``p`` to ``rhs`` and ``jac`` (float64 array; empty by default).
     v0 : array (n,), optional
         Initial tangent vector (default: a fixed pseudo-random unit vector, seed 12345).
+    projector : array (n, n), optional
+        Applied to the tangent vector at the start and at every renormalisation. Use it to remove a
+        neutral direction that is a symmetry of the model and carries no dynamics, e.g. the gear
+        pair's rigid rotation (a zero exponent with linear growth, which would otherwise mask every
+        negative exponent): ``P = I - R (L R)^-1 L`` with R the right basis of that invariant subspace
+        and L its left (adjoint) basis, so P commutes with the tangent dynamics.
 
     Returns
     -------
@@ -310,8 +318,11 @@ def largest_lyapunov(
         v0 = np.random.default_rng(12345).standard_normal(n)
     v0 = np.ascontiguousarray(v0, dtype=float)
     p = np.zeros(0) if params is None else np.ascontiguousarray(params, dtype=float)
+    P = np.eye(n) if projector is None else np.ascontiguousarray(projector, dtype=float)
+    if P.shape != (n, n):
+        raise ValueError(f"projector must be ({n}, {n}), got {P.shape}")
     loop = _benettin_loop_jit if (_is_numba_function(rhs) and _is_numba_function(jac)) else _benettin_loop
-    y, _t, logs = loop(rhs, jac, y0, v0, float(t0), float(dt), int(n_steps), int(renorm_every), p)
+    y, _t, logs = loop(rhs, jac, y0, v0, float(t0), float(dt), int(n_steps), int(renorm_every), p, P)
     block = renorm_every * dt
     return _result_from_logs(logs, block, y)
 

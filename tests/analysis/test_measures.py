@@ -170,3 +170,25 @@ def test_0_1_test_reads_a_fixed_point_with_round_off_as_regular_not_chaos():
     assert zero_one_test(P[:, 0], scale=scale).K == 0.0
     # without the fixed-point floor the test reads the round-off and K is meaningless
     assert abs(zero_one_test(P[:, 0], fixed_point_tol=0.0).K) > 0.2
+
+
+@numba.njit
+def free_rotor_rhs(t, y, p):  # damped forced oscillator x plus a free rotor phi (no stiffness, no damping)
+    return np.array([y[2], y[3], -0.3 * y[2] - 4.0 * y[0] + np.cos(t), 0.0])
+
+
+@numba.njit
+def free_rotor_jac(t, y, p):
+    return np.array(
+        [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0], [-4.0, 0.0, -0.3, 0.0], [0.0, 0.0, 0.0, 0.0]]
+    )
+
+
+def test_projector_removes_a_neutral_rigid_mode_that_masks_the_negative_exponent():
+    y0 = np.zeros(4)
+    T = 2 * np.pi
+    plain = largest_lyapunov(free_rotor_rhs, free_rotor_jac, y0, 0.0, T / 64, 64 * 200, 64)
+    assert plain.lam * T > -0.01  # the rigid rotor's Jordan block: exponent 0+ (log t / t)
+    P = np.diag([1.0, 0.0, 1.0, 0.0])  # project out (phi, dphi)
+    proj = largest_lyapunov(free_rotor_rhs, free_rotor_jac, y0, 0.0, T / 64, 64 * 200, 64, projector=P)
+    assert proj.lam == pytest.approx(-0.15, rel=0.02)  # -c/2 of the flexible part
