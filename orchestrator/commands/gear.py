@@ -1,15 +1,165 @@
-"""`gearcosim gear`: placeholder until its issue lands (the owner replaces this module)."""
+"""`gearcosim gear`: linearised modes and critical speeds, and the derived bevel geometry.
+
+- ``gearcosim gear modes [--set KEY=VALUE ...] [--format table|json] [--plot FILE]``: natural frequencies
+  (Hz), damping ratios, critical speeds (rpm) with the mesh order exciting each, compared with the
+  source's ~2200 and ~4200 rpm; ``--plot`` draws the Campbell diagram.
+- ``gearcosim gear geometry [--set KEY=VALUE ...] [--format table|json]``: cone angles, radii, lines of
+  action, directional rotation radii.
+
+KEY is any field of :class:`gearpair.GearParams` (SI; angles ``*_deg``; ``speed_rpm``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+#: Critical speeds the source reports for its first two criticals (rpm).
+SOURCE_CRITICALS_RPM = (2200.0, 4200.0)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``gear`` subcommand."""
-    p = sub.add_parser("gear", help="(not built yet)")
-    p.set_defaults(func=_run)
+    """Add the ``gear`` subcommand and its ``modes`` / ``geometry`` actions."""
+    p = sub.add_parser(
+        "gear",
+        help="gear pair: linearised modes, Campbell diagram, critical speeds; derived geometry",
+        description="The 8-DOF spiral bevel gear pair (package gearpair). Parameters are the fields of "
+        "gearpair.GearParams (SI; angles in *_deg; speed_rpm), changed with --set KEY=VALUE.",
+    )
+    actions = p.add_subparsers(dest="gear_action", metavar="ACTION")
+    m = actions.add_parser(
+        "modes",
+        help="natural frequencies, damping ratios and critical speeds (mesh orders)",
+        description="Linearised 8-DOF modes (mesh at its mean stiffness k_m, drive contact). The rigid "
+        "rotation of the pair (zero frequency) is reported apart. Critical speed: where order x mesh "
+        "frequency (z_p rpm / 60) equals a natural frequency. Modes the mesh cannot excite (no mesh "
+        "strain energy: support modes orthogonal to the line of action) are flagged.",
+    )
+    _common(m)
+    m.add_argument("--orders", default="1,2,3", help="mesh-frequency orders, comma-separated (default 1,2,3)")
+    m.add_argument("--rpm-range", nargs=2, type=float, default=(1000.0, 10000.0), metavar=("MIN", "MAX"),
+                   help="speed range for critical speeds and the plot (rpm; default 1000 10000)")
+    m.add_argument("--film-k", type=float, default=0.0,
+                   help="isotropic linear film stiffness on both journals, x and y (N/m; default 0)")
+    m.add_argument("--film-c", type=float, default=0.0,
+                   help="isotropic linear film damping on both journals, x and y (N s/m; default 0)")
+    m.add_argument("--plot", metavar="FILE", help="write the Campbell diagram to FILE (.png, .pdf, .svg)")
+    m.set_defaults(func=_modes)
+    g = actions.add_parser("geometry",
+                           help="derived bevel geometry (cone angles, radii, LOA vectors, lambda)")
+    _common(g)
+    g.set_defaults(func=_geometry)
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
 
 
-def _run(args: argparse.Namespace) -> int:
-    raise SystemExit("gearcosim gear: not built yet in this revision")
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="change a GearParams field, e.g. --set k_m=2.5e8 --set kh_cos=0.1,0.02 (repeatable)")
+    p.add_argument("--format", choices=("table", "json"), default="table", help="output format")
+
+
+def _pair(args: argparse.Namespace):
+    from gearpair import GearPair, GearParams
+
+    changes = {}
+    for item in args.set:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise SystemExit(f"gearcosim gear: --set {item!r}: expected KEY=VALUE, e.g. --set k_m=2.5e8")
+        changes[key.strip()] = value
+    try:
+        return GearPair(GearParams.from_mapping(changes))
+    except (KeyError, ValueError) as exc:
+        raise SystemExit(f"gearcosim gear: {exc.args[0] if exc.args else exc}") from None
+
+
+def _modes(args: argparse.Namespace) -> int:
+    from gearpair import campbell, critical_speeds, modal_analysis
+
+    pair = _pair(args)
+    try:
+        orders = tuple(float(o) for o in args.orders.split(",") if o.strip())
+    except ValueError:
+        raise SystemExit(
+            f"gearcosim gear modes: --orders {args.orders!r}: expected numbers like 1,2,3"
+        ) from None
+    if not orders or any(not o > 0 for o in orders):
+        raise SystemExit(f"gearcosim gear modes: --orders {args.orders!r}: each order must be > 0")
+    lo, hi = args.rpm_range
+    if not 0 <= lo < hi:
+        raise SystemExit(f"gearcosim gear modes: --rpm-range {lo} {hi}: need 0 <= MIN < MAX")
+    film_K = args.film_k * np.eye(4) if args.film_k else None
+    film_C = args.film_c * np.eye(4) if args.film_c else None
+    res = modal_analysis(pair, film_K, film_C)
+    crits = critical_speeds(pair, (lo, hi), orders, film_K, film_C)
+    coupled1 = [c for c in crits if c.mesh_coupled and c.order == 1.0]
+    comparison = []
+    for r in SOURCE_CRITICALS_RPM:
+        near = min(coupled1, key=lambda c: abs(c.rpm - r), default=None)
+        comparison.append({"source_rpm": r,
+                           "nearest_mesh_coupled_order1_rpm": None if near is None else near.rpm,
+                           "mode": None if near is None else near.mode,
+                           "rel_diff": None if near is None else (near.rpm - r) / r})
+    out = {
+        "omega_n_hz": pair.omega_n / (2 * math.pi),
+        "rigid_mode": {"f_hz": 0.0, "shape": res.rigid_mode.tolist(),
+                       "note": "rigid rotation of the pair (mesh undeformed); decoupled, excluded below"},
+        "modes": [{"f_hz": float(res.f_hz[i]), "zeta": float(res.zeta[i]),
+                   "f_undamped_hz": float(res.f_undamped_hz[i]), "dominant_dof": res.dominant_dof(i),
+                   "mesh_energy": float(res.mesh_energy[i])} for i in range(len(res.f_hz))],
+        "critical_speeds": [{"rpm": c.rpm, "mode": c.mode, "order": c.order, "f_hz": c.f_hz,
+                             "mesh_coupled": c.mesh_coupled} for c in crits],
+        "rpm_range": [lo, hi],
+        "orders": list(orders),
+        "source_comparison": comparison,
+    }
+    if args.plot:
+        from gearcosim.gear_plots import plot_campbell
+
+        data = campbell(pair, np.linspace(lo, hi, 200), orders)
+        out["plot"] = str(plot_campbell(data, res, crits, args.plot, SOURCE_CRITICALS_RPM))
+    if args.format == "json":
+        json.dump(out, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    w = sys.stdout.write
+    w(f"8-DOF spiral bevel pair: omega_n = sqrt(k_m/m_e) = {out['omega_n_hz']:.1f} Hz; "
+      "rigid rotation mode at 0 Hz excluded\n\n")
+    w(f"{'mode':>4} {'f (Hz)':>10} {'zeta':>8} {'mesh energy':>12}  dominant\n")
+    for i, md in enumerate(out["modes"]):
+        w(f"{i:>4} {md['f_hz']:>10.1f} {md['zeta']:>8.4f} {md['mesh_energy']:>12.3g}  {md['dominant_dof']}\n")
+    w(f"\ncritical speeds {lo:g}-{hi:g} rpm (order x mesh frequency = mode; * = mesh cannot excite it)\n")
+    w(f"{'rpm':>8} {'order':>6} {'mode':>5} {'f (Hz)':>9}\n")
+    for c in crits:
+        w(f"{c.rpm:>8.0f} {c.order:>6g} {c.mode:>5} {c.f_hz:>9.1f}{'' if c.mesh_coupled else '  *'}\n")
+    w("\nsource criticals vs nearest mesh-coupled order-1 critical:\n")
+    for cmp in comparison:
+        if cmp["mode"] is None:
+            w(f"  source ~{cmp['source_rpm']:.0f} rpm: no mesh-coupled order-1 critical in range\n")
+        else:
+            w(f"  source ~{cmp['source_rpm']:.0f} rpm: ours {cmp['nearest_mesh_coupled_order1_rpm']:.0f} rpm "
+              f"(mode {cmp['mode']}, {100 * cmp['rel_diff']:+.1f} %)\n")
+    if args.plot:
+        w(f"\nCampbell diagram: {out['plot']}\n")
+    return 0
+
+
+def _geometry(args: argparse.Namespace) -> int:
+    pair = _pair(args)
+    geo = pair.geometry.as_dict()
+    geo["T_g_Nm"] = pair.T_g
+    geo["equivalent_mass_kg"] = pair.equivalent_mass
+    geo["omega_n_hz"] = pair.omega_n / (2 * math.pi)
+    geo["mesh_frequency_hz"] = pair.mesh_frequency
+    if args.format == "json":
+        json.dump(geo, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    for k, v in geo.items():
+        text = "[" + ", ".join(f"{x:+.6f}" for x in v) + "]" if isinstance(v, list) else f"{v:.6g}"
+        sys.stdout.write(f"{k:>20}  {text}\n")
+    return 0
