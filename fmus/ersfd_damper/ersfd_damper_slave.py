@@ -21,8 +21,10 @@ Decisions where the design is silent (also in docs/fmus.md):
   state at/past contact makes ``do_step`` log a ``logStatusError`` (bad value) or ``logStatusDiscard``
   (contact: a smaller step may help) message naming the variable and value and return
   ``fmi2Discard``; the outputs keep their last valid values (never NaN). Out-of-range parameters are
-  refused at ``exitInitializationMode`` with a message naming the parameter, value and allowed
-  range (``fmi2Fatal`` through pythonfmu: the instance is unusable, the host keeps running).
+  logged at ``exitInitializationMode`` (``logStatusError``) with the parameter, value and allowed
+  range, and every later step is refused (``fmi2Discard``) with the same message. The slave never
+  raises into pythonfmu: an exception becomes ``fmi2Fatal`` and pythonfmu then frees the Python
+  instance, so a host that still calls ``fmi2Terminate`` may crash (observed: a segfault).
 - Start values of the outputs are those of the centred journal at rest (zero squeeze velocity gives
   zero pressure, exactly), so ``initial="exact"`` is honest; ``exitInitializationMode`` evaluates the
   kernel at the actual start inputs.
@@ -191,23 +193,39 @@ class ErsfdDamper(Fmi2Slave):
 
     # ------------------------------------------------------------------ FMI life cycle
     def exit_initialization_mode(self) -> None:
-        """Build the kernel from the parameters and evaluate it at the start inputs."""
-        self._build_model()
-        problem = self._evaluate()
-        if problem is not None:
-            raise ValueError(f"{self.instance_name}: start inputs rejected: {problem[1]}")
+        """Build the kernel from the parameters and evaluate it at the start inputs.
+
+        Never raises (a Python exception becomes fmi2Fatal in pythonfmu and leaves the C wrapper with a
+        dangling instance, see docs/fmus.md): a rejected parameter is logged as an error and every
+        later ``do_step`` refuses with the same message.
+        """
         self._initialized = True
+        problem = self._ensure_model()
+        if problem is None:
+            problem = self._evaluate()
+        if problem is not None:
+            self.log(f"{self.instance_name} initialisation: {problem[1]}", Fmi2Status.error)
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         """Evaluate the film force at the inputs for the end of the step (memoryless damper)."""
-        if self._model is None or self._model_key != self._param_key():
-            self._build_model()
-        problem = self._evaluate()
+        problem = self._ensure_model()
+        if problem is None:
+            problem = self._evaluate()
         if problem is None:
             return True
         status, message = problem
         self.log(f"{self.instance_name} t={current_time + step_size:.9g} s: {message}", status)
         return False
+
+    def _ensure_model(self) -> tuple[Fmi2Status, str] | None:
+        """(Re)build the kernel if the parameters changed; (status, message) if they are rejected."""
+        if self._model is None or self._model_key != self._param_key():
+            self._model = None
+            try:
+                self._build_model()
+            except Exception as exc:
+                return Fmi2Status.error, f"{exc} (the instance cannot step with these parameters)"
+        return None
 
     def _evaluate(self) -> tuple[Fmi2Status, str] | None:
         """Evaluate the kernel at the inputs; set the outputs, or return (status, message) and keep them."""
@@ -259,8 +277,7 @@ class ErsfdDamper(Fmi2Slave):
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`_get_fmu_state`; the saved object stays untouched."""
         self.__dict__.update(copy.deepcopy(state))
-        if self._initialized and self._model_key != self._param_key():
-            self._build_model()
+        # the kernel is rebuilt from the restored parameters at the next step if they differ
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:

@@ -21,11 +21,14 @@ the start inputs and ``F_prev`` is the start input.
 
 Decisions where the design is silent (also in docs/fmus.md):
 
-- Error statuses: pythonfmu 0.7 maps a Python exception to ``fmi2Fatal`` and ``do_step() == False`` to
-  ``fmi2Discard``. A non-finite input, or a step that would leave the state non-finite, logs a message
-  naming the variable and value and returns ``fmi2Discard`` with the state unchanged (the master may
-  retry with a smaller step); out-of-range parameters are refused at ``exitInitializationMode`` (or at
-  the next step for the tunable ones) with the parameter, value and allowed range.
+- Error statuses: pythonfmu 0.7 maps a Python exception to ``fmi2Fatal`` (and then frees the Python
+  instance: a host that still calls ``fmi2Terminate`` may crash) and ``do_step() == False`` to
+  ``fmi2Discard``; fmi2Error is unreachable. So the slave never raises: a non-finite input, or a step
+  that would leave the state non-finite, logs a message naming the variable and value and returns
+  ``fmi2Discard`` with the state unchanged (the master may retry with a smaller step); out-of-range
+  parameters are logged (``logStatusError``) at ``exitInitializationMode`` with the parameter, value
+  and allowed range, and every later step is refused with the same message (tunable ones: from the
+  step that sees them).
 - The excitations use the absolute time, ``cos(w_m t)``: changing ``speed_rpm`` between steps keeps the
   state and changes the phase rate from then on.
 - FMU state: a deep copy of every variable and internal array (``y``, ``F_prev``), pickled for
@@ -196,7 +199,10 @@ class Gear8Dof(Fmi2Slave):
         try:
             return GearParams(**values)
         except (TypeError, ValueError) as exc:
-            raise ValueError(f"{self.instance_name}: parameter rejected: {exc}") from exc
+            message = str(exc)
+            for field, fmi_name in FMI_NAMES.items():  # name the FMI variable the user set
+                message = message.replace(f"GearParams.{field} ", f"{fmi_name} (GearParams.{field}) ")
+            raise ValueError(f"{self.instance_name}: parameter rejected: {message}") from exc
 
     def _param_key(self) -> tuple:
         """The values of every model parameter (n_substeps excluded: it is not part of the model)."""
@@ -231,17 +237,31 @@ class Gear8Dof(Fmi2Slave):
         self._start_time = float(start_time)
 
     def exit_initialization_mode(self) -> None:
-        """Static equilibrium of the pair under the start inputs; F_prev = start inputs."""
+        """Static equilibrium of the pair under the start inputs; F_prev = start inputs.
+
+        Never raises (see the module docstring): a rejected parameter or input is logged as an error,
+        the state stays at the build-time equilibrium and every later ``do_step`` refuses.
+        """
+        self._initialized = True
+        problem = self._initial_state()
+        if problem is not None:
+            self.log(f"{self.instance_name} initialisation: {problem[1]}", Fmi2Status.error)
+
+    def _initial_state(self) -> tuple[Fmi2Status, str] | None:
         F = self._inputs()
         bad = [f"{n} = {float(v)!r}" for n, v in zip(INPUTS, F, strict=True) if not math.isfinite(v)]
         if bad:
-            raise ValueError(f"{self.instance_name}: start inputs not finite: {', '.join(bad)}")
-        self._check_substeps()
-        pair = self._make_pair()
+            return Fmi2Status.error, f"start inputs not finite: {', '.join(bad)}"
+        try:
+            self._check_substeps()
+            pair = self._make_pair()
+        except ValueError as exc:
+            self._pair = None
+            return Fmi2Status.error, f"{exc} (the instance cannot step with these parameters)"
         self._y = self._equilibrium(pair, F)
         self._F_prev = F
         self._set_outputs(self._start_time)
-        self._initialized = True
+        return None
 
     def _check_substeps(self) -> None:
         n = self.n_substeps
@@ -250,7 +270,10 @@ class Gear8Dof(Fmi2Slave):
 
     def do_step(self, current_time: float, step_size: float) -> bool:
         """n_substeps RK4 sub-steps over the step, damper force linear from F_prev to the inputs."""
-        problem = self._step(current_time, step_size)
+        try:
+            problem = self._step(current_time, step_size)
+        except Exception as exc:  # never raise into pythonfmu (fmi2Fatal, dangling instance)
+            problem = Fmi2Status.error, f"step failed: {type(exc).__name__}: {exc}"
         if problem is None:
             return True
         status, message = problem
@@ -268,7 +291,8 @@ class Gear8Dof(Fmi2Slave):
             self._check_substeps()
             pair = self._current_pair()
         except ValueError as exc:
-            return Fmi2Status.error, str(exc)
+            self._pair = None
+            return Fmi2Status.error, f"{exc} (the instance cannot step with these parameters)"
         y1 = step_interpolated(float(t), self._y, float(h), int(self.n_substeps), self._F_prev, F1,
                                pair.packed)
         if not np.all(np.isfinite(y1)):
