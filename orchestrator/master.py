@@ -117,8 +117,11 @@ class MasterSettings:
     def __post_init__(self) -> None:
         checks = [
             (self.mode in ("iterative", "explicit"), "mode", "'iterative' or 'explicit'"),
-            (self.relaxation in ("aitken", "iqn-ils", "constant"), "relaxation",
-             "'aitken', 'iqn-ils' or 'constant'"),
+            (
+                self.relaxation in ("aitken", "iqn-ils", "constant"),
+                "relaxation",
+                "'aitken', 'iqn-ils' or 'constant'",
+            ),
             (self.predictor in ("constant", "linear"), "predictor", "'constant' or 'linear'"),
             (self.on_nonconvergence in ("error", "warn"), "on_nonconvergence", "'error' or 'warn'"),
             (2 <= self.max_iterations <= 10000 or self.mode == "explicit", "max_iterations", "2..10000"),
@@ -136,8 +139,16 @@ class MasterSettings:
 class NonConvergenceError(RuntimeError):
     """A communication step did not converge within ``max_iterations`` (policy ``error``)."""
 
-    def __init__(self, t: float, h: float, iterations: int, residual_force: float, tol_force: float,
-                 residual_displacement: float, tol_displacement: float) -> None:
+    def __init__(
+        self,
+        t: float,
+        h: float,
+        iterations: int,
+        residual_force: float,
+        tol_force: float,
+        residual_displacement: float,
+        tol_displacement: float,
+    ) -> None:
         self.t, self.h, self.iterations = t, h, iterations
         self.residual_force, self.residual_displacement = residual_force, residual_displacement
         super().__init__(
@@ -314,8 +325,10 @@ class Master:
         self._out_slice: dict[str, slice] = {}
         pos = 0
         for u in self.units:
-            names = sorted({c.source_var for c in self.connections if c.source_unit == u.name},
-                           key=u.outputs.index if set(u.outputs) else None)
+            names = sorted(
+                {c.source_var for c in self.connections if c.source_unit == u.name},
+                key=u.outputs.index if set(u.outputs) else None,
+            )
             self._out_ch[u.name] = u.channel(names)
             self._out_slice[u.name] = slice(pos, pos + len(names))
             pos += len(names)
@@ -337,8 +350,7 @@ class Master:
         self._y_idx = np.arange(leader_out.start, leader_out.stop)
         # Recorded variables.
         if record is None:
-            record = [f"{u.name}.{v}" for u in self.units for v in u.outputs
-                      if u.variables[v].type == "Real"]
+            record = [f"{u.name}.{v}" for u in self.units for v in u.outputs if u.variables[v].type == "Real"]
         self.recording = Recording(names=list(record))
         self._rec_ch: list[tuple[Unit, Channel, np.ndarray]] = []
         for u in self.units:
@@ -353,8 +365,9 @@ class Master:
         self.t = 0.0
 
     # -- set-up -----------------------------------------------------------------------------------
-    def initialize(self, start_time: float, stop_time: float,
-                   parameters: Mapping[str, Mapping[str, Any]] | None = None) -> None:
+    def initialize(
+        self, start_time: float, stop_time: float, parameters: Mapping[str, Mapping[str, Any]] | None = None
+    ) -> None:
         """Initialise every unit with consistent initial couplings.
 
         The leader enters initialization mode, its initial outputs are read, each follower is
@@ -381,8 +394,9 @@ class Master:
             set_fixed(unit)
             self._set_inputs(unit)
 
-        self.leader.initialize(start_time, stop_time, parameters.get(self.leader.name, {}),
-                               in_initialization=leader_init)
+        self.leader.initialize(
+            start_time, stop_time, parameters.get(self.leader.name, {}), in_initialization=leader_init
+        )
         for u in self.units:  # outputs after initialization mode (FMUs may compute them on exit)
             self._read_outputs(u)
         self.t = start_time

@@ -1,15 +1,35 @@
-"""`gearcosim plot`: placeholder until its issue lands (the owner replaces this module)."""
+"""`gearcosim plot RESULTS`: (re)draw the figures of a run folder."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
+
+HELP = """\
+Draw the figures of a run folder written by 'gearcosim run' from its timeseries.nc: time histories,
+journal orbits, spectrum (in orders of the mesh frequency) and master convergence per step.
+"""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``plot`` subcommand."""
-    p = sub.add_parser("plot", help="(not built yet)")
+    p = sub.add_parser(
+        "plot",
+        help="draw the figures of a run folder",
+        description=HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("results", type=Path, help="run folder (contains timeseries.nc)")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    raise SystemExit("gearcosim plot: not built yet in this revision")
+    from gearcosim.plots import plot_run
+
+    if not (args.results / "timeseries.nc").is_file():
+        print(f"{args.results}: no timeseries.nc (not a run folder from 'gearcosim run')", file=sys.stderr)
+        return 2
+    for name in plot_run(args.results):
+        print(args.results / name)
+    return 0

@@ -1,15 +1,84 @@
-"""`gearcosim run`: placeholder until its issue lands (the owner replaces this module)."""
+"""`gearcosim run SCENARIO`: validate a scenario and run it into a results folder."""
 
 from __future__ import annotations
 
 import argparse
+import datetime as _dt
+import sys
+from pathlib import Path
+
+HELP = """\
+Run a scenario file (TOML): the gear pair and its dampers co-simulated through the FMUs (backend
+"fmu"), the same slave classes in this process ("inprocess"), or the monolithic compiled engine
+("native"). The scenario is validated first; nothing runs if it is refused.
+
+Writes one folder: manifest.json (scenario copy, versions, git revision, timings, convergence
+statistics), timeseries.nc (NetCDF, xarray) + timeseries.csv + convergence.csv, and figures. Ctrl-C
+stops cleanly: what finished is written and the manifest says "interrupted".
+
+A scenario with a [sweep] table runs the sweep instead (gearcosim.sweep).
+
+examples:
+  gearcosim run scenarios/quickstart.toml --out results/quickstart
+  gearcosim run scenarios/quickstart.toml --set gear.speed_rpm=7600 --set damper_p.h_boss_mm=0.15
+  gearcosim run scenarios/quickstart.toml --backend inprocess --set master.relaxation=iqn-ils
+"""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``run`` subcommand."""
-    p = sub.add_parser("run", help="(not built yet)")
+    p = sub.add_parser(
+        "run",
+        help="run a scenario file (co-simulation or native engine)",
+        description=HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument(
+        "--out", type=Path, default=None, help="results folder (default: results/<name>-<UTC time stamp>)"
+    )
+    p.add_argument(
+        "--backend", choices=("fmu", "inprocess", "native"), default=None, help="override scenario.backend"
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a scenario value: a dotted key (master.rtol=1e-8) or UNIT.PARAMETER "
+        "(gear.speed_rpm=6000); repeatable",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    raise SystemExit("gearcosim run: not built yet in this revision")
+    from gearcosim.scenario import ScenarioError, load_scenario
+
+    try:
+        scenario = load_scenario(args.scenario, args.overrides, backend=args.backend)
+    except ScenarioError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    out = args.out
+    if out is None:
+        stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
+        out = Path("results") / f"{scenario.name}-{stamp}"
+    if scenario.sweep is not None:
+        from gearcosim.sweep import run_sweep
+
+        summary = run_sweep(scenario, out, progress=not args.no_progress)
+        print(f"sweep: {summary.get('computed', '?')} points computed, {summary.get('skipped', 0)} resumed")
+        print(out)
+        return 0
+    from gearcosim.runner import run_scenario
+
+    outcome = run_scenario(
+        scenario, out, progress=not args.no_progress, figures=False if args.no_figures else None
+    )
+    if outcome.message:
+        print(f"{outcome.status}: {outcome.message}", file=sys.stderr)
+    print(outcome.folder)
+    return {"complete": 0, "failed": 1, "interrupted": 130}[outcome.status]

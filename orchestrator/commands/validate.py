@@ -1,15 +1,52 @@
-"""`gearcosim validate`: placeholder until its issue lands (the owner replaces this module)."""
+"""`gearcosim validate SCENARIO`: check a scenario file without running it."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
+
+HELP = """\
+Validate a scenario file: unknown keys, wrong types, out-of-range values, missing or incompatible FMUs,
+unknown variables, unconnected or doubly connected inputs, and parameters the units refuse (each unit
+is initialised once, alone, with its parameters). Every problem is listed with the file, the key path
+and the reason. Exit code 0 if valid, 2 if refused.
+"""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``validate`` subcommand."""
-    p = sub.add_parser("validate", help="(not built yet)")
+    p = sub.add_parser(
+        "validate",
+        help="check a scenario file without running it",
+        description=HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument(
+        "--backend",
+        choices=("fmu", "inprocess", "native"),
+        default=None,
+        help="validate for this backend instead of scenario.backend",
+    )
+    p.add_argument(
+        "--set",
+        dest="overrides",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="override a value, as for 'gearcosim run'",
+    )
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    raise SystemExit("gearcosim validate: not built yet in this revision")
+    from gearcosim.scenario import ScenarioError, load_scenario, scenario_summary
+
+    try:
+        scenario = load_scenario(args.scenario, args.overrides, backend=args.backend)
+    except ScenarioError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    print(scenario_summary(scenario))
+    return 0

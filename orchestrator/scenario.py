@@ -1,0 +1,814 @@
+"""Scenario files (TOML): schema, loading, ``--set`` overrides and validation before any run.
+
+A scenario names its units (built-in FMUs ``gear_8dof`` / ``ersfd_damper`` or a path to any FMI 2.0
+co-simulation FMU), their parameters, the connections, the master settings, the backend, the time span
+and step, the outputs and an optional sweep. The full key reference is docs/scenarios.md; the shipped
+files in ``scenarios/`` are commented examples.
+
+Validation refuses, with the file, the key path and the reason (all problems at once):
+unknown keys (with the closest allowed key), wrong types, out-of-range values, missing or incompatible
+FMUs (not FMI 2.0 co-simulation, no state save where the iteration needs one), unknown variables,
+connections of the wrong causality or type, inputs connected twice or not at all, and parameters that
+the unit itself refuses (a dry initialisation of each unit with its parameters).
+
+Decisions where the design is silent (also in docs/scenarios.md):
+
+- Parameter units: a parameter key is passed to the unit as is when the unit has a variable of that
+  name (``speed_rpm``, ``alpha_n_deg`` are the gear's own names). Otherwise a key ending in ``_mm``,
+  ``_um`` or ``_deg`` is converted to SI (m, m, rad) and passed as its stem (``h_boss_mm = 0.2`` sets
+  ``h_boss = 2e-4``).
+- Time: exactly one of ``time.stop`` (s) / ``time.n_mesh_periods``, and one of ``time.step`` (s) /
+  ``time.steps_per_mesh_period``; mesh-period forms need a ``gear_8dof`` unit (mesh period
+  60 / (speed_rpm * n_teeth_p)).
+- The first unit of ``master.order`` (default: the first unit in the file) is the leader, the only unit
+  that may be fed by later units (the tear variables of the iteration).
+- ``--set KEY=VALUE``: KEY is a dotted path in the file (``units.gear.parameters.speed_rpm``) or the
+  shorthand ``UNIT.PARAMETER`` (``gear.speed_rpm``); VALUE is read as a TOML value (a bare word is a
+  string).
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import importlib.util
+import math
+import sys
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from gearcosim.master import Connection, MasterSettings
+from gearcosim.units import Interface, UnitError, describe_fmu, describe_slave
+
+__all__ = [
+    "BUILTIN_UNITS",
+    "Scenario",
+    "ScenarioError",
+    "UnitSpec",
+    "apply_overrides",
+    "load_scenario",
+    "load_slave_class",
+]
+
+#: Built-in unit names -> (FMU model name in gearcosim.fmu_build, memoryless by default).
+BUILTIN_UNITS: dict[str, tuple[str, bool]] = {
+    "gear_8dof": ("Gear8Dof", False),
+    "ersfd_damper": ("ErsfdDamper", True),  # memoryless by design (DESIGN.md 3), tested
+}
+BACKENDS = ("fmu", "inprocess", "native")
+#: Key suffix -> conversion to SI (division by a power of ten keeps 0.2 mm -> 2e-4 m exact in print).
+_UNIT_CONVERSIONS = {"_mm": lambda v: v / 1e3, "_um": lambda v: v / 1e6, "_deg": math.radians}
+
+_MASTER_DEFAULTS = MasterSettings()
+SCHEMA: dict[str, Any] = {
+    "scenario": {"name": str, "description": str, "backend": str},
+    "time": {
+        "start": float,
+        "stop": float,
+        "n_mesh_periods": float,
+        "step": float,
+        "steps_per_mesh_period": int,
+        "record_every": int,
+    },
+    "master": {
+        "mode": str,
+        "order": list,
+        "max_iterations": int,
+        "rtol": float,
+        "atol_force": float,
+        "atol_displacement": float,
+        "relaxation": str,
+        "omega0": float,
+        "iqn_reuse": int,
+        "predictor": str,
+        "on_nonconvergence": str,
+    },
+    "units": dict,
+    "coupling": {"connections": list},
+    "outputs": {"variables": list, "csv": bool, "figures": bool, "transient_fraction": float},
+    "sweep": dict,  # validated by gearcosim.sweep.load_sweep (its schema: docs/analysis.md)
+}
+UNIT_KEYS = {"fmu": str, "memoryless": bool, "parameters": dict, "inputs": dict}
+
+
+class ScenarioError(ValueError):
+    """A scenario was refused; ``issues`` lists ``(key_path, reason)``; the message names the file."""
+
+    def __init__(self, path: str | Path, issues: Sequence[tuple[str, str]]) -> None:
+        self.path = str(path)
+        self.issues = list(issues)
+        lines = [
+            f"{self.path}: {key}: {reason}" if key else f"{self.path}: {reason}"
+            for key, reason in self.issues
+        ]
+        super().__init__(f"scenario refused ({len(self.issues)} problem(s)):\n  " + "\n  ".join(lines))
+
+
+@dataclass
+class UnitSpec:
+    """One unit of a scenario, resolved.
+
+    Attributes
+    ----------
+    name : str
+    fmu : str
+        As written: a built-in name or a path.
+    builtin : str or None
+        Built-in name, or None for a user FMU.
+    path : Path or None
+        The FMU file (built-ins: after building; None when only in-process).
+    memoryless : bool
+    parameters : dict
+        As written (keys may carry unit suffixes).
+    fmi_parameters : dict
+        Converted to the unit's variable names and SI.
+    inputs : dict
+        Constant inputs (variable -> value).
+    interface : Interface or None
+    """
+
+    name: str
+    fmu: str
+    builtin: str | None
+    path: Path | None
+    memoryless: bool
+    parameters: dict[str, Any]
+    fmi_parameters: dict[str, Any] = field(default_factory=dict)
+    inputs: dict[str, float] = field(default_factory=dict)
+    interface: Interface | None = None
+
+
+@dataclass
+class Scenario:
+    """A validated scenario, ready to run."""
+
+    path: Path
+    text: str
+    data: dict[str, Any]
+    name: str
+    description: str
+    backend: str
+    units: dict[str, UnitSpec]
+    order: list[str]
+    connections: list[Connection]
+    master: MasterSettings
+    start: float
+    stop: float
+    step: float
+    n_steps: int
+    record_every: int
+    mesh_period: float | None
+    outputs: list[str]
+    csv: bool
+    figures: bool
+    transient_fraction: float
+    sweep: dict[str, Any] | None
+    overrides: list[str] = field(default_factory=list)
+
+    def fixed_inputs(self) -> dict[str, float]:
+        """Constant inputs as ``{"unit.variable": value}``."""
+        return {f"{u}.{k}": v for u, spec in self.units.items() for k, v in spec.inputs.items()}
+
+
+# ------------------------------------------------------------------------------------------ loading
+def load_slave_class(builtin: str) -> type:
+    """The pythonfmu slave class of a built-in unit, imported from its source file.
+
+    The module is registered under its file stem (``gear_8dof_slave``), the name it has inside its
+    FMU, so an FMU of the same model loaded later in this process shares it (same code).
+    """
+    from gearcosim.fmu_build import FMU_SOURCES
+
+    model = BUILTIN_UNITS[builtin][0]
+    script = FMU_SOURCES[model].script
+    module = sys.modules.get(script.stem)
+    if module is None or not hasattr(module, model):
+        spec = importlib.util.spec_from_file_location(script.stem, script)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[script.stem] = module
+        spec.loader.exec_module(module)
+    return getattr(module, model)
+
+
+def builtin_fmu_path(builtin: str) -> Path:
+    """Path of a built-in FMU, building it first when missing or stale."""
+    from gearcosim.fmu_build import build_fmu
+
+    return build_fmu(BUILTIN_UNITS[builtin][0])
+
+
+def parse_value(text: str) -> Any:
+    """A ``--set`` value: a TOML value, or the bare text as a string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str, Any]:
+    """Apply ``KEY=VALUE`` overrides to a scenario dictionary (returns a modified deep copy)."""
+    data = copy.deepcopy(data)
+    units = data.get("units", {}) if isinstance(data.get("units"), dict) else {}
+    for item in overrides:
+        if "=" not in item:
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE, e.g. gear.speed_rpm=6000")
+        key, value = item.split("=", 1)
+        parts = key.strip().split(".")
+        if parts[0] in units and parts[0] not in SCHEMA and len(parts) == 2 and parts[1] not in UNIT_KEYS:
+            parts = ["units", parts[0], "parameters", parts[1]]
+        node = data
+        for p in parts[:-1]:
+            node = node.setdefault(p, {})
+            if not isinstance(node, dict):
+                raise ValueError(f"--set {item!r}: {p!r} is not a table")
+        node[parts[-1]] = parse_value(value.strip())
+    return data
+
+
+def load_scenario(
+    path: str | Path, overrides: Sequence[str] = (), backend: str | None = None, check_units: bool = True
+) -> Scenario:
+    """Read, override and validate a scenario file.
+
+    Parameters
+    ----------
+    path : path-like
+        The TOML file.
+    overrides : sequence of str
+        ``KEY=VALUE`` items (see module docstring).
+    backend : str, optional
+        Overrides ``scenario.backend``.
+    check_units : bool
+        Also dry-initialise every unit with its parameters (catches values the unit refuses).
+
+    Raises
+    ------
+    ScenarioError
+        With every problem found (file, key path, reason).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(path, [("", "file not found")])
+    text = path.read_text(encoding="utf-8")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(path, [("", f"not valid TOML: {exc}")]) from exc
+    try:
+        data = apply_overrides(data, overrides)
+    except ValueError as exc:
+        raise ScenarioError(path, [("--set", str(exc))]) from exc
+    if backend is not None:
+        data.setdefault("scenario", {})["backend"] = backend
+    return _Validator(path, text, data, list(overrides), check_units).run()
+
+
+# --------------------------------------------------------------------------------------- validation
+class _Validator:
+    def __init__(
+        self, path: Path, text: str, data: dict[str, Any], overrides: list[str], check_units: bool
+    ) -> None:
+        self.path, self.text, self.data, self.overrides = path, text, data, overrides
+        self.check_units = check_units
+        self.issues: list[tuple[str, str]] = []
+
+    def fail(self, key: str, reason: str) -> None:
+        self.issues.append((key, reason))
+
+    def unknown(self, key: str, name: str, allowed: Sequence[str]) -> None:
+        close = difflib.get_close_matches(name, list(allowed), n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        if name in SCHEMA and "." in key:
+            hint += (
+                f"; [{name}] is a top-level table: in TOML a key written after a [table] header "
+                "belongs to that table"
+            )
+        self.fail(key, f"unknown key {name!r}{hint} (allowed: {', '.join(sorted(allowed))})")
+
+    def typed(self, key: str, value: Any, kind: type) -> bool:
+        ok = (
+            (isinstance(value, (int, float)) and not isinstance(value, bool))
+            if kind is float
+            else (
+                isinstance(value, int) and not isinstance(value, bool)
+                if kind is int
+                else isinstance(value, kind)
+            )
+        )
+        if not ok:
+            self.fail(key, f"expected {_kind_name(kind)}, got {type(value).__name__} {value!r}")
+        return ok
+
+    def table(self, name: str) -> dict[str, Any]:
+        value = self.data.get(name, {})
+        if not isinstance(value, dict):
+            self.fail(name, f"expected a table, got {type(value).__name__}")
+            return {}
+        spec = SCHEMA[name]
+        if isinstance(spec, dict):
+            for k, v in value.items():
+                if k not in spec:
+                    self.unknown(f"{name}.{k}", k, spec)
+                else:
+                    self.typed(f"{name}.{k}", v, spec[k])
+        return value
+
+    def run(self) -> Scenario:
+        for k in self.data:
+            if k not in SCHEMA:
+                self.unknown(k, k, SCHEMA)
+        sc = self.table("scenario")
+        time_t = self.table("time")
+        master_t = self.table("master")
+        outputs_t = self.table("outputs")
+        sweep_t = self.data.get("sweep")
+        if sweep_t is not None:
+            sweep_t = self.table("sweep")
+        backend = sc.get("backend", "fmu")
+        if backend not in BACKENDS:
+            self.fail("scenario.backend", f"{backend!r} is not one of {', '.join(BACKENDS)}")
+            backend = "fmu"
+        name = sc.get("name", self.path.stem)
+        units = self.units(backend)
+        order = self.order(master_t, units)
+        connections = self.connections(units, order)
+        settings = self.master(master_t)
+        self.inputs_connected(units, connections)
+        self.state_capability(units, settings)
+        mesh_period = self.mesh_period(units)
+        start, stop, step, n_steps, record_every = self.time(time_t, mesh_period)
+        outputs = self.outputs(outputs_t, units)
+        frac = outputs_t.get("transient_fraction", 0.5)
+        if isinstance(frac, (int, float)) and not 0.0 <= frac < 1.0:
+            self.fail("outputs.transient_fraction", f"{frac!r} out of range: allowed [0, 1)")
+        if sweep_t is not None:
+            self.sweep(sweep_t, units)
+        if backend == "native":
+            self.native_topology(units, connections)
+        if self.check_units and not self.issues:
+            self.dry_initialize(units)
+        if self.issues:
+            raise ScenarioError(self.path, self.issues)
+        return Scenario(
+            path=self.path,
+            text=self.text,
+            data=self.data,
+            name=str(name),
+            description=str(sc.get("description", "")),
+            backend=backend,
+            units=units,
+            order=order,
+            connections=connections,
+            master=settings,
+            start=start,
+            stop=stop,
+            step=step,
+            n_steps=n_steps,
+            record_every=record_every,
+            mesh_period=mesh_period,
+            outputs=outputs,
+            csv=bool(outputs_t.get("csv", True)),
+            figures=bool(outputs_t.get("figures", True)),
+            transient_fraction=float(frac),
+            sweep=sweep_t,
+            overrides=self.overrides,
+        )
+
+    # -- units -----------------------------------------------------------------------------------
+    def units(self, backend: str) -> dict[str, UnitSpec]:
+        raw = self.data.get("units")
+        if not isinstance(raw, dict) or not raw:
+            self.fail("units", 'at least one unit is needed, e.g. [units.gear] fmu = "gear_8dof"')
+            return {}
+        out: dict[str, UnitSpec] = {}
+        for uname, u in raw.items():
+            key = f"units.{uname}"
+            if not isinstance(u, dict):
+                self.fail(key, f"expected a table, got {type(u).__name__}")
+                continue
+            if "." in uname:
+                self.fail(key, "unit names may not contain '.'")
+            for k, v in u.items():
+                if k not in UNIT_KEYS:
+                    self.unknown(f"{key}.{k}", k, UNIT_KEYS)
+                else:
+                    self.typed(f"{key}.{k}", v, UNIT_KEYS[k])
+            fmu = u.get("fmu")
+            if not isinstance(fmu, str):
+                if fmu is None:
+                    self.fail(
+                        f"{key}.fmu",
+                        f"missing: a built-in ({', '.join(BUILTIN_UNITS)}) or a path to an .fmu file",
+                    )
+                continue
+            builtin = fmu if fmu in BUILTIN_UNITS else None
+            spec = UnitSpec(
+                name=uname,
+                fmu=fmu,
+                builtin=builtin,
+                path=None,
+                memoryless=bool(u.get("memoryless", BUILTIN_UNITS[fmu][1] if builtin else False)),
+                parameters=dict(u.get("parameters", {})) if isinstance(u.get("parameters"), dict) else {},
+                inputs=dict(u.get("inputs", {})) if isinstance(u.get("inputs"), dict) else {},
+            )
+            try:
+                if builtin is None:
+                    p = Path(fmu).expanduser()
+                    if not p.is_absolute():
+                        p = (self.path.parent / p).resolve()
+                    if not p.is_file():
+                        self.fail(
+                            f"{key}.fmu",
+                            f"FMU file not found: {p} (paths are relative to the "
+                            f"scenario file; built-ins: {', '.join(BUILTIN_UNITS)})",
+                        )
+                        continue
+                    if backend == "inprocess":
+                        pass  # user FMUs always run through fmpy
+                    spec.path = p
+                    spec.interface = describe_fmu(p)
+                elif backend == "fmu":
+                    spec.path = builtin_fmu_path(builtin)
+                    spec.interface = describe_fmu(spec.path)
+                else:
+                    spec.interface = describe_slave(load_slave_class(builtin)(instance_name=uname))
+            except (UnitError, OSError, FileNotFoundError) as exc:
+                self.fail(f"{key}.fmu", f"incompatible or unreadable FMU: {exc}")
+                continue
+            self.parameters(spec)
+            out[uname] = spec
+        return out
+
+    def parameters(self, spec: UnitSpec) -> None:
+        iface = spec.interface
+        assert iface is not None
+        params = {v.name: v for v in iface.variables.values() if v.causality == "parameter"}
+        for pname, value in spec.parameters.items():
+            key = f"units.{spec.name}.parameters.{pname}"
+            target, convert = pname, float
+            if pname not in params:
+                for suffix, conversion in _UNIT_CONVERSIONS.items():
+                    if pname.endswith(suffix) and pname[: -len(suffix)] in params:
+                        target, convert = pname[: -len(suffix)], conversion
+                        break
+                else:
+                    self.unknown(key, pname, params)
+                    continue
+            var = params[target]
+            if var.type == "Real":
+                if not self.typed(key, value, float):
+                    continue
+                value = convert(float(value))
+                if not math.isfinite(value):
+                    self.fail(key, f"{value!r} is not finite")
+                    continue
+                if (var.min is not None and value < var.min) or (var.max is not None and value > var.max):
+                    self.fail(key, f"{value!r} out of range [{var.min}, {var.max}] declared by the FMU")
+                    continue
+            elif var.type in ("Integer", "Enumeration"):
+                if not self.typed(key, value, int):
+                    continue
+            elif var.type == "Boolean":
+                if not self.typed(key, value, bool):
+                    continue
+            elif not self.typed(key, value, str):
+                continue
+            if var.variability == "constant":
+                self.fail(key, "is a constant of the FMU and cannot be set")
+                continue
+            spec.fmi_parameters[target] = value
+        for iname, value in spec.inputs.items():
+            key = f"units.{spec.name}.inputs.{iname}"
+            var = iface.variables.get(iname)
+            if var is None or var.causality != "input":
+                self.unknown(key, iname, iface.names("input"))
+            elif self.typed(key, value, float):
+                spec.inputs[iname] = float(value)
+
+    def order(self, master_t: dict[str, Any], units: dict[str, UnitSpec]) -> list[str]:
+        order = master_t.get("order")
+        if order is None:
+            return list(units)
+        if not isinstance(order, list) or not all(isinstance(o, str) for o in order):
+            return list(units)
+        missing = [u for u in units if u not in order]
+        extra = [o for o in order if o not in units]
+        if missing or extra or len(set(order)) != len(order):
+            self.fail(
+                "master.order", f"must list every unit exactly once: missing {missing}, unknown {extra}"
+            )
+            return list(units)
+        return list(order)
+
+    def connections(self, units: dict[str, UnitSpec], order: list[str]) -> list[Connection]:
+        raw = self.table("coupling").get("connections", [])
+        if not isinstance(raw, list):
+            return []
+        rank = {u: i for i, u in enumerate(order)}
+        out: list[Connection] = []
+        seen: dict[str, int] = {}
+        for i, item in enumerate(raw):
+            key = f"coupling.connections[{i}]"
+            if not isinstance(item, str) or item.count("->") != 1:
+                self.fail(key, f'expected "unit.output -> unit.input", got {item!r}')
+                continue
+            src, dst = (s.strip() for s in item.split("->"))
+            ends = []
+            for end, causality in ((src, "output"), (dst, "input")):
+                if end.count(".") < 1:
+                    self.fail(key, f"{end!r}: expected unit.variable")
+                    break
+                uname, var = end.split(".", 1)
+                spec = units.get(uname)
+                if spec is None:
+                    self.fail(key, f"{end!r}: unknown unit {uname!r} (units: {', '.join(units)})")
+                    break
+                v = spec.interface.variables.get(var) if spec.interface else None
+                if v is None or v.causality != causality:
+                    allowed = spec.interface.names(causality) if spec.interface else []
+                    close = difflib.get_close_matches(var, allowed, n=1)
+                    hint = f"; did you mean {close[0]!r}?" if close else ""
+                    what = "no variable" if v is None else f"{v.causality}, not an {causality}:"
+                    self.fail(
+                        key,
+                        f"{end!r}: unit {uname!r} has {what} {var!r}{hint} "
+                        f"({causality}s: {', '.join(allowed)})",
+                    )
+                    break
+                if v.type != "Real":
+                    self.fail(key, f"{end!r} is {v.type}; only Real variables can be coupled")
+                    break
+                ends.append((uname, var))
+            else:
+                (su, _), (du, _) = ends
+                if su == du:
+                    self.fail(key, f"{item!r} connects a unit to itself")
+                    continue
+                if rank[su] >= rank[du] and du != order[0]:
+                    self.fail(
+                        key,
+                        f"{item!r}: only the first unit in master.order ({order[0]!r}) may be fed "
+                        "by a unit after it; reorder master.order",
+                    )
+                    continue
+                if dst in seen:
+                    self.fail(key, f"input {dst!r} is already connected by coupling.connections[{seen[dst]}]")
+                    continue
+                seen[dst] = i
+                out.append(Connection(src, dst))
+        return out
+
+    def inputs_connected(self, units: dict[str, UnitSpec], connections: list[Connection]) -> None:
+        targets = {c.target for c in connections}
+        for uname, spec in units.items():
+            if spec.interface is None:
+                continue
+            for iname in spec.interface.names("input"):
+                full = f"{uname}.{iname}"
+                if full in targets and iname in spec.inputs:
+                    self.fail(f"units.{uname}.inputs.{iname}", "is also connected; give one or the other")
+                elif full not in targets and iname not in spec.inputs:
+                    self.fail(
+                        "coupling.connections",
+                        f"input {full!r} is not connected (connect it, or give a "
+                        f"constant in [units.{uname}.inputs])",
+                    )
+
+    def master(self, master_t: dict[str, Any]) -> MasterSettings:
+        kwargs = {k: v for k, v in master_t.items() if k != "order" and k in SCHEMA["master"]}
+        try:
+            return MasterSettings(**kwargs)
+        except (ValueError, TypeError) as exc:
+            msg = str(exc)
+            key = msg.split(" ", 1)[0] if msg.startswith("master.") else "master"
+            self.fail(key, msg.split(": ", 1)[-1] if msg.startswith("master.") else msg)
+            return _MASTER_DEFAULTS
+
+    def state_capability(self, units: dict[str, UnitSpec], settings: MasterSettings) -> None:
+        if settings.mode != "iterative":
+            return
+        for uname, spec in units.items():
+            if (
+                spec.interface is not None
+                and not spec.memoryless
+                and not spec.interface.can_get_and_set_state
+            ):
+                self.fail(
+                    f"units.{uname}.fmu",
+                    (
+                        f"incompatible FMU {spec.fmu!r}: it cannot save its state (canGetAndSetFMUstate is "
+                        "false) but takes part in the block iteration; set memoryless = true if its outputs "
+                        'depend only on its current inputs, or master.mode = "explicit"'
+                    ),
+                )
+
+    def mesh_period(self, units: dict[str, UnitSpec]) -> float | None:
+        gears = [s for s in units.values() if s.builtin == "gear_8dof" and s.interface is not None]
+        if not gears:
+            return None
+        g = gears[0]
+        rpm = g.fmi_parameters.get("speed_rpm", g.interface.variables["speed_rpm"].start)
+        teeth = g.fmi_parameters.get("n_teeth_p", g.interface.variables["n_teeth_p"].start)
+        if not isinstance(rpm, (int, float)) or rpm <= 0:
+            return None
+        return 60.0 / (float(rpm) * int(teeth))
+
+    def time(self, t: dict[str, Any], mesh_period: float | None) -> tuple[float, float, float, int, int]:
+        start = float(t.get("start", 0.0)) if isinstance(t.get("start", 0.0), (int, float)) else 0.0
+        stop = step = math.nan
+        if ("stop" in t) == ("n_mesh_periods" in t):
+            self.fail("time", "give exactly one of time.stop (s) and time.n_mesh_periods")
+        elif "stop" in t:
+            stop = float(t["stop"])
+        elif mesh_period is None:
+            self.fail("time.n_mesh_periods", "needs a gear_8dof unit with speed_rpm > 0; use time.stop (s)")
+        else:
+            if t["n_mesh_periods"] <= 0:
+                self.fail("time.n_mesh_periods", f"{t['n_mesh_periods']!r} out of range: allowed > 0")
+            stop = start + float(t["n_mesh_periods"]) * mesh_period
+        if ("step" in t) == ("steps_per_mesh_period" in t):
+            self.fail("time", "give exactly one of time.step (s) and time.steps_per_mesh_period")
+        elif "step" in t:
+            step = float(t["step"])
+            if not step > 0:
+                self.fail("time.step", f"{step!r} out of range: allowed > 0 s")
+        elif mesh_period is None:
+            self.fail(
+                "time.steps_per_mesh_period", "needs a gear_8dof unit with speed_rpm > 0; use time.step"
+            )
+        else:
+            n = t["steps_per_mesh_period"]
+            if not 1 <= n <= 100000:
+                self.fail("time.steps_per_mesh_period", f"{n!r} out of range: allowed 1..100000")
+            else:
+                step = mesh_period / n
+        if math.isfinite(stop) and not stop > start:
+            self.fail("time.stop", f"{stop!r} s must be > time.start = {start!r} s")
+        n_steps = 0
+        if math.isfinite(stop) and math.isfinite(step) and step > 0 and stop > start:
+            n_steps = round((stop - start) / step)
+            if n_steps < 1 or n_steps > 50_000_000:
+                self.fail("time", f"{n_steps} communication steps: allowed 1..5e7")
+            stop = start + n_steps * step
+        every = t.get("record_every", 1)
+        if isinstance(every, int) and every < 1:
+            self.fail("time.record_every", f"{every!r} out of range: allowed >= 1")
+        return start, stop, step, n_steps, int(every) if isinstance(every, int) else 1
+
+    def outputs(self, o: dict[str, Any], units: dict[str, UnitSpec]) -> list[str]:
+        names = o.get("variables")
+        if names is None:
+            return [
+                f"{u}.{v.name}"
+                for u, s in units.items()
+                if s.interface
+                for v in s.interface.variables.values()
+                if v.causality == "output" and v.type == "Real"
+            ]
+        out = []
+        if not isinstance(names, list):
+            return out
+        for i, n in enumerate(names):
+            key = f"outputs.variables[{i}]"
+            if not isinstance(n, str) or "." not in n:
+                self.fail(key, f'expected "unit.variable", got {n!r}')
+                continue
+            uname, var = n.split(".", 1)
+            spec = units.get(uname)
+            if spec is None or spec.interface is None:
+                self.fail(key, f"unknown unit {uname!r}")
+                continue
+            v = spec.interface.variables.get(var)
+            if v is None or v.type != "Real":
+                self.unknown(
+                    key, var, [x.name for x in spec.interface.variables.values() if x.type == "Real"]
+                )
+                continue
+            out.append(n)
+        return out
+
+    def sweep(self, s: dict[str, Any], units: dict[str, UnitSpec]) -> None:
+        """Delegate to :func:`gearcosim.sweep.load_sweep`; check the swept parameters exist."""
+        from gearcosim.sweep import SweepError, load_sweep
+
+        try:
+            spec = load_sweep(s, base=self.data, where="sweep")
+        except SweepError as exc:
+            msg = str(exc)
+            key, _, reason = msg.partition(": ")
+            self.fail(key if key.startswith("sweep") else "sweep", reason or msg)
+            return
+        for key, dotted in [("sweep.parameter", spec.parameter)] + [
+            (f"sweep.cases.{k}", k) for case in spec.cases[:1] for k in case
+        ]:
+            if "." not in dotted:
+                continue  # a point-function parameter (stand-in models), not a unit parameter
+            uname, pname = dotted.split(".", 1)
+            unit = units.get(uname)
+            if unit is None:
+                if spec.point == "native":
+                    self.fail(key, f"unknown unit {uname!r} (units: {', '.join(units)})")
+                continue
+            params = unit.interface.names("parameter") if unit.interface else []
+            stem = next((pname[: -len(x)] for x in _UNIT_CONVERSIONS if pname.endswith(x)), None)
+            if pname not in params and stem not in params:
+                self.unknown(key, pname, params)
+
+    def native_topology(self, units: dict[str, UnitSpec], connections: list[Connection]) -> None:
+        gears = [u for u, s in units.items() if s.builtin == "gear_8dof"]
+        dampers = [u for u, s in units.items() if s.builtin == "ersfd_damper"]
+        if len(gears) != 1 or len(units) != len(gears) + len(dampers):
+            self.fail(
+                "scenario.backend",
+                "native needs exactly one gear_8dof unit and ersfd_damper units "
+                'only (user FMUs run with backend = "fmu")',
+            )
+            return
+        g = gears[0]
+        feeds = {c.target: c.source for c in connections}
+        for body in ("p", "g"):
+            for comp in ("x", "y"):
+                src = feeds.get(f"{g}.F{body}{comp}")
+                if src is None:
+                    continue
+                d = src.split(".", 1)[0]
+                want = {f"{d}.{v}": f"{g}.{v}_{body}" for v in ("x", "y", "vx", "vy")}
+                if src != f"{d}.F{comp}" or any(feeds.get(k) != v for k, v in want.items()):
+                    self.fail(
+                        "coupling.connections",
+                        f"native backend: {g}.F{body}{comp} must come from a damper "
+                        f"fed by {g}.x_{body}, y_{body}, vx_{body}, vy_{body} (the standard wiring)",
+                    )
+                    return
+
+    def dry_initialize(self, units: dict[str, UnitSpec]) -> None:
+        """Initialise each unit alone with its parameters; report what it refuses."""
+        from gearcosim.units import FmuUnit, InProcessUnit
+
+        for uname, spec in units.items():
+            try:
+                unit = (
+                    InProcessUnit(uname, load_slave_class(spec.builtin))
+                    if spec.builtin
+                    else FmuUnit(uname, spec.path, interface=spec.interface)
+                )
+            except Exception as exc:
+                self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")
+                continue
+            try:
+                unit.initialize(
+                    0.0,
+                    None,
+                    spec.fmi_parameters,
+                    in_initialization=lambda u, s=spec: [u.set_value(k, v) for k, v in s.inputs.items()],
+                )
+            except UnitError as exc:
+                self.fail(f"units.{uname}.parameters", f"refused by the unit: {_root_message(exc)}")
+            finally:
+                unit.terminate()
+
+
+def _root_message(exc: BaseException) -> str:
+    while exc.__cause__ is not None:
+        exc = exc.__cause__
+    return str(exc)
+
+
+def _kind_name(kind: type) -> str:
+    return {
+        float: "a number",
+        int: "an integer",
+        bool: "true or false",
+        str: "a string",
+        list: "an array",
+        dict: "a table",
+    }[kind]
+
+
+def scenario_summary(s: Scenario) -> str:
+    """A few lines describing a validated scenario (``gearcosim validate``)."""
+    lines = [f"{s.path}: OK", f"  name: {s.name}   backend: {s.backend}   mode: {s.master.mode}"]
+    lines.append(
+        f"  time: {s.start:g} .. {s.stop:.6g} s, step {s.step:.4g} s, {s.n_steps} steps"
+        + (f" ({s.step and s.mesh_period / s.step:.0f} per mesh period)" if s.mesh_period else "")
+    )
+    for u in s.order:
+        spec = s.units[u]
+        lines.append(
+            f"  unit {u}: {spec.fmu}"
+            + (" (memoryless)" if spec.memoryless else "")
+            + (f" {spec.fmi_parameters}" if spec.fmi_parameters else "")
+        )
+    lines.append(
+        f"  {len(s.connections)} connections, {len(s.outputs)} recorded variables"
+        + (f", sweep over {s.sweep.get('parameter')}" if s.sweep else "")
+    )
+    return "\n".join(lines)
+
+
+def as_mapping(s: Scenario) -> Mapping[str, Any]:
+    """The (overridden) scenario as plain data, for the manifest."""
+    return s.data
