@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
-from ersfd.geometry import boss_kinematics, inner_film, outer_film
 from scipy.sparse.linalg import spsolve
 
 
@@ -83,12 +82,9 @@ def film_force(layout, h_node, h_mid, g, R, c, L, mu, n_z, film):
 def ersfd_reference(model, x, y, vx, vy):
     """Inner and outer film forces and pressure maxima of an :class:`ersfd.ERSFD` state."""
     p = model.params
-    delta, ddelta = boss_kinematics(p, x, y, vx, vy)
+    fs = model.geometry.films(x, y, vx, vy)
     li, lo = model.inner_layout, model.outer_layout
-    h1, g1 = inner_film(p, li.theta_node, li.boss_node, li.alpha_node, delta, ddelta, x, y, vx, vy)
-    h1m, _ = inner_film(p, li.theta_mid, li.boss_mid, li.alpha_mid, delta, ddelta, x, y, vx, vy)
-    h2, g2 = outer_film(p, lo.boss_node, lo.alpha_node, delta, ddelta)
-    h2m, _ = outer_film(p, lo.boss_mid, lo.alpha_mid, delta, ddelta)
+    h1, g1, h1m, h2, g2, h2m = fs.h1, fs.g1, fs.h1m, fs.h2, fs.g2, fs.h2m
     n_z = model.grid.n_z
     fi = film_force(li, h1, h1m, g1, p.Rj, p.c1, p.L, p.mu, n_z, model.film)
     fo = film_force(lo, h2, h2m, g2, p.R, p.c2, p.L, p.mu, n_z, model.film)

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 from ersfd import ERSFDParams
-from ersfd.geometry import boss_kinematics, ersfd_layouts, inner_film, outer_film
-from ersfd.ring import arc_b, ring_deflection, ring_deflection_ddelta
+from ersfd.geometry import ERSFDGeometry, boss_kinematics
+from ersfd.ring import arc_b, ring_deflection, ring_deflection_and_rate, ring_deflection_ddelta
 
 R = 0.0512
 GAMMAS = [math.pi / 8, math.pi / 4]
@@ -53,20 +53,20 @@ def test_derivative_against_central_difference(gamma, delta):
     up, down = ring_deflection(a, delta + hstep, R, gamma), ring_deflection(a, delta - hstep, R, gamma)
     fd = (up - down) / (2 * hstep)
     np.testing.assert_allclose(d, fd, rtol=1e-7, atol=1e-10)
+    r2, dr2 = ring_deflection_and_rate(a, delta, 0.7, R, gamma)
+    np.testing.assert_allclose(r2, ring_deflection(a, delta, R, gamma), rtol=1e-13, atol=1e-20)
+    np.testing.assert_allclose(dr2, 0.7 * d, rtol=1e-12, atol=1e-15)
 
 
 def test_ring_velocity_is_time_derivative_of_film():
     """Chain-rule ring velocity = d/dt of the film thickness along a smooth journal path."""
-    p = ERSFDParams()
-    li, lo = ersfd_layouts(p, 16)
+    geo = ERSFDGeometry(ERSFDParams(), 16)
 
     def films(t):
         x, y = 1e-4 * math.cos(0.3 + t), 0.6e-4 + 2e-5 * t
         vx, vy = -1e-4 * math.sin(0.3 + t), 2e-5
-        d, dd = boss_kinematics(p, x, y, vx, vy)
-        h1, g1 = inner_film(p, li.theta_node, li.boss_node, li.alpha_node, d, dd, x, y, vx, vy)
-        h2, g2 = outer_film(p, lo.boss_node, lo.alpha_node, d, dd)
-        return h1, g1, h2, g2
+        f = geo.films(x, y, vx, vy)
+        return f.h1, f.g1, f.h2, f.g2
 
     dt = 1e-6
     h1p, _, h2p, _ = films(dt)
@@ -79,11 +79,12 @@ def test_ring_velocity_is_time_derivative_of_film():
 def test_boss_film_gap_held_by_contact():
     """A boss in contact keeps its inner gap at c1; ring deflection at the boss equals delta."""
     p = ERSFDParams(boss_width=0.0)
-    li, _ = ersfd_layouts(p, 16)
+    geo = ERSFDGeometry(p, 16)
     x, y = 1.2e-4, 0.4e-4
-    d, dd = boss_kinematics(p, x, y, 0.0, 0.0)
-    h1, _ = inner_film(p, li.theta_node, li.boss_node, li.alpha_node, d, dd, x, y, 0.0, 0.0)
-    contact = d[li.boss_node[:, 0]] > 0
+    d, _ = boss_kinematics(p, x, y, 0.0, 0.0)
+    h1 = geo.films(x, y, 0.0, 0.0).h1
+    contact = d[geo.inner.boss_node[:, 0]] > 0
+    assert contact.sum() >= 3
     np.testing.assert_allclose(h1[contact, 0], p.c1, rtol=1e-12)
 
 

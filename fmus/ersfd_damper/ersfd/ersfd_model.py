@@ -23,7 +23,7 @@ import math
 import numpy as np
 
 from .forces import Film, FilmField
-from .geometry import boss_kinematics, ersfd_layouts, inner_film, outer_film
+from .geometry import ERSFDGeometry
 from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult, check_state, check_states, stack_results
 
@@ -86,7 +86,8 @@ class ERSFD:
         self.journal_force = journal_force
         self.contact = contact
         p = self.params
-        self.inner_layout, self.outer_layout = ersfd_layouts(p, self.grid.n_theta)
+        self.geometry = ERSFDGeometry(p, self.grid.n_theta)
+        self.inner_layout, self.outer_layout = self.geometry.inner, self.geometry.outer
         pins = self.inner_layout.centre_pins if p.feed_holes == "ambient" else None
         self.inner = Film(self.inner_layout, self.grid.n_z, p.Rj, p.c1, p.L, p.mu, film, pins=pins)
         self.outer = Film(self.outer_layout, self.grid.n_z, p.R, p.c2, p.L, p.mu, film)
@@ -123,12 +124,8 @@ class ERSFD:
     def _solve(self, x: float, y: float, vx: float, vy: float):
         p = self.params
         x, y, saturated = self._admit(x, y)
-        delta, ddelta = boss_kinematics(p, x, y, vx, vy)
-        li, lo = self.inner_layout, self.outer_layout
-        h1, g1 = inner_film(p, li.theta_node, li.boss_node, li.alpha_node, delta, ddelta, x, y, vx, vy)
-        h1m, _ = inner_film(p, li.theta_mid, li.boss_mid, li.alpha_mid, delta, ddelta, x, y, vx, vy)
-        h2, g2 = outer_film(p, lo.boss_node, lo.alpha_node, delta, ddelta)
-        h2m, _ = outer_film(p, lo.boss_mid, lo.alpha_mid, delta, ddelta)
+        fs = self.geometry.films(x, y, vx, vy)
+        h1, g1, h1m, h2, g2, h2m, delta = fs.h1, fs.g1, fs.h1m, fs.h2, fs.g2, fs.h2m, fs.delta
         h_min = min(h1.min(), h1m.min(), h2.min(), h2m.min())
         if not h_min > 0:
             raise ContactError(f"a film closes (h_min = {h_min:.6g} m) at x = {x!r}, y = {y!r}")

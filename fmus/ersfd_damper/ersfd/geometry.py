@@ -21,9 +21,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .params import ERSFDParams
-from .ring import ring_deflection, ring_deflection_ddelta
+from .ring import ring_deflection_and_rate
 
-__all__ = ["FilmLayout", "boss_kinematics", "ersfd_layouts", "periodic_layout"]
+__all__ = ["ERSFDGeometry", "FilmLayout", "FilmState", "boss_kinematics", "ersfd_layouts", "periodic_layout"]
 
 
 @dataclass(frozen=True)
@@ -112,22 +112,50 @@ def boss_kinematics(p: ERSFDParams, x: float, y: float, vx: float, vy: float):
     return delta, ddelta
 
 
-def ring_at(p: ERSFDParams, boss: np.ndarray, alpha: np.ndarray, delta: np.ndarray, ddelta: np.ndarray):
-    """Ring deflection ``r`` (m) and velocity ``dr/dt`` (m/s) at angles given by (boss, alpha)."""
-    d = delta[boss]
-    r = ring_deflection(alpha, d, p.R, p.gamma)
-    dr = ring_deflection_ddelta(alpha, d, p.R, p.gamma) * ddelta[boss]
-    return r, dr
+@dataclass(frozen=True)
+class FilmState:
+    """Film thickness (m) and squeeze velocity (m/s) of both ERSFD films for one journal state.
+
+    ``h1, g1`` (inner) and ``h2, g2`` (outer) at all layout nodes ``(n_cav, n_theta + 1)``;
+    ``h1m, h2m`` at the half nodes ``(n_cav, n_theta)``; ``delta`` the boss displacements (m).
+    """
+
+    h1: np.ndarray
+    g1: np.ndarray
+    h1m: np.ndarray
+    h2: np.ndarray
+    g2: np.ndarray
+    h2m: np.ndarray
+    delta: np.ndarray
 
 
-def inner_film(p: ERSFDParams, theta, boss, alpha, delta, ddelta, x, y, vx, vy):
-    """Inner film thickness ``h1`` (m) and ``dh1/dt`` (m/s) at the given angles."""
-    r, dr = ring_at(p, boss, alpha, delta, ddelta)
-    c, s = np.cos(theta), np.sin(theta)
-    return p.c1 - x * c - y * s + r, -vx * c - vy * s + dr
+class ERSFDGeometry:
+    """Film thickness and squeeze velocity of both ERSFD films on their layouts.
 
+    The ring is evaluated once per state at every grid angle of both films (nodes and half
+    nodes), gathered by the boss each angle belongs to.
+    """
 
-def outer_film(p: ERSFDParams, boss, alpha, delta, ddelta):
-    """Outer film thickness ``h2`` (m) and ``dh2/dt`` (m/s) at the given angles."""
-    r, dr = ring_at(p, boss, alpha, delta, ddelta)
-    return p.c2 - r, -dr
+    def __init__(self, p: ERSFDParams, n_theta: int) -> None:
+        self.params = p
+        self.inner, self.outer = ersfd_layouts(p, n_theta)
+        parts = [(self.inner.boss_node, self.inner.alpha_node), (self.inner.boss_mid, self.inner.alpha_mid),
+                 (self.outer.boss_node, self.outer.alpha_node), (self.outer.boss_mid, self.outer.alpha_mid)]
+        self._shapes = [b.shape for b, _ in parts]
+        self._split = np.cumsum([b.size for b, _ in parts])[:-1]
+        self._boss = np.concatenate([b.ravel() for b, _ in parts])
+        self._alpha = np.concatenate([a.ravel() for _, a in parts])
+        self._cos_n, self._sin_n = np.cos(self.inner.theta_node), np.sin(self.inner.theta_node)
+        self._cos_m, self._sin_m = np.cos(self.inner.theta_mid), np.sin(self.inner.theta_mid)
+
+    def films(self, x: float, y: float, vx: float, vy: float) -> FilmState:
+        """Both films at journal position ``(x, y)`` (m) and velocity ``(vx, vy)`` (m/s)."""
+        p = self.params
+        delta, ddelta = boss_kinematics(p, x, y, vx, vy)
+        r, dr = ring_deflection_and_rate(self._alpha, delta[self._boss], ddelta[self._boss], p.R, p.gamma)
+        rs = [a.reshape(s) for a, s in zip(np.split(r, self._split), self._shapes, strict=True)]
+        drs = [a.reshape(s) for a, s in zip(np.split(dr, self._split), self._shapes, strict=True)]
+        h1 = p.c1 - x * self._cos_n - y * self._sin_n + rs[0]
+        g1 = -vx * self._cos_n - vy * self._sin_n + drs[0]
+        h1m = p.c1 - x * self._cos_m - y * self._sin_m + rs[1]
+        return FilmState(h1, g1, h1m, p.c2 - rs[2], -drs[2], p.c2 - rs[3], delta)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["arc_b", "ring_deflection", "ring_deflection_ddelta"]
+__all__ = ["arc_b", "ring_deflection", "ring_deflection_and_rate", "ring_deflection_ddelta"]
 
 
 def arc_b(delta: np.ndarray, R: float, gamma: float) -> tuple[np.ndarray, np.ndarray]:
@@ -87,3 +87,25 @@ def ring_deflection_ddelta(alpha: np.ndarray, delta: np.ndarray, R: float, gamma
     dq = 2.0 * (R + delta - b) * (1.0 - db) - 2.0 * b * db * sa**2
     dden = dq / (2.0 * sq) - db * ca
     return (dnum * den - num * dden) / den**2
+
+
+def ring_deflection_and_rate(alpha: np.ndarray, delta: np.ndarray, ddelta: np.ndarray, R: float,
+                             gamma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Deflection ``r`` (m) and velocity ``dr/dt = dr/ddelta * ddelta/dt`` (m/s) in one pass.
+
+    Same expressions as :func:`ring_deflection` and :func:`ring_deflection_ddelta`, sharing the
+    intermediate terms (the hot path of a film evaluation).
+    """
+    b, db = arc_b(delta, R, gamma)
+    ca = np.cos(alpha)
+    sa2 = 1.0 - ca * ca
+    dcg = ca - np.cos(gamma)
+    rdb = R + delta - b
+    sq = np.sqrt(rdb * rdb - b * b * sa2)
+    num = 2.0 * b * R * dcg
+    den = sq + R - b * ca
+    dq = 2.0 * rdb * (1.0 - db) - 2.0 * b * db * sa2
+    dden = 0.5 * dq / sq - db * ca
+    r = num / den
+    dr = (2.0 * db * R * dcg - r * dden) / den
+    return r, dr * ddelta
