@@ -207,10 +207,17 @@ class SweepSpec:
 
     @staticmethod
     def case_label(case: Mapping[str, Any]) -> str:
-        """File-safe name of a case, e.g. ``damper.h_boss_mm=0.15``."""
+        """Name of a case: its ``label`` if given, else ``key=value,...`` (``base`` if empty)."""
         if not case:
             return "base"
+        if "label" in case:
+            return str(case["label"])
         return ",".join(f"{k}={_fmt(v)}" for k, v in case.items())
+
+    @staticmethod
+    def case_parameters(case: Mapping[str, Any]) -> dict[str, Any]:
+        """The parameters a case sets (its ``label`` removed)."""
+        return {k: v for k, v in case.items() if k != "label"}
 
     def chain_name(self, c: int, direction: str) -> str:
         """Folder name of a chain."""
@@ -244,7 +251,8 @@ def load_sweep(
     block : mapping
         The ``[sweep]`` table. Keys: ``parameter`` (str), ``values`` (list of numbers, or a table
         ``{start, stop, step}`` with stop included), ``directions`` (subset of ["up", "down"]),
-        ``cases`` (table: dotted key -> list of values; product grid), ``point`` (str),
+        ``cases`` (table: dotted key -> list of values, product grid; or an array of tables, one per
+        case, setting several keys together, optional ``label``), ``point`` (str),
         ``analysis`` (table, see :class:`AnalysisSettings`), ``workers`` (int >= 1), ``scheduler``
         (str), ``fmu_check_points`` (int >= 0).
     base : mapping, optional
@@ -266,18 +274,7 @@ def load_sweep(
         or len(set(dirs)) != len(dirs)
     ):
         raise SweepError(f"{where}.directions: a non-empty list of distinct 'up'/'down', got {dirs!r}")
-    cases_block = block.get("cases", {})
-    if not isinstance(cases_block, Mapping):
-        raise SweepError(f"{where}.cases: a table of key = [values], got {type(cases_block).__name__}")
-    keys, lists = [], []
-    for k, v in cases_block.items():
-        if k == block["parameter"]:
-            raise SweepError(f"{where}.cases.{k}: is the continuation parameter already")
-        if not isinstance(v, list | tuple) or not v:
-            raise SweepError(f"{where}.cases.{k}: a non-empty list of values, got {v!r}")
-        keys.append(k)
-        lists.append(list(v))
-    cases = tuple(dict(zip(keys, combo, strict=True)) for combo in itertools.product(*lists)) or ({},)
+    cases = _cases(block.get("cases", {}), block["parameter"], f"{where}.cases")
     point = block.get("point", "native")
     if not isinstance(point, str) or not (point in _BUILTIN_POINTS or ":" in point):
         raise SweepError(f"{where}.point: {point!r}; allowed: {sorted(_BUILTIN_POINTS)} or 'module:function'")
@@ -316,6 +313,42 @@ def load_sweep(
         fmu_check_points=fcp,
         base=dict(base or {}),
     )
+
+
+def _cases(cb: Any, parameter: str, where: str) -> tuple[dict[str, Any], ...]:
+    """Cases from a table (product grid over key = [values]) or an array of tables (explicit list).
+
+    The explicit form sets several parameters together in one case (e.g. the boss thickness of both
+    dampers); an optional ``label`` key names the case in figures and the report.
+    """
+    if isinstance(cb, list | tuple):
+        if not cb or not all(isinstance(c, Mapping) and c for c in cb):
+            raise SweepError(f"{where}: an array of non-empty tables, e.g. [[sweep.cases]] a.b = 1.0")
+        out = []
+        for i, c in enumerate(cb):
+            if parameter in c:
+                raise SweepError(f"{where}[{i}].{parameter}: is the continuation parameter already")
+            for k, v in c.items():
+                if k == "label":
+                    if not isinstance(v, str):
+                        raise SweepError(f"{where}[{i}].label: a string, got {v!r}")
+                elif not isinstance(v, int | float | str | bool):
+                    raise SweepError(f"{where}[{i}].{k}: a number, string or boolean, got {v!r}")
+            out.append(dict(c))
+        if len({SweepSpec.case_label(c) for c in out}) != len(out):
+            raise SweepError(f"{where}: two cases are identical (or share a label)")
+        return tuple(out)
+    if not isinstance(cb, Mapping):
+        raise SweepError(f"{where}: a table of key = [values] or an array of tables, got {type(cb).__name__}")
+    keys, lists = [], []
+    for k, v in cb.items():
+        if k == parameter:
+            raise SweepError(f"{where}.{k}: is the continuation parameter already")
+        if not isinstance(v, list | tuple) or not v:
+            raise SweepError(f"{where}.{k}: a non-empty list of values, got {v!r}")
+        keys.append(k)
+        lists.append(list(v))
+    return tuple(dict(zip(keys, combo, strict=True)) for combo in itertools.product(*lists)) or ({},)
 
 
 def _values(v: Any, where: str) -> tuple[float, ...]:

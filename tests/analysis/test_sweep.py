@@ -194,3 +194,30 @@ def _chain_logs(out: Path) -> list[dict]:
     for f in (out / "chains").glob("*.jsonl"):
         rows += [json.loads(line) for line in f.read_text().splitlines()]
     return rows
+
+
+def test_explicit_case_list_sets_keys_together_and_is_labelled():
+    spec = load_sweep(
+        _block(
+            cases=[
+                {"label": "thin", "damper_p.h_boss_mm": 0.15, "damper_g.h_boss_mm": 0.15},
+                {"label": "thick", "damper_p.h_boss_mm": 0.25, "damper_g.h_boss_mm": 0.25},
+            ]
+        )
+    )
+    assert [spec.case_label(c) for c in spec.cases] == ["thin", "thick"]
+    assert spec.case_parameters(spec.cases[1]) == {"damper_p.h_boss_mm": 0.25, "damper_g.h_boss_mm": 0.25}
+    with pytest.raises(SweepError, match="identical"):
+        load_sweep(_block(cases=[{"a.b": 1.0}, {"a.b": 1.0}]))
+    with pytest.raises(SweepError, match=r"cases\[0\]\.w"):
+        load_sweep(_block(cases=[{"w": 1.0}]))
+
+
+def test_study_figures_are_written_from_a_sweep_folder(tmp_path):
+    from gearcosim.study_plots import study_figures
+
+    run_sweep(load_sweep(_block(values=[1.2, 1.4], cases={"g": [0.3, 0.4]})), tmp_path, "serial", False)
+    paths = study_figures(tmp_path, values=(1.2, 1.4))
+    assert set(paths) == {"bifurcation_case0", "bifurcation_case1", "amplitude", "points_at_speeds"}
+    for p in paths.values():
+        assert p.stat().st_size > 10_000

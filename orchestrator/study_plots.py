@@ -1,0 +1,241 @@
+"""Figures of a sweep: bifurcation diagram coloured by class, Poincaré maps, spectra, orbits, amplitudes.
+
+All functions read a sweep folder written by :func:`gearcosim.sweep.run_sweep` (``sweep.nc`` and the
+point files) and return a matplotlib Figure; :func:`study_figures` writes the whole set as PNG files.
+
+Plotting decisions (also in ``docs/analysis.md``):
+
+- the bifurcation diagram shows the Poincaré values of the observable (pinion x for the gear system)
+  in micrometres when the parameter is a speed, up sweep in dark dots and down sweep in orange dots
+  (coexisting attractors show as two clouds at one speed); the class of every point is a colour band
+  under the diagram, one strip per direction;
+- the orbit, Poincaré map and spectrum at a chosen speed use the nearest swept value and say which;
+- the amplitude plot draws peak-to-peak of the observable against the parameter, one colour per
+  case, solid up and dashed down.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Patch
+
+from .measures import CLASSES
+
+__all__ = [
+    "CLASS_COLOURS",
+    "amplitude_vs_parameter",
+    "bifurcation_diagram",
+    "point_panels",
+    "study_figures",
+]
+
+#: Colour of each class family in bands and legends.
+CLASS_COLOURS = {
+    "period-1": "#4c9be8",
+    "period-k": "#55c667",
+    "quasi-periodic": "#f2c12e",
+    "chaotic": "#d62728",
+    "unclassified": "#9e9e9e",
+}
+assert set(CLASS_COLOURS) == set(CLASSES)
+
+_UNIT_SCALE = 1e6  # m -> um for displacement observables
+
+
+def _open(sweep_dir: Path):
+    import xarray as xr
+
+    return xr.load_dataset(Path(sweep_dir) / "sweep.nc", engine="h5netcdf")
+
+
+def _family(label: str) -> str:
+    if not label:
+        return ""
+    if label.startswith("period-") and label != "period-1":
+        return "period-k"
+    return label
+
+
+def _param_label(ds) -> str:
+    p = ds.attrs.get("parameter", "parameter")
+    return "speed (rpm)" if p.endswith("speed_rpm") else p
+
+
+def bifurcation_diagram(sweep_dir: str | Path, case: int = 0, scale: float = _UNIT_SCALE, unit: str = "um"):
+    """Poincaré values against the continuation parameter, up and down, with class bands.
+
+    Parameters
+    ----------
+    sweep_dir : path
+        Sweep folder.
+    case : int
+        Case index (see ``sweep.nc`` coordinate ``case``).
+    scale, unit : float, str
+        Display scale of the observable and its unit label (default metres shown in um).
+    """
+    ds = _open(Path(sweep_dir))
+    v = ds["value"].values
+    fig, (ax, band) = plt.subplots(
+        2, 1, figsize=(9, 5.2), sharex=True, gridspec_kw={"height_ratios": [6, 1], "hspace": 0.05}
+    )
+    colours = {"up": "#1f1f1f", "down": "#ff7f0e"}
+    for di, d in enumerate(ds["direction"].values):
+        pc = ds["poincare"].values[case, di] * scale  # (value, n)
+        done = ds["done"].values[case, di]
+        xs = np.repeat(v[done], pc.shape[1])
+        ys = pc[done].ravel()
+        ok = np.isfinite(ys)
+        ax.plot(xs[ok], ys[ok], ".", ms=1.2, color=colours.get(str(d), "k"), alpha=0.5, rasterized=True)
+        ax.plot([], [], "o", ms=3, color=colours.get(str(d), "k"), label=f"sweep {d}")
+        labels = ds["label"].values[case, di]
+        dv = np.median(np.diff(v)) if v.size > 1 else 1.0
+        for x, lab, ok_ in zip(v, labels, done, strict=True):
+            if ok_:
+                band.bar(x, 0.9, width=dv, bottom=di, color=CLASS_COLOURS.get(_family(str(lab)), "w"), lw=0)
+    band.set_yticks(np.arange(ds.sizes["direction"]) + 0.45, [str(d) for d in ds["direction"].values])
+    band.set_ylim(0, ds.sizes["direction"])
+    band.set_xlabel(_param_label(ds))
+    ax.set_ylabel(f"Poincaré x_p ({unit})" if ds.attrs.get("observable", 0) == 0 else f"Poincaré ({unit})")
+    ax.set_title(f"Bifurcation diagram, {ds['case'].values[case]}")
+    handles = [Patch(color=c, label=k) for k, c in CLASS_COLOURS.items()]
+    leg1 = ax.legend(loc="upper left", fontsize=8)
+    ax.add_artist(leg1)
+    ax.legend(handles=handles, loc="upper right", fontsize=7, ncol=3, title="class (bands)")
+    return fig
+
+
+def _nearest(ds, value: float) -> int:
+    return int(np.argmin(np.abs(ds["value"].values - value)))
+
+
+def point_panels(
+    sweep_dir: str | Path,
+    values: Sequence[float],
+    cases: Sequence[int] | None = None,
+    direction: str = "up",
+    scale: float = _UNIT_SCALE,
+    unit: str = "um",
+):
+    """Orbit, Poincaré map and order spectrum at chosen parameter values (rows: value x case).
+
+    Columns: orbit (coordinates 0 vs 1 of the stored Poincaré set, e.g. x_p vs y_p), Poincaré map
+    (coordinate 0 against its velocity, coordinate 2), spectrum of the observable in mesh orders.
+    """
+    from .sweep import read_point
+
+    sweep_dir = Path(sweep_dir)
+    ds = _open(sweep_dir)
+    cases = list(range(ds.sizes["case"])) if cases is None else list(cases)
+    if direction not in list(ds["direction"].values):
+        raise ValueError(f"direction {direction!r} not in the sweep: {list(ds['direction'].values)}")
+    rows = [(val, c) for val in values for c in cases]
+    fig, axes = plt.subplots(len(rows), 3, figsize=(12, 2.6 * len(rows)), squeeze=False)
+    for r, (val, c) in enumerate(rows):
+        i = _nearest(ds, val)
+        chain = f"{c:03d}_{direction}"
+        path = sweep_dir / "points" / chain / f"{i:05d}.npz"
+        a0, a1, a2 = axes[r]
+        if not path.exists():
+            for a in axes[r]:
+                a.text(0.5, 0.5, "not computed", ha="center", transform=a.transAxes)
+            continue
+        z = read_point(path)
+        s = z["scalars"]
+        title = f"{ds['case'].values[c]} @ {ds['value'].values[i]:g}: {s['label']}"
+        orb = z["orbit"] * scale
+        a0.plot(orb[:, 0], orb[:, 1], lw=0.6)
+        a0.set_xlabel(f"x_p ({unit})")
+        a0.set_ylabel(f"y_p ({unit})")
+        a0.set_title(title, fontsize=8)
+        pc = z["poincare"]
+        if pc.shape[1] >= 3:  # phase portrait x_p vs vx_p with the Poincaré points on top
+            a1.plot(orb[:, 0], z["orbit"][:, 2] * 1e3, lw=0.4, color="0.7")
+            a1.plot(pc[:, 0] * scale, pc[:, 2] * 1e3, ".", ms=2.5, color="C3")
+            a1.set_ylabel("vx_p (mm/s)")
+        else:  # return map of the observable, at the scale of the orbit
+            a1.plot(pc[:-1, 0] * scale, pc[1:, 0] * scale, ".", ms=2.5, color="C3")
+            lo, hi = orb[:, 0].min(), orb[:, 0].max()
+            a1.set_xlim(lo, hi)
+            a1.set_ylim(lo, hi)
+            a1.set_ylabel(f"next x_p ({unit})")
+        a1.set_xlabel(f"x_p ({unit})")
+        a1.set_title(f"Poincaré map, K = {s['K']:.2f}", fontsize=8)
+        amp = np.maximum(z["spectrum"] * scale, 1e-12)
+        a2.semilogy(z["orders"], amp, lw=0.7)
+        a2.set_xlabel("order of mesh frequency")
+        a2.set_ylabel(f"amplitude ({unit})")
+        lam = s.get("lam_T")
+        a2.set_title(
+            f"spectrum, lambda T = {lam:.3g}" if lam is not None else "spectrum (no Lyapunov)", fontsize=8
+        )
+    fig.tight_layout()
+    return fig
+
+
+def amplitude_vs_parameter(
+    sweep_dir: str | Path, coord: int = 0, scale: float = _UNIT_SCALE, unit: str = "um"
+):
+    """Peak-to-peak of a stored coordinate against the parameter, every case on one plot."""
+    ds = _open(Path(sweep_dir))
+    v = ds["value"].values
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    styles = {"up": "-", "down": "--"}
+    for c, name in enumerate(ds["case"].values):
+        colour = f"C{c}"
+        for di, d in enumerate(ds["direction"].values):
+            y = ds["ptp"].values[c, di, :, coord] * scale
+            ax.plot(v, y, styles.get(str(d), ":"), color=colour, lw=1.1, label=f"{name} ({d})")
+    ax.set_xlabel(_param_label(ds))
+    ax.set_ylabel(f"peak-to-peak x_p ({unit})" if coord == 0 else f"peak-to-peak ({unit})")
+    ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Peak-to-peak pinion lateral displacement")
+    return fig
+
+
+def study_figures(
+    sweep_dir: str | Path, out_dir: str | Path | None = None, values: Sequence[float] = (2200, 5800, 7600)
+) -> dict[str, Any]:
+    """Write every study figure as PNG; returns name -> path.
+
+    Parameters
+    ----------
+    sweep_dir : path
+        Sweep folder.
+    out_dir : path, optional
+        Figure folder (default ``<sweep_dir>/figures``).
+    values : sequence of float
+        Parameter values (speeds, rpm) for the orbit / Poincaré / spectrum panels (source: 2200, 5800,
+        7600 rpm).
+    """
+    sweep_dir = Path(sweep_dir)
+    out = Path(out_dir) if out_dir is not None else sweep_dir / "figures"
+    out.mkdir(parents=True, exist_ok=True)
+    ds = _open(sweep_dir)
+    paths: dict[str, Any] = {}
+    for c in range(ds.sizes["case"]):
+        fig = bifurcation_diagram(sweep_dir, c)
+        p = out / f"bifurcation_case{c}.png"
+        fig.savefig(p, dpi=130)
+        plt.close(fig)
+        paths[f"bifurcation_case{c}"] = p
+    fig = amplitude_vs_parameter(sweep_dir)
+    p = out / "amplitude.png"
+    fig.savefig(p, dpi=130)
+    plt.close(fig)
+    paths["amplitude"] = p
+    fig = point_panels(sweep_dir, values)
+    p = out / "points_at_speeds.png"
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    paths["points_at_speeds"] = p
+    return paths
