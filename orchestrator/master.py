@@ -133,7 +133,7 @@ class MasterSettings:
         ]
         for ok, key, allowed in checks:
             if not ok:
-                raise ValueError(f"master.{key} = {getattr(self, key)!r}: allowed {allowed}")
+                raise ValueError(f"master.{key} = {getattr(self, key)!r} out of range: allowed {allowed}")
 
 
 class NonConvergenceError(RuntimeError):

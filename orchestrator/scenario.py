@@ -33,6 +33,7 @@ import copy
 import difflib
 import importlib.util
 import math
+import re
 import sys
 import tomllib
 from collections.abc import Mapping, Sequence
@@ -139,6 +140,7 @@ class UnitSpec:
     fmi_parameters: dict[str, Any] = field(default_factory=dict)
     inputs: dict[str, float] = field(default_factory=dict)
     interface: Interface | None = None
+    param_keys: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass
@@ -217,8 +219,11 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
             raise ValueError(f"--set {item!r}: expected KEY=VALUE, e.g. gear.speed_rpm=6000")
         key, value = item.split("=", 1)
         parts = key.strip().split(".")
-        if parts[0] in units and parts[0] not in SCHEMA and len(parts) == 2 and parts[1] not in UNIT_KEYS:
-            parts = ["units", parts[0], "parameters", parts[1]]
+        if parts[0] in units and parts[0] not in SCHEMA:
+            if len(parts) == 2 and parts[1] not in UNIT_KEYS:
+                parts = ["units", parts[0], "parameters", parts[1]]
+            else:
+                parts = ["units", *parts]
         node = data
         for p in parts[:-1]:
             node = node.setdefault(p, {})
@@ -281,11 +286,10 @@ class _Validator:
     def unknown(self, key: str, name: str, allowed: Sequence[str]) -> None:
         close = difflib.get_close_matches(name, list(allowed), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
-        if name in SCHEMA and "." in key:
-            hint += (
-                f"; [{name}] is a top-level table: in TOML a key written after a [table] header "
-                "belongs to that table"
-            )
+        home = next((t for t, spec in SCHEMA.items() if isinstance(spec, dict) and name in spec), None)
+        if "." in key and (name in SCHEMA or home is not None):
+            where = f"[{name}] is a top-level table" if name in SCHEMA else f"{name!r} belongs in [{home}]"
+            hint += f"; {where}: in TOML a key written after a [table] header belongs to that table"
         self.fail(key, f"unknown key {name!r}{hint} (allowed: {', '.join(sorted(allowed))})")
 
     def typed(self, key: str, value: Any, kind: type) -> bool:
@@ -348,8 +352,13 @@ class _Validator:
             self.sweep(sweep_t, units)
         if backend == "native":
             self.native_topology(units, connections)
-        if self.check_units and not self.issues:
-            self.dry_initialize(units)
+        if self.check_units:
+            clean = {
+                n: u
+                for n, u in units.items()
+                if not any(k.startswith(f"units.{n}.") or k == f"units.{n}" for k, _ in self.issues)
+            }
+            self.dry_initialize(clean)
         if self.issues:
             raise ScenarioError(self.path, self.issues)
         return Scenario(
@@ -480,6 +489,7 @@ class _Validator:
                 self.fail(key, "is a constant of the FMU and cannot be set")
                 continue
             spec.fmi_parameters[target] = value
+            spec.param_keys[target] = pname
         for iname, value in spec.inputs.items():
             key = f"units.{spec.name}.inputs.{iname}"
             var = iface.variables.get(iname)
@@ -583,8 +593,11 @@ class _Validator:
             return MasterSettings(**kwargs)
         except (ValueError, TypeError) as exc:
             msg = str(exc)
-            key = msg.split(" ", 1)[0] if msg.startswith("master.") else "master"
-            self.fail(key, msg.split(": ", 1)[-1] if msg.startswith("master.") else msg)
+            if msg.startswith("master.") and " = " in msg:
+                key, reason = msg.split(" = ", 1)
+                self.fail(key, reason)
+            else:
+                self.fail("master", msg)
             return _MASTER_DEFAULTS
 
     def state_capability(self, units: dict[str, UnitSpec], settings: MasterSettings) -> None:
@@ -766,7 +779,15 @@ class _Validator:
                     in_initialization=lambda u, s=spec: [u.set_value(k, v) for k, v in s.inputs.items()],
                 )
             except UnitError as exc:
-                self.fail(f"units.{uname}.parameters", f"refused by the unit: {_root_message(exc)}")
+                message = _root_message(exc)
+                # point at the parameter the unit names, when it names one of ours
+                named = [
+                    key
+                    for target, key in spec.param_keys.items()
+                    if re.search(rf"(?<![A-Za-z0-9_]){re.escape(target)}(?![A-Za-z0-9_])", message)
+                ]
+                where = f"units.{uname}.parameters" + (f".{named[0]}" if len(named) == 1 else "")
+                self.fail(where, f"refused by the unit: {message}")
             finally:
                 unit.terminate()
 

@@ -418,8 +418,21 @@ class FmuUnit(Unit):
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=self.name,
         )
+        from fmpy import fmi2 as _f
+
+        self._messages: list[tuple[int, str]] = []
+
+        def logger(component: Any, instance: Any, status: int, category: Any, message: bytes) -> None:
+            if status >= 1:  # warning and worse; pythonfmu sends them only with logging on
+                self._messages.append((int(status), message.decode("utf-8", "replace")))
+
+        cb = _f.fmi2CallbackFunctions()
+        cb.logger = _f.fmi2CallbackLoggerTYPE(logger)
+        cb.allocateMemory = _f.fmi2CallbackAllocateMemoryTYPE(_f.calloc)
+        cb.freeMemory = _f.fmi2CallbackFreeMemoryTYPE(_f.free)
+        self._callbacks = cb  # keep the ctypes objects alive as long as the instance
         try:
-            self._fmu.instantiate()
+            self._fmu.instantiate(callbacks=cb, loggingOn=True)
         except Exception as exc:
             raise UnitError(f"unit {self.name!r}: cannot instantiate {self.path}: {exc}") from exc
         self._set_real_fn = self._fmu.fmi2SetReal
@@ -434,6 +447,15 @@ class FmuUnit(Unit):
 
     def _exit_init(self) -> None:
         self._call("exitInitializationMode")
+        errors = [m for st, m in self._messages if st >= 3]
+        self._messages.clear()
+        if errors:
+            raise UnitError(f"unit {self.name!r} ({self.path.name}): initialization: {'; '.join(errors)}")
+
+    def _last_messages(self) -> str:
+        text = "; ".join(m for _, m in self._messages[-3:])
+        self._messages.clear()
+        return f" ({text})" if text else ""
 
     def _call(self, method: str, *args: Any) -> Any:
         try:
@@ -480,7 +502,9 @@ class FmuUnit(Unit):
         try:
             self._fmu.doStep(t, h, noSetFMUStatePriorToCurrentPoint=0 if rollback_possible else 1)
         except Exception as exc:
-            raise UnitError(f"unit {self.name!r}: doStep(t={t:.9g} s, h={h:.3g} s) failed: {exc}") from exc
+            raise UnitError(
+                f"unit {self.name!r}: doStep(t={t:.9g} s, h={h:.3g} s) failed: {exc}{self._last_messages()}"
+            ) from exc
         self.time = t + h
 
     def get_state(self) -> Any:
@@ -550,6 +574,19 @@ class InProcessUnit(Unit):
 
     def _exit_init(self) -> None:
         self._guard("exit_initialization_mode")
+        errors = self._take_messages(min_status=3)
+        if errors:
+            raise UnitError(
+                f"unit {self.name!r} ({self.slave_class.__name__}): initialization: {'; '.join(errors)}"
+            )
+
+    def _take_messages(self, min_status: int = 1) -> list[str]:
+        queue = getattr(self._slave, "log_queue", None)
+        if not queue:
+            return []
+        out = [m.msg for m in queue if int(m.status) >= min_status]
+        queue.clear()
+        return out
 
     def _guard(self, method: str, *args: Any) -> Any:
         try:
@@ -575,7 +612,13 @@ class InProcessUnit(Unit):
         except Exception as exc:
             raise UnitError(f"unit {self.name!r}: do_step(t={t:.9g} s, h={h:.3g} s) failed: {exc}") from exc
         if ok is False:
-            raise UnitError(f"unit {self.name!r}: do_step(t={t:.9g} s, h={h:.3g} s) returned False")
+            text = "; ".join(self._take_messages()[-3:])
+            raise UnitError(
+                f"unit {self.name!r}: do_step(t={t:.9g} s, h={h:.3g} s) refused"
+                + (f" ({text})" if text else "")
+            )
+        if self._slave.log_queue:
+            self._slave.log_queue.clear()
         self.time = t + h
 
     def get_state(self) -> Any:
