@@ -1,15 +1,286 @@
-"""`gearcosim damper`: placeholder until its issue lands (the owner replaces this module)."""
+"""`gearcosim damper curve|field|compare`: force–eccentricity curves and pressure fields of the films."""
 
 from __future__ import annotations
 
 import argparse
+import csv
+import io
+import json
+import math
+import sys
+from pathlib import Path
+
+HELP = """\
+Film forces of the elastic ring squeeze film damper (ERSFD) and of the plain finite-length SFD (FLSFD).
+
+curve    force against eccentricity ratio on a circular centred orbit: journal at attitude angle
+         BETA (rad, from inner boss 0), moving along the orbit in +theta at the whirl speed.
+         Fr is along the eccentricity, Ft along the whirl direction (N).
+field    inner and outer pressure fields (Pa) of one orbit state, as a figure.
+compare  the source's comparison: ERSFD vs FLSFD force–eccentricity (eps to 0.95), pressure field
+         figures, the curves as CSV/JSON, and the linearity measure F(0.9)/F(0.7).
+
+Geometry parameters are set in SI with --set KEY=VALUE (ERSFD keys: L, mu, h_boss, c1, c2, n_boss,
+boss_width, Rj, t, E, theta0, feed_holes, eps_limit; for the FLSFD the same keys apply, its clearance
+is c1 (or c)).
+
+examples:
+  gearcosim damper curve --model ersfd --eps 0.1,0.5,0.9 --format json
+  gearcosim damper curve --model flsfd --set L=0.005 --set c1=2e-4 --film 2pi --plot flsfd.png
+  gearcosim damper field --eps 0.6 --beta 0.2 --plot field.png
+  gearcosim damper compare --out results/quickstart
+"""
+
+DEFAULT_EPS = "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
+DEFAULT_RPM = 3000.0
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``damper`` subcommand."""
-    p = sub.add_parser("damper", help="(not built yet)")
-    p.set_defaults(func=_run)
+    """Add the ``damper`` subcommand and its three actions."""
+    p = sub.add_parser("damper", help="damper film forces: curves, pressure fields, ERSFD vs FLSFD",
+                       description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    acts = p.add_subparsers(dest="action", metavar="ACTION")
+
+    def common(q: argparse.ArgumentParser, model: bool = True) -> None:
+        if model:
+            q.add_argument("--model", choices=("ersfd", "flsfd"), default="ersfd", help="damper model")
+        q.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                       help="geometry parameter in SI, e.g. L=0.005, Rj=0.05, c1=2e-4; repeatable")
+        q.add_argument("--beta", type=float, default=0.0, help="attitude angle, rad (default 0)")
+        q.add_argument("--whirl-rpm", type=float, default=DEFAULT_RPM,
+                       help=f"whirl speed of the orbit, rpm (default {DEFAULT_RPM:g})")
+        q.add_argument("--film", choices=("pi", "2pi"), default="pi", help="cavitation rule (default pi)")
+        q.add_argument("--grid", default=None, metavar="NT,NZ",
+                       help="FD grid: theta intervals per cavity (ERSFD) or per 360 deg (FLSFD), "
+                       "axial intervals (default: the model's measured 1%% grid)")
+
+    c = acts.add_parser("curve", help="force against eccentricity on a circular centred orbit",
+                        description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    common(c)
+    c.add_argument("--eps", default=DEFAULT_EPS,
+                   help="comma-separated eccentricity ratios (default 0.05..0.95)")
+    c.add_argument("--format", choices=("table", "json", "csv"), default="table", help="output format")
+    c.add_argument("--plot", type=Path, default=None, help="write a figure of Fr, Ft against eps")
+    c.set_defaults(func=_curve)
+
+    f = acts.add_parser("field", help="inner and outer pressure fields of one orbit state",
+                        description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    common(f)
+    f.add_argument("--eps", type=float, required=True, help="eccentricity ratio")
+    f.add_argument("--plot", type=Path, required=True, help="figure file (png, pdf, svg)")
+    f.set_defaults(func=_field)
+
+    m = acts.add_parser("compare", help="ERSFD vs FLSFD force–eccentricity, fields, linearity measure",
+                        description=HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    common(m, model=False)
+    m.add_argument("--out", type=Path, required=True, help="output folder")
+    m.add_argument("--eps-max", type=float, default=0.95, help="largest eccentricity ratio (default 0.95)")
+    m.set_defaults(func=_compare)
+    p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
 
 
-def _run(args: argparse.Namespace) -> int:
-    raise SystemExit("gearcosim damper: not built yet in this revision")
+# -- building the models ------------------------------------------------------------------------
+def _value(text: str):
+    for conv in (int, float):
+        try:
+            return conv(text)
+        except ValueError:
+            pass
+    return text
+
+
+def parse_sets(sets: list[str]) -> dict:
+    """``KEY=VALUE`` strings to a dict (ints, floats, else strings)."""
+    out = {}
+    for s in sets:
+        key, sep, val = s.partition("=")
+        if not sep or not key.strip():
+            raise ValueError(f"--set expects KEY=VALUE (SI units), got {s!r}")
+        out[key.strip()] = _value(val.strip())
+    return out
+
+
+def parse_grid(text: str | None):
+    """``"NT,NZ"`` to a :class:`ersfd.Grid` (None: the model's default)."""
+    from ersfd import Grid
+
+    if text is None:
+        return None
+    try:
+        nt, nz = (int(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--grid expects two integers NT,NZ, got {text!r}") from None
+    return Grid(nt, nz)
+
+
+def build_model(kind: str, sets: dict, film: str, grid=None, contact: str = "error"):
+    """An :class:`ersfd.ERSFD` or :class:`ersfd.FLSFD` from ``--set`` values (SI)."""
+    from ersfd import ERSFD, FLSFD, ERSFDParams, FLSFDParams
+
+    sets = dict(sets)
+    if "c" in sets:
+        if kind == "ersfd":
+            raise ValueError("the ERSFD has clearances c1 and c2 (or h_boss), not 'c'")
+        sets.setdefault("c1", sets.pop("c"))
+    p = ERSFDParams().replace(**sets) if sets else ERSFDParams()
+    if kind == "ersfd":
+        return ERSFD(p, grid=grid, film=film, contact=contact)
+    return FLSFD(FLSFDParams.from_ersfd(p), grid=grid, film=film, contact=contact)
+
+
+def orbit_curve(model, eps_list, beta: float, omega: float) -> list[dict]:
+    """Rows ``eps, Fr, Ft, Fx, Fy, |F|, p_max_inner, p_max_outer, h_min`` of a circular centred orbit."""
+    c = model.params.c1 if hasattr(model.params, "c1") else model.params.c
+    cb, sb = math.cos(beta), math.sin(beta)
+    rows = []
+    for eps in eps_list:
+        e = eps * c
+        r = model.evaluate(e * cb, e * sb, -e * omega * sb, e * omega * cb)
+        rows.append({"eps": eps, "Fr": r.Fx * cb + r.Fy * sb, "Ft": -r.Fx * sb + r.Fy * cb,
+                     "Fx": r.Fx, "Fy": r.Fy, "F": math.hypot(r.Fx, r.Fy), "p_max_inner": r.p_max_inner,
+                     "p_max_outer": r.p_max_outer, "h_min": r.h_min})
+    return rows
+
+
+def _eps_list(text: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"--eps expects comma-separated numbers, got {text!r}") from None
+    bad = [v for v in vals if not 0 <= v < 1]
+    if not vals or bad:
+        raise ValueError(f"--eps values must lie in [0, 1) (eccentricity ratio); got {text!r}")
+    return vals
+
+
+def _omega(rpm: float) -> float:
+    if not (math.isfinite(rpm) and rpm > 0):
+        raise ValueError(f"--whirl-rpm must be > 0; got {rpm!r}")
+    return rpm * 2 * math.pi / 60
+
+
+def _fail(exc: Exception) -> int:
+    print(f"gearcosim damper: {exc}", file=sys.stderr)
+    return 2
+
+
+def format_rows(rows: list[dict], fmt: str) -> str:
+    """Rows as a text table, JSON list or CSV."""
+    if fmt == "json":
+        return json.dumps(rows, indent=2)
+    buf = io.StringIO()
+    if fmt == "csv":
+        w = csv.DictWriter(buf, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+        return buf.getvalue()
+    cols = list(rows[0])
+    buf.write("  ".join(f"{c:>12}" for c in cols) + "\n")
+    for r in rows:
+        buf.write("  ".join(f"{r[c]:12.5g}" for c in cols) + "\n")
+    return buf.getvalue()
+
+
+# -- actions ------------------------------------------------------------------------------------
+def _curve(args: argparse.Namespace) -> int:
+    try:
+        model = build_model(args.model, parse_sets(args.sets), args.film, parse_grid(args.grid))
+        rows = orbit_curve(model, _eps_list(args.eps), args.beta, _omega(args.whirl_rpm))
+    except ValueError as exc:  # includes ContactError
+        return _fail(exc)
+    sys.stdout.write(format_rows(rows, args.format))
+    if args.plot:
+        from gearcosim.damper_plots import plot_curves
+
+        plot_curves({args.model.upper(): rows}, args.plot,
+                    title=f"{args.model.upper()} circular orbit, {args.film} film, beta = {args.beta:g} rad, "
+                          f"{args.whirl_rpm:g} rpm")
+        print(f"wrote {args.plot}", file=sys.stderr)
+    return 0
+
+
+def _orbit_field(model, eps: float, beta: float, omega: float):
+    c = model.params.c1 if hasattr(model.params, "c1") else model.params.c
+    e = eps * c
+    cb, sb = math.cos(beta), math.sin(beta)
+    return model.pressure_field(e * cb, e * sb, -e * omega * sb, e * omega * cb)
+
+
+def _field(args: argparse.Namespace) -> int:
+    from gearcosim.damper_plots import plot_field
+
+    try:
+        if not 0 <= args.eps < 1:
+            raise ValueError(f"--eps must lie in [0, 1); got {args.eps!r}")
+        model = build_model(args.model, parse_sets(args.sets), args.film, parse_grid(args.grid))
+        fld = _orbit_field(model, args.eps, args.beta, _omega(args.whirl_rpm))
+    except ValueError as exc:
+        return _fail(exc)
+    title = (f"{args.model.upper()} pressure, eps = {args.eps:g}, beta = {args.beta:g} rad, "
+             f"{args.film} film, {args.whirl_rpm:g} rpm whirl")
+    plot_field(fld, args.plot, title=title)
+    films = (("inner", fld.inner), ("outer", fld.outer)) if hasattr(fld, "inner") else (("film", fld),)
+    for name, f in films:
+        print(f"{name}: p_max = {f.p.max():.6g} Pa, h_min = {f.h.min():.6g} m")
+    print(f"wrote {args.plot}", file=sys.stderr)
+    return 0
+
+
+def linearity(rows: list[dict], lo: float = 0.7, hi: float = 0.9) -> float:
+    """``|F|(hi) / |F|(lo)`` from a curve (linear interpolation in eps); ``hi/lo`` for a linear force."""
+    import numpy as np
+
+    eps = np.array([r["eps"] for r in rows])
+    F = np.array([r["F"] for r in rows])
+    return float(np.interp(hi, eps, F) / np.interp(lo, eps, F))
+
+
+def _compare(args: argparse.Namespace) -> int:
+    import numpy as np
+    from gearcosim.damper_plots import plot_compare, plot_field
+
+    try:
+        sets = parse_sets(args.sets)
+        if not 0.9 <= args.eps_max < 1:
+            raise ValueError(f"--eps-max must lie in [0.9, 1); got {args.eps_max!r}")
+        eps = sorted({*np.round(np.linspace(0.0, args.eps_max, 39), 6).tolist(), 0.7, 0.9})
+        omega = _omega(args.whirl_rpm)
+        grid = parse_grid(args.grid)
+        models = {"ERSFD": build_model("ersfd", sets, args.film, grid),
+                  "FLSFD": build_model("flsfd", sets, args.film)}
+        curves = {k: orbit_curve(m, eps, args.beta, omega) for k, m in models.items()}
+    except ValueError as exc:
+        return _fail(exc)
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    measures = {k: linearity(v) for k, v in curves.items()}
+    with open(out / "force_eccentricity.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        cols = list(curves["ERSFD"][0])
+        w.writerow(["model", *cols])
+        for k, rows in curves.items():
+            for r in rows:
+                w.writerow([k, *(r[c] for c in cols)])
+    meta = {"film": args.film, "beta_rad": args.beta, "whirl_rpm": args.whirl_rpm,
+            "params": {k: v for k, v in vars(models["ERSFD"].params).items()},
+            "grid": {k: [m.grid.n_theta, m.grid.n_z] for k, m in models.items()},
+            "linearity_measure": "|F|(eps=0.9) / |F|(eps=0.7); a force linear in eps gives 0.9/0.7 = 1.286",
+            "linearity": measures, "curves": curves}
+    (out / "force_eccentricity.json").write_text(json.dumps(meta, indent=2, default=str))
+    title = f"circular centred orbit, {args.film} film, beta = {args.beta:g} rad, {args.whirl_rpm:g} rpm"
+    figs = [out / "force_eccentricity.png"]
+    plot_compare(curves, figs[0], title=title, measures=measures)
+    for k, m in models.items():
+        for e in (0.6, 0.9):
+            path = out / f"pressure_{k.lower()}_eps{e:g}.png"
+            plot_field(_orbit_field(m, e, args.beta, omega), path,
+                       title=f"{k} pressure, eps = {e:g}, beta = {args.beta:g} rad, {args.film} film")
+            figs.append(path)
+    print("linearity |F|(0.9)/|F|(0.7) (linear in eps: 1.286):")
+    for k, v in measures.items():
+        print(f"  {k}: {v:.3f}")
+    more = "more" if measures["ERSFD"] < measures["FLSFD"] else "NOT more"
+    print(f"the ERSFD force grows {more} linearly beyond eps = 0.7 than the FLSFD's")
+    for path in [out / "force_eccentricity.csv", out / "force_eccentricity.json", *figs]:
+        print(f"wrote {path}")
+    return 0

@@ -1,0 +1,98 @@
+"""Figures of the damper films: force–eccentricity curves and pressure fields (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+__all__ = ["plot_compare", "plot_curves", "plot_field"]
+
+
+def _save(fig, path: Path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_curves(curves: dict[str, list[dict]], path: Path, title: str = "") -> None:
+    """Fr, Ft and |F| (N) against eps for each named curve."""
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+    for name, rows in curves.items():
+        eps = [r["eps"] for r in rows]
+        for ax, key in zip(axes, ("Fr", "Ft", "F"), strict=True):
+            ax.plot(eps, [r[key] for r in rows], "o-", ms=3, label=name)
+    for ax, lab in zip(axes, ("Fr (along e) [N]", "Ft (along whirl) [N]", "|F| [N]"), strict=True):
+        ax.set_xlabel("eccentricity ratio eps")
+        ax.set_ylabel(lab)
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.suptitle(title)
+    _save(fig, path)
+
+
+def plot_compare(curves: dict[str, list[dict]], path: Path, title: str = "",
+                 measures: dict[str, float] | None = None) -> None:
+    """ERSFD vs FLSFD: |F| against eps (log scale) and |F| normalised by its value at eps = 0.5."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    for name, rows in curves.items():
+        eps = np.array([r["eps"] for r in rows])
+        F = np.array([r["F"] for r in rows])
+        lab = name if not measures else f"{name}: |F|(0.9)/|F|(0.7) = {measures[name]:.2f}"
+        axes[0].semilogy(eps[eps > 0], F[eps > 0], "o-", ms=3, label=lab)
+        axes[1].plot(eps, F / np.interp(0.5, eps, F), "o-", ms=3, label=name)
+    e = np.linspace(0, 0.95, 50)
+    axes[1].plot(e, e / 0.5, "k:", label="linear in eps")
+    for ax in axes:
+        ax.axvspan(0.7, 0.95, color="0.9", zorder=0)
+        ax.set_xlabel("eccentricity ratio eps")
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel("|F| on the journal [N]")
+    axes[1].set_ylabel("|F| / |F|(eps = 0.5)")
+    axes[1].set_ylim(0, min(10, axes[1].get_ylim()[1]))
+    fig.suptitle(title)
+    _save(fig, path)
+
+
+def _film_map(ax, film, label: str, vmax: float):
+    mesh = None
+    for k in range(film.theta.shape[0]):
+        th = np.degrees(film.theta[k])
+        mesh = ax.pcolormesh(th, 1e3 * film.z, film.p[k].T / 1e3, shading="gouraud", cmap="viridis",
+                             vmin=0.0 if film.p.min() >= 0 else -vmax / 1e3, vmax=vmax / 1e3)
+    ax.set_ylabel("z [mm]")
+    ax.set_title(label, fontsize=9)
+    return mesh
+
+
+def plot_field(field, path: Path, title: str = "") -> None:
+    """Pressure maps p(theta, z) of each film (kPa) and the mid-plane pressure against theta.
+
+    ``field`` is an :class:`ersfd.ERSFDField` (inner + outer) or an :class:`ersfd.FilmField`.
+    """
+    films = [("inner film", field.inner), ("outer film", field.outer)] if hasattr(field, "inner") \
+        else [("film", field)]
+    fig, axes = plt.subplots(len(films) + 1, 1, figsize=(11, 2.6 * (len(films) + 1)), sharex=True,
+                             constrained_layout=True)
+    for ax, (name, film) in zip(axes, films, strict=False):
+        vmax = max(float(np.abs(film.p).max()), 1e-12)
+        mesh = _film_map(ax, film, f"{name}: p_max = {film.p.max() / 1e3:.4g} kPa", vmax)
+        fig.colorbar(mesh, ax=ax, label="p [kPa]")
+    ax = axes[-1]
+    for name, film in films:
+        jm = film.p.shape[2] // 2
+        for k in range(film.theta.shape[0]):
+            ax.plot(np.degrees(film.theta[k]), film.p[k, :, jm] / 1e3, color="C0" if "outer" not in name
+                    else "C1", label=name if k == 0 else None)
+    ax.set_xlabel("theta [deg]")
+    ax.set_ylabel("p(z = 0) [kPa]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    _save(fig, path)
