@@ -128,26 +128,32 @@ def test_incompatible_fmus(tmp_path, toy_fmus):
     assert "not a readable FMU" in issues["units.damper_g.fmu"]
     # a bearing FMU that cannot save its state, not declared memoryless, in the iteration
     bearing = toy_fmus["LinearBearing"]
-    issues = dict(refused(write(tmp_path, BASE),
-                          [f"units.damper_g.fmu='{bearing}'", "units.damper_g.memoryless=false"]))
+    issues = dict(
+        refused(write(tmp_path, BASE), [f"units.damper_g.fmu='{bearing}'", "units.damper_g.memoryless=false"])
+    )
     assert "canGetAndSetFMUstate" in issues["units.damper_g.fmu"]
     # declared memoryless: accepted
-    s = load_scenario(write(tmp_path, BASE), [f"units.damper_g.fmu='{bearing}'", "units.damper_g.memoryless=true"])
+    s = load_scenario(
+        write(tmp_path, BASE), [f"units.damper_g.fmu='{bearing}'", "units.damper_g.memoryless=true"]
+    )
     assert s.units["damper_g"].path == bearing
 
 
 def test_unconnected_and_doubly_connected_inputs(tmp_path):
     text = BASE.replace('"damper_p.Fy -> gear.Fpy",', "")
     issues = refused(write(tmp_path, text))
-    assert ("coupling.connections", "input 'gear.Fpy' is not connected (connect it, or give a constant in "
-            "[units.gear.inputs])") in issues
+    assert (
+        "coupling.connections",
+        "input 'gear.Fpy' is not connected (connect it, or give a constant in [units.gear.inputs])",
+    ) in issues
     text = BASE.replace('"damper_p.Fy -> gear.Fpy",', '"damper_p.Fy -> gear.Fpy", "damper_g.Fy -> gear.Fpy",')
     issues = dict(refused(write(tmp_path, text)))
     assert any("already connected" in r for r in issues.values())
     # a constant input replaces the connection
     text = BASE.replace('"damper_p.Fy -> gear.Fpy",', "") + "\n[units.gear.inputs]\nFpy = 0.0\n"
     text = text.replace("[coupling]", "[units.gear.inputs]\nFpy = 0.0\n[coupling]").rsplit(
-        "\n[units.gear.inputs]\nFpy = 0.0\n", 1)[0]
+        "\n[units.gear.inputs]\nFpy = 0.0\n", 1
+    )[0]
     assert load_scenario(write(tmp_path, text)).fixed_inputs() == {"gear.Fpy": 0.0}
 
 
@@ -161,8 +167,12 @@ def test_wrong_causality_and_unknown_variables(tmp_path):
 
 
 def test_native_backend_refuses_user_fmus(tmp_path, toy_fmus):
-    issues = dict(refused(write(tmp_path, BASE), ["scenario.backend='native'",
-                                                  f"units.damper_g.fmu='{toy_fmus['LinearBearing']}'"]))
+    issues = dict(
+        refused(
+            write(tmp_path, BASE),
+            ["scenario.backend='native'", f"units.damper_g.fmu='{toy_fmus['LinearBearing']}'"],
+        )
+    )
     assert "native needs exactly one gear_8dof" in issues["scenario.backend"]
 
 

@@ -1,0 +1,229 @@
+"""End-to-end runs: run folders, re-run identity, FMU = in-process, interruption, failure, CLI, user FMU."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from gearcosim.cli import main as cli_main
+from gearcosim.results import read_manifest
+from gearcosim.runner import run_scenario
+from gearcosim.scenario import load_scenario
+
+REPO = Path(__file__).resolve().parents[2]
+QUICKSTART = REPO / "scenarios" / "quickstart.toml"
+SHORT = ["time.n_mesh_periods=3", "time.steps_per_mesh_period=16"]
+
+
+def open_nc(folder: Path) -> xr.Dataset:
+    with xr.open_dataset(folder / "timeseries.nc", engine="h5netcdf") as ds:
+        return ds.load()
+
+
+def test_run_folder_contents_and_manifest(tmp_path):
+    s = load_scenario(QUICKSTART, SHORT, backend="inprocess")
+    out = run_scenario(s, tmp_path / "run", progress=False)
+    assert out.status == "complete"
+    m = read_manifest(out.folder)
+    assert m["status"] == "complete" and m["interrupted"] is False and m["error"] is None
+    assert m["scenario"]["text"] == QUICKSTART.read_text()
+    assert m["scenario"]["overrides"] == SHORT and m["scenario"]["backend"] == "inprocess"
+    assert m["versions"]["numpy"] == np.__version__ and "revision" in m["git"]
+    assert m["convergence"]["steps"] == 48 and m["convergence"]["nonconverged_steps"] == 0
+    assert m["timings"]["simulate_s"] > 0
+    for f in (
+        "timeseries.nc",
+        "timeseries.csv",
+        "convergence.csv",
+        "time_histories.png",
+        "orbits.png",
+        "spectrum.png",
+        "convergence.png",
+    ):
+        assert (out.folder / f).is_file(), f
+    ds = open_nc(out.folder)
+    assert ds.sizes["time"] == 49 and ds.sizes["step"] == 48
+    assert ds["gear.x_p"].attrs["units"] == "m" and ds["damper_p.Fx"].attrs["units"] == "N"
+    csv = np.loadtxt(out.folder / "timeseries.csv", delimiter=",", skiprows=1)
+    np.testing.assert_array_equal(csv[:, 1], ds["gear.x_p"].values)  # %.17g round-trips exactly
+    assert not list(out.folder.glob("*.tmp"))
+
+
+def test_rerun_gives_identical_numbers(tmp_path):
+    s = load_scenario(QUICKSTART, SHORT, backend="inprocess")
+    a = open_nc(run_scenario(s, tmp_path / "a", progress=False, figures=False).folder)
+    b = open_nc(
+        run_scenario(
+            load_scenario(QUICKSTART, SHORT, backend="inprocess"),
+            tmp_path / "b",
+            progress=False,
+            figures=False,
+        ).folder
+    )
+    for v in a.data_vars:
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+
+
+@pytest.mark.fmu
+def test_fmu_and_inprocess_backends_agree_exactly(tmp_path):
+    fmu = run_scenario(load_scenario(QUICKSTART, SHORT), tmp_path / "fmu", progress=False, figures=False)
+    inp = run_scenario(
+        load_scenario(QUICKSTART, SHORT, backend="inprocess"), tmp_path / "inp", progress=False, figures=False
+    )
+    np.testing.assert_array_equal(fmu.arrays["values"], inp.arrays["values"])
+    np.testing.assert_array_equal(fmu.arrays["iterations"], inp.arrays["iterations"])
+
+
+def test_damper_unit_is_memoryless():
+    """Skipping the damper's state rollback is valid: its outputs depend on the current inputs only."""
+    from gearcosim.scenario import load_slave_class
+    from gearcosim.units import InProcessUnit
+
+    u = InProcessUnit("d", load_slave_class("ersfd_damper"))
+    u.initialize(0.0, None, {})
+    cin, cout = u.channel(["x", "y", "vx", "vy"]), u.channel(["Fx", "Fy", "eps", "p_max_inner"])
+    a = np.array([2e-5, -1e-5, 1e-3, 2e-3])
+    u.set_real(cin, a)
+    u.do_step(0.0, 1e-5)
+    first = u.get_real(cout)
+    for other in ([5e-5, 3e-5, -4e-3, 1e-3], [-1e-5, 7e-5, 2e-3, -3e-3]):
+        u.set_real(cin, np.array(other))
+        u.do_step(1e-5, 1e-5)
+    u.set_real(cin, a)
+    u.do_step(3e-5, 2e-5)
+    np.testing.assert_array_equal(u.get_real(cout), first)
+    assert np.all(np.abs(first[:2]) > 0)
+    u.terminate()
+
+
+def test_nonconvergence_error_stops_keeps_data_and_says_where(tmp_path):
+    s = load_scenario(
+        QUICKSTART,
+        [
+            *SHORT,
+            "master.max_iterations=2",
+            "master.rtol=1e-15",
+            "master.atol_force=0.0",
+            "master.atol_displacement=0.0",
+        ],
+        backend="inprocess",
+    )
+    out = run_scenario(s, tmp_path / "fail", progress=False)
+    assert out.status == "failed"
+    m = read_manifest(out.folder)
+    assert m["status"] == "failed" and "did not converge" in m["error"] and "force residual" in m["error"]
+    assert "step [0," in m["error"]
+    ds = open_nc(out.folder)
+    assert ds.sizes["time"] == 1  # what was accepted: the initial point
+
+
+def test_warn_policy_completes_and_counts(tmp_path):
+    s = load_scenario(
+        QUICKSTART,
+        [
+            *SHORT,
+            "master.max_iterations=2",
+            "master.rtol=1e-15",
+            "master.atol_force=0.0",
+            "master.on_nonconvergence='warn'",
+        ],
+        backend="inprocess",
+    )
+    with pytest.warns(RuntimeWarning):
+        out = run_scenario(s, tmp_path / "warn", progress=False, figures=False)
+    assert out.status == "complete"
+    assert read_manifest(out.folder)["convergence"]["nonconverged_steps"] == 48
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_interrupted_run_leaves_complete_files_and_says_so(tmp_path, sig):
+    out = tmp_path / "run"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    cmd = [
+        sys.executable,
+        "-m",
+        "gearcosim.cli",
+        "run",
+        str(QUICKSTART),
+        "--backend",
+        "inprocess",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--set",
+        "time.n_mesh_periods=5000",
+    ]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline:  # wait until it is stepping (manifest written, some time spent)
+        if (out / "manifest.json").exists():
+            break
+        time.sleep(0.2)
+    time.sleep(3.0)
+    proc.send_signal(sig)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    m = read_manifest(out)
+    assert m["status"] == "interrupted" and m["interrupted"] is True
+    assert "interrupted" in m["error"]
+    ds = open_nc(out)
+    n = ds.sizes["time"]
+    assert 1 < n < 5000 * 32
+    assert m["completed"]["steps"] == ds.sizes["step"] == n - 1
+    assert np.all(np.isfinite(ds["gear.x_p"].values))
+    assert str(out) in stdout
+
+
+def test_cli_run_validate_plot(tmp_path, capsys):
+    out = tmp_path / "cli"
+    code = cli_main(
+        [
+            "run",
+            str(QUICKSTART),
+            "--out",
+            str(out),
+            "--backend",
+            "inprocess",
+            "--no-progress",
+            *sum((["--set", s] for s in SHORT), []),
+        ]
+    )
+    assert code == 0
+    assert str(out) in capsys.readouterr().out
+    (out / "orbits.png").unlink()
+    assert cli_main(["plot", str(out)]) == 0
+    assert (out / "orbits.png").is_file()
+    assert cli_main(["validate", str(QUICKSTART)]) == 0
+    assert "OK" in capsys.readouterr().out
+    bad = tmp_path / "bad.toml"
+    bad.write_text(QUICKSTART.read_text().replace("rtol = 1e-6", "rtol = -1"))
+    assert cli_main(["validate", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"{bad}: master.rtol: -1 out of range" in err
+
+
+def test_user_bearing_fmu_replaces_the_dampers(tmp_path, toy_fmus):
+    bearing = toy_fmus["LinearBearing"]
+    s = load_scenario(
+        REPO / "scenarios" / "user_bearing.toml",
+        [*SHORT, f"units.damper_p.fmu='{bearing}'", f"units.damper_g.fmu='{bearing}'"],
+    )
+    out = run_scenario(s, tmp_path / "user", progress=False, figures=False)
+    assert out.status == "complete"
+    ds = open_nc(out.folder)
+    k, c = 2.0e7, 2.0e3  # the scenario's bearing parameters
+    for body, unit in (("p", "damper_p"), ("g", "damper_g")):
+        expected = -k * ds[f"gear.x_{body}"].values - c * ds[f"gear.vx_{body}"].values
+        np.testing.assert_allclose(ds[f"{unit}.Fx"].values[1:], expected[1:], rtol=1e-9, atol=1e-9)
+    m = read_manifest(out.folder)
+    assert m["convergence"]["nonconverged_steps"] == 0
+    assert json.dumps(m)  # serialisable
