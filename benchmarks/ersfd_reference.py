@@ -13,8 +13,8 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 
-def solve_cavity(h_node, h_mid, g, dtheta, lam, n_z, c, periodic=False):
-    """Normalised pressure on the interior nodes of one cavity, shape ``(n_i, n_z - 1)``.
+def assemble_cavity(h_node, h_mid, g, dtheta, lam, n_z, c, periodic=False):
+    """5-point matrix ``A`` (CSC) and right-hand side of one cavity, unknowns ordered ``(i, j)``.
 
     ``h_node`` (n_i,), ``h_mid`` (n_i + 1,) or, periodic, (n_i,), ``g`` (n_i,), all SI.
     """
@@ -54,7 +54,13 @@ def solve_cavity(h_node, h_mid, g, dtheta, lam, n_z, c, periodic=False):
                     vals.append(lam * hn / dz2)
             rhs[k] = g[i]
     A = sp.csc_matrix((vals, (rows, cols)), shape=(n_i * m, n_i * m))
-    return spsolve(A, rhs).reshape(n_i, m)
+    return A, rhs
+
+
+def solve_cavity(h_node, h_mid, g, dtheta, lam, n_z, c, periodic=False):
+    """Normalised pressure on the interior nodes of one cavity, shape ``(n_i, n_z - 1)``."""
+    A, rhs = assemble_cavity(h_node, h_mid, g, dtheta, lam, n_z, c, periodic)
+    return spsolve(A, rhs).reshape(len(h_node), n_z - 1)
 
 
 def film_force(layout, h_node, h_mid, g, R, c, L, mu, n_z, film):
@@ -103,4 +109,4 @@ def flsfd_reference(model, x, y, vx, vy):
     return {"Fx": f[0], "Fy": f[1], "p_max_inner": f[2]}
 
 
-__all__ = ["ersfd_reference", "film_force", "flsfd_reference", "solve_cavity"]
+__all__ = ["assemble_cavity", "ersfd_reference", "film_force", "flsfd_reference", "solve_cavity"]

@@ -119,8 +119,6 @@ def test_params_defaults_and_replace():
 
 
 def test_options_refused():
-    with pytest.raises(ValueError, match="reynolds"):
-        ERSFD(film="reynolds")
     with pytest.raises(ValueError, match="film"):
         FLSFD(film="half")
     with pytest.raises(ValueError, match="contact"):

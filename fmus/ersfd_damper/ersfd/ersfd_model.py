@@ -12,8 +12,8 @@ Model decisions where the design is silent (also in docs/ersfd.md):
   ``contact="saturate"`` scales the journal position back onto the limit (velocity kept) and sets
   ``saturated=True``.
 * ``h_min`` is the smallest film thickness at the grid nodes and half nodes of both films.
-* Films: ``"pi"`` (solve, then clip negative pressure), ``"2pi"``. ``"reynolds"``
-  (complementarity) is refused with an error in this revision.
+* Films: ``"pi"`` (solve, then clip negative pressure), ``"2pi"`` and ``"reynolds"``
+  (complementarity ``p >= 0`` by projected SOR, :mod:`ersfd.reynolds`; much slower).
 """
 
 from __future__ import annotations
@@ -30,16 +30,11 @@ from .result import ContactError, DamperResult, check_state, check_states, stack
 __all__ = ["ERSFD", "FILMS", "ERSFDField"]
 
 #: Cavitation rules the solvers implement.
-FILMS = ("pi", "2pi")
+FILMS = ("pi", "2pi", "reynolds")
 
 
 def check_options(film: str, contact: str) -> None:
     """Refuse unknown film / contact options with the allowed values."""
-    if film == "reynolds":
-        raise ValueError(
-            "film='reynolds' (p >= 0 complementarity) is not implemented in this revision; "
-            "use film='pi' (half-Sommerfeld) or '2pi'"
-        )
     if film not in FILMS:
         raise ValueError(f"film must be one of {FILMS}; got {film!r}")
     if contact not in ("error", "saturate"):
@@ -62,7 +57,7 @@ class ERSFD:
         Geometry, material, oil (defaults of DESIGN.md 3).
     grid : Grid, optional
         Intervals per cavity (theta) and axially; default :attr:`default_grid`.
-    film : {"pi", "2pi"}
+    film : {"pi", "2pi", "reynolds"}
         Cavitation rule.
     journal_force : {"inner", "total"}
         What ``Fx, Fy`` contain (see module docstring).

@@ -39,7 +39,7 @@ class FLSFD:
         Geometry and oil.
     grid : Grid, optional
         Intervals over 360 deg and axially; default :attr:`default_grid`.
-    film : {"pi", "2pi"}
+    film : {"pi", "2pi", "reynolds"}
         Cavitation rule.
     contact : {"error", "saturate"}
         Contact policy at ``eps >= eps_limit``.

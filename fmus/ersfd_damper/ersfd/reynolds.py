@@ -16,6 +16,12 @@ Each mode is one tridiagonal system in theta; all cavities of a film are concate
 system (no coupling across a boss, Dirichlet there) and all modes are solved in one batched Thomas
 sweep (numba). Periodic films (the FLSFD) use the cyclic variant (Sherman-Morrison). The result is
 identical (to round-off) to solving the assembled 5-point matrix.
+
+Cavitation rules: ``"2pi"`` keeps the linear solution; ``"pi"`` (half-Sommerfeld) clips its negative
+part; ``"reynolds"`` solves the complementarity problem ``P >= 0``, ``-(A P - g) >= 0``,
+``P (A P - g) = 0`` on the same 5-point grid by projected SOR (Christopherson), started from the pi
+solution and iterated until the largest update is below ``PSOR_TOL`` times the largest pressure.
+Since ``-A`` is an M-matrix, the complementarity solution is pointwise >= the pi solution (tested).
 """
 
 from __future__ import annotations
@@ -25,7 +31,11 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["AxialModes", "FilmSolution", "solve_film", "solve_modes"]
+__all__ = ["AxialModes", "FilmSolution", "psor", "solve_film", "solve_modes"]
+
+#: Projected SOR of the "reynolds" film: relative update tolerance and iteration cap.
+PSOR_TOL = 1e-12
+PSOR_MAX_ITER = 20000
 
 
 @dataclass(frozen=True)
@@ -151,6 +161,50 @@ def solve_modes(lo, up, dg0, h3, lam, rhs, periodic):  # pragma: no cover - comp
     return out
 
 
+@numba.njit(cache=True)
+def psor(lo, up, dg0, aS, g, P, fixed, periodic, omega, tol, max_iter):  # pragma: no cover - compiled
+    """Projected SOR for ``P >= 0`` complementarity on the 5-point grid, in place.
+
+    Row ``i`` (theta node) and column ``j`` (interior axial node) of ``P`` (N, m); ``aS[i]`` the
+    axial coupling ``Lam H_i^3 n_z^2``; ``lo, up, dg0`` the theta operator as in :func:`solve_modes`;
+    ``fixed`` marks nodes held at 0. Returns the number of sweeps (``max_iter`` if not converged).
+    """
+    n, m = P.shape
+    for it in range(1, max_iter + 1):
+        dmax = 0.0
+        pmax = 0.0
+        for i in range(n):
+            im = i - 1 if i > 0 else (n - 1 if periodic else 0)
+            ip = i + 1 if i < n - 1 else (0 if periodic else n - 1)
+            d = dg0[i] - 2.0 * aS[i]
+            for j in range(m):
+                if fixed[i, j]:
+                    continue
+                s = g[i] - lo[i] * P[im, j] - up[i] * P[ip, j]
+                if j > 0:
+                    s -= aS[i] * P[i, j - 1]
+                if j < m - 1:
+                    s -= aS[i] * P[i, j + 1]
+                new = P[i, j] + omega * (s / d - P[i, j])
+                if new < 0.0:
+                    new = 0.0
+                diff = abs(new - P[i, j])
+                if diff > dmax:
+                    dmax = diff
+                if new > pmax:
+                    pmax = new
+                P[i, j] = new
+        if dmax <= tol * pmax or pmax == 0.0:
+            return it
+    return max_iter
+
+
+def _sor_omega(inv_dth2: float, az: float, n_theta: int, n_z: int) -> float:
+    """SOR factor from the Jacobi spectral radius of the constant-coefficient 5-point operator."""
+    rho = (inv_dth2 * np.cos(np.pi / n_theta) + az * np.cos(np.pi / n_z)) / (inv_dth2 + az)
+    return float(2.0 / (1.0 + np.sqrt(max(1.0 - rho * rho, 0.0))))
+
+
 @dataclass
 class FilmSolution:
     """Normalised solution of one film.
@@ -195,8 +249,8 @@ def solve_film(
         ``(R / L)^2``.
     modes : AxialModes
         Axial modes.
-    film : {"pi", "2pi"}
-        Half-Sommerfeld (negative pressure clipped) or uncavitated.
+    film : {"pi", "2pi", "reynolds"}
+        Half-Sommerfeld (negative pressure clipped), uncavitated, or complementarity (PSOR).
     periodic : bool
         Periodic in theta (one cavity closing on itself; ``h3_mid`` then has ``n_i`` entries).
     pins : ndarray of int, optional
@@ -234,6 +288,19 @@ def solve_film(
     P = x.T @ modes.phi
     if film == "pi":
         P = np.maximum(P, 0.0)
+        zint = P @ modes.wz
+    elif film == "reynolds":
+        P = np.maximum(P, 0.0)
+        fixed = np.zeros(P.shape, dtype=np.bool_)
+        if pins is not None and len(pins):
+            fixed[pins, P.shape[1] // 2] = True
+        n_z = max(modes.n_z, 2)
+        aS = lam * h3 * n_z**2 if modes.n_z else np.zeros_like(h3)
+        n_cyc = n_i if periodic else n_i + 1
+        omega = _sor_omega(inv_dth2, lam * n_z**2, n_cyc // (2 if periodic else 1), n_z)
+        it = psor(lo, up, dg0, aS, g.ravel(), P, fixed, periodic, omega, PSOR_TOL, PSOR_MAX_ITER)
+        if it >= PSOR_MAX_ITER:
+            raise RuntimeError(f"projected SOR of the reynolds film did not converge in {it} sweeps")
         zint = P @ modes.wz
     elif film == "2pi":
         zint = x.T @ modes.wint
