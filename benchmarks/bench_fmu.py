@@ -1,0 +1,177 @@
+"""FMI overhead: one damper and one gear doStep through fmpy against the same slave called in-process.
+
+Run: ``.venv/bin/python -m benchmarks fmu``. Both FMUs are built (if stale) into ``build/fmus`` and loaded
+with fmpy in this process, so the FMU runs exactly the in-process slave's code (shared ``sys.modules``)
+and the difference is the FMI path: ctypes call, pythonfmu's C++ wrapper, its Python list building and
+the slave's ``set_real``/``do_step``/``get_real``.
+
+Per communication step, each side sets the inputs, steps and reads the outputs:
+
+- ``inprocess``: attribute writes, ``slave.do_step``, attribute reads;
+- ``fmpy_buffers``: ``fmi2SetReal``/``fmi2DoStep``/``fmi2GetReal`` on ctypes arrays allocated once
+  (what ``gearcosim.units.FmuUnit`` does);
+- ``fmpy_lists``: fmpy's convenience ``setReal(list)``/``getReal(list)`` (allocates per call), for
+  comparison.
+
+Repeated blocks of steps, medians; ratios ``fmpy / inprocess`` and the FMI overhead
+``fmpy - inprocess`` against the model's own cost (the in-process step). Writes
+``benchmarks/results/fmu.json``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import math
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+REPEATS = 7
+STEPS = {"ErsfdDamper": 200, "Gear8Dof": 200}
+H = {"ErsfdDamper": 1e-4, "Gear8Dof": 2e-5}
+IO = {
+    "ErsfdDamper": (["x", "y", "vx", "vy"], ["Fx", "Fy", "eps", "beta", "h_min", "p_max_inner",
+                                             "p_max_outer", "Fx_outer", "Fy_outer"]),
+    "Gear8Dof": (["Fpx", "Fpy", "Fgx", "Fgy"],
+                 ["x_p", "y_p", "z_p", "theta_p", "x_g", "y_g", "z_g", "theta_g", "vx_p", "vy_p", "vz_p",
+                  "dtheta_p", "vx_g", "vy_g", "vz_g", "dtheta_g", "dte", "mesh_force", "lambda_n"]),
+}
+
+
+def _inputs(name: str, k: int) -> list[float]:
+    """Input values of step k (a journal orbit at eps ~ 0.4, or damper-like forces)."""
+    a = 0.37 * k
+    if name == "ErsfdDamper":
+        return [8e-5 * math.cos(a), 8e-5 * math.sin(a), -0.03 * math.sin(a), 0.03 * math.cos(a)]
+    return [30.0 * math.cos(a), 30.0 * math.sin(a), -20.0 * math.cos(a), 10.0 * math.sin(a)]
+
+
+def _median_per_step(block, n: int) -> float:
+    times = []
+    for _ in range(REPEATS):
+        t = time.perf_counter()
+        block(n)
+        times.append((time.perf_counter() - t) / n)
+    return statistics.median(times)
+
+
+def _inprocess(name: str, cls) -> tuple[float, list[float]]:
+    slave = cls(instance_name=f"bench_{name}")
+    slave.exit_initialization_mode()
+    ins, outs = IO[name]
+    h = H[name]
+    state = {"t": 0.0, "k": 0, "last": []}
+
+    def block(n: int) -> None:
+        for _ in range(n):
+            for var, value in zip(ins, _inputs(name, state["k"]), strict=True):
+                setattr(slave, var, value)
+            if not slave.do_step(state["t"], h):
+                raise RuntimeError(f"{name}: in-process step failed: {slave.log_queue[-1].msg}")
+            state["last"] = [getattr(slave, v) for v in outs]
+            state["t"] += h
+            state["k"] += 1
+
+    block(3)  # warm up (compile)
+    return _median_per_step(block, STEPS[name]), state["last"]
+
+
+def _fmpy(name: str, unzipdir: str, buffers: bool) -> tuple[float, list[float]]:
+    from fmpy import read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    md = read_model_description(unzipdir)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier,
+                    instanceName=f"bench_{name}_{'buf' if buffers else 'list'}")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    ins, outs = IO[name]
+    h = H[name]
+    vr_in_list = [vr[v] for v in ins]
+    vr_out_list = [vr[v] for v in outs]
+    vr_in = (ctypes.c_uint32 * len(ins))(*vr_in_list)
+    vr_out = (ctypes.c_uint32 * len(outs))(*vr_out_list)
+    u = (ctypes.c_double * len(ins))()
+    y = (ctypes.c_double * len(outs))()
+    comp = fmu.component
+    set_real, get_real, do_step = fmu.fmi2SetReal, fmu.fmi2GetReal, fmu.fmi2DoStep
+    state = {"t": 0.0, "k": 0, "last": []}
+
+    def block_buffers(n: int) -> None:
+        for _ in range(n):
+            u[:] = _inputs(name, state["k"])
+            set_real(comp, vr_in, len(ins), u)
+            do_step(comp, state["t"], h, 1)
+            get_real(comp, vr_out, len(outs), y)
+            state["t"] += h
+            state["k"] += 1
+        state["last"] = list(y)
+
+    def block_lists(n: int) -> None:
+        for _ in range(n):
+            fmu.setReal(vr_in_list, _inputs(name, state["k"]))
+            fmu.doStep(state["t"], h)
+            state["last"] = fmu.getReal(vr_out_list)
+            state["t"] += h
+            state["k"] += 1
+
+    block = block_buffers if buffers else block_lists
+    try:
+        block(3)
+        return _median_per_step(block, STEPS[name]), state["last"]
+    finally:
+        fmu.terminate()
+        fmu.freeInstance()
+
+
+def main() -> dict:
+    """Run the benchmark, print a table and write ``benchmarks/results/fmu.json``."""
+    from fmpy import extract
+    from gearcosim.fmu_build import REPO_ROOT, build_all
+
+    for sub in ("ersfd_damper", "gear_8dof"):
+        path = str(REPO_ROOT / "fmus" / sub)
+        if path not in sys.path:
+            sys.path.append(path)
+    from ersfd_damper_slave import ErsfdDamper
+    from gear_8dof_slave import Gear8Dof
+
+    fmus = build_all()
+    rows = []
+    print(f"{'FMU':12} {'in-process [us]':>16} {'fmpy buffers [us]':>18} {'ratio':>6} "
+          f"{'overhead/model':>15} {'fmpy lists [us]':>16} {'ratio':>6}")
+    for name, cls in (("ErsfdDamper", ErsfdDamper), ("Gear8Dof", Gear8Dof)):
+        unzipdir = extract(str(fmus[name]))
+        t_in, last_in = _inprocess(name, cls)
+        t_buf, last_buf = _fmpy(name, unzipdir, buffers=True)
+        t_list, last_list = _fmpy(name, unzipdir, buffers=False)
+        same = last_in == last_buf == last_list
+        row = {
+            "fmu": name, "steps_per_block": STEPS[name], "repeats": REPEATS,
+            "inprocess_s": t_in, "fmpy_buffers_s": t_buf, "fmpy_lists_s": t_list,
+            "ratio_buffers": t_buf / t_in, "ratio_lists": t_list / t_in,
+            "overhead_buffers_s": t_buf - t_in, "overhead_over_model": (t_buf - t_in) / t_in,
+            "same_outputs": same,
+            "backend": "default (ErsfdDamper: backend parameter default)" if name == "ErsfdDamper" else "",
+        }
+        rows.append(row)
+        print(f"{name:12} {t_in * 1e6:16.1f} {t_buf * 1e6:18.1f} {row['ratio_buffers']:6.2f} "
+              f"{row['overhead_over_model']:15.2f} {t_list * 1e6:16.1f} {row['ratio_lists']:6.2f}"
+              + ("" if same else "  OUTPUTS DIFFER"))
+    result = {"benchmark": "fmu", "python": sys.version.split()[0], "machine": platform.machine(),
+              "rows": rows}
+    out = Path(__file__).parent / "results" / "fmu.json"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(json.dumps(result, indent=2))
+    print(f"wrote {out}")
+    return result
+
+
+if __name__ == "__main__":
+    main()
