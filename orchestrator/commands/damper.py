@@ -49,7 +49,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         q.add_argument("--beta", type=float, default=0.0, help="attitude angle, rad (default 0)")
         q.add_argument("--whirl-rpm", type=float, default=DEFAULT_RPM,
                        help=f"whirl speed of the orbit, rpm (default {DEFAULT_RPM:g})")
-        q.add_argument("--film", choices=("pi", "2pi"), default="pi", help="cavitation rule (default pi)")
+        q.add_argument("--film", choices=("pi", "2pi", "reynolds"), default="pi",
+                       help="cavitation rule: pi (half-Sommerfeld, default), 2pi, reynolds (p >= 0 LCP)")
         q.add_argument("--grid", default=None, metavar="NT,NZ",
                        help="FD grid: theta intervals per cavity (ERSFD) or per 360 deg (FLSFD), "
                        "axial intervals (default: the model's measured 1%% grid)")

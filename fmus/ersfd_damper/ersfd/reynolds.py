@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["AxialModes", "FilmSolution", "psor", "solve_film", "solve_modes"]
+__all__ = ["AxialModes", "FilmSolution", "modes_to_field", "psor", "solve_film", "solve_modes"]
 
 #: Projected SOR of the "reynolds" film: relative update tolerance and iteration cap.
 PSOR_TOL = 1e-12
@@ -162,6 +162,28 @@ def solve_modes(lo, up, dg0, h3, lam, rhs, periodic):  # pragma: no cover - comp
 
 
 @numba.njit(cache=True)
+def modes_to_field(x, phi):  # pragma: no cover - compiled
+    """Field ``P[i, j] = sum_k x[k, i] phi[k, j]`` of odd (z-symmetric) modes, half computed, mirrored.
+
+    A compiled loop rather than BLAS: the product is small and a threaded BLAS call costs more than
+    it saves on a shared machine.
+    """
+    m_modes, n = x.shape
+    m = phi.shape[1]
+    half = m // 2 + 1 if m % 2 else m // 2
+    P = np.zeros((n, m))
+    for k in range(m_modes):
+        for i in range(n):
+            xi = x[k, i]
+            for j in range(half):
+                P[i, j] += xi * phi[k, j]
+    for i in range(n):
+        for j in range(half):
+            P[i, m - 1 - j] = P[i, j]
+    return P
+
+
+@numba.njit(cache=True)
 def psor(lo, up, dg0, aS, g, P, fixed, periodic, omega, tol, max_iter):  # pragma: no cover - compiled
     """Projected SOR for ``P >= 0`` complementarity on the 5-point grid, in place.
 
@@ -285,7 +307,7 @@ def solve_film(
         g0 = modes.phi[:, jc] @ x2[:, pins]
         coef = np.repeat(p0 / g0, n_i)
         x = x - coef[None, :] * x2
-    P = x.T @ modes.phi
+    P = modes_to_field(x, modes.phi)
     if film == "pi":
         P = np.maximum(P, 0.0)
         zint = P @ modes.wz
