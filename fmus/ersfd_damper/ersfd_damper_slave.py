@@ -10,7 +10,7 @@ ring).
 
 Parameters are ``fixed`` (set before ``exitInitializationMode``; the kernel is built there): the
 geometry of :class:`ersfd.ERSFDParams` (``c1 = c2 = 0`` means "derive from ``h_boss``"), ``model``
-(``ersfd``/``flsfd``), ``backend`` (``surrogate``/``full``), ``film`` (``pi``/``2pi``),
+(``ersfd``/``flsfd``), ``backend`` (``surrogate``/``full``), ``film`` (``pi``/``2pi``/``reynolds``),
 ``journal_force`` (``inner``/``total``), ``contact`` (``error``/``saturate``), grid ``n_theta, n_z``
 (0 = the model's default grid).
 
@@ -92,7 +92,8 @@ INT_PARAMS: dict[str, tuple[int, str]] = {
 STRING_PARAMS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "model": ("ersfd", ("ersfd", "flsfd"), "damper model: elastic ring SFD or plain finite-length SFD"),
     "backend": ("surrogate", ("surrogate", "full"), "shipped RBF surrogate or the full Reynolds model"),
-    "film": ("pi", tuple(ersfd.FILMS), "cavitation: pi = half-Sommerfeld, 2pi = uncavitated"),
+    "film": ("pi", tuple(ersfd.FILMS), "cavitation: pi = half-Sommerfeld, 2pi = uncavitated, "
+             "reynolds = p >= 0 complementarity"),
     "journal_force": ("inner", ("inner", "total"), "force on the journal: inner film, or + outer + ring"),
     "contact": ("error", ("error", "saturate"), "at eps >= eps_limit: refuse the step, or clamp"),
     "feed_holes": ("ignore", ("ignore", "ambient"), "oil feed holes: ignored, or ambient-pressure points"),

@@ -158,7 +158,8 @@ class Gear8Dof(Fmi2Slave):
 
     def _register_param(self, field: str, default: Any) -> None:
         variability = Fmi2Variability.tunable if field in TUNABLE else Fmi2Variability.fixed
-        desc = f"{_WHAT[field]} [{_UNITS[field]}]"
+        what, unit = _WHAT.get(field, field), _UNITS.get(field, "see gearpair.GearParams")
+        desc = f"{what} [{unit}]"
         name = FMI_NAMES.get(field, field)
         if isinstance(default, tuple):
             values = list(default) + [0.0] * (MAX_HARMONICS - len(default))
@@ -166,7 +167,7 @@ class Gear8Dof(Fmi2Slave):
                 setattr(self, hname, float(value))
                 self.register_variable(
                     Real(hname, causality=Fmi2Causality.parameter, variability=variability,
-                         description=f"{_WHAT[field]} {j + 1} [{_UNITS[field]}]")
+                         description=f"{what} {j + 1} [{unit}]")
                 )
         elif isinstance(default, str):
             setattr(self, name, default)

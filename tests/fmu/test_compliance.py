@@ -49,6 +49,16 @@ def test_variables_follow_the_contract(fmus, name):
             assert v.variability in ("fixed", "tunable")
 
 
+def test_every_gear_parameter_has_a_unit_and_a_description():
+    from dataclasses import fields
+
+    import gear_8dof_slave as gs
+    from gearpair import GearParams
+
+    names = {f.name for f in fields(GearParams)}
+    assert names <= set(gs._UNITS) and names <= set(gs._WHAT)
+
+
 def test_slave_tables_match_the_contract():
     assert list(DAMPER_INPUTS) == CONTRACT["ErsfdDamper"][0]
     assert list(DAMPER_OUTPUTS) == CONTRACT["ErsfdDamper"][1]
