@@ -60,6 +60,7 @@ from .spectra import order_spectrum, peak_to_peak, settling_check
 
 __all__ = [
     "AnalysisSettings",
+    "ReportSettings",
     "SweepError",
     "SweepSpec",
     "load_sweep",
@@ -159,6 +160,34 @@ class AnalysisSettings:
 
 
 @dataclass(frozen=True)
+class ReportSettings:
+    """``[sweep.report]``: figures, sensitivity sweep and report written after the sweep.
+
+    Attributes
+    ----------
+    speeds : tuple of float
+        Parameter values of the orbit / Poincaré / spectrum panels.
+    figures : bool
+        Write the study figures.
+    sensitivity : bool
+        Run the sensitivity sweep (``sensitivity/`` in the sweep folder) before the report.
+    sensitivity_case : int
+        Index of the case whose parameters are the sensitivity baseline.
+    sensitivity_values : tuple of float
+        Continuation values of the sensitivity sweep (one up chain per variation).
+    sensitivity_variations : dict
+        Dotted key -> list of values, each set alone on top of the baseline case.
+    """
+
+    speeds: tuple[float, ...] = (2200.0, 5800.0, 7600.0)
+    figures: bool = True
+    sensitivity: bool = False
+    sensitivity_case: int = 0
+    sensitivity_values: tuple[float, ...] = (2200.0, 5800.0, 7600.0)
+    sensitivity_variations: dict[str, tuple[Any, ...]] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
 class SweepSpec:
     """A validated sweep.
 
@@ -194,6 +223,7 @@ class SweepSpec:
     workers: int = 2
     scheduler: str = ""
     fmu_check_points: int = 0
+    report: ReportSettings | None = None
     base: dict[str, Any] = field(default_factory=dict)
 
     def chains(self) -> list[tuple[int, str]]:
@@ -229,6 +259,7 @@ def _fmt(v: Any) -> str:
 
 
 _SWEEP_KEYS = {
+    "report",
     "parameter",
     "values",
     "directions",
@@ -301,7 +332,9 @@ def load_sweep(
     fcp = block.get("fmu_check_points", 0)
     if not isinstance(fcp, int) or fcp < 0:
         raise SweepError(f"{where}.fmu_check_points: an integer >= 0, got {fcp!r}")
+    report = _report(block.get("report"), len(cases), f"{where}.report")
     return SweepSpec(
+        report=report,
         parameter=block["parameter"],
         values=values,
         directions=tuple(dirs),
@@ -313,6 +346,40 @@ def load_sweep(
         fmu_check_points=fcp,
         base=dict(base or {}),
     )
+
+
+def _report(r: Any, n_cases: int, where: str) -> ReportSettings | None:
+    if r is None:
+        return None
+    if not isinstance(r, Mapping):
+        raise SweepError(f"{where}: a table, got {type(r).__name__}")
+    allowed = set(ReportSettings.__dataclass_fields__)
+    bad = set(r) - allowed
+    if bad:
+        raise SweepError(f"{where}: unknown key(s) {sorted(bad)}; allowed: {sorted(allowed)}")
+    kw: dict[str, Any] = {}
+    for k in ("speeds", "sensitivity_values"):
+        if k in r:
+            v = r[k]
+            if not isinstance(v, list | tuple) or not v or not all(isinstance(x, int | float) for x in v):
+                raise SweepError(f"{where}.{k}: a non-empty list of numbers, got {v!r}")
+            kw[k] = tuple(float(x) for x in v)
+    for k in ("figures", "sensitivity"):
+        if k in r:
+            if not isinstance(r[k], bool):
+                raise SweepError(f"{where}.{k}: true or false, got {r[k]!r}")
+            kw[k] = r[k]
+    if "sensitivity_case" in r:
+        c = r["sensitivity_case"]
+        if not isinstance(c, int) or not 0 <= c < n_cases:
+            raise SweepError(f"{where}.sensitivity_case: a case index in [0, {n_cases - 1}], got {c!r}")
+        kw["sensitivity_case"] = c
+    if "sensitivity_variations" in r:
+        sv = r["sensitivity_variations"]
+        if not isinstance(sv, Mapping) or not all(isinstance(v, list | tuple) and v for v in sv.values()):
+            raise SweepError(f"{where}.sensitivity_variations: a table of key = [values], got {sv!r}")
+        kw["sensitivity_variations"] = {k: tuple(v) for k, v in sv.items()}
+    return ReportSettings(**kw)
 
 
 def _cases(cb: Any, parameter: str, where: str) -> tuple[dict[str, Any], ...]:
@@ -686,6 +753,24 @@ def run_sweep(
     _check_folder(spec, out)
     t0 = time.perf_counter()
     ex, shutdown, kind = _make_executor(spec, executor)
+    try:
+        results = _execute(spec, out, ex, kind, progress)
+        wall = time.perf_counter() - t0
+        summary = _summary(spec, results, kind, wall)
+        write_index(spec, out)
+        if spec.fmu_check_points and spec.point == "native":
+            summary["fmu_check"] = _fmu_check(spec, out)
+        (out / "sweep.json").write_text(json.dumps(summary, indent=2))
+        if spec.report is not None:
+            summary["report"] = str(_write_study_report(spec, out, ex, kind, progress, summary))
+            summary["wall_seconds_with_report"] = time.perf_counter() - t0
+            (out / "sweep.json").write_text(json.dumps(summary, indent=2))
+    finally:
+        shutdown()
+    return summary
+
+
+def _execute(spec: SweepSpec, out: Path, ex: Any, kind: str, progress: bool) -> list[dict[str, Any]]:
     chains = spec.chains()
     results: list[dict[str, Any]] = []
     bar = _bar(len(chains), progress)
@@ -701,10 +786,12 @@ def run_sweep(
                 bar.update(1)
     finally:
         bar.close()
-        shutdown()
-    wall = time.perf_counter() - t0
     results.sort(key=lambda r: r["chain"])
-    summary = {
+    return results
+
+
+def _summary(spec: SweepSpec, results: list[dict[str, Any]], kind: str, wall: float) -> dict[str, Any]:
+    return {
         "parameter": spec.parameter,
         "n_values": len(spec.values),
         "values": [spec.values[0], spec.values[-1]],
@@ -719,9 +806,59 @@ def run_sweep(
         "skipped": sum(r["skipped"] for r in results),
         "wall_seconds": wall,
     }
-    write_index(spec, out)
-    (out / "sweep.json").write_text(json.dumps(summary, indent=2))
-    return summary
+
+
+def _fmu_check(spec: SweepSpec, out: Path) -> dict[str, Any]:
+    """Re-run a few points through the FMU co-simulation and record the agreement (native sweeps)."""
+    try:
+        from .native import fmu_cross_check  # the orchestrator's native engine owns the comparison
+    except ImportError as exc:
+        return {"status": "not run", "reason": f"gearcosim.native.fmu_cross_check unavailable: {exc}"}
+    return fmu_cross_check(spec, out)
+
+
+def sensitivity_spec(spec: SweepSpec) -> SweepSpec:
+    """The sensitivity sweep of a study: each variation alone on the baseline case, one up chain."""
+    r = spec.report or ReportSettings()
+    base_case = SweepSpec.case_parameters(spec.cases[r.sensitivity_case])
+    cases = [{"label": f"baseline ({SweepSpec.case_label(spec.cases[r.sensitivity_case])})", **base_case}]
+    for k, vals in r.sensitivity_variations.items():
+        for val in vals:
+            cases.append({"label": f"{k} = {_fmt(val)}", **base_case, k: val})
+    return SweepSpec(
+        parameter=spec.parameter,
+        values=tuple(sorted(r.sensitivity_values)),
+        directions=("up",),
+        cases=tuple(cases),
+        point=spec.point,
+        analysis=spec.analysis,
+        workers=spec.workers,
+        scheduler=spec.scheduler,
+        base=spec.base,
+    )
+
+
+def _write_study_report(spec, out: Path, ex, kind, progress, summary) -> Path:
+    from .report import write_report
+
+    r = spec.report
+    sens_dir = out / "sensitivity"
+    if r.sensitivity and r.sensitivity_variations:
+        sspec = sensitivity_spec(spec)
+        sens_dir.mkdir(exist_ok=True)
+        _check_folder(sspec, sens_dir)
+        t0 = time.perf_counter()
+        res = _execute(sspec, sens_dir, ex, kind, progress)
+        write_index(sspec, sens_dir)
+        (sens_dir / "sweep.json").write_text(
+            json.dumps(_summary(sspec, res, kind, time.perf_counter() - t0), indent=2)
+        )
+    figs = None
+    if r.figures:
+        from .study_plots import study_figures
+
+        figs = study_figures(out, out / "figures", values=r.speeds)
+    return write_report(out, figures=figs, sensitivity_dir=sens_dir, wall_seconds=summary["wall_seconds"])
 
 
 def _as_completed(futs: Sequence[Any], kind: str):
