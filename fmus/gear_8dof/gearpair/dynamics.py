@@ -20,28 +20,58 @@ import math
 import numpy as np
 from numba import njit
 
-from .layout import P_BC, P_C, P_F0, P_G, P_K, P_M, P_SG, P_UG, P_UP, P_WG, P_WP, P_XIH
-from .mesh import backlash_slope, excitation, mesh_state
+from .layout import P_BC, P_C, P_F0, P_G, P_K, P_M, P_MINV, P_SG, P_UG, P_UP, P_WG, P_WM, P_WP, P_XIH
+from .mesh import backlash, backlash_slope, excitation, excitation_phase, mesh_state
 
 #: Coordinate index of each entry of the external force vector F = [Fpx, Fpy, Fgx, Fgy].
 FORCE_DOF = (0, 1, 4, 5)
 
 
+@njit(cache=True, inline="always")
+def forcing_phase(cm: float, sm: float, cp: float, sp: float, cg: float, sg: float, p: np.ndarray
+                  ) -> tuple[float, float, float, float, float, float, float]:
+    """Time-dependent terms from the cos/sin of the mesh, pinion and gear phases (w t, gear w_g t).
+
+    Returns k_h (N/m), e_n (m), de_n/dt (m/s), cos/sin of the pinion spin angle, cos/sin of the gear's
+    spin angle in its frame (its spin sense P_SG applied)."""
+    kh, en, den = excitation_phase(cm, sm, p)
+    return kh, en, den, cp, sp, cg, p[P_SG] * sg
+
+
 @njit(cache=True)
-def rhs_into(t: float, y: np.ndarray, F: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    """Write dy/dt of state y (16,) at time t (s) under damper forces F (4,) into out (16,)."""
-    fn = mesh_state(t, y, p)[4]
+def forcing(t: float, p: np.ndarray) -> tuple[float, float, float, float, float, float, float]:
+    """Time-dependent terms at t (s), see :func:`forcing_phase`."""
+    pm, pp, pg = p[P_WM] * t, p[P_WP] * t, p[P_WG] * t
+    return forcing_phase(math.cos(pm), math.sin(pm), math.cos(pp), math.sin(pp), math.cos(pg),
+                         math.sin(pg), p)
+
+
+@njit(cache=True, inline="always")
+def rhs_forced(y: np.ndarray, fpx: float, fpy: float, fgx: float, fgy: float, p: np.ndarray, kh: float,
+               en: float, den: float, cp: float, sp: float, cg: float, sg: float, out: np.ndarray) -> None:
+    """dy/dt into out (16,) given the damper forces (N) and the time-dependent terms of :func:`forcing`."""
+    lam = -en
+    dlam = -den
+    for i in range(8):
+        lam += p[P_G + i] * y[i]
+        dlam += p[P_G + i] * y[8 + i]
+    fn = kh * backlash(lam, p[P_BC]) + p[P_XIH] * dlam
     for i in range(8):
         out[i] = y[8 + i]
         out[8 + i] = p[P_F0 + i] - p[P_K + i] * y[i] - p[P_C + i] * y[8 + i] - p[P_G + i] * fn
-    wp = p[P_WP] * t
-    wg = p[P_WG] * t
-    out[8] += F[0] + p[P_UP] * math.cos(wp)
-    out[9] += F[1] + p[P_UP] * math.sin(wp)
-    out[12] += F[2] + p[P_UG] * math.cos(wg)
-    out[13] += F[3] + p[P_SG] * p[P_UG] * math.sin(wg)
+    out[8] += fpx + p[P_UP] * cp
+    out[9] += fpy + p[P_UP] * sp
+    out[12] += fgx + p[P_UG] * cg
+    out[13] += fgy + p[P_UG] * sg
     for i in range(8):
-        out[8 + i] /= p[P_M + i]
+        out[8 + i] *= p[P_MINV + i]
+
+
+@njit(cache=True)
+def rhs_into(t: float, y: np.ndarray, F: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
+    """Write dy/dt of state y (16,) at time t (s) under damper forces F (4,) into out (16,)."""
+    kh, en, den, cp, sp, cg, sg = forcing(t, p)
+    rhs_forced(y, F[0], F[1], F[2], F[3], p, kh, en, den, cp, sp, cg, sg, out)
 
 
 @njit(cache=True)
@@ -86,44 +116,76 @@ def jac(t: float, y: np.ndarray, p: np.ndarray) -> np.ndarray:
     return J
 
 
+#: Steps between exact re-evaluations of the phase trig functions in the stepping loops (the phases
+#: advance by rotation in between; the drift stays at the 1e-15 level).
+RESYNC_STEPS = 256
+
+
+@njit(cache=True, inline="always")
+def _rotate(c: float, s: float, rc: float, rs: float) -> tuple[float, float]:
+    return c * rc - s * rs, s * rc + c * rs
+
+
 @njit(cache=True)
-def _rk4_sub(t: float, y: np.ndarray, h: float, t_ref: float, dt: float,
-             F0: np.ndarray, F1: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
-    """One RK4 step of size h from (t, y) into out; F linear between F0 at t_ref and F1 at t_ref + dt."""
-    k1 = np.empty(16)
-    k2 = np.empty(16)
-    k3 = np.empty(16)
-    k4 = np.empty(16)
-    yt = np.empty(16)
-    F = np.empty(4)
-    for stage in range(4):
-        ts = t if stage == 0 else (t + 0.5 * h if stage < 3 else t + h)
-        w = (ts - t_ref) / dt if dt != 0.0 else 0.0
-        for j in range(4):
-            F[j] = F0[j] + (F1[j] - F0[j]) * w
-        if stage == 0:
-            rhs_into(ts, y, F, p, k1)
-            for i in range(16):
-                yt[i] = y[i] + 0.5 * h * k1[i]
-        elif stage == 1:
-            rhs_into(ts, yt, F, p, k2)
-            for i in range(16):
-                yt[i] = y[i] + 0.5 * h * k2[i]
-        elif stage == 2:
-            rhs_into(ts, yt, F, p, k3)
-            for i in range(16):
-                yt[i] = y[i] + h * k3[i]
-        else:
-            rhs_into(ts, yt, F, p, k4)
+def _phases(t: float, p: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    pm, pp, pg = p[P_WM] * t, p[P_WP] * t, p[P_WG] * t
+    return math.cos(pm), math.sin(pm), math.cos(pp), math.sin(pp), math.cos(pg), math.sin(pg)
+
+
+@njit(cache=True)
+def _half_rotations(h: float, p: np.ndarray) -> tuple[float, float, float, float, float, float]:
+    return _phases(0.5 * h, p)
+
+
+@njit(cache=True, inline="always")
+def _rk4_sub(y: np.ndarray, h: float, w0: float, w1: float, F0: np.ndarray, F1: np.ndarray,
+             p: np.ndarray, ph: tuple, rot: tuple, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
+             k4: np.ndarray, yt: np.ndarray, out: np.ndarray) -> tuple:
+    """One classical RK4 step of size h into out (may be y itself), without allocation or trig calls.
+
+    ``ph`` are (cos, sin) of the mesh, pinion and gear phases at the step start, ``rot`` those of the
+    half-step angles; the phases at t + h/2 and t + h follow by rotation (returned: the phases at t + h).
+    The damper force at a stage is ``F0 + (F1 - F0) w``, w linear from w0 (at t) to w1 (at t + h).
+    k1..k4, yt (16,) are scratch arrays (separate 1-D arrays and scalar stage forces: row views of a 2-D
+    scratch array or a scratch force array cost ~40 % more time per step).
+    """
+    cm, sm, cp, sp, cg, sg = ph
+    rmc, rms, rpc, rps, rgc, rgs = rot
+    wm = 0.5 * (w0 + w1)
+    d0, d1, d2, d3 = F1[0] - F0[0], F1[1] - F0[1], F1[2] - F0[2], F1[3] - F0[3]
+    kh, en, den, a, b, c, d = forcing_phase(cm, sm, cp, sp, cg, sg, p)
+    rhs_forced(y, F0[0] + d0 * w0, F0[1] + d1 * w0, F0[2] + d2 * w0, F0[3] + d3 * w0, p,
+               kh, en, den, a, b, c, d, k1)
+    for i in range(16):
+        yt[i] = y[i] + 0.5 * h * k1[i]
+    cm, sm = _rotate(cm, sm, rmc, rms)
+    cp, sp = _rotate(cp, sp, rpc, rps)
+    cg, sg = _rotate(cg, sg, rgc, rgs)
+    f0, f1, f2, f3 = F0[0] + d0 * wm, F0[1] + d1 * wm, F0[2] + d2 * wm, F0[3] + d3 * wm
+    kh, en, den, a, b, c, d = forcing_phase(cm, sm, cp, sp, cg, sg, p)
+    rhs_forced(yt, f0, f1, f2, f3, p, kh, en, den, a, b, c, d, k2)
+    for i in range(16):
+        yt[i] = y[i] + 0.5 * h * k2[i]
+    rhs_forced(yt, f0, f1, f2, f3, p, kh, en, den, a, b, c, d, k3)
+    for i in range(16):
+        yt[i] = y[i] + h * k3[i]
+    cm, sm = _rotate(cm, sm, rmc, rms)
+    cp, sp = _rotate(cp, sp, rpc, rps)
+    cg, sg = _rotate(cg, sg, rgc, rgs)
+    kh, en, den, a, b, c, d = forcing_phase(cm, sm, cp, sp, cg, sg, p)
+    rhs_forced(yt, F0[0] + d0 * w1, F0[1] + d1 * w1, F0[2] + d2 * w1, F0[3] + d3 * w1, p,
+               kh, en, den, a, b, c, d, k4)
     for i in range(16):
         out[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    return (cm, sm, cp, sp, cg, sg)
 
 
 @njit(cache=True)
 def rk4_step(t: float, y: np.ndarray, dt: float, F: np.ndarray, p: np.ndarray) -> np.ndarray:
     """One classical RK4 step of size dt (s) from (t, y) with constant damper forces F (4,); returns y."""
     out = np.empty(16)
-    _rk4_sub(t, y, dt, t, dt, F, F, p, out)
+    _rk4_sub(y, dt, 0.0, 1.0, F, F, p, _phases(t, p), _half_rotations(dt, p), np.empty(16),
+             np.empty(16), np.empty(16), np.empty(16), np.empty(16), out)
     return out
 
 
@@ -137,10 +199,13 @@ def step_interpolated(t: float, y: np.ndarray, dt: float, n_sub: int, F0: np.nda
     """
     h = dt / n_sub
     cur = y.copy()
-    nxt = np.empty(16)
+    k1, k2, k3, k4, yt = np.empty(16), np.empty(16), np.empty(16), np.empty(16), np.empty(16)
+    rot = _half_rotations(h, p)
+    ph = _phases(t, p)
     for k in range(n_sub):
-        _rk4_sub(t + k * h, cur, h, t, dt, F0, F1, p, nxt)
-        cur[:] = nxt
+        if k % RESYNC_STEPS == 0:
+            ph = _phases(t + k * h, p)
+        ph = _rk4_sub(cur, h, k / n_sub, (k + 1) / n_sub, F0, F1, p, ph, rot, k1, k2, k3, k4, yt, cur)
     return cur
 
 
@@ -156,15 +221,20 @@ def simulate(t0: float, y0: np.ndarray, dt: float, n_steps: int, F: np.ndarray, 
     ts = np.empty(n_rec)
     ys = np.empty((n_rec, 16))
     cur = y0.copy()
-    nxt = np.empty(16)
+    k1, k2, k3, k4, yt = np.empty(16), np.empty(16), np.empty(16), np.empty(16), np.empty(16)
+    rot = _half_rotations(dt, p)
+    ph = _phases(t0, p)
     ts[0] = t0
     ys[0] = cur
     r = 1
+    countdown = record_every
     for k in range(n_steps):
-        t = t0 + k * dt
-        _rk4_sub(t, cur, dt, t, dt, F, F, p, nxt)
-        cur[:] = nxt
-        if (k + 1) % record_every == 0 and r < n_rec:
+        if k % RESYNC_STEPS == 0:
+            ph = _phases(t0 + k * dt, p)
+        ph = _rk4_sub(cur, dt, 0.0, 1.0, F, F, p, ph, rot, k1, k2, k3, k4, yt, cur)  # in place
+        countdown -= 1
+        if countdown == 0:
+            countdown = record_every
             ts[r] = t0 + (k + 1) * dt
             ys[r] = cur
             r += 1

@@ -32,7 +32,8 @@ P_SG = 48  # sense of the gear spin about +z_g (-1)
 P_NH = 49  # number of harmonics in use (max of the kh and STE series)
 P_KH = 50  # MAX_HARMONICS pairs (cos, sin) of relative mesh stiffness coefficients
 P_STE = P_KH + 2 * MAX_HARMONICS  # MAX_HARMONICS pairs (cos, sin) of STE coefficients (m)
-P_LEN = P_STE + 2 * MAX_HARMONICS
+P_MINV = P_STE + 2 * MAX_HARMONICS  # 8 inverse masses / inertias (1/kg, 1/(kg m^2))
+P_LEN = P_MINV + 8
 
 #: Sense of the gear's nominal spin about its +z axis (it turns opposite to the pinion's sense).
 GEAR_SPIN_SENSE = -1.0
@@ -51,6 +52,7 @@ def pack(params: GearParams, geo: BevelGeometry) -> np.ndarray:
     """Pack everything the kernels need into one float64 array (see the ``P_*`` indices)."""
     p = np.zeros(P_LEN)
     p[P_M:P_M + 8] = [params.m_p] * 3 + [params.I_p] + [params.m_g] * 3 + [params.I_g]
+    p[P_MINV:P_MINV + 8] = 1.0 / p[P_M:P_M + 8]
     k = [params.k_px, params.k_py, params.k_pz, 0.0, params.k_gx, params.k_gy, params.k_gz, 0.0]
     p[P_K:P_K + 8] = k
     m = p[P_M:P_M + 8]

@@ -20,7 +20,7 @@ from numba import njit
 from .layout import P_BC, P_G, P_KH, P_KM, P_NH, P_STE, P_WM, P_XIH
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def backlash(lam: float, b_c: float) -> float:
     """Backlash function f(lambda) (m) of the relative displacement lambda (m), half backlash b_c (m)."""
     if lam > b_c:
@@ -36,12 +36,10 @@ def backlash_slope(lam: float, b_c: float) -> float:
     return 1.0 if (lam > b_c or lam < -b_c) else 0.0
 
 
-@njit(cache=True)
-def excitation(t: float, p: np.ndarray) -> tuple[float, float, float]:
-    """Mesh stiffness k_h (N/m), STE e_n (m) and its rate de_n/dt (m/s) at time t (s)."""
+@njit(cache=True, inline="always")
+def excitation_phase(c1: float, s1: float, p: np.ndarray) -> tuple[float, float, float]:
+    """k_h (N/m), e_n (m), de_n/dt (m/s) from the cosine and sine of the mesh phase w_m t."""
     wm = p[P_WM]
-    c1 = math.cos(wm * t)
-    s1 = math.sin(wm * t)
     ck, sk = c1, s1
     kh = 1.0
     en = 0.0
@@ -54,6 +52,13 @@ def excitation(t: float, p: np.ndarray) -> tuple[float, float, float]:
         den += (j + 1) * wm * (b * ck - a * sk)
         ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
     return kh * p[P_KM], en, den
+
+
+@njit(cache=True)
+def excitation(t: float, p: np.ndarray) -> tuple[float, float, float]:
+    """Mesh stiffness k_h (N/m), STE e_n (m) and its rate de_n/dt (m/s) at time t (s)."""
+    ph = p[P_WM] * t
+    return excitation_phase(math.cos(ph), math.sin(ph), p)
 
 
 @njit(cache=True)

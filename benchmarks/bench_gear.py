@@ -1,0 +1,119 @@
+"""Gear pair RK4 (compiled) vs ``scipy.integrate.solve_ivp`` RK45 (rtol 1e-9) at equal accuracy.
+
+Same model (default ``GearParams``, 3000 rpm, zero damper forces, from the static equilibrium), same
+right-hand side (the compiled ``gearpair.rhs``; solve_ivp calls it through a Python lambda), same
+simulated time. Accuracy: error of the final state against a tight reference (DOP853, rtol 1e-13),
+each component scaled by its largest magnitude on the reference trajectory (also solve_ivp's atol
+= rtol * that scale, so its tolerance is relative per component). The RK4 step is the coarsest of a
+ladder (steps per mesh period) whose error is <= solve_ivp's; also timed: the production default of
+128 steps per mesh period, and the Python-level ``integrate`` with a zero force callback (what a Python
+damper model gets). Medians of repeats; writes ``benchmarks/results/gear.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from gearpair import GearPair, GearParams, integrate, rhs, simulate
+from scipy.integrate import solve_ivp
+
+N_PERIODS = 100
+LADDER = tuple(range(32, 1025, 32))  # steps per mesh period tried, coarsest first
+REPEATS_FAST, REPEATS_SLOW = 25, 3
+
+
+def _median_time(fn, repeats):
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def main() -> dict:
+    pair = GearPair(GearParams(speed_rpm=3000.0))
+    p = pair.packed
+    F0 = np.zeros(4)
+    y0 = pair.static_equilibrium()
+    T = N_PERIODS * pair.mesh_period
+
+    def f(t, y):
+        return rhs(t, y, F0, p)
+
+    ref = solve_ivp(f, (0.0, T), y0, method="DOP853", rtol=1e-13, atol=1e-30, dense_output=False)
+    scale = np.abs(ref.y).max(axis=1)
+    scale[scale == 0] = 1.0
+    y_ref = ref.y[:, -1]
+
+    def err(y):
+        return float(np.max(np.abs(y - y_ref) / scale))
+
+    rtol = 1e-9
+    t_ivp, sol = _median_time(
+        lambda: solve_ivp(f, (0.0, T), y0, method="RK45", rtol=rtol, atol=rtol * scale), REPEATS_SLOW
+    )
+    e_ivp = err(sol.y[:, -1])
+
+    def rk4(n_per_period):
+        n = N_PERIODS * n_per_period
+        return simulate(0.0, y0, T / n, n, F0, p, n)[1][-1]
+
+    rk4(8)  # compile / load the cache outside the timings
+    chosen = None
+    ladder = []
+    for n in LADDER:
+        e = err(rk4(n))
+        ladder.append({"steps_per_mesh_period": n, "error": e})
+        if chosen is None and e <= e_ivp:
+            chosen = n
+    if chosen is None:
+        chosen = LADDER[-1]
+    t_rk4, y_rk4 = _median_time(lambda: rk4(chosen), REPEATS_FAST)
+    t_def, y_def = _median_time(lambda: rk4(128), REPEATS_FAST)
+    n_py = N_PERIODS * chosen
+    zero = np.zeros(4)
+    t_py, (_, Y_py) = _median_time(
+        lambda: integrate(pair, 0.0, y0, T / n_py, n_py, lambda t, y: zero, record_every=n_py), REPEATS_SLOW
+    )
+    res = {
+        "model": "gearpair default, 3000 rpm, zero damper forces, from static equilibrium",
+        "simulated_time_s": T,
+        "mesh_periods": N_PERIODS,
+        "solve_ivp_RK45": {"rtol": rtol, "atol": "rtol * per-component scale", "time_s": t_ivp,
+                           "nfev": int(sol.nfev), "n_steps": int(len(sol.t) - 1), "error": e_ivp},
+        "rk4_compiled_equal_accuracy": {"steps_per_mesh_period": chosen, "n_steps": N_PERIODS * chosen,
+                                        "time_s": t_rk4, "steps_per_s": N_PERIODS * chosen / t_rk4,
+                                        "error": err(y_rk4), "speedup_vs_solve_ivp": t_ivp / t_rk4},
+        "rk4_compiled_default_128": {"time_s": t_def, "steps_per_s": N_PERIODS * 128 / t_def,
+                                     "error": err(y_def), "speedup_vs_solve_ivp": t_ivp / t_def},
+        "rk4_python_callback_equal_accuracy": {"time_s": t_py, "steps_per_s": n_py / t_py,
+                                               "error": err(Y_py[-1]), "speedup_vs_solve_ivp": t_ivp / t_py},
+        "rk4_error_ladder": ladder,
+        "repeats": {"fast": REPEATS_FAST, "slow": REPEATS_SLOW, "statistic": "median"},
+        "python": platform.python_version(),
+        "machine": platform.machine(),
+    }
+    a, b, c = (res["rk4_compiled_equal_accuracy"], res["rk4_compiled_default_128"],
+               res["rk4_python_callback_equal_accuracy"])
+    print(f"simulated {T * 1e3:.2f} ms ({N_PERIODS} mesh periods); error = max scaled final-state error")
+    print(f"solve_ivp RK45 rtol 1e-9: {t_ivp * 1e3:9.2f} ms, {res['solve_ivp_RK45']['n_steps']} steps, "
+          f"error {e_ivp:.2e}")
+    for label, r in ((f"RK4 compiled, {chosen}/period (equal accuracy)", a),
+                     ("RK4 compiled, 128/period (default)", b),
+                     (f"RK4 Python callback, {chosen}/period", c)):
+        print(f"{label:<42} {r['time_s'] * 1e3:9.3f} ms, {r['steps_per_s']:.3g} steps/s, "
+              f"error {r['error']:.2e}, speed-up {r['speedup_vs_solve_ivp']:.1f}x")
+    out = Path(__file__).parent / "results" / "gear.json"
+    out.parent.mkdir(exist_ok=True)
+    out.write_text(json.dumps(res, indent=2) + "\n")
+    return res
+
+
+if __name__ == "__main__":
+    main()
