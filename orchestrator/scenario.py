@@ -22,9 +22,10 @@ Decisions where the design is silent (also in docs/scenarios.md):
   60 / (speed_rpm * n_teeth_p)).
 - The first unit of ``master.order`` (default: the first unit in the file) is the leader, the only unit
   that may be fed by later units (the tear variables of the iteration).
-- ``--set KEY=VALUE``: KEY is a dotted path in the file (``units.gear.parameters.speed_rpm``) or the
-  shorthand ``UNIT.PARAMETER`` (``gear.speed_rpm``); VALUE is read as a TOML value (a bare word is a
-  string).
+- ``--set KEY=VALUE``: KEY is a dotted path in the file (``units.gear.parameters.speed_rpm``), the
+  shorthand ``UNIT.PARAMETER`` (``gear.speed_rpm``), or ``BUILTIN.PARAMETER`` for every unit of a
+  built-in type (``ersfd_damper.h_boss_mm=0.15`` sets both dampers); VALUE is read as a TOML value (a
+  bare word is a string). The same keys serve as sweep parameters and cases.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ __all__ = [
     "apply_overrides",
     "load_scenario",
     "load_slave_class",
+    "scenario_from_data",
 ]
 
 #: Built-in unit names -> (FMU model name in gearcosim.fmu_build, memoryless by default).
@@ -219,6 +221,16 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
             raise ValueError(f"--set {item!r}: expected KEY=VALUE, e.g. gear.speed_rpm=6000")
         key, value = item.split("=", 1)
         parts = key.strip().split(".")
+        if parts[0] in BUILTIN_UNITS and parts[0] not in units and len(parts) == 2:
+            # a built-in type name: every unit of that type (ersfd_damper.h_boss_mm=0.15)
+            matching = [
+                u for u, spec in units.items() if isinstance(spec, dict) and spec.get("fmu") == parts[0]
+            ]
+            if not matching:
+                raise ValueError(f"--set {item!r}: no unit has fmu = {parts[0]!r}")
+            for u in matching:
+                units[u].setdefault("parameters", {})[parts[1]] = parse_value(value.strip())
+            continue
         if parts[0] in units and parts[0] not in SCHEMA:
             if len(parts) == 2 and parts[1] not in UNIT_KEYS:
                 parts = ["units", parts[0], "parameters", parts[1]]
@@ -269,6 +281,23 @@ def load_scenario(
     if backend is not None:
         data.setdefault("scenario", {})["backend"] = backend
     return _Validator(path, text, data, list(overrides), check_units).run()
+
+
+def scenario_from_data(
+    data: Mapping[str, Any],
+    overrides: Sequence[str] = (),
+    backend: str | None = None,
+    path: str | Path = "<scenario data>",
+    check_units: bool = False,
+) -> Scenario:
+    """Validate scenario data already parsed (e.g. the ``base`` a sweep hands to each point).
+
+    Relative FMU paths are resolved against the folder of ``path``.
+    """
+    data = apply_overrides(dict(data), overrides)
+    if backend is not None:
+        data.setdefault("scenario", {})["backend"] = backend
+    return _Validator(Path(path), "", data, list(overrides), check_units).run()
 
 
 # --------------------------------------------------------------------------------------- validation

@@ -49,6 +49,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="override a scenario value: a dotted key (master.rtol=1e-8) or UNIT.PARAMETER "
         "(gear.speed_rpm=6000); repeatable",
     )
+    p.add_argument(
+        "--no-sweep",
+        action="store_true",
+        help="ignore the scenario's [sweep] table and run the single operating point",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=_run)
@@ -66,7 +71,7 @@ def _run(args: argparse.Namespace) -> int:
     if out is None:
         stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
         out = Path("results") / f"{scenario.name}-{stamp}"
-    if scenario.sweep is not None:
+    if scenario.sweep is not None and not args.no_sweep:
         from gearcosim.sweep import run_sweep
 
         summary = run_sweep(scenario, out, progress=not args.no_progress)

@@ -40,5 +40,3 @@ def build_fmu(name: str, out_dir: Path) -> Path:
             state = {}
         FmuBuilder.build_FMU(SOURCES[name], dest=out_dir, **state)
     return target
-
-

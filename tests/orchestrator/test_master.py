@@ -56,8 +56,10 @@ def bearing_error(h, settings):
     t = arr["t"]
     ref_x = damped_closed_form(1.0, 400.0 + 300.0, 2.0, 1e-3, 0.0, t)
     ref_y = damped_closed_form(1.0, 900.0 + 300.0, 2.0, 0.0, 0.05, t)
-    return max(np.max(np.abs(arr["values"][:, 0] - ref_x)) / 1e-3,
-               np.max(np.abs(arr["values"][:, 1] - ref_y)) / np.max(np.abs(ref_y)))
+    return max(
+        np.max(np.abs(arr["values"][:, 0] - ref_x)) / 1e-3,
+        np.max(np.abs(arr["values"][:, 1] - ref_y)) / np.max(np.abs(ref_y)),
+    )
 
 
 def observed_order(errors, hs):
@@ -96,9 +98,15 @@ def test_records_iterations_and_residuals_within_tolerance():
 
 def strong_coupling(relaxation, max_iterations=60):
     # c h / (2 m) = 3: the plain Gauss-Seidel fixed point map has gain ~3 and diverges.
-    s = MasterSettings(relaxation=relaxation, omega0=1.0 if relaxation == "constant" else 0.5,
-                       rtol=1e-9, atol_force=1e-12, atol_displacement=1e-15,
-                       max_iterations=max_iterations, on_nonconvergence="error")
+    s = MasterSettings(
+        relaxation=relaxation,
+        omega0=1.0 if relaxation == "constant" else 0.5,
+        rtol=1e-9,
+        atol_force=1e-12,
+        atol_displacement=1e-15,
+        max_iterations=max_iterations,
+        on_nonconvergence="error",
+    )
     a = InProcessUnit("a", load_slave_class("GcsToyMass"))
     b = InProcessUnit("b", load_slave_class("LinearBearing"), memoryless=True)
     master = Master([a, b], connections(), s, record=["a.x", "a.y"])
@@ -136,8 +144,9 @@ def test_nonconvergence_error_says_where_and_keeps_accepted_steps():
 
 
 def test_nonconvergence_warn_accepts_and_counts():
-    s = MasterSettings(max_iterations=2, rtol=1e-15, atol_force=0.0, atol_displacement=0.0,
-                       on_nonconvergence="warn")
+    s = MasterSettings(
+        max_iterations=2, rtol=1e-15, atol_force=0.0, atol_displacement=0.0, on_nonconvergence="warn"
+    )
     a = InProcessUnit("a", load_slave_class("GcsToyMass"))
     b = InProcessUnit("b", load_slave_class("LinearBearing"), memoryless=True)
     master = Master([a, b], connections(), s)
@@ -163,8 +172,13 @@ def monolithic_coupled(t):
 
 
 def run_coupled(h, memoryless=False, t_end=0.2):
-    s = MasterSettings(rtol=1e-11, atol_force=1e-13, atol_displacement=1e-15, max_iterations=50,
-                       on_nonconvergence="warn" if memoryless else "error")
+    s = MasterSettings(
+        rtol=1e-11,
+        atol_force=1e-13,
+        atol_displacement=1e-15,
+        max_iterations=50,
+        on_nonconvergence="warn" if memoryless else "error",
+    )
     a = InProcessUnit("a", load_slave_class("GcsToyMass"))
     b = InProcessUnit("b", load_slave_class("GcsToyCoupledMass"), memoryless=memoryless)
     master = Master([a, b], connections(), s, record=["a.x", "a.y"])
@@ -172,8 +186,9 @@ def run_coupled(h, memoryless=False, t_end=0.2):
     rec = master.run(t_end, h).as_arrays()
     master.terminate()
     rx, ry = monolithic_coupled(rec["t"])
-    return max(np.max(np.abs(rec["values"][:, 0] - rx)) / 1e-3,
-               np.max(np.abs(rec["values"][:, 1] - ry)) / 5e-3)
+    return max(
+        np.max(np.abs(rec["values"][:, 0] - rx)) / 1e-3, np.max(np.abs(rec["values"][:, 1] - ry)) / 5e-3
+    )
 
 
 def test_follower_with_state_is_rolled_back_and_converges_second_order():

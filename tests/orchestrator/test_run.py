@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
-
 from gearcosim.cli import main as cli_main
 from gearcosim.results import read_manifest
 from gearcosim.runner import run_scenario
@@ -194,7 +193,7 @@ def test_cli_run_validate_plot(tmp_path, capsys):
             "--backend",
             "inprocess",
             "--no-progress",
-            *sum((["--set", s] for s in SHORT), []),
+            *[a for s in SHORT for a in ("--set", s)],
         ]
     )
     assert code == 0

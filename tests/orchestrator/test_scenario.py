@@ -5,7 +5,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-
 from gearcosim.scenario import ScenarioError, apply_overrides, load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
