@@ -19,7 +19,8 @@ fmus: install
 	$(PY) build_fmus.py
 
 run: install
-	$(VENV)/bin/gearcosim damper compare --out results/quickstart
+	$(PY) build_fmus.py
+	$(VENV)/bin/gearcosim run scenarios/quickstart.toml --out results/quickstart
 
 test: install
 	$(PY) -m pytest
