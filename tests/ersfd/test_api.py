@@ -145,3 +145,25 @@ def test_pressure_field_shapes():
     g = FLSFD(grid=Grid(32, 8)).pressure_field(1e-4, 0.0, 0.0, 0.02)
     assert g.p.shape == (1, 33, 9)
     np.testing.assert_array_equal(g.p[:, 0], g.p[:, -1])
+
+
+def test_total_journal_force_composition():
+    st = (1e-4, 2e-5, 0.01, 0.02)
+    inner = ERSFD().evaluate(*st)
+    total = ERSFD(journal_force="total").evaluate(*st)
+    assert total.Fx == pytest.approx(inner.Fx + inner.Fx_outer + inner.Fx_ring, rel=1e-13)
+    assert total.Fy == pytest.approx(inner.Fy + inner.Fy_outer + inner.Fy_ring, rel=1e-13)
+    # ring force: restoring, k * delta per boss in contact
+    p = ERSFDParams()
+    th = 2 * p.gamma * np.arange(p.n_boss)
+    d = np.maximum(st[0] * np.cos(th) + st[1] * np.sin(th), 0)
+    assert inner.Fx_ring == pytest.approx(-p.ring_stiffness * d @ np.cos(th))
+    assert inner.Fx_ring * st[0] + inner.Fy_ring * st[1] < 0
+
+
+@pytest.mark.parametrize("film", ["pi", "2pi", "reynolds"])
+def test_no_motion_no_film_force(film):
+    for m in (ERSFD(film=film), FLSFD(film=film)):
+        r = m.evaluate(1.3e-4, -0.4e-4, 0.0, 0.0)
+        assert (r.Fx, r.Fy, r.p_max_inner, r.Fx_outer, r.Fy_outer) == (0.0, 0.0, 0.0, 0.0, 0.0)
+    assert ERSFD(film=film).evaluate(0.0, 0.0, 0.0, 0.0).eps == 0.0
