@@ -74,3 +74,23 @@ def test_unknown_fmu_is_refused():
 
     with pytest.raises(ValueError, match="unknown FMU 'Nope'"):
         build_fmu("Nope")
+
+
+def test_build_fmus_script_works_without_the_project_installed(tmp_path):
+    """``python build_fmus.py`` from a clean clone: dependencies installed, gearcosim not (``-S``)."""
+    import site
+    import subprocess
+    import sys
+
+    from fmpy.validation import validate_fmu
+    from gearcosim.fmu_build import REPO_ROOT
+
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages())  # no .pth: no editable install
+    probe = subprocess.run([sys.executable, "-S", "-c", "import gearcosim"], env=env, capture_output=True)
+    assert probe.returncode != 0  # really not importable
+    r = subprocess.run([sys.executable, "-S", str(REPO_ROOT / "build_fmus.py"), "--out", str(tmp_path)],
+                       env=env, capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    for name in ("ErsfdDamper", "Gear8Dof"):
+        assert validate_fmu(str(tmp_path / f"{name}.fmu")) == []
