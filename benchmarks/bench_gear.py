@@ -24,7 +24,8 @@ from scipy.integrate import solve_ivp
 
 N_PERIODS = 100
 LADDER = tuple(range(32, 1025, 32))  # steps per mesh period tried, coarsest first
-REPEATS_FAST, REPEATS_SLOW = 25, 3
+ROUNDS = 5  # interleaved rounds: the machine is shared, so both sides of a ratio see the same load
+REPEATS_FAST = 9  # RK4 runs per round (median)
 
 
 def _median_time(fn, repeats):
@@ -55,9 +56,11 @@ def main() -> dict:
         return float(np.max(np.abs(y - y_ref) / scale))
 
     rtol = 1e-9
-    t_ivp, sol = _median_time(
-        lambda: solve_ivp(f, (0.0, T), y0, method="RK45", rtol=rtol, atol=rtol * scale), REPEATS_SLOW
-    )
+
+    def ivp():
+        return solve_ivp(f, (0.0, T), y0, method="RK45", rtol=rtol, atol=rtol * scale)
+
+    sol = ivp()
     e_ivp = err(sol.y[:, -1])
 
     def rk4(n_per_period):
@@ -74,13 +77,27 @@ def main() -> dict:
             chosen = n
     if chosen is None:
         chosen = LADDER[-1]
-    t_rk4, y_rk4 = _median_time(lambda: rk4(chosen), REPEATS_FAST)
-    t_def, y_def = _median_time(lambda: rk4(128), REPEATS_FAST)
     n_py = N_PERIODS * chosen
     zero = np.zeros(4)
-    t_py, (_, Y_py) = _median_time(
-        lambda: integrate(pair, 0.0, y0, T / n_py, n_py, lambda t, y: zero, record_every=n_py), REPEATS_SLOW
-    )
+
+    def python_callback():
+        return integrate(pair, 0.0, y0, T / n_py, n_py, lambda t, y: zero, record_every=n_py)[1][-1]
+
+    rounds = []
+    for _ in range(ROUNDS):
+        t_ivp, _ = _median_time(ivp, 1)
+        t_rk4, y_rk4 = _median_time(lambda: rk4(chosen), REPEATS_FAST)
+        t_def, y_def = _median_time(lambda: rk4(128), REPEATS_FAST)
+        t_py, y_py = _median_time(python_callback, 1)
+        rounds.append({"solve_ivp": t_ivp, "rk4_equal": t_rk4, "rk4_128": t_def, "rk4_python": t_py})
+
+    def med(key):
+        return statistics.median(r[key] for r in rounds)
+
+    def ratio(key):
+        return statistics.median(r["solve_ivp"] / r[key] for r in rounds)
+
+    t_ivp, t_rk4, t_def, t_py = med("solve_ivp"), med("rk4_equal"), med("rk4_128"), med("rk4_python")
     res = {
         "model": "gearpair default, 3000 rpm, zero damper forces, from static equilibrium",
         "simulated_time_s": T,
@@ -89,13 +106,16 @@ def main() -> dict:
                            "nfev": int(sol.nfev), "n_steps": int(len(sol.t) - 1), "error": e_ivp},
         "rk4_compiled_equal_accuracy": {"steps_per_mesh_period": chosen, "n_steps": N_PERIODS * chosen,
                                         "time_s": t_rk4, "steps_per_s": N_PERIODS * chosen / t_rk4,
-                                        "error": err(y_rk4), "speedup_vs_solve_ivp": t_ivp / t_rk4},
+                                        "error": err(y_rk4), "speedup_vs_solve_ivp": ratio("rk4_equal")},
         "rk4_compiled_default_128": {"time_s": t_def, "steps_per_s": N_PERIODS * 128 / t_def,
-                                     "error": err(y_def), "speedup_vs_solve_ivp": t_ivp / t_def},
-        "rk4_python_callback_equal_accuracy": {"time_s": t_py, "steps_per_s": n_py / t_py,
-                                               "error": err(Y_py[-1]), "speedup_vs_solve_ivp": t_ivp / t_py},
+                                     "error": err(y_def), "speedup_vs_solve_ivp": ratio("rk4_128")},
+        "rk4_python_callback_equal_accuracy": {
+            "time_s": t_py, "steps_per_s": n_py / t_py, "error": err(y_py),
+            "speedup_vs_solve_ivp": ratio("rk4_python")},
         "rk4_error_ladder": ladder,
-        "repeats": {"fast": REPEATS_FAST, "slow": REPEATS_SLOW, "statistic": "median"},
+        "rounds": rounds,
+        "repeats": {"rounds": ROUNDS, "rk4_runs_per_round": REPEATS_FAST,
+                    "statistic": "median of per-round times and of per-round ratios"},
         "python": platform.python_version(),
         "machine": platform.machine(),
     }
