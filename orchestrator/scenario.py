@@ -570,12 +570,12 @@ class _Validator:
                     allowed = spec.interface.names(causality) if spec.interface else []
                     close = difflib.get_close_matches(var, allowed, n=1)
                     hint = f"; did you mean {close[0]!r}?" if close else ""
-                    what = "no variable" if v is None else f"{v.causality}, not an {causality}:"
-                    self.fail(
-                        key,
-                        f"{end!r}: unit {uname!r} has {what} {var!r}{hint} "
-                        f"({causality}s: {', '.join(allowed)})",
+                    what = (
+                        f"unit {uname!r} has no variable {var!r}"
+                        if v is None
+                        else f"{var!r} of unit {uname!r} is an {v.causality}, not an {causality}"
                     )
+                    self.fail(key, f"{end!r}: {what}{hint} ({causality}s: {', '.join(allowed)})")
                     break
                 if v.type != "Real":
                     self.fail(key, f"{end!r} is {v.type}; only Real variables can be coupled")

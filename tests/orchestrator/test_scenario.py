@@ -159,7 +159,7 @@ def test_unconnected_and_doubly_connected_inputs(tmp_path):
 def test_wrong_causality_and_unknown_variables(tmp_path):
     text = BASE.replace('"gear.x_p -> damper_p.x"', '"gear.x_p -> damper_p.Fx"')
     issues = dict(refused(write(tmp_path, text)))
-    assert "output, not an input" in issues["coupling.connections[0]"]
+    assert "is an output, not an input" in issues["coupling.connections[0]"]
     text = BASE.replace('"gear.x_p -> damper_p.x"', '"gear.xp -> damper_p.x"')
     issues = dict(refused(write(tmp_path, text)))
     assert "did you mean 'x_p'" in issues["coupling.connections[0]"]
