@@ -291,8 +291,9 @@ def largest_lyapunov(
         Number of RK4 steps; ``n_steps // renorm_every`` blocks, at least 2 (two halves).
     renorm_every : int
         Steps between renormalisations of the tangent vector.
-    params : array, optional
-        Passed as ``p`` to ``rhs`` and ``jac`` (float64 array; empty by default).
+    params : array or tuple, optional
+        Passed as ``p`` to ``rhs`` and ``jac`` (float64 array, empty by default; a tuple is passed as
+        is, e.g. several arrays for compiled kernels).
     v0 : array (n,), optional
         Initial tangent vector (default: a fixed pseudo-random unit vector, seed 12345).
     projector : array (n, n), optional
@@ -317,7 +318,12 @@ def largest_lyapunov(
     if v0 is None:
         v0 = np.random.default_rng(12345).standard_normal(n)
     v0 = np.ascontiguousarray(v0, dtype=float)
-    p = np.zeros(0) if params is None else np.ascontiguousarray(params, dtype=float)
+    if params is None:
+        p = np.zeros(0)
+    elif isinstance(params, tuple):  # structured data for compiled kernels, passed as is
+        p = params
+    else:
+        p = np.ascontiguousarray(params, dtype=float)
     P = np.eye(n) if projector is None else np.ascontiguousarray(projector, dtype=float)
     if P.shape != (n, n):
         raise ValueError(f"projector must be ({n}, {n}), got {P.shape}")
