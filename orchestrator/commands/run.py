@@ -54,6 +54,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="ignore the scenario's [sweep] table and run the single operating point",
     )
+    p.add_argument(
+        "--checkpoint-seconds",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="write the data computed so far every S seconds of wall time (default 10)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.set_defaults(func=_run)
@@ -81,7 +88,11 @@ def _run(args: argparse.Namespace) -> int:
     from gearcosim.runner import run_scenario
 
     outcome = run_scenario(
-        scenario, out, progress=not args.no_progress, figures=False if args.no_figures else None
+        scenario,
+        out,
+        progress=not args.no_progress,
+        figures=False if args.no_figures else None,
+        checkpoint_seconds=args.checkpoint_seconds,
     )
     if outcome.message:
         print(f"{outcome.status}: {outcome.message}", file=sys.stderr)

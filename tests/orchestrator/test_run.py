@@ -226,3 +226,40 @@ def test_user_bearing_fmu_replaces_the_dampers(tmp_path, toy_fmus):
     m = read_manifest(out.folder)
     assert m["convergence"]["nonconverged_steps"] == 0
     assert json.dumps(m)  # serialisable
+
+
+def test_killed_run_keeps_complete_checkpoint_files(tmp_path):
+    """SIGKILL cannot be caught: the last checkpoint is what survives, complete and readable."""
+    out = tmp_path / "killed"
+    cmd = [
+        sys.executable,
+        "-m",
+        "gearcosim.cli",
+        "run",
+        str(QUICKSTART),
+        "--backend",
+        "inprocess",
+        "--out",
+        str(out),
+        "--no-progress",
+        "--checkpoint-seconds",
+        "0.5",
+        "--set",
+        "time.n_mesh_periods=5000",
+    ]
+    proc = subprocess.Popen(
+        cmd, env={**os.environ, "MPLBACKEND": "Agg"}, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    deadline = time.time() + 60
+    while time.time() < deadline and "checkpoint" not in (
+        read_manifest(out) if (out / "manifest.json").exists() else {}
+    ):
+        time.sleep(0.2)
+    time.sleep(1.2)
+    proc.kill()
+    proc.wait(timeout=30)
+    m = read_manifest(out)
+    assert m["status"] == "running" and m["checkpoint"]["steps"] > 0
+    ds = open_nc(out)  # complete file (atomic replace), whatever instant the kill hit
+    assert ds.sizes["step"] >= m["checkpoint"]["steps"] > 0
+    assert np.all(np.isfinite(ds["gear.x_p"].values))
