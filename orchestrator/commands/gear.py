@@ -96,14 +96,18 @@ def _modes(args: argparse.Namespace) -> int:
     film_C = args.film_c * np.eye(4) if args.film_c else None
     res = modal_analysis(pair, film_K, film_C)
     crits = critical_speeds(pair, (lo, hi), orders, film_K, film_C)
-    coupled1 = [c for c in crits if c.mesh_coupled and c.order == 1.0]
+    coupled = [c for c in crits if c.mesh_coupled]
+    coupled1 = [c for c in coupled if c.order == 1.0]
     comparison = []
     for r in SOURCE_CRITICALS_RPM:
         near = min(coupled1, key=lambda c: abs(c.rpm - r), default=None)
+        any_order = min(coupled, key=lambda c: abs(c.rpm - r), default=None)
         comparison.append({"source_rpm": r,
                            "nearest_mesh_coupled_order1_rpm": None if near is None else near.rpm,
                            "mode": None if near is None else near.mode,
-                           "rel_diff": None if near is None else (near.rpm - r) / r})
+                           "rel_diff": None if near is None else (near.rpm - r) / r,
+                           "nearest_mesh_coupled_any_order": None if any_order is None else {
+                               "rpm": any_order.rpm, "mode": any_order.mode, "order": any_order.order}})
     out = {
         "omega_n_hz": pair.omega_n / (2 * math.pi),
         "rigid_mode": {"f_hz": 0.0, "shape": res.rigid_mode.tolist(),
@@ -142,7 +146,11 @@ def _modes(args: argparse.Namespace) -> int:
             w(f"  source ~{cmp['source_rpm']:.0f} rpm: no mesh-coupled order-1 critical in range\n")
         else:
             w(f"  source ~{cmp['source_rpm']:.0f} rpm: ours {cmp['nearest_mesh_coupled_order1_rpm']:.0f} rpm "
-              f"(mode {cmp['mode']}, {100 * cmp['rel_diff']:+.1f} %)\n")
+              f"(mode {cmp['mode']}, {100 * cmp['rel_diff']:+.1f} %)")
+            a = cmp["nearest_mesh_coupled_any_order"]
+            if a["order"] != 1.0:
+                w(f"; nearest of any order: {a['rpm']:.0f} rpm (mode {a['mode']}, order {a['order']:g})")
+            w("\n")
     if args.plot:
         w(f"\nCampbell diagram: {out['plot']}\n")
     return 0
