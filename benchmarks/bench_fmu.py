@@ -13,9 +13,9 @@ Per communication step, each side sets the inputs, steps and reads the outputs:
 - ``fmpy_lists``: fmpy's convenience ``setReal(list)``/``getReal(list)`` (allocates per call), for
   comparison.
 
-Repeated blocks of steps, medians; ratios ``fmpy / inprocess`` and the FMI overhead
-``fmpy - inprocess`` against the model's own cost (the in-process step). Writes
-``benchmarks/results/fmu.json``.
+Repeated blocks of steps (the three variants interleaved in every repeat), medians; ratios
+``fmpy / inprocess`` and the FMI overhead ``fmpy - inprocess`` against the model's own cost (the
+in-process step). Writes ``benchmarks/results/fmu.json``.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import sys
 import time
 from pathlib import Path
 
-REPEATS = 7
+REPEATS = 15
 STEPS = {"ErsfdDamper": 200, "Gear8Dof": 200}
 H = {"ErsfdDamper": 1e-4, "Gear8Dof": 2e-5}
 IO = {
@@ -49,16 +49,19 @@ def _inputs(name: str, k: int) -> list[float]:
     return [30.0 * math.cos(a), 30.0 * math.sin(a), -20.0 * math.cos(a), 10.0 * math.sin(a)]
 
 
-def _median_per_step(block, n: int) -> float:
-    times = []
+def _interleaved_medians(blocks: dict, n: int) -> dict[str, float]:
+    """Median time per step of each block; the blocks alternate within every repeat so that load from
+    other processes on a shared machine affects all of them alike."""
+    times: dict[str, list[float]] = {k: [] for k in blocks}
     for _ in range(REPEATS):
-        t = time.perf_counter()
-        block(n)
-        times.append((time.perf_counter() - t) / n)
-    return statistics.median(times)
+        for key, block in blocks.items():
+            t = time.perf_counter()
+            block(n)
+            times[key].append((time.perf_counter() - t) / n)
+    return {k: statistics.median(v) for k, v in times.items()}
 
 
-def _inprocess(name: str, cls) -> tuple[float, list[float]]:
+def _inprocess(name: str, cls):
     slave = cls(instance_name=f"bench_{name}")
     slave.exit_initialization_mode()
     ins, outs = IO[name]
@@ -76,10 +79,10 @@ def _inprocess(name: str, cls) -> tuple[float, list[float]]:
             state["k"] += 1
 
     block(3)  # warm up (compile)
-    return _median_per_step(block, STEPS[name]), state["last"]
+    return block, state, None
 
 
-def _fmpy(name: str, unzipdir: str, buffers: bool) -> tuple[float, list[float]]:
+def _fmpy(name: str, unzipdir: str, buffers: bool):
     from fmpy import read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -122,12 +125,13 @@ def _fmpy(name: str, unzipdir: str, buffers: bool) -> tuple[float, list[float]]:
             state["k"] += 1
 
     block = block_buffers if buffers else block_lists
-    try:
-        block(3)
-        return _median_per_step(block, STEPS[name]), state["last"]
-    finally:
+    block(3)
+
+    def close() -> None:
         fmu.terminate()
         fmu.freeInstance()
+
+    return block, state, close
 
 
 def main() -> dict:
@@ -148,10 +152,17 @@ def main() -> dict:
           f"{'overhead/model':>15} {'fmpy lists [us]':>16} {'ratio':>6}")
     for name, cls in (("ErsfdDamper", ErsfdDamper), ("Gear8Dof", Gear8Dof)):
         unzipdir = extract(str(fmus[name]))
-        t_in, last_in = _inprocess(name, cls)
-        t_buf, last_buf = _fmpy(name, unzipdir, buffers=True)
-        t_list, last_list = _fmpy(name, unzipdir, buffers=False)
-        same = last_in == last_buf == last_list
+        runners = {"in": _inprocess(name, cls), "buf": _fmpy(name, unzipdir, buffers=True),
+                   "list": _fmpy(name, unzipdir, buffers=False)}
+        try:
+            med = _interleaved_medians({k: r[0] for k, r in runners.items()}, STEPS[name])
+        finally:
+            for _, _, close in runners.values():
+                if close is not None:
+                    close()
+        t_in, t_buf, t_list = med["in"], med["buf"], med["list"]
+        last = {k: r[1]["last"] for k, r in runners.items()}
+        same = last["in"] == last["buf"] == last["list"]
         row = {
             "fmu": name, "steps_per_block": STEPS[name], "repeats": REPEATS,
             "inprocess_s": t_in, "fmpy_buffers_s": t_buf, "fmpy_lists_s": t_list,

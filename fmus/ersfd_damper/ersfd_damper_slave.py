@@ -219,9 +219,12 @@ class ErsfdDamper(Fmi2Slave):
         return False
 
     def _ensure_model(self) -> tuple[Fmi2Status, str] | None:
-        """(Re)build the kernel if the parameters changed; (status, message) if they are rejected."""
-        if self._model is None or self._model_key != self._param_key():
-            self._model = None
+        """Build the kernel if there is none; (status, message) if the parameters are rejected.
+
+        All parameters are ``fixed``: they cannot change after initialisation (FMI 2.0), so they are
+        not compared per step; a restored FMU state with other parameters drops the kernel.
+        """
+        if self._model is None:
             try:
                 self._build_model()
             except Exception as exc:
@@ -258,9 +261,9 @@ class ErsfdDamper(Fmi2Slave):
 
     # ------------------------------------------------------------------ fast variable access
     def get_real(self, vrs: list[int]) -> list[float]:
-        """Real values by value reference (one dict lookup per variable)."""
+        """Real values by value reference (one dict lookup per variable; all stored as float)."""
         d, names = self.__dict__, self._real_names
-        return [float(d[names[vr]]) for vr in vrs]
+        return [d[names[vr]] for vr in vrs]
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         """Set real variables by value reference (checked later, in do_step / initialisation)."""
@@ -278,7 +281,8 @@ class ErsfdDamper(Fmi2Slave):
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`_get_fmu_state`; the saved object stays untouched."""
         self.__dict__.update(copy.deepcopy(state))
-        # the kernel is rebuilt from the restored parameters at the next step if they differ
+        if self._model is not None and self._model_key != self._param_key():
+            self._model = None  # saved with other parameters: rebuilt at the next step
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:

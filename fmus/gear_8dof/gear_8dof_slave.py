@@ -45,6 +45,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 from gearpair.dynamics import step_interpolated
+from gearpair.mesh import mesh_state
 from gearpair.pair import STATE_NAMES, GearPair
 from gearpair.params import MAX_HARMONICS, GearParams
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real, String
@@ -128,6 +129,7 @@ class Gear8Dof(Fmi2Slave):
         super().__init__(**kwargs)
         self._pair: GearPair | None = None
         self._pair_key: tuple | None = None
+        self._pair_tunable: tuple | None = None
         self._initialized = False
         self._start_time = 0.0
         for name, desc in INPUTS.items():
@@ -212,10 +214,13 @@ class Gear8Dof(Fmi2Slave):
     def _make_pair(self) -> GearPair:
         pair = GearPair(self._gear_params())
         self._pair, self._pair_key = pair, self._param_key()
+        self._pair_tunable = (self.speed_rpm, self.T_p)
         return pair
 
     def _current_pair(self) -> GearPair:
-        if self._pair is None or self._pair_key != self._param_key():
+        """The model for the current parameters. Per step only the tunable ones are compared (fixed
+        parameters cannot change after initialisation, FMI 2.0); a restored state is checked fully."""
+        if self._pair is None or self._pair_tunable != (self.speed_rpm, self.T_p):
             return self._make_pair()
         return self._pair
 
@@ -226,11 +231,12 @@ class Gear8Dof(Fmi2Slave):
     def _inputs(self) -> np.ndarray:
         return np.array([self.Fpx, self.Fpy, self.Fgx, self.Fgy], dtype=float)
 
-    def _set_outputs(self, t: float) -> None:
+    def _set_outputs(self, t: float, values: list[float] | None = None) -> None:
+        """State and mesh outputs at time t (``values``: ``self._y.tolist()`` if already made)."""
         d = self.__dict__
-        for name, value in zip(STATE_NAMES, self._y, strict=True):
-            d[name] = float(value)
-        d.update({k: float(v) for k, v in self._pair.outputs(t, self._y).items()})
+        d.update(zip(STATE_NAMES, self._y.tolist() if values is None else values, strict=True))
+        dte, lam, _, _, fn = mesh_state(float(t), self._y, self._pair.packed)
+        d["dte"], d["lambda_n"], d["mesh_force"] = float(dte), float(lam), float(fn)
 
     # ------------------------------------------------------------------ FMI life cycle
     def setup_experiment(self, start_time: float, stop_time: float | None = None,
@@ -282,12 +288,13 @@ class Gear8Dof(Fmi2Slave):
         return False
 
     def _step(self, t: float, h: float) -> tuple[Fmi2Status, str] | None:
-        F1 = self._inputs()
-        bad = [f"input {n} = {float(v)!r}" for n, v in zip(INPUTS, F1, strict=True) if not math.isfinite(v)]
-        if bad:
+        if not math.isfinite(self.Fpx + self.Fpy + self.Fgx + self.Fgy):  # finite sum: all finite
+            bad = [f"input {n} = {float(getattr(self, n))!r}" for n in INPUTS
+                   if not math.isfinite(getattr(self, n))]
             return Fmi2Status.error, f"{', '.join(bad)} is not finite"
         if not (math.isfinite(h) and h > 0):
             return Fmi2Status.error, f"communication step size {h!r} s must be finite and > 0"
+        F1 = self._inputs()
         try:
             self._check_substeps()
             pair = self._current_pair()
@@ -296,18 +303,19 @@ class Gear8Dof(Fmi2Slave):
             return Fmi2Status.error, f"{exc} (the instance cannot step with these parameters)"
         y1 = step_interpolated(float(t), self._y, float(h), int(self.n_substeps), self._F_prev, F1,
                                pair.packed)
-        if not np.all(np.isfinite(y1)):
+        values = y1.tolist()
+        if not math.isfinite(sum(values)):
             return Fmi2Status.discard, "the state became non-finite; a smaller step may help"
         self._y = y1
         self._F_prev = F1
-        self._set_outputs(t + h)
+        self._set_outputs(t + h, values)
         return None
 
     # ------------------------------------------------------------------ fast variable access
     def get_real(self, vrs: list[int]) -> list[float]:
-        """Real values by value reference (one dict lookup per variable)."""
+        """Real values by value reference (one dict lookup per variable; all stored as float)."""
         d, names = self.__dict__, self._real_names
-        return [float(d[names[vr]]) for vr in vrs]
+        return [d[names[vr]] for vr in vrs]
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         """Set real variables by value reference (checked in do_step / initialisation)."""
@@ -325,6 +333,8 @@ class Gear8Dof(Fmi2Slave):
     def _set_fmu_state(self, state: dict[str, Any]) -> None:
         """Restore a state from :meth:`_get_fmu_state`; the saved object stays untouched."""
         self.__dict__.update(copy.deepcopy(state))
+        if self._pair is not None and self._pair_key != self._param_key():
+            self._pair = None  # saved with other parameters: rebuilt at the next step
 
     @staticmethod
     def _fmu_state_to_bytes(state: dict[str, Any]) -> bytes:
