@@ -150,3 +150,30 @@ def test_fmpy_damper_state_round_trip(make_fmu):
     d.fmu.setFMUstate(restored)
     d.fmu.freeFMUstate(restored)
     assert d.get("Fx", "Fy", "eps", "x") == [*saved_out, 3e-5]
+
+
+def test_restoring_a_state_saved_with_other_parameters_uses_them():
+    """The state carries the parameters; the model is rebuilt when they differ from the instance's."""
+    a = Gear8Dof(instance_name="a")
+    a.exit_initialization_mode()
+    _run_gear(a, 0, 2, _forces)
+    blob = Gear8Dof._fmu_state_to_bytes(a._get_fmu_state())
+    expected = _run_gear(a, 2, 4, _forces)
+    b = Gear8Dof(instance_name="b")
+    b.m_p, b.k_px = 1.0, 2.5e8  # fixed parameters different from a's
+    b.exit_initialization_mode()
+    _run_gear(b, 0, 1, _forces)
+    b._set_fmu_state(Gear8Dof._fmu_state_from_bytes(blob))
+    assert _run_gear(b, 2, 4, _forces) == expected
+    d = ErsfdDamper(instance_name="d")
+    d.backend = "full"
+    d.exit_initialization_mode()
+    saved = d._get_fmu_state()
+    e = ErsfdDamper(instance_name="e")
+    e.backend, e.h_boss = "full", 0.15e-3
+    e.exit_initialization_mode()
+    e._set_fmu_state(saved)
+    for s in (d, e):
+        s.x, s.y, s.vx, s.vy = 5e-5, 0.0, 0.0, 0.04
+        assert s.do_step(0.0, 1e-4)
+    assert (e.Fx, e.Fy) == (d.Fx, d.Fy)
