@@ -80,3 +80,26 @@ def test_critical_speeds_are_crossings_and_the_first_mesh_critical_is_near_the_s
     assert first.rpm == pytest.approx(2200.0, rel=0.1)  # DESIGN.md 5: the module was chosen for this
     with pytest.raises(ValueError, match="order"):
         critical_speeds(pair, orders=(0.0,))
+
+
+def test_forced_response_peaks_at_the_predicted_critical_speeds():
+    """Independent check in the time domain: the STE-driven DTE amplitude (RK4, no stiffness ripple,
+    no unbalance) peaks where the order-1 mesh frequency meets a mesh-coupled mode."""
+    from gearpair import simulate
+
+    base = GearParams(kh_cos=(), e_p=0.0, e_g=0.0)
+    crits = [c for c in critical_speeds(GearPair(base), (1000.0, 10000.0), orders=(1,)) if c.mesh_coupled]
+    assert len(crits) == 3
+    for c in crits:
+        rpms = np.linspace(0.94 * c.rpm, 1.06 * c.rpm, 25)
+        amp = []
+        for r in rpms:
+            pair = GearPair(base.replace(speed_rpm=float(r)))
+            n, periods, keep = 64, 300, 60
+            _, Y = simulate(0.0, pair.static_equilibrium(), pair.mesh_period / n, periods * n, np.zeros(4),
+                            pair.packed, 1)
+            lam = Y[-keep * n:, :8] @ matrices(pair.packed)["g"]
+            amp.append(lam.max() - lam.min())
+        i = int(np.argmax(amp))
+        assert 0 < i < len(rpms) - 1  # a real interior peak
+        assert rpms[i] == pytest.approx(c.rpm, rel=0.015)

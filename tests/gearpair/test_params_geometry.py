@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 from gearpair import BevelGeometry, GearPair, GearParams
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 @pytest.mark.parametrize(
@@ -122,3 +124,23 @@ def test_mean_torque_balance():
     g = pair.geometry
     assert pair.T_g == pytest.approx(pair.params.T_p * g.lambda_g / g.lambda_p)
     assert pair.T_g == pytest.approx(pair.params.T_p * g.r_mg / g.r_mp)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    z_p=st.integers(5, 80), z_g=st.integers(5, 120), alpha=st.floats(10.0, 30.0), beta=st.floats(0.0, 50.0),
+    shaft=st.floats(30.0, 150.0), coast=st.booleans(),
+)
+def test_geometry_properties_hold_for_any_valid_pair(z_p, z_g, alpha, beta, shaft, coast):
+    S = math.radians(shaft)
+    g_p = math.atan2(math.sin(S), z_g / z_p + math.cos(S))
+    R_e = 2.5e-3 * z_p / (2 * math.sin(g_p))
+    params = GearParams(z_p=z_p, z_g=z_g, alpha_n_deg=alpha, beta_m_deg=beta, shaft_angle_deg=shaft,
+                        side="coast" if coast else "drive", face_width=0.3 * R_e)
+    g = BevelGeometry.from_params(params)
+    assert g.gamma_p + g.gamma_g == pytest.approx(S)
+    assert g.r_mp / g.r_mg == pytest.approx(z_p / z_g)  # same mean normal pitch on both members
+    np.testing.assert_allclose(g.R_p @ g.n_p, -(g.R_g @ g.n_g), atol=1e-14)
+    np.testing.assert_allclose(g.R_p @ g.r_p, g.R_g @ g.r_g, atol=1e-15)
+    assert np.linalg.norm(g.n_p) == pytest.approx(1.0) and np.linalg.norm(g.n_g) == pytest.approx(1.0)
+    assert g.lambda_p > 0 and g.lambda_g > 0
