@@ -263,3 +263,19 @@ def test_killed_run_keeps_complete_checkpoint_files(tmp_path):
     ds = open_nc(out)  # complete file (atomic replace), whatever instant the kill hit
     assert ds.sizes["step"] >= m["checkpoint"]["steps"] > 0
     assert np.all(np.isfinite(ds["gear.x_p"].values))
+
+
+def test_cli_dispatches_sweep_blocks_to_the_sweep_module(tmp_path, capsys):
+    text = QUICKSTART.read_text() + (
+        '\n[sweep]\nparameter = "w"\nvalues = [1.0, 1.1]\ndirections = ["up"]\npoint = "duffing"\n'
+        "workers = 1\n[sweep.analysis]\ntransient_periods = 4\nmax_transient_periods = 4\n"
+        "record_periods = 128\nsettle_block = 8\nk_max = 4\nlyapunov_periods = 0\nsteps_per_period = 16\n"
+        "record_every = 1\norbit_periods = 2\npoincare_coords = [0, 1]\n"
+    )
+    path = tmp_path / "sweep.toml"
+    path.write_text(text)
+    out = tmp_path / "sw"
+    assert cli_main(["run", str(path), "--out", str(out), "--no-progress"]) == 0
+    assert str(out) in capsys.readouterr().out
+    summary = json.loads((out / "sweep.json").read_text())
+    assert summary["computed"] == 2 and summary["point"] == "duffing"
