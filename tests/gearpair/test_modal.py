@@ -103,3 +103,13 @@ def test_forced_response_peaks_at_the_predicted_critical_speeds():
         i = int(np.argmax(amp))
         assert 0 < i < len(rpms) - 1  # a real interior peak
         assert rpms[i] == pytest.approx(c.rpm, rel=0.015)
+
+
+def test_recommended_step_resolves_mesh_and_fastest_mode():
+    pair = GearPair(GearParams(speed_rpm=3000.0))
+    f_max = modal_analysis(pair).f_hz.max()
+    assert pair.recommended_step() == pytest.approx(min(pair.mesh_period / 128, 1 / (20 * f_max)))
+    slow = GearPair(GearParams(speed_rpm=0.0))
+    assert slow.recommended_step() == pytest.approx(1 / (20 * f_max))
+    with pytest.raises(ValueError, match="steps_per_mesh_period"):
+        pair.recommended_step(0)

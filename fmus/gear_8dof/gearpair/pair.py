@@ -67,6 +67,20 @@ class GearPair:
         f = self.mesh_frequency
         return math.inf if f == 0 else 1.0 / f
 
+    def recommended_step(self, steps_per_mesh_period: int = 128, steps_per_mode_period: int = 20) -> float:
+        """RK4 step (s): a fraction of the mesh period and of the fastest linearised mode's period.
+
+        ``min(T_mesh / steps_per_mesh_period, T_fastest / steps_per_mode_period)`` (DESIGN.md 5: >= 128
+        steps per mesh period by default, and resolve the fastest mode). At zero speed only the mode
+        criterion applies.
+        """
+        if steps_per_mesh_period < 1 or steps_per_mode_period < 1:
+            raise ValueError("recommended_step: steps_per_mesh_period and steps_per_mode_period must be >= 1")
+        from .modal import modal_analysis
+
+        f_max = float(modal_analysis(self).f_hz.max())
+        return min(self.mesh_period / steps_per_mesh_period, 1.0 / (f_max * steps_per_mode_period))
+
     # ---- kernels at Python level ----------------------------------------------------------------
     def rhs(self, t: float, y: np.ndarray, F: np.ndarray | None = None) -> np.ndarray:
         """dy/dt (16,) at time t (s) with damper forces F (4,) (N; zero if omitted)."""
