@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .geometry import FilmLayout
-from .reynolds import AxialModes, FilmSolution, solve_film
+from .reynolds import AxialModes, FilmSolution, film_core, solve_film
 
 __all__ = ["Film", "FilmField", "FilmOutcome"]
 
@@ -84,6 +84,12 @@ class Film:
 
     def solve(self, h_node: np.ndarray, h_mid: np.ndarray, g: np.ndarray) -> FilmOutcome:
         """Solve for interior-node thickness ``h_node`` (m), half-node ``h_mid`` (m), ``g = dh/dt``."""
+        if self.pins is None and self.film != "reynolds":  # hot path: one compiled call
+            md = self.modes
+            sx, sy, pm, P = film_core(h_node, h_mid, g, self.c, self.inv_dth2, self.lam * md.eig, md.src,
+                                      md.phi, md.wz, md.wint, self.film == "pi", self.layout.periodic,
+                                      self.cos, self.sin)
+            return FilmOutcome(self.f_scale * sx, self.f_scale * sy, self.p_scale * pm, FilmSolution(P, None))
         h3n = (h_node / self.c) ** 3
         h3m = (h_mid / self.c) ** 3
         sol = solve_film(h3n, h3m, g, self.inv_dth2, self.lam, self.modes, self.film,

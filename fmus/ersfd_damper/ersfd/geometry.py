@@ -18,10 +18,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from .params import ERSFDParams
-from .ring import ring_deflection_and_rate
+from .ring import ring_point_cos
 
 __all__ = ["ERSFDGeometry", "FilmLayout", "FilmState", "boss_kinematics", "ersfd_layouts", "periodic_layout"]
 
@@ -112,6 +113,41 @@ def boss_kinematics(p: ERSFDParams, x: float, y: float, vx: float, vy: float):
     return delta, ddelta
 
 
+@numba.njit(cache=True)
+def _films_kernel(x, y, vx, vy, c1, c2, R, cos_gamma, boss_cos, boss_sin, boss, cos_alpha, cos_j, sin_j,
+                  n_inner):  # pragma: no cover - compiled
+    """Film thickness and ``dh/dt`` at the flattened grid angles: the first ``n_inner`` are inner-film
+    angles (journal cosines ``cos_j, sin_j``), the rest outer-film angles. Returns ``(h, g, delta)``."""
+    nb = boss_cos.shape[0]
+    delta = np.empty(nb)
+    ddelta = np.empty(nb)
+    for k in range(nb):
+        proj = x * boss_cos[k] + y * boss_sin[k]
+        if proj > 0.0:
+            delta[k] = proj
+            ddelta[k] = vx * boss_cos[k] + vy * boss_sin[k]
+        else:
+            delta[k] = 0.0
+            ddelta[k] = 0.0
+    n = cos_alpha.shape[0]
+    h = np.empty(n)
+    g = np.empty(n)
+    for i in range(n):
+        k = boss[i]
+        r = 0.0
+        dr = 0.0
+        if delta[k] > 0.0:  # a boss out of contact leaves its ring segment undeformed and at rest
+            r, drdd, _, _ = ring_point_cos(cos_alpha[i], delta[k], R, cos_gamma)
+            dr = drdd * ddelta[k]
+        if i < n_inner:
+            h[i] = c1 - x * cos_j[i] - y * sin_j[i] + r
+            g[i] = -vx * cos_j[i] - vy * sin_j[i] + dr
+        else:
+            h[i] = c2 - r
+            g[i] = -dr
+    return h, g, delta
+
+
 @dataclass(frozen=True)
 class FilmState:
     """Film thickness (m) and squeeze velocity (m/s) of both ERSFD films for one journal state.
@@ -142,20 +178,24 @@ class ERSFDGeometry:
         parts = [(self.inner.boss_node, self.inner.alpha_node), (self.inner.boss_mid, self.inner.alpha_mid),
                  (self.outer.boss_node, self.outer.alpha_node), (self.outer.boss_mid, self.outer.alpha_mid)]
         self._shapes = [b.shape for b, _ in parts]
-        self._split = np.cumsum([b.size for b, _ in parts])[:-1]
+        ends = np.cumsum([b.size for b, _ in parts])
+        self._slices = [slice(int(a), int(b)) for a, b in zip([0, *ends[:-1]], ends, strict=True)]
         self._boss = np.concatenate([b.ravel() for b, _ in parts])
         self._alpha = np.concatenate([a.ravel() for _, a in parts])
-        self._cos_n, self._sin_n = np.cos(self.inner.theta_node), np.sin(self.inner.theta_node)
-        self._cos_m, self._sin_m = np.cos(self.inner.theta_mid), np.sin(self.inner.theta_mid)
+        th_in = np.concatenate([self.inner.theta_node.ravel(), self.inner.theta_mid.ravel()])
+        self._cos_j, self._sin_j = np.cos(th_in), np.sin(th_in)
+        self._n_inner = th_in.size
+        self._cos_alpha = np.cos(self._alpha)
+        self._cos_gamma = float(np.cos(p.gamma))
+        th = p.theta0 + 2 * p.gamma * np.arange(p.n_boss)
+        self._boss_cos, self._boss_sin = np.cos(th), np.sin(th)
 
     def films(self, x: float, y: float, vx: float, vy: float) -> FilmState:
         """Both films at journal position ``(x, y)`` (m) and velocity ``(vx, vy)`` (m/s)."""
         p = self.params
-        delta, ddelta = boss_kinematics(p, x, y, vx, vy)
-        r, dr = ring_deflection_and_rate(self._alpha, delta[self._boss], ddelta[self._boss], p.R, p.gamma)
-        rs = [a.reshape(s) for a, s in zip(np.split(r, self._split), self._shapes, strict=True)]
-        drs = [a.reshape(s) for a, s in zip(np.split(dr, self._split), self._shapes, strict=True)]
-        h1 = p.c1 - x * self._cos_n - y * self._sin_n + rs[0]
-        g1 = -vx * self._cos_n - vy * self._sin_n + drs[0]
-        h1m = p.c1 - x * self._cos_m - y * self._sin_m + rs[1]
-        return FilmState(h1, g1, h1m, p.c2 - rs[2], -drs[2], p.c2 - rs[3], delta)
+        h, g, delta = _films_kernel(x, y, vx, vy, p.c1, p.c2, p.R, self._cos_gamma, self._boss_cos,
+                                    self._boss_sin, self._boss, self._cos_alpha, self._cos_j, self._sin_j,
+                                    self._n_inner)
+        hs = [h[sl].reshape(s) for sl, s in zip(self._slices, self._shapes, strict=True)]
+        gs = [g[sl].reshape(s) for sl, s in zip(self._slices, self._shapes, strict=True)]
+        return FilmState(hs[0], gs[0], hs[1], hs[2], gs[2], hs[3], delta)

@@ -31,7 +31,10 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["AxialModes", "FilmSolution", "modes_to_field", "psor", "solve_film", "solve_modes"]
+__all__ = [
+    "AxialModes", "FilmSolution", "film_core", "film_operator", "modes_to_field", "psor", "solve_film",
+    "solve_modes",
+]
 
 #: Projected SOR of the "reynolds" film: relative update tolerance and iteration cap.
 PSOR_TOL = 1e-12
@@ -91,13 +94,13 @@ class AxialModes:
 @numba.njit(cache=True)
 def _thomas(lo, up, dg, rhs, cp, dp, out):  # pragma: no cover - compiled
     n = rhs.shape[0]
-    d = dg[0]
-    cp[0] = up[0] / d
-    dp[0] = rhs[0] / d
+    inv = 1.0 / dg[0]
+    cp[0] = up[0] * inv
+    dp[0] = rhs[0] * inv
     for i in range(1, n):
-        d = dg[i] - lo[i] * cp[i - 1]
-        cp[i] = up[i] / d
-        dp[i] = (rhs[i] - lo[i] * dp[i - 1]) / d
+        inv = 1.0 / (dg[i] - lo[i] * cp[i - 1])
+        cp[i] = up[i] * inv
+        dp[i] = (rhs[i] - lo[i] * dp[i - 1]) * inv
     out[n - 1] = dp[n - 1]
     for i in range(n - 2, -1, -1):
         out[i] = dp[i] - cp[i] * out[i + 1]
@@ -159,6 +162,86 @@ def solve_modes(lo, up, dg0, h3, lam, rhs, periodic):  # pragma: no cover - comp
         for i in range(n):
             out[k, i] -= fact * z[i]
     return out
+
+
+@numba.njit(cache=True)
+def film_operator(h3_mid, inv_dth2, periodic):  # pragma: no cover - compiled
+    """Theta operator of a film: sub/super-diagonal ``lo, up`` and diagonal ``dg0`` (flattened).
+
+    ``h3_mid`` (n_cav, n_i + 1) half-node ``H^3`` (periodic: (1, n_i), entry i between nodes i and
+    i+1); couplings across cavity edges are zero (Dirichlet), periodic films wrap.
+    """
+    n_cav = h3_mid.shape[0]
+    n_i = h3_mid.shape[1] if periodic else h3_mid.shape[1] - 1
+    n = n_cav * n_i
+    lo = np.empty(n)
+    up = np.empty(n)
+    dg0 = np.empty(n)
+    for c in range(n_cav):
+        for i in range(n_i):
+            if periodic:
+                left = h3_mid[c, i - 1] * inv_dth2 if i > 0 else h3_mid[c, n_i - 1] * inv_dth2
+                right = h3_mid[c, i] * inv_dth2
+            else:
+                left = h3_mid[c, i] * inv_dth2
+                right = h3_mid[c, i + 1] * inv_dth2
+            k = c * n_i + i
+            dg0[k] = -(left + right)
+            lo[k] = left if (periodic or i > 0) else 0.0
+            up[k] = right if (periodic or i < n_i - 1) else 0.0
+    return lo, up, dg0
+
+
+@numba.njit(cache=True)
+def film_core(h_node, h_mid, g, c, inv_dth2, lam_k, src, phi, wz, wint, clip, periodic, cosv, sinv):
+    """One film, linear solve + optional clip, in one compiled call (the hot path).
+
+    ``h_node, g`` (n_cav, n_i), ``h_mid`` as for :func:`film_operator` (all SI), ``c`` the
+    reference clearance, ``lam_k`` = Lam times the mode eigenvalues, ``src, phi, wz, wint`` from
+    :class:`AxialModes`, ``clip`` True for the pi film. Returns ``(sum zint cos, sum zint sin,
+    max P, P)`` in normalised units.
+    """  # pragma: no cover - compiled
+    n_cav, n_i = g.shape
+    n = n_cav * n_i
+    inv_c = 1.0 / c
+    h3m = np.empty(h_mid.shape)
+    for a in range(h_mid.shape[0]):
+        for b in range(h_mid.shape[1]):
+            t = h_mid[a, b] * inv_c
+            h3m[a, b] = t * t * t
+    lo, up, dg0 = film_operator(h3m, inv_dth2, periodic)
+    m = src.shape[0]
+    h3 = np.empty(n)
+    rhs = np.empty((m, n))
+    for a in range(n_cav):
+        for b in range(n_i):
+            i = a * n_i + b
+            t = h_node[a, b] * inv_c
+            h3[i] = t * t * t
+            for k in range(m):
+                rhs[k, i] = src[k] * g[a, b]
+    x = solve_modes(lo, up, dg0, h3, lam_k, rhs, periodic)
+    P = modes_to_field(x, phi)
+    sx = 0.0
+    sy = 0.0
+    pmax = 0.0
+    nz = P.shape[1]
+    for i in range(n):
+        zi = 0.0
+        if clip:
+            for j in range(nz):
+                if P[i, j] < 0.0:
+                    P[i, j] = 0.0
+                zi += P[i, j] * wz[j]
+        else:
+            for k in range(m):
+                zi += x[k, i] * wint[k]
+        for j in range(nz):
+            if P[i, j] > pmax:
+                pmax = P[i, j]
+        sx += zi * cosv[i]
+        sy += zi * sinv[i]
+    return sx, sy, pmax, P
 
 
 @numba.njit(cache=True)
@@ -281,19 +364,7 @@ def solve_film(
         cavitation rule is applied afterwards.
     """
     _, n_i = g.shape
-    if periodic:
-        left = h3_mid[:, np.arange(n_i) - 1] * inv_dth2
-        right = h3_mid[:, :n_i] * inv_dth2
-        lo, up = left.ravel(), right.ravel()
-    else:
-        left = h3_mid[:, :-1] * inv_dth2
-        right = h3_mid[:, 1:] * inv_dth2
-        lo = left.copy()
-        up = right.copy()
-        lo[:, 0] = 0.0
-        up[:, -1] = 0.0
-        lo, up = lo.ravel(), up.ravel()
-    dg0 = -(left + right).ravel()
+    lo, up, dg0 = film_operator(h3_mid, inv_dth2, periodic)
     h3 = h3_node.ravel()
     lam_k = lam * modes.eig
     rhs = np.outer(modes.src, g.ravel())

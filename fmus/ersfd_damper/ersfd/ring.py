@@ -15,38 +15,84 @@ so that ``r(0) = delta`` and ``r(+-gamma) = 0``. We evaluate the algebraically i
 which has no cancellation for ``delta << R`` and is exactly zero at the outer bosses. The ring
 velocity is ``dr/dt = dr/ddelta * ddelta/dt`` (chain rule; the exact limit of the source's forward
 difference, with no hidden memory).
+
+One compiled scalar implementation (:func:`ring_point`) serves the array functions below and the
+film geometry kernel.
 """
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
-__all__ = ["arc_b", "ring_deflection", "ring_deflection_and_rate", "ring_deflection_ddelta"]
+__all__ = [
+    "arc_b",
+    "ring_deflection",
+    "ring_deflection_and_rate",
+    "ring_deflection_ddelta",
+    "ring_point",
+    "ring_point_cos",
+]
+
+
+@numba.njit(cache=True)
+def ring_point(alpha: float, delta: float, R: float, gamma: float):  # pragma: no cover - compiled
+    """``(r, dr/ddelta, b, db/ddelta)`` at angle ``alpha`` (rad) from a boss displaced by ``delta`` (m)."""
+    return ring_point_cos(math.cos(alpha), delta, R, math.cos(gamma))
+
+
+@numba.njit(cache=True)
+def ring_point_cos(ca: float, delta: float, R: float, cg: float):  # pragma: no cover - compiled
+    """:func:`ring_point` from ``ca = cos(alpha)`` and ``cg = cos(gamma)`` (the grid's are fixed)."""
+    num_b = delta * (2.0 * R + delta)
+    den_b = 2.0 * (R + delta - R * cg)
+    b = num_b / den_b
+    db = (2.0 * R + 2.0 * delta) / den_b - 2.0 * num_b / (den_b * den_b)
+    sa2 = 1.0 - ca * ca
+    dcg = ca - cg
+    rdb = R + delta - b
+    sq = math.sqrt(rdb * rdb - b * b * sa2)
+    num = 2.0 * b * R * dcg
+    den = sq + R - b * ca
+    dq = 2.0 * rdb * (1.0 - db) - 2.0 * b * db * sa2
+    dden = 0.5 * dq / sq - db * ca
+    r = num / den
+    dr = (2.0 * db * R * dcg - r * dden) / den
+    return r, dr, b, db
+
+
+@numba.vectorize(cache=True)
+def _r(alpha, delta, R, gamma):  # pragma: no cover - compiled
+    return ring_point(alpha, delta, R, gamma)[0]
+
+
+@numba.vectorize(cache=True)
+def _dr(alpha, delta, R, gamma):  # pragma: no cover - compiled
+    return ring_point(alpha, delta, R, gamma)[1]
+
+
+@numba.vectorize(cache=True)
+def _b(delta, R, gamma):  # pragma: no cover - compiled
+    return ring_point(0.0, delta, R, gamma)[2]
+
+
+@numba.vectorize(cache=True)
+def _db(delta, R, gamma):  # pragma: no cover - compiled
+    return ring_point(0.0, delta, R, gamma)[3]
+
+
+def _f(a) -> np.ndarray:
+    return np.asarray(a, dtype=float)
 
 
 def arc_b(delta: np.ndarray, R: float, gamma: float) -> tuple[np.ndarray, np.ndarray]:
-    """Offset ``b`` of the deformed arc's centre and ``db/ddelta``.
+    """Offset ``b`` (m) of the deformed arc's centre and ``db/ddelta`` for boss displacement ``delta`` (m).
 
-    Parameters
-    ----------
-    delta : array_like
-        Boss displacement, m (>= 0).
-    R : float
-        Ring outer radius, m.
-    gamma : float
-        Half boss pitch, rad.
-
-    Returns
-    -------
-    b, db : ndarray
-        m and dimensionless.
+    ``R`` ring outer radius (m), ``gamma`` half boss pitch (rad).
     """
-    delta = np.asarray(delta, dtype=float)
-    num = delta * (2.0 * R + delta)
-    den = 2.0 * (R + delta - R * np.cos(gamma))
-    b = num / den
-    db = (2.0 * R + 2.0 * delta) / den - 2.0 * num / den**2
-    return b, db
+    return _b(_f(delta), float(R), float(gamma)), _db(_f(delta), float(R), float(gamma))
 
 
 def ring_deflection(alpha: np.ndarray, delta: np.ndarray, R: float, gamma: float) -> np.ndarray:
@@ -63,11 +109,7 @@ def ring_deflection(alpha: np.ndarray, delta: np.ndarray, R: float, gamma: float
     gamma : float
         Half boss pitch, rad.
     """
-    alpha = np.asarray(alpha, dtype=float)
-    b, _ = arc_b(delta, R, gamma)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    q = (R + delta - b) ** 2 - (b * sa) ** 2
-    return 2.0 * b * R * (ca - np.cos(gamma)) / (np.sqrt(q) + R - b * ca)
+    return _r(_f(alpha), _f(delta), float(R), float(gamma))
 
 
 def ring_deflection_ddelta(alpha: np.ndarray, delta: np.ndarray, R: float, gamma: float) -> np.ndarray:
@@ -75,37 +117,11 @@ def ring_deflection_ddelta(alpha: np.ndarray, delta: np.ndarray, R: float, gamma
 
     At ``delta = 0`` it equals ``(cos alpha - cos gamma) / (1 - cos gamma)``.
     """
-    alpha = np.asarray(alpha, dtype=float)
-    b, db = arc_b(delta, R, gamma)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    cg = np.cos(gamma)
-    q = (R + delta - b) ** 2 - (b * sa) ** 2
-    sq = np.sqrt(q)
-    num = 2.0 * b * R * (ca - cg)
-    dnum = 2.0 * db * R * (ca - cg)
-    den = sq + R - b * ca
-    dq = 2.0 * (R + delta - b) * (1.0 - db) - 2.0 * b * db * sa**2
-    dden = dq / (2.0 * sq) - db * ca
-    return (dnum * den - num * dden) / den**2
+    return _dr(_f(alpha), _f(delta), float(R), float(gamma))
 
 
 def ring_deflection_and_rate(alpha: np.ndarray, delta: np.ndarray, ddelta: np.ndarray, R: float,
                              gamma: float) -> tuple[np.ndarray, np.ndarray]:
-    """Deflection ``r`` (m) and velocity ``dr/dt = dr/ddelta * ddelta/dt`` (m/s) in one pass.
-
-    Same expressions as :func:`ring_deflection` and :func:`ring_deflection_ddelta`, sharing the
-    intermediate terms (the hot path of a film evaluation).
-    """
-    b, db = arc_b(delta, R, gamma)
-    ca = np.cos(alpha)
-    sa2 = 1.0 - ca * ca
-    dcg = ca - np.cos(gamma)
-    rdb = R + delta - b
-    sq = np.sqrt(rdb * rdb - b * b * sa2)
-    num = 2.0 * b * R * dcg
-    den = sq + R - b * ca
-    dq = 2.0 * rdb * (1.0 - db) - 2.0 * b * db * sa2
-    dden = 0.5 * dq / sq - db * ca
-    r = num / den
-    dr = (2.0 * db * R * dcg - r * dden) / den
-    return r, dr * ddelta
+    """Deflection ``r`` (m) and velocity ``dr/dt = dr/ddelta * ddelta/dt`` (m/s)."""
+    r = ring_deflection(alpha, delta, R, gamma)
+    return r, ring_deflection_ddelta(alpha, delta, R, gamma) * _f(ddelta)
