@@ -131,9 +131,12 @@ def test_four_boss_layout_and_feed_holes_run():
     for p in (ERSFDParams(n_boss=4), ERSFDParams(feed_holes="ambient")):
         r = ERSFD(p).evaluate(1e-4, 2e-5, 0.0, 0.02)
         assert math.isfinite(r.Fx) and math.isfinite(r.Fy)
-    f = ERSFD(ERSFDParams(feed_holes="ambient"), film="2pi").pressure_field(1e-4, 0, 0, 0.02)
-    n_t = f.inner.p.shape[1]
-    assert np.all(f.inner.p[:, n_t // 2, f.inner.p.shape[2] // 2] == pytest.approx(0.0, abs=1e-6))
+    for film in ("2pi", "pi", "reynolds"):
+        f = ERSFD(ERSFDParams(feed_holes="ambient"), film=film).pressure_field(1e-4, 3e-5, 0.01, 0.02)
+        n_t, n_z = f.inner.p.shape[1:]
+        assert np.abs(f.inner.p[:, n_t // 2, n_z // 2]).max() < 1e-9 * f.inner.p.max()
+        # a hole lowers the film force of the cavities it vents
+        assert abs(f.result.Fx) < abs(ERSFD(film=film).evaluate(1e-4, 3e-5, 0.01, 0.02).Fx)
 
 
 def test_pressure_field_shapes():
