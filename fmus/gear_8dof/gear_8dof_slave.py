@@ -123,7 +123,7 @@ class Gear8Dof(Fmi2Slave):
     description = "8-DOF spiral bevel gear pair (RK4 sub-steps, linear force interpolation), SI units"
 
     #: Internal (unregistered) attributes saved in the FMU state besides the variables.
-    _STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_y", "_F_prev", "_initialized")
+    _STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_y", "_F_prev", "_initialized", "_init_error")
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
@@ -131,6 +131,7 @@ class Gear8Dof(Fmi2Slave):
         self._pair_key: tuple | None = None
         self._pair_tunable: tuple | None = None
         self._initialized = False
+        self._init_error: str | None = None
         self._start_time = 0.0
         for name, desc in INPUTS.items():
             setattr(self, name, 0.0)
@@ -251,7 +252,9 @@ class Gear8Dof(Fmi2Slave):
         """
         self._initialized = True
         problem = self._initial_state()
+        self._init_error = None if problem is None else f"initialisation failed: {problem[1]}"
         if problem is not None:
+            self._pair = None
             self.log(f"{self.instance_name} initialisation: {problem[1]}", Fmi2Status.error)
 
     def _initial_state(self) -> tuple[Fmi2Status, str] | None:
@@ -288,6 +291,8 @@ class Gear8Dof(Fmi2Slave):
         return False
 
     def _step(self, t: float, h: float) -> tuple[Fmi2Status, str] | None:
+        if self._init_error is not None:  # no valid initial state: the instance cannot step
+            return Fmi2Status.error, self._init_error
         if not math.isfinite(self.Fpx + self.Fpy + self.Fgx + self.Fgy):  # finite sum: all finite
             bad = [f"input {n} = {float(getattr(self, n))!r}" for n in INPUTS
                    if not math.isfinite(getattr(self, n))]

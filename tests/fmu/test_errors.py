@@ -137,3 +137,13 @@ def test_inprocess_slaves_report_the_same_way():
     g.exit_initialization_mode()
     assert "n_substeps = -1" in g.log_queue[-1].msg
     assert g.do_step(0.0, 1e-5) is False
+
+
+def test_gear_non_finite_start_input_makes_the_instance_refuse_every_step(make_fmu):
+    g = make_fmu("Gear8Dof", "g", initialize=False)
+    g.initialize(Fpx=math.inf)
+    assert [m for s, m in g.messages if s == "error" and "Fpx = inf" in m], g.messages
+    g.set(Fpx=0.0)
+    with pytest.raises(FMICallException) as err:
+        g.step(2e-5)  # no valid initial state: refused even with finite inputs now
+    assert _status(err.value) == 2 and "initialisation failed" in g.messages[-1][1]
