@@ -320,6 +320,11 @@ class Master:
                     f"connection {c.source} -> {c.target}: only the first unit in the order "
                     f"({self.leader.name!r}) may be fed by a later unit"
                 )
+        for c in self.connections:
+            if c.source_var not in self.by_name[c.source_unit].outputs:
+                raise ValueError(f"connection {c.source} -> {c.target}: {c.source} is not an output")
+            if c.target_var not in self.by_name[c.target_unit].inputs:
+                raise ValueError(f"connection {c.source} -> {c.target}: {c.target} is not an input")
         # Signal vector: the coupled outputs of every unit, one slice per unit.
         self._out_ch: dict[str, Channel] = {}
         self._out_slice: dict[str, slice] = {}
@@ -327,7 +332,7 @@ class Master:
         for u in self.units:
             names = sorted(
                 {c.source_var for c in self.connections if c.source_unit == u.name},
-                key=u.outputs.index if set(u.outputs) else None,
+                key=u.outputs.index,
             )
             self._out_ch[u.name] = u.channel(names)
             self._out_slice[u.name] = slice(pos, pos + len(names))

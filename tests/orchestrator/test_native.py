@@ -144,3 +144,44 @@ def test_native_backend_run_folder(tmp_path):
     out = run_scenario(s, tmp_path / "nat", progress=False, figures=False)
     assert out.status == "complete"
     assert out.arrays["values"].shape == (33, len(s.outputs))
+
+
+class _LinearDamper:
+    """Stand-in damper with a numba evaluator (the hook the surrogate offers): F = -k x - c v."""
+
+    def __init__(self, k: float, c: float) -> None:
+        import numba
+
+        self.data = np.array([k, c])
+
+        @numba.njit
+        def fn(x, y, vx, vy, d):
+            return -d[0] * x - d[1] * vx, -d[0] * y - d[1] * vy
+
+        self._fn = fn
+
+    def forces(self, x, y, vx, vy):
+        return self._fn(x, y, vx, vy, self.data)
+
+    def numba_forces(self):
+        return self._fn, self.data
+
+
+class _NoHook:
+    def __init__(self, d):
+        self.forces = d.forces
+
+
+def test_compiled_path_equals_callback_path(system):
+    from gearcosim.native import integrate_system
+
+    dp, dg = _LinearDamper(2e7, 2e3), _LinearDamper(3e7, 1e3)
+    compiled = CoupledSystem(system.pair, dp, dg)
+    callback = CoupledSystem(system.pair, _NoHook(dp), _NoHook(dg))
+    y0 = compiled.equilibrium() + np.concatenate([np.full(8, 1e-6), np.full(8, 1e-3)])
+    dt = compiled.mesh_period / 64
+    t1, y1, p1 = integrate_system(compiled, 0.0, y0, dt, 200, 4)
+    t2, y2, p2 = integrate_system(callback, 0.0, y0, dt, 200, 4)
+    assert (p1, p2) == ("compiled", "callback")
+    np.testing.assert_array_equal(t1, t2)
+    np.testing.assert_allclose(y1, y2, rtol=1e-10, atol=1e-12 * np.abs(y2).max())
