@@ -130,8 +130,14 @@ def build_model(kind: str, sets: dict, film: str, grid=None, contact: str = "err
 
 
 def orbit_curve(model, eps_list, beta: float, omega: float) -> list[dict]:
-    """Rows ``eps, Fr, Ft, Fx, Fy, |F|, p_max_inner, p_max_outer, h_min`` of a circular centred orbit."""
+    """Rows ``eps, Fr, Ft, Fx, Fy, |F|, p_max_inner, p_max_outer, h_min`` of a circular centred orbit.
+
+    The journal sits at attitude ``beta`` (rad) measured from inner boss 0 (``theta0`` of the
+    ERSFD; the x axis for the FLSFD) and moves in +theta at ``omega`` (rad/s); ``Fx, Fy`` in the
+    damper frame, ``Fr`` along the eccentricity, ``Ft`` along the whirl direction (N).
+    """
     c = model.params.c1 if hasattr(model.params, "c1") else model.params.c
+    beta = beta + getattr(model.params, "theta0", 0.0)  # measured from inner boss 0
     cb, sb = math.cos(beta), math.sin(beta)
     rows = []
     for eps in eps_list:
@@ -203,6 +209,7 @@ def _curve(args: argparse.Namespace) -> int:
 def _orbit_field(model, eps: float, beta: float, omega: float):
     c = model.params.c1 if hasattr(model.params, "c1") else model.params.c
     e = eps * c
+    beta = beta + getattr(model.params, "theta0", 0.0)
     cb, sb = math.cos(beta), math.sin(beta)
     return model.pressure_field(e * cb, e * sb, -e * omega * sb, e * omega * cb)
 
