@@ -14,9 +14,10 @@ Model decisions (the design is silent on these; also in ``docs/analysis.md``):
 - **Largest Lyapunov exponent.** Benettin's method with one tangent vector: the variational equation
   ``dv/dt = J(t, y) v`` is integrated with the *same* fixed-step RK4 as the state (the tangent vector's
   stages use the Jacobian at the state's stages), renormalised every ``renorm_every`` steps. The exponent
-  is the mean log-growth rate; its error estimate is half the difference between the exponents of the
-  two halves of the run. The loop is one Python function, compiled with numba when ``rhs``/``jac`` are
-  numba functions (``f(t, y, p)``), run as plain Python otherwise.
+  is the mean log-growth rate after the first tenth of the blocks (discarded: the tangent vector is
+  still turning from its arbitrary start); its error estimate is half the difference between the
+  exponents of the two halves of the averaged run. The loop is one Python function, compiled with
+  numba when ``rhs``/``jac`` are numba functions (``f(t, y, p)``), run as plain Python otherwise.
 - **0-1 test** (Gottwald & Melbourne, SIAM J. Appl. Dyn. Syst. 8 (2009) 129-145): correlation method
   with the oscillatory term removed, ``n_cut = N/10``, K = median of K_c over ``n_c = 100`` frequencies
   c drawn uniformly in (pi/5, 4 pi/5) with a fixed seed (results reproduce). Applied to Poincaré samples
@@ -274,6 +275,7 @@ def largest_lyapunov(
     params: np.ndarray | None = None,
     v0: np.ndarray | None = None,
     projector: np.ndarray | None = None,
+    discard_blocks: int | None = None,
 ) -> LyapunovResult:
     """Largest Lyapunov exponent of ``dy/dt = rhs(t, y)`` by Benettin with the variational equations.
 
@@ -302,6 +304,11 @@ def largest_lyapunov(
         pair's rigid rotation (a zero exponent with linear growth, which would otherwise mask every
         negative exponent): ``P = I - R (L R)^-1 L`` with R the right basis of that invariant subspace
         and L its left (adjoint) basis, so P commutes with the tangent dynamics.
+    discard_blocks : int, optional
+        Renormalisation blocks left out of the average at the start, while the tangent vector turns
+        from its arbitrary start into the most unstable direction (its first growth factors reflect the
+        start, e.g. position vs velocity scales, and bias the mean by O(1/t)). Default: a tenth of the
+        blocks, at least 1 when there are more than 2.
 
     Returns
     -------
@@ -330,7 +337,11 @@ def largest_lyapunov(
     loop = _benettin_loop_jit if (_is_numba_function(rhs) and _is_numba_function(jac)) else _benettin_loop
     y, _t, logs = loop(rhs, jac, y0, v0, float(t0), float(dt), int(n_steps), int(renorm_every), p, P)
     block = renorm_every * dt
-    return _result_from_logs(logs, block, y)
+    nb = logs.size
+    skip = (nb // 10 if nb > 2 else 0) if discard_blocks is None else int(discard_blocks)
+    if not 0 <= skip <= nb - 2:
+        raise ValueError(f"discard_blocks must be in [0, {nb - 2}] for {nb} blocks, got {discard_blocks}")
+    return _result_from_logs(logs[skip:], block, y)
 
 
 def _result_from_logs(logs: np.ndarray, block: float, y: np.ndarray) -> LyapunovResult:

@@ -1,0 +1,86 @@
+"""Lyapunov exponent of the coupled gear system against Floquet multipliers (an independent method).
+
+With a linear damper (F = -k r - c v, offered both as Python ``forces`` and as a numba evaluator) and
+the mesh always in contact, the tangent dynamics is linear time-periodic (k_h(t) has the mesh period):
+the largest exponent is ln|mu_max| / T_m over the Floquet multipliers of the flexible modes (the
+rigid rotation's double multiplier 1 excluded). Both Benettin paths (compiled and Python) must find it.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+from gearcosim.native import CoupledSystem
+from gearcosim.sweep import CoupledLyapunov
+from scipy.integrate import solve_ivp
+
+
+@numba.njit
+def _linear_fn(x, y, vx, vy, data):
+    return -data[0] * x - data[1] * vx, -data[0] * y - data[1] * vy
+
+
+class LinearDamper:
+    def __init__(self, k: float, c: float, compiled: bool) -> None:
+        self.data = np.array([k, c])
+        if compiled:
+            self.numba_forces = lambda: (_linear_fn, self.data)
+
+    def forces(self, x, y, vx, vy):
+        return _linear_fn(x, y, vx, vy, self.data)
+
+
+class _Engine:
+    def __init__(self, system):
+        self.system = system
+        self.period = system.mesh_period
+
+
+def _system(compiled: bool) -> CoupledSystem:
+    from gearpair import GearParams
+
+    d = LinearDamper(2e7, 800.0, compiled)
+    return CoupledSystem(GearParams(speed_rpm=3000.0), d, LinearDamper(2e7, 800.0, compiled))
+
+
+def _floquet_exponent(system: CoupledSystem, y: np.ndarray) -> float:
+    T = system.mesh_period
+
+    def f(t, phi):
+        return (system.jacobian(t, y) @ phi.reshape(16, 16)).ravel()
+
+    sol = solve_ivp(f, (0.0, T), np.eye(16).ravel(), method="DOP853", rtol=1e-11, atol=1e-13)
+    mu = np.linalg.eigvals(sol.y[:, -1].reshape(16, 16))
+    flexible = mu[np.abs(mu - 1.0) > 1e-6]
+    assert flexible.size == 14  # the rigid rotation's double multiplier 1 is the only one at 1
+    return float(np.log(np.abs(flexible).max()) / T)
+
+
+@pytest.mark.slow
+def test_coupled_benettin_matches_floquet_and_both_paths_agree():
+    from gearpair.mesh import mesh_state
+
+    sysc = _system(compiled=True)
+    y0 = sysc.equilibrium()
+    eng = CoupledLyapunov(_Engine(sysc))
+    # settle on the attractor, and check the premise: the mesh stays in contact (slope 1 everywhere)
+    from gearcosim.native import integrate_system
+
+    dt = sysc.mesh_period / 128
+    _, Y, path = integrate_system(sysc, 0.0, y0, dt, 128 * 300, 4)
+    assert path == "compiled"
+    lam_n = np.array([mesh_state(0.0, yy, sysc.pair.packed)[1] for yy in Y[-400:]])
+    assert np.all(lam_n > sysc.pair.params.b_c)
+    ref = _floquet_exponent(sysc, Y[-1])
+    assert ref < 0
+    res = eng.lyapunov(Y[-1], 300, 128)
+    # two complex pairs of nearly equal decay (-286, -304 1/s) make the convergence slow and wavy:
+    # the halves' error estimate must cover the Floquet value and itself be small
+    assert abs(res.lam - ref) <= 2 * res.err + 0.02 * abs(ref)
+    assert res.err < 0.06 * abs(ref)
+    # the Python path (jacobian by CoupledSystem) gives the same number over a shorter run
+    sysp = _system(compiled=False)
+    slow = CoupledLyapunov(_Engine(sysp)).lyapunov(Y[-1], 8, 128)
+    fast = eng.lyapunov(Y[-1], 8, 128)
+    assert slow.lam == pytest.approx(fast.lam, rel=1e-6)
