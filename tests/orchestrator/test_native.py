@@ -129,7 +129,9 @@ def test_explicit_coupling_is_first_order(reference, tmp_path):
 
 def test_point_engine_for_sweeps(system):
     s = load_scenario(QUICKSTART, backend="native")
-    eng = NativeEngine.for_sweep_point(s.data, "gear.speed_rpm", {"damper_p.h_boss_mm": 0.25}, 6000.0)
+    # full model: a shipped surrogate exists only for the parameters it was trained for
+    case = {"damper_p.h_boss_mm": 0.25, "ersfd_damper.backend": "full"}
+    eng = NativeEngine.for_sweep_point(s.data, "gear.speed_rpm", case, 6000.0)
     assert eng.period == pytest.approx(60 / (6000 * 47))
     _, Y, P = eng.advance(eng.system.equilibrium(), 2, 16, 2)
     assert Y.shape == (17, 16) and P.shape == (3, 16)
