@@ -29,6 +29,8 @@ Decisions where the design is silent (also in docs/fmus.md):
   parameters are logged (``logStatusError``) at ``exitInitializationMode`` with the parameter, value
   and allowed range, and every later step is refused with the same message (tunable ones: from the
   step that sees them).
+- A sub-step ``h / n_substeps`` longer than ``GearPair.recommended_step()`` (1/128 of the mesh period,
+  1/20 of the fastest mode's period) logs one warning per model (the step still runs).
 - The excitations use the absolute time, ``cos(w_m t)``: changing ``speed_rpm`` between steps keeps the
   state and changes the phase rate from then on.
 - FMU state: a deep copy of every variable and internal array (``y``, ``F_prev``), pickled for
@@ -130,6 +132,8 @@ class Gear8Dof(Fmi2Slave):
         self._pair: GearPair | None = None
         self._pair_key: tuple | None = None
         self._pair_tunable: tuple | None = None
+        self._h_recommended: float | None = None
+        self._substep_warned = False
         self._initialized = False
         self._init_error: str | None = None
         self._start_time = 0.0
@@ -216,7 +220,26 @@ class Gear8Dof(Fmi2Slave):
         pair = GearPair(self._gear_params())
         self._pair, self._pair_key = pair, self._param_key()
         self._pair_tunable = (self.speed_rpm, self.T_p)
+        self._h_recommended = None  # computed at the first step (modal analysis)
         return pair
+
+    def _check_substep_size(self, h: float, pair: GearPair) -> None:
+        """Warn once per model when the RK4 sub-step exceeds ``GearPair.recommended_step``."""
+        if self._h_recommended is None:
+            try:
+                self._h_recommended = float(pair.recommended_step())
+            except Exception:  # advice only: never fail a step for it
+                self._h_recommended = math.inf
+            self._substep_warned = False
+        h_sub = h / self.n_substeps
+        if not self._substep_warned and h_sub > self._h_recommended * (1 + 1e-9):
+            self._substep_warned = True
+            self.log(
+                f"{self.instance_name}: RK4 sub-step h/n_substeps = {h_sub:.3g} s exceeds the recommended "
+                f"{self._h_recommended:.3g} s (1/128 mesh period, 1/20 fastest mode period); raise "
+                f"n_substeps to at least {math.ceil(h / self._h_recommended)} for accurate results",
+                Fmi2Status.warning,
+            )
 
     def _current_pair(self) -> GearPair:
         """The model for the current parameters. Per step only the tunable ones are compared (fixed
@@ -306,6 +329,7 @@ class Gear8Dof(Fmi2Slave):
         except ValueError as exc:
             self._pair = None
             return Fmi2Status.error, f"{exc} (the instance cannot step with these parameters)"
+        self._check_substep_size(h, pair)
         y1 = step_interpolated(float(t), self._y, float(h), int(self.n_substeps), self._F_prev, F1,
                                pair.packed)
         values = y1.tolist()

@@ -147,3 +147,16 @@ def test_gear_non_finite_start_input_makes_the_instance_refuse_every_step(make_f
     with pytest.raises(FMICallException) as err:
         g.step(2e-5)  # no valid initial state: refused even with finite inputs now
     assert _status(err.value) == 2 and "initialisation failed" in g.messages[-1][1]
+
+
+def test_gear_warns_once_when_the_rk4_substep_is_too_long():
+    g = Gear8Dof(instance_name="g")
+    g.n_substeps = 1
+    g.exit_initialization_mode()
+    h = 3.5 * g._pair.recommended_step()
+    assert g.do_step(0.0, h) and g.do_step(h, h)
+    warnings = [m.msg for m in g.log_queue if "exceeds the recommended" in m.msg]
+    assert len(warnings) == 1 and "n_substeps to at least 4" in warnings[0]
+    ok = Gear8Dof(instance_name="ok")
+    ok.exit_initialization_mode()
+    assert ok.do_step(0.0, 0.5 * ok._pair.recommended_step()) and not ok.log_queue
