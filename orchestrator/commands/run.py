@@ -9,8 +9,9 @@ from pathlib import Path
 
 HELP = """\
 Run a scenario file (TOML): the gear pair and its dampers co-simulated through the FMUs (backend
-"fmu"), the same slave classes in this process ("inprocess"), or the monolithic compiled engine
-("native"). The scenario is validated first; nothing runs if it is refused.
+"fmu"), the same slave classes in this process ("inprocess"), or the monolithic engine
+("native", RK4 with the damper at every stage). The scenario is validated first; nothing runs
+if it is refused.
 
 Writes one folder: manifest.json (scenario copy, versions, git revision, timings, convergence
 statistics), timeseries.nc (NetCDF, xarray) + timeseries.csv + convergence.csv, and figures. Ctrl-C
@@ -20,7 +21,7 @@ A scenario with a [sweep] table runs the sweep instead (gearcosim.sweep).
 
 examples:
   gearcosim run scenarios/quickstart.toml --out results/quickstart
-  gearcosim run scenarios/quickstart.toml --set gear.speed_rpm=7600 --set damper_p.h_boss_mm=0.15
+  gearcosim run scenarios/quickstart.toml --set gear.speed_rpm=7600 --set ersfd_damper.h_boss_mm=0.15
   gearcosim run scenarios/quickstart.toml --backend inprocess --set master.relaxation=iqn-ils
 """
 
@@ -47,7 +48,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=[],
         metavar="KEY=VALUE",
         help="override a scenario value: a dotted key (master.rtol=1e-8) or UNIT.PARAMETER "
-        "(gear.speed_rpm=6000); repeatable",
+        "(gear.speed_rpm=6000) or BUILTIN.PARAMETER for every unit of a built-in type "
+        "(ersfd_damper.h_boss_mm=0.15); repeatable",
     )
     p.add_argument(
         "--no-sweep",
