@@ -170,3 +170,12 @@ def test_no_motion_no_film_force(film):
         r = m.evaluate(1.3e-4, -0.4e-4, 0.0, 0.0)
         assert (r.Fx, r.Fy, r.p_max_inner, r.Fx_outer, r.Fy_outer) == (0.0, 0.0, 0.0, 0.0, 0.0)
     assert ERSFD(film=film).evaluate(0.0, 0.0, 0.0, 0.0).eps == 0.0
+
+
+def test_describe_is_json_and_identifies_the_model():
+    import json
+
+    a, b = ERSFD().describe(), ERSFD(ERSFDParams(h_boss=1.5e-4)).describe()
+    assert json.loads(json.dumps(a)) == a
+    assert a != b and a["params"]["c1"] == 2e-4 and b["params"]["c1"] == 1.5e-4
+    assert a["grid"] == [32, 16] and FLSFD().describe()["grid"] == [128, 16]

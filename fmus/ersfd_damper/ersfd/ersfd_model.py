@@ -19,6 +19,7 @@ Model decisions where the design is silent (also in docs/ersfd.md):
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import numpy as np
 
@@ -88,6 +89,11 @@ class ERSFD:
         self.outer = Film(self.outer_layout, self.grid.n_z, p.R, p.c2, p.L, p.mu, film)
         th = p.theta0 + 2 * p.gamma * np.arange(p.n_boss)
         self._boss_cos, self._boss_sin = np.cos(th), np.sin(th)
+
+    def describe(self) -> dict:
+        """JSON-able identity of this model (parameters, grid, options) for caches and manifests."""
+        return {"model": "ersfd", "params": asdict(self.params), "grid": [self.grid.n_theta, self.grid.n_z],
+                "film": self.film, "journal_force": self.journal_force, "contact": self.contact}
 
     # -- contact -----------------------------------------------------------------------------
     def _limit_e(self, beta: float) -> float:

@@ -16,6 +16,7 @@ Film ``h = c - x cos theta - y sin theta``, ``dh/dt = -vx cos theta - vy sin the
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
 
 import numpy as np
 
@@ -78,6 +79,11 @@ class FLSFD:
         e = np.zeros((1, 0), dtype=int)
         lay = FilmLayout(tn, tm, e, e, np.zeros((1, 0)), np.zeros((1, 0)), d)
         return lay, self._make_film(lay)
+
+    def describe(self) -> dict:
+        """JSON-able identity of this model (parameters, grid, options) for caches and manifests."""
+        return {"model": "flsfd", "params": asdict(self.params), "grid": [self.grid.n_theta, self.grid.n_z],
+                "film": self.film, "contact": self.contact, "approximation": self.approximation}
 
     def _admit(self, x: float, y: float) -> tuple[float, float, bool]:
         p = self.params
