@@ -223,3 +223,31 @@ def test_fmu_state_rollback_through_fmpy(toy_fmus):
     np.testing.assert_array_equal(a.get_real(ch), first)
     a.free_state(st)
     a.terminate()
+
+
+@pytest.mark.parametrize(
+    "settings",
+    [
+        {"relaxation": "iqn-ils", "iqn_reuse": 3},
+        {"relaxation": "aitken", "predictor": "linear"},
+        {"relaxation": "constant", "omega0": 1.0},
+    ],
+)
+def test_relaxation_variants_reach_the_same_solution(settings):
+    tight = {"rtol": 1e-11, "atol_force": 1e-13, "atol_displacement": 1e-16, "max_iterations": 60}
+    ref, _ = run_bearing(2e-3, MasterSettings(**tight), t_end=0.1)
+    arr, rec = run_bearing(2e-3, MasterSettings(**tight, **settings), t_end=0.1)
+    np.testing.assert_allclose(arr["values"], ref["values"], rtol=1e-8, atol=1e-13)
+    assert rec.statistics()["nonconverged_steps"] == 0
+
+
+def test_linear_predictor_and_iqn_reuse_save_iterations():
+    tight = {"rtol": 1e-11, "atol_force": 1e-13, "atol_displacement": 1e-16, "max_iterations": 60}
+    base = run_bearing(2e-3, MasterSettings(**tight), t_end=0.1)[0]["iterations"].sum()
+    lin = run_bearing(2e-3, MasterSettings(**tight, predictor="linear"), t_end=0.1)[0]["iterations"].sum()
+    assert lin < base
+    iqn = run_bearing(2e-3, MasterSettings(**tight, relaxation="iqn-ils"), t_end=0.1)[0]["iterations"].sum()
+    reuse = run_bearing(2e-3, MasterSettings(**tight, relaxation="iqn-ils", iqn_reuse=3), t_end=0.1)[0][
+        "iterations"
+    ].sum()
+    assert reuse <= iqn
