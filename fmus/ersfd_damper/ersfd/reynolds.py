@@ -272,9 +272,13 @@ def psor(lo, up, dg0, aS, g, P, fixed, periodic, omega, tol, max_iter):  # pragm
 
     Row ``i`` (theta node) and column ``j`` (interior axial node) of ``P`` (N, m); ``aS[i]`` the
     axial coupling ``Lam H_i^3 n_z^2``; ``lo, up, dg0`` the theta operator as in :func:`solve_modes`;
-    ``fixed`` marks nodes held at 0. Returns the number of sweeps (``max_iter`` if not converged).
+    ``fixed`` marks nodes held at 0 (mid-plane and lower half are read). Sweeps the half
+    ``j <= m // 2`` (``m`` odd) and mirrors it. Returns the number of sweeps (``max_iter`` if not
+    converged).
     """
     n, m = P.shape
+    jc = m // 2  # mid-plane column: the problem and its solution are symmetric about z = 0
+    sweeps = max_iter
     for it in range(1, max_iter + 1):
         dmax = 0.0
         pmax = 0.0
@@ -282,14 +286,16 @@ def psor(lo, up, dg0, aS, g, P, fixed, periodic, omega, tol, max_iter):  # pragm
             im = i - 1 if i > 0 else (n - 1 if periodic else 0)
             ip = i + 1 if i < n - 1 else (0 if periodic else n - 1)
             d = dg0[i] - 2.0 * aS[i]
-            for j in range(m):
+            for j in range(jc + 1):
                 if fixed[i, j]:
                     continue
                 s = g[i] - lo[i] * P[im, j] - up[i] * P[ip, j]
                 if j > 0:
                     s -= aS[i] * P[i, j - 1]
-                if j < m - 1:
+                if j < jc:
                     s -= aS[i] * P[i, j + 1]
+                elif j > 0:
+                    s -= aS[i] * P[i, j - 1]  # mirror neighbour across the mid-plane
                 new = P[i, j] + omega * (s / d - P[i, j])
                 if new < 0.0:
                     new = 0.0
@@ -300,8 +306,12 @@ def psor(lo, up, dg0, aS, g, P, fixed, periodic, omega, tol, max_iter):  # pragm
                     pmax = new
                 P[i, j] = new
         if dmax <= tol * pmax or pmax == 0.0:
-            return it
-    return max_iter
+            sweeps = it
+            break
+    for i in range(n):
+        for j in range(jc):
+            P[i, m - 1 - j] = P[i, j]
+    return sweeps
 
 
 def _sor_omega(inv_dth2: float, az: float, n_theta: int, n_z: int) -> float:
