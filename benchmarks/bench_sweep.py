@@ -155,6 +155,54 @@ def native_vs_solve_ivp(n_periods: int = 40, repeats: int = 3) -> dict:
     }
 
 
+def study_estimate(speedup_2_workers: float) -> dict:
+    """Wall time of the full study on 2 workers, from one study point timed on the native engine.
+
+    The point (h_boss = 0.20 mm, 7600 rpm, the scenario's analysis settings) is run for real when the
+    compiled path is available; on the Python callback path it would take minutes, so the cost is
+    extrapolated from 10 simulated mesh periods and 2 Lyapunov periods instead (said in the output).
+    """
+    from gearcosim.native import NativeEngine
+    from gearcosim.sweep import CoupledLyapunov, load_sweep, native_point
+
+    data = tomllib.loads((ROOT / "scenarios" / "paper_boss_thickness.toml").read_text())
+    spec = load_sweep(data["sweep"], base=data)
+    a = spec.analysis
+    n_points = len(spec.values) * len(spec.cases) * len(spec.directions)
+    r = spec.report
+    n_sens = (
+        len(r.sensitivity_values) * (1 + sum(len(v) for v in r.sensitivity_variations.values())) if r else 0
+    )
+    case = spec.case_parameters(spec.cases[1])
+    eng = NativeEngine.for_sweep_point(data, spec.parameter, case, 7600.0)
+    compiled = eng.system.compiled_dampers() is not None
+    if compiled:
+        native_point(spec, spec.cases[1], 7600.0, None)  # compile
+        t0 = time.perf_counter()
+        res = native_point(spec, spec.cases[1], 7600.0, None)
+        sec = time.perf_counter() - t0
+        how = f"one study point timed ({res['scalars']['transient_periods']} transient periods used)"
+    else:
+        y0 = eng.system.equilibrium()
+        t0 = time.perf_counter()
+        eng.advance(y0, 10, a.steps_per_period, a.record_every)
+        per_sim = (time.perf_counter() - t0) / 10
+        t0 = time.perf_counter()
+        CoupledLyapunov(eng).lyapunov(y0, 2, a.steps_per_period)
+        per_lyap = (time.perf_counter() - t0) / 2
+        sec = (a.transient_periods + a.record_periods) * per_sim + a.lyapunov_periods * per_lyap
+        how = "extrapolated from 10 mesh periods + 2 Lyapunov periods (callback path: no compiled damper)"
+    wall = (n_points + n_sens) * sec / max(speedup_2_workers, 1.0)
+    return {
+        "native_compiled_path": compiled,
+        "seconds_per_point": sec,
+        "how": how,
+        "points": n_points,
+        "sensitivity_points": n_sens,
+        "estimated_wall_seconds_2_workers": wall,
+    }
+
+
 def main() -> dict:
     out: dict = {"machine": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version()}
     out["sweep_throughput"] = sweep_throughput()
@@ -176,6 +224,15 @@ def main() -> dict:
     except ImportError as exc:
         out["native_vs_solve_ivp"] = {"status": f"native engine unavailable: {exc}"}
         print(out["native_vs_solve_ivp"]["status"])
+    try:
+        out["study_estimate"] = se = study_estimate(st["speedup"])
+        print(
+            f"study estimate: {se['points']} + {se['sensitivity_points']} points x "
+            f"{se['seconds_per_point']:.2f} s / {max(st['speedup'], 1.0):.2f} = "
+            f"{se['estimated_wall_seconds_2_workers'] / 60:.1f} min on 2 workers ({se['how']})"
+        )
+    except ImportError as exc:
+        out["study_estimate"] = {"status": f"native engine unavailable: {exc}"}
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=2))
     return out

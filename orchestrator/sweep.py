@@ -943,13 +943,57 @@ def _summary(spec: SweepSpec, results: list[dict[str, Any]], kind: str, wall: fl
     }
 
 
-def _fmu_check(spec: SweepSpec, out: Path) -> dict[str, Any]:
-    """Re-run a few points through the FMU co-simulation and record the agreement (native sweeps)."""
-    try:
-        from .native import fmu_cross_check  # the orchestrator's native engine owns the comparison
-    except ImportError as exc:
-        return {"status": "not run", "reason": f"gearcosim.native.fmu_cross_check unavailable: {exc}"}
-    return fmu_cross_check(spec, out)
+FMU_CHECK_MESH_PERIODS = 100
+
+
+def _fmu_check(spec: SweepSpec, out: Path, n_mesh_periods: int = FMU_CHECK_MESH_PERIODS) -> dict[str, Any]:
+    """Re-run ``fmu_check_points`` points through the FMU co-simulation and record the agreement.
+
+    Points are spread evenly over the first case's first chain. Each is run from the static
+    equilibrium for ``n_mesh_periods`` by both the native engine (the sweep's settings) and the
+    scenario's FMU co-simulation (backend ``fmu``, the scenario's master and ``[time]`` step), and
+    pinion x is compared over the second half: peak-to-peak of each and the largest difference
+    relative to the native peak-to-peak. Co-simulation run folders go to ``fmu_check/<i>/``.
+    """
+    from .native import NativeEngine, simulate
+    from .runner import run_scenario
+    from .scenario import scenario_from_data
+
+    t0 = time.perf_counter()
+    idx = np.unique(np.linspace(0, len(spec.values) - 1, spec.fmu_check_points + 2).round().astype(int)[1:-1])
+    case = SweepSpec.case_parameters(spec.cases[0])
+    rows = []
+    for j, i in enumerate(idx):
+        value = spec.values[i]
+        eng = NativeEngine.for_sweep_point(spec.base, spec.parameter, case, value)
+        spp = spec.analysis.steps_per_period
+        nat = simulate(eng.system, n_mesh_periods, spp, record_every=1)
+        overrides = [f"{k}={v!r}" for k, v in case.items()] + [
+            f"{spec.parameter}={float(value)!r}",
+            f"time.n_mesh_periods={float(n_mesh_periods)!r}",
+        ]
+        sc = scenario_from_data(spec.base, overrides, backend="fmu")
+        if "gear.x_p" not in sc.outputs:
+            return {"status": "not run", "reason": "the scenario's outputs.variables must include gear.x_p"}
+        res = run_scenario(sc, out / "fmu_check" / f"{j}", progress=False, figures=False)
+        tf = res.arrays["t"]
+        xf = res.arrays["values"][:, res.names.index("gear.x_p")]
+        half = tf >= tf[-1] / 2
+        xn = np.interp(tf[half], nat.t, nat.y[:, 0])
+        ptp_n, ptp_f = float(np.ptp(xn)), float(np.ptp(xf[half]))
+        rows.append(
+            {
+                "case": SweepSpec.case_label(spec.cases[0]),
+                "value": value,
+                "status": res.status,
+                "n_mesh_periods": n_mesh_periods,
+                "ptp_native": ptp_n,
+                "ptp_fmu": ptp_f,
+                "ptp_rel_diff": abs(ptp_f - ptp_n) / ptp_n if ptp_n > 0 else None,
+                "max_diff_rel_ptp": float(np.max(np.abs(xf[half] - xn)) / ptp_n) if ptp_n > 0 else None,
+            }
+        )
+    return {"status": "done", "points": rows, "seconds": time.perf_counter() - t0}
 
 
 def sensitivity_spec(spec: SweepSpec) -> SweepSpec:
