@@ -210,6 +210,8 @@ class SweepSpec:
         Dask scheduler address; non-empty selects the Dask executor by default.
     fmu_check_points : int
         Points re-run through the FMU co-simulation and compared (native point function only).
+    fmu_check_mesh_periods : int
+        Span of each of those comparisons (mesh periods from the static equilibrium).
     base : dict
         The scenario (plain data), handed to the point function.
     """
@@ -223,6 +225,7 @@ class SweepSpec:
     workers: int = 2
     scheduler: str = ""
     fmu_check_points: int = 0
+    fmu_check_mesh_periods: int = 100
     report: ReportSettings | None = None
     base: dict[str, Any] = field(default_factory=dict)
 
@@ -269,6 +272,7 @@ _SWEEP_KEYS = {
     "workers",
     "scheduler",
     "fmu_check_points",
+    "fmu_check_mesh_periods",
 }
 
 
@@ -333,7 +337,11 @@ def load_sweep(
     if not isinstance(fcp, int) or fcp < 0:
         raise SweepError(f"{where}.fmu_check_points: an integer >= 0, got {fcp!r}")
     report = _report(block.get("report"), len(cases), f"{where}.report")
+    fcm = block.get("fmu_check_mesh_periods", 100)
+    if not isinstance(fcm, int) or fcm < 2:
+        raise SweepError(f"{where}.fmu_check_mesh_periods: an integer >= 2, got {fcm!r}")
     return SweepSpec(
+        fmu_check_mesh_periods=fcm,
         report=report,
         parameter=block["parameter"],
         values=values,
@@ -894,7 +902,7 @@ def run_sweep(
         summary = _summary(spec, results, kind, wall)
         write_index(spec, out)
         if spec.fmu_check_points and spec.point == "native":
-            summary["fmu_check"] = _fmu_check(spec, out)
+            summary["fmu_check"] = _fmu_check(spec, out, spec.fmu_check_mesh_periods)
         (out / "sweep.json").write_text(json.dumps(summary, indent=2))
         if spec.report is not None:
             summary["report"] = str(_write_study_report(spec, out, ex, kind, progress, summary))

@@ -221,3 +221,23 @@ def test_study_figures_are_written_from_a_sweep_folder(tmp_path):
     assert set(paths) == {"bifurcation_case0", "bifurcation_case1", "amplitude", "points_at_speeds"}
     for p in paths.values():
         assert p.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+@pytest.mark.fmu
+def test_fmu_cross_check_of_native_sweep_points_agrees(tmp_path):
+    import tomllib
+
+    from gearcosim.sweep import _fmu_check
+
+    root = Path(__file__).resolve().parents[2]
+    data = tomllib.loads((root / "scenarios" / "paper_boss_thickness.toml").read_text())
+    data["sweep"].update(values=[3000.0, 5000.0, 7000.0], fmu_check_points=1, fmu_check_mesh_periods=4)
+    spec = load_sweep(data["sweep"], base=data)
+    res = _fmu_check(spec, tmp_path, spec.fmu_check_mesh_periods)
+    assert res["status"] == "done" and len(res["points"]) == 1
+    row = res["points"][0]
+    assert row["value"] == 5000.0 and row["status"] == "complete"
+    # the co-simulation (block iteration, rtol 1e-6) reproduces the monolithic engine
+    assert row["max_diff_rel_ptp"] < 1e-3
+    assert (tmp_path / "fmu_check" / "0" / "manifest.json").exists()
