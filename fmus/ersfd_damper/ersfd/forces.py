@@ -60,7 +60,7 @@ class Film:
         Axial intervals (0: long-bearing limit, axial flow dropped).
     R, c, L, mu : float
         Film radius (m), reference clearance (m), length (m), viscosity (Pa s).
-    film : {"pi", "2pi"}
+    film : {"pi", "2pi", "reynolds"}
         Cavitation rule.
     pins : ndarray of int, optional
         Ambient-pressure mid-plane nodes, one per cavity.

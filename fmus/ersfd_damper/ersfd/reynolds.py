@@ -328,12 +328,13 @@ class FilmSolution:
     ----------
     P : ndarray (N, n_nodes)
         Normalised pressure at the interior nodes (after the cavitation rule).
-    zint : ndarray (N,)
-        Its z-integral over ``zeta in [-1/2, 1/2]`` at every theta node.
+    zint : ndarray (N,) or None
+        Its z-integral over ``zeta in [-1/2, 1/2]`` at every theta node (None from the compiled
+        hot path :func:`film_core`, which integrates the force itself).
     """
 
     P: np.ndarray
-    zint: np.ndarray
+    zint: np.ndarray | None
 
 
 def solve_film(
