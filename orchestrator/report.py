@@ -211,6 +211,9 @@ def study_claims(sweep_dir: str | Path) -> tuple[list[Claim], list[str]]:
     unset = int((~ds["settled"].values & ds["done"].values).sum())
     if unset:
         caveats.append(f"{unset} points did not settle within the maximum transient (flagged in index.csv)")
+    n_fail = int(np.sum(ds["label"].values.astype(str) == "failed"))
+    if n_fail:
+        caveats.append(f"{n_fail} points failed (the simulation raised, e.g. contact; reasons in index.csv)")
     n_unc = int(np.sum(ds["label"].values.astype(str) == "unclassified"))
     if n_unc:
         caveats.append(f"{n_unc} points unclassified (the measures disagree; reasons in index.csv)")

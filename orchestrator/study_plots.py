@@ -44,8 +44,9 @@ CLASS_COLOURS = {
     "quasi-periodic": "#f2c12e",
     "chaotic": "#d62728",
     "unclassified": "#9e9e9e",
+    "failed": "#000000",  # the simulation raised (e.g. contact); see index.csv
 }
-assert set(CLASS_COLOURS) == set(CLASSES)
+assert set(CLASSES) <= set(CLASS_COLOURS)
 
 _UNIT_SCALE = 1e6  # m -> um for displacement observables
 
@@ -149,6 +150,9 @@ def point_panels(
             continue
         z = read_point(path)
         s = z["scalars"]
+        if s["label"] == "failed":
+            a0.text(0.05, 0.5, f"failed: {s['reason'][:80]}", transform=a0.transAxes, fontsize=7)
+            continue
         title = f"{ds['case'].values[c]} @ {ds['value'].values[i]:g}: {s['label']}"
         orb = z["orbit"] * scale
         a0.plot(orb[:, 0], orb[:, 1], lw=0.6)

@@ -816,10 +816,16 @@ def run_chain(spec: SweepSpec, c: int, direction: str, out_dir: str) -> dict[str
         if path.exists():
             with np.load(path) as z:
                 state = z["y_final"].copy()
+            state = state if state.size else None  # after a failed point: restart from equilibrium
             skipped += 1
             continue
         tp = time.perf_counter()
-        res = point(spec, case, value, state)
+        try:
+            res = point(spec, case, value, state)
+        except (SweepError, ImportError):
+            raise  # a configuration problem: every point would fail the same way
+        except Exception as exc:  # a physical failure (contact, divergence): stored, never silent
+            res = _failed_point(exc)
         meta = {
             "case": c,
             "case_label": SweepSpec.case_label(case),
@@ -831,10 +837,36 @@ def run_chain(spec: SweepSpec, c: int, direction: str, out_dir: str) -> dict[str
         }
         _write_point(path, res, meta)
         state = np.asarray(res["y_final"], float)
+        state = state if state.size else None
         computed += 1
         with open(log, "a") as fh:
             fh.write(json.dumps({**meta, "label": res["scalars"].get("label")}) + "\n")
     return {"chain": chain, "computed": computed, "skipped": skipped, "seconds": time.perf_counter() - t0}
+
+
+def _failed_point(exc: BaseException) -> dict[str, Any]:
+    """Record of a point whose simulation raised: label ``failed``, the message, no continuation state.
+
+    The chain goes on from the static equilibrium at the next value (a contact or a divergence at one
+    speed must not end the sweep); the report lists failed points.
+    """
+    return {
+        "y_final": np.zeros(0),
+        "scalars": {
+            "label": "failed",
+            "family": "failed",
+            "period": None,
+            "lam_T": None,
+            "lam_err_T": None,
+            "K": None,
+            "reason": f"{type(exc).__name__}: {exc}",
+            "ptp": None,
+            "settled": False,
+            "drift_mean": None,
+            "drift_spread": None,
+            "transient_periods": 0,
+        },
+    }
 
 
 def _make_executor(spec: SweepSpec, executor: Any):
@@ -1202,8 +1234,10 @@ def write_dataset(spec: SweepSpec, out: Path) -> Path:
                 lam[c, di, i] = np.nan if s["lam_T"] is None else s["lam_T"]
                 err[c, di, i] = np.nan if s["lam_err_T"] is None else s["lam_err_T"]
                 K[c, di, i] = np.nan if s["K"] is None else s["K"]
-                ptp[c, di, i] = s["ptp"]
                 settled[c, di, i] = s["settled"]
+                if s.get("ptp") is None:  # a failed point
+                    continue
+                ptp[c, di, i] = s["ptp"]
                 pts = z["poincare"][:, obs_col]
                 pc[c, di, i, : min(npc, pts.size)] = pts[:npc]
     ds = xr.Dataset(

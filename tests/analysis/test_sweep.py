@@ -241,3 +241,28 @@ def test_fmu_cross_check_of_native_sweep_points_agrees(tmp_path):
     # the co-simulation (block iteration, rtol 1e-6) reproduces the monolithic engine
     assert row["max_diff_rel_ptp"] < 1e-3
     assert (tmp_path / "fmu_check" / "0" / "manifest.json").exists()
+
+
+def failing_point(spec, case, value, state):
+    """A point function that fails at one value (a contact, say) and counts how it was started."""
+    from gearcosim.sweep import duffing_point
+
+    if abs(value - 1.2) < 1e-9:
+        raise RuntimeError("eps >= eps_limit: journal touches the ring")
+    out = duffing_point(spec, case, value, state)
+    out["scalars"]["started_from_rest"] = state is None
+    return out
+
+
+def test_a_failing_point_is_stored_and_the_chain_goes_on_from_rest(tmp_path):
+    block = _block(values=[1.0, 1.2, 1.4], directions=["up"], point=f"{__name__}:failing_point")
+    # (serial executor: the point function is resolved from this already imported test module)
+    s = run_sweep(load_sweep(block), tmp_path, executor="serial", progress=False)
+    assert s["computed"] == 3
+    pts = [read_point(tmp_path / f"points/000_up/{i:05d}.npz")["scalars"] for i in range(3)]
+    assert pts[1]["label"] == "failed" and "journal touches" in pts[1]["reason"]
+    assert pts[0]["started_from_rest"] and pts[2]["started_from_rest"]
+    import xarray as xr
+
+    ds = xr.open_dataset(tmp_path / "sweep.nc", engine="h5netcdf")
+    assert str(ds["label"].values[0, 0, 1]) == "failed" and np.isnan(ds["ptp"].values[0, 0, 1, 0])
