@@ -127,10 +127,10 @@ class CoupledSystem:
 
     def compiled_dampers(self) -> tuple[Any, Any, Any, Any] | None:
         """``(fn_p, data_p, fn_g, data_g)`` when both dampers offer a numba evaluator, else None."""
-        hooks = [getattr(d, "numba_forces", None) for d in (self.damper_p, self.damper_g)]
+        hooks = [_numba_hook(d) for d in (self.damper_p, self.damper_g)]
         if any(h is None for h in hooks):
             return None
-        (fp, dp), (fg, dg) = hooks[0](), hooks[1]()
+        (fp, dp), (fg, dg) = hooks
         return fp, dp, fg, dg
 
     # -- construction from a scenario ----------------------------------------------------------------
@@ -177,6 +177,26 @@ class CoupledSystem:
             scenario.units[names["g"]].fmi_parameters,
         )
         return system, {"gear": gear, **names}
+
+
+def _numba_hook(damper: Any) -> tuple[Any, Any] | None:
+    """A damper's numba evaluator ``(fn, data)``, ``fn(x, y, vx, vy, data) -> (Fx, Fy)``, or None.
+
+    Either the damper says so (``numba_forces()``), or it is an ``ersfd`` surrogate packed into one
+    float64 array (``packed()``), evaluated by ``ersfd.surrogate_nb.eval_forces_nb``.
+    """
+    hook = getattr(damper, "numba_forces", None)
+    if hook is not None:
+        return hook()
+    packed = getattr(damper, "packed", None)
+    if packed is not None and type(damper).__module__.startswith("ersfd"):
+        try:
+            from ersfd.surrogate_nb import eval_forces_nb
+        except ImportError:
+            return None
+        data = packed() if callable(packed) else packed
+        return eval_forces_nb, np.ascontiguousarray(data, dtype=np.float64)
+    return None
 
 
 def _compiled_loop():
