@@ -278,6 +278,13 @@ def _near_critical_claim(ds, c: int) -> Claim:
             k = idx[np.nanargmax(ptp[idx])]
             peak = idx[0] < k < idx[-1] and ptp[k] > 1.5 * typical
         near.append(any(x != "period-1" for x in labs) or peak)
+    if not labels:
+        return Claim(
+            "0.20 mm: period-1 except near the criticals (~2200, ~4200 rpm)",
+            "no swept point outside the claimed special bands",
+            "cannot tell",
+            "sweep too sparse",
+        )
     ours = (
         f"{share:.0%} of points outside the claimed special bands are period-1; around 2200 / 4200 rpm "
         f"(+-300): non-period-1 or a resonance peak of peak-to-peak: {near[0]} / {near[1]}"
