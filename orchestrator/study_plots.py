@@ -137,7 +137,9 @@ def point_panels(
     cases = list(range(ds.sizes["case"])) if cases is None else list(cases)
     if direction not in list(ds["direction"].values):
         raise ValueError(f"direction {direction!r} not in the sweep: {list(ds['direction'].values)}")
-    rows = [(val, c) for val in values for c in cases]
+    # nearest swept values, each once (a coarse sweep may map several requested values to one)
+    near = list(dict.fromkeys(float(ds["value"].values[_nearest(ds, val)]) for val in values))
+    rows = [(val, c) for val in near for c in cases]
     fig, axes = plt.subplots(len(rows), 3, figsize=(12, 2.6 * len(rows)), squeeze=False)
     for r, (val, c) in enumerate(rows):
         i = _nearest(ds, val)
