@@ -10,12 +10,21 @@ ring).
 
 Parameters are ``fixed`` (set before ``exitInitializationMode``; the kernel is built there): the
 geometry of :class:`ersfd.ERSFDParams` (``c1 = c2 = 0`` means "derive from ``h_boss``"), ``model``
-(``ersfd``/``flsfd``), ``backend`` (``surrogate``/``full``), ``film`` (``pi``/``2pi``/``reynolds``),
+(``ersfd``/``flsfd``), ``backend`` (``surrogate``/``auto``/``full``),
+``film`` (``pi``/``2pi``/``reynolds``),
 ``journal_force`` (``inner``/``total``), ``contact`` (``error``/``saturate``), grid ``n_theta, n_z``
 (0 = the model's default grid).
 
 Decisions where the design is silent (also in docs/fmus.md):
 
+- Backend ``surrogate`` (default) is the RBF surrogate trained for exactly the damper parameters,
+  film and grid (``ersfd.surrogate.for_params``: a file shipped in ``ersfd/data``, bundled in the
+  FMU, or the user's surrogate cache); if there is none the parameters are rejected with the
+  differences named (train one with ``gearcosim surrogate train``, or use ``backend="full"``);
+  ``backend="auto"`` then uses the full model instead, with a warning saying why. The
+  surrogate covers ``eps <= eps_max`` (0.9); beyond it a step is refused like contact
+  (``contact="error"``) or clamped (``"saturate"``). The FLSFD has no surrogate: ``model="flsfd"``
+  always uses its full model (with a warning when ``backend="surrogate"``).
 - Error statuses. pythonfmu 0.7 maps a Python exception to ``fmi2Fatal`` and ``do_step() == False``
   to ``fmi2Discard``; ``fmi2Error`` cannot be produced from Python. So: a bad input (NaN/inf) or a
   state at/past contact makes ``do_step`` log a ``logStatusError`` (bad value) or ``logStatusDiscard``
@@ -91,7 +100,9 @@ INT_PARAMS: dict[str, tuple[int, str]] = {
 #: String parameters: name -> (default, allowed values, description).
 STRING_PARAMS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "model": ("ersfd", ("ersfd", "flsfd"), "damper model: elastic ring SFD or plain finite-length SFD"),
-    "backend": ("surrogate", ("surrogate", "full"), "shipped RBF surrogate or the full Reynolds model"),
+    "backend": ("surrogate", ("surrogate", "auto", "full"),
+                "RBF surrogate trained for these settings (refused if none), auto = that surrogate if "
+                "there is one else the full model with a warning, or the full Reynolds model"),
     "film": ("pi", tuple(ersfd.FILMS), "cavitation: pi = half-Sommerfeld, 2pi = uncavitated, "
              "reynolds = p >= 0 complementarity"),
     "journal_force": ("inner", ("inner", "total"), "force on the journal: inner film, or + outer + ring"),
@@ -183,6 +194,11 @@ class ErsfdDamper(Fmi2Slave):
             raise ValueError(f"{self.instance_name}: parameter rejected: {exc}") from exc
         self._model = make_damper(params, grid, model=self.model, backend=self.backend, film=self.film,
                                   journal_force=self.journal_force, contact=self.contact)
+        if self.model == "flsfd" and self.backend != "full":
+            self.log(f"{self.instance_name}: model 'flsfd' has no surrogate; the full FLSFD model is used",
+                     Fmi2Status.warning)
+        if isinstance(self._model, _Fallback):
+            self.log(f"{self.instance_name}: {self._model.reason}", Fmi2Status.warning)
         self._model_key = self._param_key()
 
     def _grid(self) -> Any:
@@ -241,8 +257,8 @@ class ErsfdDamper(Fmi2Slave):
             res = self._model.evaluate(self.x, self.y, self.vx, self.vy)
         except ersfd.ContactError as exc:
             return Fmi2Status.discard, (
-                f"contact: inputs x = {self.x!r} m, y = {self.y!r} m give eps >= eps_limit = "
-                f"{self.eps_limit!r} ({exc}); a smaller step may help"
+                f"contact or outside the model's domain: inputs x = {self.x!r} m, y = {self.y!r} m "
+                f"({exc}); a smaller step may help"
             )
         except Exception as exc:  # never let a kernel failure reach the host as fmi2Fatal
             return Fmi2Status.error, (
@@ -304,21 +320,37 @@ def make_damper(params: Any, grid: Any, *, model: str, backend: str, film: str, 
     grid : ersfd.Grid
         FD grid of the full model (and of the model a surrogate was trained on).
     model, backend, film, journal_force, contact : str
-        See the module docstring.
+        See the module docstring. ``backend="surrogate"`` (ERSFD only) takes the surrogate trained for
+        exactly these parameters, film and grid: a file shipped in ``ersfd/data`` (bundled in the FMU)
+        or one in the user's surrogate cache (``gearcosim surrogate train``); none is trained here.
+
+    Raises
+    ------
+    ValueError
+        No surrogate for these settings (``ersfd.surrogate.SurrogateMismatch``, naming the differences
+        from the closest shipped file), or a rejected option.
     """
     if model == "flsfd":
-        full = ersfd.FLSFD(ersfd.FLSFDParams.from_ersfd(params), grid=grid, film=film, contact=contact)
-    else:
-        full = ersfd.ERSFD(params, grid=grid, film=film, journal_force=journal_force, contact=contact)
+        return ersfd.FLSFD(ersfd.FLSFDParams.from_ersfd(params), grid=grid, film=film, contact=contact)
+    def full() -> Any:
+        return ersfd.ERSFD(params, grid=grid, film=film, journal_force=journal_force, contact=contact)
+
     if backend == "full":
-        return full
-    return _load_surrogate(full)
+        return full()
+    from ersfd import surrogate
+
+    try:
+        trained = surrogate.for_params(params, film=film, grid=grid, retrain=False)
+    except surrogate.SurrogateMismatch as exc:
+        if backend == "auto":
+            return _Fallback(full(), f"no surrogate for these settings, the full model is used: {exc}")
+        raise
+    return trained.configured(journal_force=journal_force, contact=contact)
 
 
-def _load_surrogate(full: Any) -> Any:
-    """The shipped surrogate trained for ``full``'s parameters (refused if there is none)."""
-    surrogate = getattr(ersfd, "surrogate", None)
-    loader = getattr(surrogate, "load_shipped", None)
-    if loader is None:  # surrogate module not landed yet: the full model behind the same path
-        return full
-    return loader(full)
+class _Fallback:
+    """The full model standing in for a missing surrogate (``backend="auto"``), with the reason."""
+
+    def __init__(self, model: Any, reason: str) -> None:
+        self.model, self.reason = model, reason
+        self.evaluate = model.evaluate

@@ -1,7 +1,8 @@
 /* A minimal FMI 2.0 co-simulation host in C, for test_c_host.py and docs/fmus.md.
  *
- * usage: c_host UNZIPPED_FMU_DIR MODEL_IDENTIFIER VR_IN0..VR_IN3 VR_OUT0 VR_OUT1 X Y VX VY
- * Loads binaries/linux64/<id>.so, sets the four inputs, does one step of 1e-4 s and prints the two
+ * usage: c_host UNZIPPED_FMU_DIR MODEL_IDENTIFIER VR_IN0..VR_IN3 VR_OUT0 VR_OUT1 X Y VX VY VR_STR STR
+ * Loads binaries/linux64/<id>.so, sets the String parameter VR_STR to STR in initialization mode,
+ * sets the four inputs, does one step of 1e-4 s and prints the two
  * outputs ("out <v0> <v1>", %.17g), then "freed" after fmi2Terminate and fmi2FreeInstance. Exit codes:
  * 3 = the library does not load (dlerror on stderr), 4 = a missing symbol, 5 = instantiation failed,
  * 6 = an FMI call failed. With C_HOST_FAST_EXIT set it ends with _exit(0), skipping the library
@@ -27,7 +28,7 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
     if (!var) { fprintf(stderr, "missing symbol %s\n", name); return 4; }
 
 int main(int argc, char** argv) {
-    if (argc != 13) { fprintf(stderr, "usage: see c_host.c\n"); return 2; }
+    if (argc != 15) { fprintf(stderr, "usage: see c_host.c\n"); return 2; }
     const char* dir = argv[1];
     const char* id = argv[2];
     char path[4096], uri[4096];
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     LOAD(enter, fmi2EnterInitializationModeTYPE*, "fmi2EnterInitializationMode");
     LOAD(exit_, fmi2ExitInitializationModeTYPE*, "fmi2ExitInitializationMode");
     LOAD(set_real, fmi2SetRealTYPE*, "fmi2SetReal");
+    LOAD(set_string, fmi2SetStringTYPE*, "fmi2SetString");
     LOAD(get_real, fmi2GetRealTYPE*, "fmi2GetReal");
     LOAD(do_step, fmi2DoStepTYPE*, "fmi2DoStep");
     LOAD(terminate, fmi2TerminateTYPE*, "fmi2Terminate");
@@ -54,7 +56,11 @@ int main(int argc, char** argv) {
     for (int i = 0; i < 2; ++i) out[i] = (fmi2ValueReference)atoi(argv[7 + i]);
     for (int i = 0; i < 4; ++i) u[i] = atof(argv[9 + i]);
     if (setup(c, fmi2False, 0.0, 0.0, fmi2False, 0.0) > fmi2Warning) return 6;
-    if (enter(c) > fmi2Warning || exit_(c) > fmi2Warning) return 6;
+    fmi2ValueReference str_vr = (fmi2ValueReference)atoi(argv[13]);
+    fmi2String str_value = argv[14];
+    if (enter(c) > fmi2Warning) return 6;
+    if (set_string(c, &str_vr, 1, &str_value) > fmi2Warning) return 6;
+    if (exit_(c) > fmi2Warning) return 6;
     if (set_real(c, in, 4, u) > fmi2Warning) return 6;
     if (do_step(c, 0.0, 1e-4, fmi2True) > fmi2Warning) return 6;
     if (get_real(c, out, 2, y) > fmi2Warning) return 6;

@@ -27,6 +27,7 @@ from fmu_helpers import FmpySlave
 
 HERE = Path(__file__).parent
 STATE = (4e-5, -2.5e-5, 0.03, 0.01)
+BACKEND = "auto"  # the shipped surrogate when there is one for the defaults, else the full model
 
 
 def libpython() -> Path:
@@ -47,10 +48,10 @@ def c_host(tmp_path_factory) -> Path:
 
 def _args(unzipped) -> list[str]:
     s = FmpySlave(unzipped["ErsfdDamper"], "probe")
-    vr = {n: str(s.vars[n].valueReference) for n in ("x", "y", "vx", "vy", "Fx", "Fy")}
+    vr = {n: str(s.vars[n].valueReference) for n in ("x", "y", "vx", "vy", "Fx", "Fy", "backend")}
     s.free()
     return [str(unzipped["ErsfdDamper"]), "ErsfdDamper", vr["x"], vr["y"], vr["vx"], vr["vy"], vr["Fx"],
-            vr["Fy"], *map(repr, STATE)]
+            vr["Fy"], *map(repr, STATE), vr["backend"], BACKEND]
 
 
 def _clean_env() -> dict[str, str]:
@@ -81,6 +82,7 @@ def test_c_host_with_preloaded_libpython_gives_the_inprocess_forces(c_host, unzi
     line = [ln for ln in r.stdout.splitlines() if ln.startswith("out ")][-1]
     Fx, Fy = map(float, line.split()[1:])
     ref = ErsfdDamper(instance_name="ref")
+    ref.backend = BACKEND
     ref.exit_initialization_mode()
     ref.x, ref.y, ref.vx, ref.vy = STATE
     assert ref.do_step(0.0, 1e-4)

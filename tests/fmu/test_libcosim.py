@@ -58,10 +58,12 @@ def test_libcosim_damper_forces_equal_the_inprocess_slave(fmus):
     pinion = sim.add(fmus["ErsfdDamper"], "pinion_damper")
     gear_j = sim.add(fmus["ErsfdDamper"], "gear_damper")
     assert sim.ex.real_initial_value(gear_j, sim.vr[gear_j]["h_boss"], 0.25e-3)
+    for idx in (pinion, gear_j):  # the shipped surrogate when there is one, else the full model
+        assert sim.ex.string_initial_value(idx, sim.vr[idx]["backend"], "auto")
     refs = {}
     for idx, h_boss in ((pinion, 0.20e-3), (gear_j, 0.25e-3)):
         ref = ErsfdDamper(instance_name=f"ref{idx}")
-        ref.h_boss = h_boss
+        ref.h_boss, ref.backend = h_boss, "auto"
         ref.exit_initialization_mode()
         refs[idx] = ref
     for k, state in enumerate(ORBIT):
@@ -102,6 +104,8 @@ def test_libcosim_runs_the_coupled_gear_and_dampers(fmus):
     sim = Cosim(step_ns=10_000)  # 1e-5 s
     gear = sim.add(fmus["Gear8Dof"], "gear")
     dampers = {"p": sim.add(fmus["ErsfdDamper"], "damper_p"), "g": sim.add(fmus["ErsfdDamper"], "damper_g")}
+    for d in dampers.values():
+        assert sim.ex.string_initial_value(d, sim.vr[d]["backend"], "auto")
     for body, d in dampers.items():
         for src, dst in (("x", "x"), ("y", "y"), ("vx", "vx"), ("vy", "vy")):
             sim.ex.connect_real_variables(gear, sim.vr[gear][f"{src}_{body}"], d, sim.vr[d][dst])
