@@ -5,6 +5,9 @@ with fmpy in this process, so the FMU runs exactly the in-process slave's code (
 and the difference is the FMI path: ctypes call, pythonfmu's C++ wrapper, its Python list building and
 the slave's ``set_real``/``do_step``/``get_real``.
 
+Cases: the damper with the full model, the damper with the surrogate backend (the shipped surrogate,
+or, while none is shipped, one trained at start into a temporary cache on a coarse grid: the RBF
+evaluation costs the same, only ``h_min`` on the grid is cheaper), the gear with 8 RK4 sub-steps.
 Per communication step, each side sets the inputs, steps and reads the outputs:
 
 - ``inprocess``: attribute writes, ``slave.do_step``, attribute reads;
@@ -61,9 +64,14 @@ def _interleaved_medians(blocks: dict, n: int) -> dict[str, float]:
     return {k: statistics.median(v) for k, v in times.items()}
 
 
-def _inprocess(name: str, cls):
+def _inprocess(name: str, cls, params: dict):
     slave = cls(instance_name=f"bench_{name}")
+    for key, value in params.items():
+        setattr(slave, key, value)
     slave.exit_initialization_mode()
+    problems = [m.msg for m in slave.log_queue if int(m.status) >= 1]
+    if problems:
+        raise RuntimeError(f"{name} {params}: {problems}")
     ins, outs = IO[name]
     h = H[name]
     state = {"t": 0.0, "k": 0, "last": []}
@@ -82,7 +90,7 @@ def _inprocess(name: str, cls):
     return block, state, None
 
 
-def _fmpy(name: str, unzipdir: str, buffers: bool):
+def _fmpy(name: str, unzipdir: str, buffers: bool, params: dict):
     from fmpy import read_model_description
     from fmpy.fmi2 import FMU2Slave
 
@@ -93,6 +101,9 @@ def _fmpy(name: str, unzipdir: str, buffers: bool):
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
+    for key, value in params.items():
+        v = next(v for v in md.modelVariables if v.name == key)
+        {"Real": fmu.setReal, "Integer": fmu.setInteger, "String": fmu.setString}[v.type]([vr[key]], [value])
     fmu.exitInitializationMode()
     ins, outs = IO[name]
     h = H[name]
@@ -134,6 +145,24 @@ def _fmpy(name: str, unzipdir: str, buffers: bool):
     return block, state, close
 
 
+def _surrogate_case() -> tuple[str, dict]:
+    """The surrogate backend: the shipped file for the defaults, else one trained now into a temporary
+    cache (coarse grid 8 x 4, small training set: same evaluation cost per call, shape of the RBF
+    window aside)."""
+    import os
+    import tempfile
+
+    from ersfd import ERSFDParams, Grid, surrogate
+
+    if surrogate.shipped_path(0.20e-3, "pi").exists():
+        return "surrogate (shipped, default grid)", {"backend": "surrogate"}
+    os.environ["GEARCOSIM_CACHE"] = tempfile.mkdtemp(prefix="bench_fmu_cache_")
+    spec = surrogate.TrainSpec(n_eps=8, n_b=5, n_phi=16, n_val_pos=4, n_val_dir=3, widths=(1.7,),
+                               taus=(1e-9,))
+    surrogate.for_params(ERSFDParams(), film="pi", grid=Grid(8, 4), retrain=True, spec=spec)
+    return "surrogate (trained here, grid 8x4)", {"backend": "surrogate", "n_theta": 8, "n_z": 4}
+
+
 def main() -> dict:
     """Run the benchmark, print a table and write ``benchmarks/results/fmu.json``."""
     from fmpy import extract
@@ -147,13 +176,17 @@ def main() -> dict:
     from gear_8dof_slave import Gear8Dof
 
     fmus = build_all()
+    cases = [("ErsfdDamper", ErsfdDamper, "full model, default grid", {"backend": "full"}),
+             ("ErsfdDamper", ErsfdDamper, *_surrogate_case()),
+             ("Gear8Dof", Gear8Dof, "8 RK4 sub-steps", {})]
     rows = []
-    print(f"{'FMU':12} {'in-process [us]':>16} {'fmpy buffers [us]':>18} {'ratio':>6} "
+    print(f"{'FMU':12} {'case':34} {'in-process [us]':>16} {'fmpy buffers [us]':>18} {'ratio':>6} "
           f"{'overhead/model':>15} {'fmpy lists [us]':>16} {'ratio':>6}")
-    for name, cls in (("ErsfdDamper", ErsfdDamper), ("Gear8Dof", Gear8Dof)):
-        unzipdir = extract(str(fmus[name]))
-        runners = {"in": _inprocess(name, cls), "buf": _fmpy(name, unzipdir, buffers=True),
-                   "list": _fmpy(name, unzipdir, buffers=False)}
+    unzipped = {name: extract(str(path)) for name, path in fmus.items()}
+    for name, cls, label, params in cases:
+        unzipdir = unzipped[name]
+        runners = {"in": _inprocess(name, cls, params), "buf": _fmpy(name, unzipdir, True, params),
+                   "list": _fmpy(name, unzipdir, False, params)}
         try:
             med = _interleaved_medians({k: r[0] for k, r in runners.items()}, STEPS[name])
         finally:
@@ -164,15 +197,14 @@ def main() -> dict:
         last = {k: r[1]["last"] for k, r in runners.items()}
         same = last["in"] == last["buf"] == last["list"]
         row = {
-            "fmu": name, "steps_per_block": STEPS[name], "repeats": REPEATS,
-            "inprocess_s": t_in, "fmpy_buffers_s": t_buf, "fmpy_lists_s": t_list,
+            "fmu": name, "case": label, "parameters": params, "steps_per_block": STEPS[name],
+            "repeats": REPEATS, "inprocess_s": t_in, "fmpy_buffers_s": t_buf, "fmpy_lists_s": t_list,
             "ratio_buffers": t_buf / t_in, "ratio_lists": t_list / t_in,
             "overhead_buffers_s": t_buf - t_in, "overhead_over_model": (t_buf - t_in) / t_in,
             "same_outputs": same,
-            "backend": "default (ErsfdDamper: backend parameter default)" if name == "ErsfdDamper" else "",
         }
         rows.append(row)
-        print(f"{name:12} {t_in * 1e6:16.1f} {t_buf * 1e6:18.1f} {row['ratio_buffers']:6.2f} "
+        print(f"{name:12} {label:34} {t_in * 1e6:16.1f} {t_buf * 1e6:18.1f} {row['ratio_buffers']:6.2f} "
               f"{row['overhead_over_model']:15.2f} {t_list * 1e6:16.1f} {row['ratio_lists']:6.2f}"
               + ("" if same else "  OUTPUTS DIFFER"))
     result = {"benchmark": "fmu", "python": sys.version.split()[0], "machine": platform.machine(),
