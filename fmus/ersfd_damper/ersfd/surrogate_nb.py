@@ -1,0 +1,338 @@
+"""Compiled evaluation of a trained ERSFD surrogate from one packed float64 array.
+
+A surrogate is packed into a single 1-D ``float64`` array ``model`` (header + RBF weights; built by
+:meth:`ersfd.surrogate.ERSFDSurrogate.packed`), so that compiled code elsewhere (the native monolithic
+engine's RK4 loop) can call::
+
+    Fx, Fy = eval_forces_nb(x, y, vx, vy, model)          # N, on the journal
+
+with ``x, y`` (m) and ``vx, vy`` (m/s) in the damper frame: no Python objects, no allocation, a few
+hundred nanoseconds. :func:`eval_all_nb` returns every damper output of the contract; ``eval_many_nb``
+loops over many states.
+
+Outside the training range (``eps > eps_max``) the position is scaled back radially onto
+``eps_max`` (velocity kept), as the full model's ``contact="saturate"``; :func:`eval_all_nb` reports it
+in its ``saturated`` output. ``v = 0`` gives a zero film force exactly (homogeneity).
+
+Layout of ``model`` (indices are the ``H_*`` constants below): a header of ``HEADER`` slots holding two
+RBF block descriptors (film forces, peak pressures), each ``BLOCK`` slots: for each of 3 axes
+``[n, start, step, 1/width^2, m, exp(-2/width^2)]`` then ``[n_out, offset]``. The weights of a block
+are ``model[offset : offset + n_out n0 n1 n2p]`` in C order ``(n_out, n0, n1, n2p)``, the last (angle)
+axis padded with ``m2`` wrapped copies before and ``m2 + 1`` after (``n2p = n2 + 2 m2 + 1``) so that
+every window along it is contiguous. A block with a 2-D model (the 2pi film's damping matrix) has
+``n2 = 1``, ``m2 = 0``, ``n2p = 1``.
+
+Cost: a fixed part (fold, cosine maps, 2 exponentials per axis; no allocation on the forces path)
+and ``(2 m0 + 1)(2 m1 + 1)(2 m2 + 1)`` multiply-adds per output.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .ring import ring_point_cos
+from .surrogate_fold import fold_state, unfold_vector
+
+__all__ = ["HEADER", "eval_all_nb", "eval_forces_nb", "eval_many_nb", "forces_many_nb", "h_min_nb"]
+
+FORMAT = 1
+H_FORMAT, H_KIND, H_C1, H_GAMMA, H_THETA0, H_EPSMAX, H_ATANH = 0, 1, 2, 3, 4, 5, 6
+H_Q = 7  # 4 slots: normalisation exponents of inner force, outer force, p_max_inner, p_max_outer
+H_TOTAL, H_RINGK, H_NBOSS = 11, 12, 13
+H_FBLK, H_PBLK = 16, 36
+AXIS = 6
+BLOCK = 20
+HEADER = 60
+KIND_HOMOGENEOUS, KIND_LINEAR = 0, 1
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _axis_start(s, model, ax):  # pragma: no cover - compiled
+    """Window start of an axis at ``s``: ``(first centre index, kernel at it, first ratio)``.
+
+    Kernel values along the window follow ``g_{j+1} = g_j rho_j``, ``rho_{j+1} = rho_j exp(-2/w^2)``
+    (the Gaussian ``exp(-((j - f)/w)^2)`` of the offset ``j - f`` from the query, in centre spacings).
+    """
+    winv = model[ax + 3]
+    m = int(model[ax + 4])
+    t = (s - model[ax + 1]) / model[ax + 2]
+    i0 = math.floor(t + 0.5)
+    f = t - i0
+    g = math.exp(-(m + f) * (m + f) * winv)
+    rho = math.exp((2.0 * (m + f) - 1.0) * winv)
+    return int(i0) - m, g, rho
+
+
+@nb.njit(cache=True, fastmath=True)
+def _rbf_block(model, blk, s0, s1, s2, o_first, n_use):  # pragma: no cover - compiled
+    """Outputs ``o_first .. o_first + n_use - 1`` (``n_use`` 2 or 4) of the RBF block at ``blk`` at
+    ``(s0, s1, s2)``, as a 4-tuple (unused entries 0)."""
+    a0 = blk
+    a1 = blk + AXIS
+    a2 = blk + 2 * AXIS
+    n0 = int(model[a0])
+    n1 = int(model[a1])
+    n2 = int(model[a2])
+    m0 = int(model[a0 + 4])
+    m1 = int(model[a1 + 4])
+    m2 = int(model[a2 + 4])
+    q0 = model[a0 + 5]
+    q1 = model[a1 + 5]
+    q2 = model[a2 + 5]
+    n2p = 1 if n2 == 1 else n2 + 2 * m2 + 1
+    ostride = n0 * n1 * n2p
+    off = int(model[blk + 3 * AXIS + 1]) + o_first * ostride
+    f0, g0, r0 = _axis_start(s0, model, a0)
+    f1s, g1s, r1s = _axis_start(s1, model, a1)
+    if n2 == 1:
+        f2, g2s, r2s = 0, 1.0, 1.0
+        m2 = 0
+    else:
+        f2, g2s, r2s = _axis_start(s2, model, a2)
+        f2 += m2  # padded index of the window start
+    w2 = 2 * m2 + 1
+    k2 = np.empty(w2)  # the angle-axis window kernel, shared by every (i, j) of the window
+    g2 = g2s
+    r2 = r2s
+    for k in range(w2):
+        k2[k] = g2
+        g2 *= r2
+        r2 *= q2
+    acc0 = 0.0
+    acc1 = 0.0
+    acc2 = 0.0
+    acc3 = 0.0
+    i_c = f0 % n0
+    for _i in range(2 * m0 + 1):
+        j_c = f1s % n1
+        g1 = g1s
+        r1 = r1s
+        for _j in range(2 * m1 + 1):
+            ab = g0 * g1
+            base = off + (i_c * n1 + j_c) * n2p + f2
+            t0 = 0.0
+            t1 = 0.0
+            t2 = 0.0
+            t3 = 0.0
+            if n_use <= 2:
+                for k in range(w2):
+                    t0 += k2[k] * model[base + k]
+                    t1 += k2[k] * model[base + ostride + k]
+            else:
+                for k in range(w2):
+                    t0 += k2[k] * model[base + k]
+                    t1 += k2[k] * model[base + ostride + k]
+                    t2 += k2[k] * model[base + 2 * ostride + k]
+                    t3 += k2[k] * model[base + 3 * ostride + k]
+            acc0 += ab * t0
+            acc1 += ab * t1
+            acc2 += ab * t2
+            acc3 += ab * t3
+            g1 *= r1
+            r1 *= q1
+            j_c += 1
+            if j_c == n1:
+                j_c = 0
+        g0 *= r0
+        r0 *= q0
+        i_c += 1
+        if i_c == n0:
+            i_c = 0
+    return acc0, acc1, acc2, acc3
+
+
+@nb.njit(cache=True)
+def _coords(eps, b, model):  # pragma: no cover - compiled
+    """Axis coordinates ``(s_eps, s_b)`` of the cosine-mapped eccentricity and folded angle."""
+    a = model[H_ATANH]
+    xe = math.atanh(eps) / a if a > 0.0 else eps / model[H_EPSMAX]
+    xb = b / model[H_GAMMA]
+    return (math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * xe))) / math.pi,
+            math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * xb))) / math.pi)
+
+
+@nb.njit(cache=True)
+def _reduced(x, y, vx, vy, model):  # pragma: no cover - compiled
+    """Fold a state, clamping it onto ``eps_max``: ``(eps, b, phi, speed, mirror, cb, sb, x, y, sat)``."""
+    eps, _, b, phi, speed, mirror, cb, sb = fold_state(x, y, vx, vy, model[H_C1], model[H_GAMMA],
+                                                       model[H_THETA0])
+    sat = False
+    emax = model[H_EPSMAX]
+    if eps > emax:
+        s = emax / eps
+        x *= s
+        y *= s
+        eps = emax
+        sat = True
+    return eps, b, phi, speed, mirror, cb, sb, x, y, sat
+
+
+@nb.njit(cache=True)
+def _forces_folded(eps, b, phi, model, n_force):  # pragma: no cover - compiled
+    """Folded-frame forces per unit speed ``(fr, ft, fo_r, fo_t)`` (outer ones only if ``n_force == 4``)."""
+    s0, s1 = _coords(eps, b, model)
+    lg = math.log1p(-eps * eps)
+    if model[H_KIND] == KIND_LINEAR:
+        c0, c1, c2, c3 = _rbf_block(model, H_FBLK, s0, s1, 0.0, 0, 4)
+        cp = math.cos(phi)
+        sp = math.sin(phi)
+        fr = -(c0 * cp + c1 * sp)
+        ft = -(c2 * cp + c3 * sp)
+        or_ = 0.0
+        ot = 0.0
+        if n_force == 4:
+            d0, d1, d2, d3 = _rbf_block(model, H_FBLK, s0, s1, 0.0, 4, 4)
+            or_ = -(d0 * cp + d1 * sp)
+            ot = -(d2 * cp + d3 * sp)
+    else:
+        fr, ft, or_, ot = _rbf_block(model, H_FBLK, s0, s1, phi, 0, n_force)
+    gi = math.exp(model[H_Q] * lg)
+    go = math.exp(model[H_Q + 1] * lg)
+    return fr * gi, ft * gi, or_ * go, ot * go
+
+
+@nb.njit(cache=True)
+def _pmax_folded(eps, b, phi, model):  # pragma: no cover - compiled
+    """Peak pressures per unit speed ``(p_in, p_out)`` at folded coordinates."""
+    s0, s1 = _coords(eps, b, model)
+    lg = math.log1p(-eps * eps)
+    p0, p1, _, _ = _rbf_block(model, H_PBLK, s0, s1, phi, 0, 2)
+    return p0 * math.exp(model[H_Q + 2] * lg), p1 * math.exp(model[H_Q + 3] * lg)
+
+
+@nb.njit(cache=True)
+def _ring_force(x, y, model):  # pragma: no cover - compiled
+    """Elastic ring force on the journal ``-k sum_k delta_k (cos theta_k, sin theta_k)``, N."""
+    k = model[H_RINGK]
+    nb_ = int(model[H_NBOSS])
+    fx = 0.0
+    fy = 0.0
+    for i in range(nb_):
+        th = model[H_THETA0] + 2.0 * model[H_GAMMA] * i
+        c = math.cos(th)
+        s = math.sin(th)
+        d = x * c + y * s
+        if d > 0.0:
+            fx -= k * d * c
+            fy -= k * d * s
+    return fx, fy
+
+
+@nb.njit(cache=True)
+def eval_forces_nb(x, y, vx, vy, model):  # pragma: no cover - compiled
+    """Force on the journal ``(Fx, Fy)`` (N) of the packed surrogate ``model`` at state ``(x, y, vx, vy)``.
+
+    Parameters
+    ----------
+    x, y : float
+        Journal centre in the damper frame, m.
+    vx, vy : float
+        Journal velocity, m/s.
+    model : ndarray of float64, 1-D
+        :meth:`ersfd.surrogate.ERSFDSurrogate.packed`.
+
+    Returns
+    -------
+    Fx, Fy : float
+        N; inner film force, or inner + outer + ring when the surrogate was configured with
+        ``journal_force="total"``.
+    """
+    eps, b, phi, speed, mirror, cb, sb, x, y, _ = _reduced(x, y, vx, vy, model)
+    total = model[H_TOTAL] > 0.0
+    fx = 0.0
+    fy = 0.0
+    if speed > 0.0:
+        fr, ft, or_, ot = _forces_folded(eps, b, phi, model, 4 if total else 2)
+        fx, fy = unfold_vector(fr, ft, cb, sb, speed, mirror)
+        if total:
+            ox, oy = unfold_vector(or_, ot, cb, sb, speed, mirror)
+            fx += ox
+            fy += oy
+    if total:
+        rx, ry = _ring_force(x, y, model)
+        fx += rx
+        fy += ry
+    return fx, fy
+
+
+@nb.njit(cache=True)
+def eval_all_nb(x, y, vx, vy, model):  # pragma: no cover - compiled
+    """Every surrogate output of the damper contract except ``h_min``.
+
+    Returns
+    -------
+    tuple of 13 floats
+        ``(Fx, Fy, eps, beta, p_max_inner, p_max_outer, Fx_outer, Fy_outer, Fx_ring, Fy_ring,
+        saturated, x_used, y_used)`` (N, N, -, rad, Pa, Pa, N, N, N, N, 1.0/0.0, m, m).
+    """
+    beta = math.atan2(y, x)
+    eps, b, phi, speed, mirror, cb, sb, x, y, sat = _reduced(x, y, vx, vy, model)
+    fx = fy = ox = oy = pin = pout = 0.0
+    if speed > 0.0:
+        fr, ft, or_, ot = _forces_folded(eps, b, phi, model, 4)
+        fx, fy = unfold_vector(fr, ft, cb, sb, speed, mirror)
+        ox, oy = unfold_vector(or_, ot, cb, sb, speed, mirror)
+        pin, pout = _pmax_folded(eps, b, phi, model)
+        pin = speed * max(pin, 0.0)
+        pout = speed * max(pout, 0.0)
+    rx, ry = _ring_force(x, y, model)
+    if model[H_TOTAL] > 0.0:
+        fx += ox + rx
+        fy += oy + ry
+    return (fx, fy, eps, beta, pin, pout, ox, oy, rx, ry, 1.0 if sat else 0.0, x, y)
+
+
+@nb.njit(cache=True)
+def eval_many_nb(X, model):  # pragma: no cover - compiled
+    """:func:`eval_all_nb` over the rows ``[x, y, vx, vy]`` of ``X``; returns an ``(n, 13)`` array."""
+    n = X.shape[0]
+    res = np.empty((n, 13))
+    for i in range(n):
+        r = eval_all_nb(X[i, 0], X[i, 1], X[i, 2], X[i, 3], model)
+        for k in range(13):
+            res[i, k] = r[k]
+    return res
+
+
+@nb.njit(cache=True)
+def forces_many_nb(X, model):  # pragma: no cover - compiled
+    """:func:`eval_forces_nb` over the rows of ``X``; returns an ``(n, 2)`` array, N."""
+    n = X.shape[0]
+    res = np.empty((n, 2))
+    for i in range(n):
+        res[i, 0], res[i, 1] = eval_forces_nb(X[i, 0], X[i, 1], X[i, 2], X[i, 3], model)
+    return res
+
+
+@nb.njit(cache=True)
+def h_min_nb(x, y, c1, c2, R, cos_gamma, boss_cos, boss_sin, in_cos, in_sin, in_boss, in_cos_alpha,
+             out_boss, out_cos_alpha):  # pragma: no cover - compiled
+    """Smallest film thickness over given inner and outer film angles (the full model's grid), m.
+
+    Exact (same definition as the full model's ``h_min``): inner ``h1 = c1 - x cos - y sin + r``,
+    outer ``h2 = c2 - r``, with the ring evaluated only where the bound ``r >= 0`` (inner) or
+    ``r <= delta`` (outer) cannot rule the angle out.
+    """
+    nb_ = boss_cos.shape[0]
+    delta = np.empty(nb_)
+    for k in range(nb_):
+        delta[k] = max(0.0, x * boss_cos[k] + y * boss_sin[k])
+    best = np.inf
+    for i in range(in_cos.shape[0]):
+        lo = c1 - x * in_cos[i] - y * in_sin[i]
+        if lo < best:
+            d = delta[in_boss[i]]
+            r = 0.0
+            if d > 0.0:
+                r = ring_point_cos(in_cos_alpha[i], d, R, cos_gamma)[0]
+            best = min(best, lo + r)
+    for i in range(out_boss.shape[0]):
+        d = delta[out_boss[i]]
+        if c2 - d < best and d > 0.0:
+            best = min(best, c2 - ring_point_cos(out_cos_alpha[i], d, R, cos_gamma)[0])
+        elif d == 0.0:
+            best = min(best, c2)
+    return best
