@@ -11,8 +11,10 @@ integrated over z in closed form, then over theta by the periodic trapezoid rule
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
+from ersfd import ERSFDParams, Grid
 
 
 @dataclass(frozen=True)
@@ -32,11 +34,17 @@ class StandinResult:
 
 
 class Standin:
-    """Short-bearing film with boss modulation; ``evaluate_many`` is vectorised over states."""
+    """Short-bearing film with boss modulation; ``evaluate_many`` is vectorised over states.
 
-    def __init__(self, c1=2e-4, L=0.02, R=0.05, mu=0.01844, gamma=np.pi / 8, film="pi", amp=0.3,
-                 n_theta=2048):
-        self.c1, self.L, self.R, self.mu, self.gamma, self.film = c1, L, R, mu, gamma, film
+    ``params`` is an :class:`ersfd.ERSFDParams` (its ``c1``, ``gamma``, ``L``, ``Rj``, ``mu``,
+    ``theta0 = 0`` are used), so a surrogate can be trained on it like on the full model.
+    """
+
+    def __init__(self, params: ERSFDParams | None = None, film="pi", amp=0.3, n_theta=2048):
+        self.params = params or ERSFDParams()
+        self.grid = Grid(32, 16)
+        p = self.params
+        self.c1, self.L, self.R, self.mu, self.gamma, self.film = p.c1, p.L, p.Rj, p.mu, p.gamma, film
         self.amp = amp
         self.theta = 2 * np.pi * np.arange(n_theta) / n_theta
         self.calls = 0
@@ -57,18 +65,19 @@ class Standin:
         fy = -self.R * (q * s).sum(1) * dth
         return fx, fy, p.max(1), h.min(1)
 
-    def evaluate_many(self, x, y, vx, vy):
-        x, y, vx, vy = (np.atleast_1d(np.asarray(a, float)) for a in (x, y, vx, vy))
+    def evaluate_many(self, X):
+        X = np.atleast_2d(np.asarray(X, float))
+        x, y, vx, vy = X.T
         self.calls += x.size
         fx, fy, pin, hmin = self._film(x, y, vx, vy, 0.0)
         fxo, fyo, pout, _ = self._film(0.5 * x, 0.5 * y, 0.5 * vx, 0.5 * vy, np.pi)
-        return dict(Fx=fx, Fy=fy, p_max_inner=pin, p_max_outer=pout, Fx_outer=fxo, Fy_outer=fyo,
-                    h_min=hmin, eps=np.hypot(x, y) / self.c1, beta=np.arctan2(y, x))
+        return SimpleNamespace(Fx=fx, Fy=fy, p_max_inner=pin, p_max_outer=pout, Fx_outer=fxo, Fy_outer=fyo,
+                               h_min=hmin, eps=np.hypot(x, y) / self.c1, beta=np.arctan2(y, x))
 
     def evaluate(self, x, y, vx, vy):
-        r = self.evaluate_many(x, y, vx, vy)
-        return StandinResult(Fx=float(r["Fx"][0]), Fy=float(r["Fy"][0]), eps=float(r["eps"][0]),
-                             beta=float(r["beta"][0]), h_min=float(r["h_min"][0]),
-                             p_max_inner=float(r["p_max_inner"][0]), p_max_outer=float(r["p_max_outer"][0]),
-                             Fx_outer=float(r["Fx_outer"][0]), Fy_outer=float(r["Fy_outer"][0]),
+        r = self.evaluate_many([[x, y, vx, vy]])
+        return StandinResult(Fx=float(r.Fx[0]), Fy=float(r.Fy[0]), eps=float(r.eps[0]),
+                             beta=float(r.beta[0]), h_min=float(r.h_min[0]),
+                             p_max_inner=float(r.p_max_inner[0]), p_max_outer=float(r.p_max_outer[0]),
+                             Fx_outer=float(r.Fx_outer[0]), Fy_outer=float(r.Fy_outer[0]),
                              Fx_ring=0.0, Fy_ring=0.0, saturated=False)

@@ -254,6 +254,9 @@ def fit_tensor_rbf(axes: tuple[Axis, ...], values: np.ndarray, tau: float = 1e-1
     z = z * (s / (s * s + lam))[..., None]
     for mode, (_, _, vt) in enumerate(svds):
         z = _mode_dot(z, vt.T, mode)
+    for mode, a in enumerate(axes):  # even data, even kernel: make the weights exactly even
+        if a.even:
+            z = 0.5 * (z + np.take(z, (-np.arange(a.n)) % a.n, axis=mode))
     cond = float(np.prod([sd.max() / max(sd.min(), 1e-300) for _, sd, _ in svds]))
     smin = float(s.min())
     cond_eff = smax * smax / (smin * smin + lam)
