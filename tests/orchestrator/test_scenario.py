@@ -65,7 +65,7 @@ def test_shipped_quickstart_validates_through_the_fmus():
     assert s.backend == "fmu" and s.units["gear"].path.suffix == ".fmu"
     assert s.units["damper_p"].fmi_parameters["h_boss"] == pytest.approx(0.2e-3)
     assert s.units["damper_p"].memoryless and not s.units["gear"].memoryless
-    assert s.n_steps == 40 * 32
+    assert s.n_steps == 200 * 32
     assert s.mesh_period == pytest.approx(60 / (5000 * 47))
 
 
