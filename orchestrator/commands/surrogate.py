@@ -70,7 +70,8 @@ def _params(pairs: list[str]):
         if key == "h_boss_mm":
             key, val = "h_boss", str(float(val) * 1e-3)
         if key not in allowed:
-            raise SystemExit(f"--set: unknown damper parameter {key!r}; allowed: {', '.join(allowed)}, h_boss_mm")
+            raise SystemExit(
+                f"--set: unknown damper parameter {key!r}; allowed: {', '.join(allowed)}, h_boss_mm")
         if key == "feed_holes":
             kw[key] = val
         elif key == "n_boss":
@@ -141,8 +142,10 @@ def _check(args: argparse.Namespace) -> int:
           f"p50 {out['p50_rel_error']:.3e}")
     print(f"outer force: max {acc['outer']['max']:.3e} p99 {acc['outer']['p99']:.3e}; p_max_inner: max "
           f"{acc['p_max_inner']['max']:.3e} p99 {acc['p_max_inner']['p99']:.3e}")
-    print(f"speedup {out['speedup']:.0f}x (compiled scalar eval_forces_nb {spd['surrogate_compiled_s'] * 1e9:.0f} "
-          f"ns vs full evaluate {spd['full_evaluate_s'] * 1e6:.0f} us); Python forces "
+    print(f"speedup {out['speedup']:.0f}x (compiled scalar eval_forces_nb "
+          f"{spd['surrogate_compiled_s'] * 1e9:.0f} ns vs full evaluate "
+          f"{spd['full_evaluate_s'] * 1e6:.0f} us); "
+          "Python forces "
           f"{spd['speedup_forces']:.0f}x, evaluate {spd['speedup_evaluate']:.0f}x, batched "
           f"{spd['speedup_batched']:.0f}x")
     if "source_form" in out:

@@ -55,5 +55,5 @@ def test_shipped_2pi_if_present():
 
 
 def test_other_parameters_are_refused_with_the_difference():
-    with pytest.raises(SurrogateMismatch, match="L: file 0.02, requested 0.03"):
+    with pytest.raises(SurrogateMismatch, match=r"L: file 0\.02, requested 0\.03"):
         for_params(ERSFDParams(L=0.03), cache_dir=DATA_DIR / "no-such-cache")

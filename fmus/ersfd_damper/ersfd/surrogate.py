@@ -48,7 +48,7 @@ import numpy as np
 
 from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult, check_state, check_states
-from .surrogate_fold import fold_states, state_from_reduced
+from .surrogate_fold import state_from_reduced
 from .surrogate_nb import (
     AXIS,
     BLOCK,
@@ -639,8 +639,8 @@ def shipped(h_boss: float = 0.20e-3, film: str = "pi") -> ERSFDSurrogate:
     path = shipped_path(h_boss, film)
     if not path.exists():
         have = sorted(p.name for p in DATA_DIR.glob("*.npz"))
-        raise FileNotFoundError(f"no shipped surrogate for h_boss = {h_boss!r} m, film {film!r} ({path.name}); "
-                                f"shipped: {have}. Use for_params(params, retrain=True).")
+        raise FileNotFoundError(f"no shipped surrogate for h_boss = {h_boss!r} m, film {film!r} "
+                                f"({path.name}); shipped: {have}. Use for_params(params, retrain=True).")
     return load(path, params=ERSFDParams(h_boss=h_boss), film=film)
 
 
@@ -667,7 +667,7 @@ def for_params(params: ERSFDParams | None = None, film: str = "pi", grid: Grid |
     grid = grid if grid is not None else ERSFD.default_grid
     h = identity_hash(params, film, grid)
     cache = Path(cache_dir) if cache_dir is not None else default_cache_dir()
-    candidates = sorted(DATA_DIR.glob("*.npz")) + ([cache / f"ersfd_{film}_{h[:16]}.npz"])
+    candidates = [*sorted(DATA_DIR.glob("*.npz")), cache / f"ersfd_{film}_{h[:16]}.npz"]
     for path in candidates:
         if not path.exists():
             continue

@@ -28,7 +28,7 @@ import math
 import numba as nb
 import numpy as np
 
-__all__ = ["fold_state", "fold_states", "unfold_vector", "state_from_reduced"]
+__all__ = ["fold_state", "fold_states", "state_from_reduced", "unfold_vector"]
 
 
 @nb.njit(cache=True, fastmath=False)
@@ -41,7 +41,7 @@ def fold_state(x, y, vx, vy, c1, gamma, theta0):
         ``mirror`` is ``-1.0`` for a mirrored state, else ``1.0``; ``cb, sb = cos(beta), sin(beta)``
         (-, rad, rad, rad, m/s, -, -, -).
     """
-    e = math.hypot(x, y)
+    e = math.sqrt(x * x + y * y)
     eps = e / c1
     beta = math.atan2(y, x)
     if e > 0.0:
@@ -59,7 +59,7 @@ def fold_state(x, y, vx, vy, c1, gamma, theta0):
         mirror = -1.0
     vr = vx * cb + vy * sb
     vt = -vx * sb + vy * cb
-    speed = math.hypot(vr, vt)
+    speed = math.sqrt(vx * vx + vy * vy)
     phi = mirror * math.atan2(vt, vr)
     return eps, beta, b, phi, speed, mirror, cb, sb
 

@@ -190,6 +190,8 @@ def _forces_folded(eps, b, phi, model, n_force):  # pragma: no cover - compiled
     else:
         fr, ft, or_, ot = _rbf_block(model, H_FBLK, s0, s1, phi, 0, n_force)
     gi = math.exp(model[H_Q] * lg)
+    if n_force == 2:
+        return fr * gi, ft * gi, 0.0, 0.0
     go = math.exp(model[H_Q + 1] * lg)
     return fr * gi, ft * gi, or_ * go, ot * go
 

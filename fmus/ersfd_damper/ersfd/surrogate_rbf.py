@@ -7,10 +7,10 @@ dimensionless) coordinate::
 
 with a diagonal metric ``D = diag(1/w_d)`` (one width ``w_d`` per axis: an anisotropic Gaussian is
 still a radial basis function in the scaled coordinates, and it is *separable*: the kernel is the
-product of 1-D Gaussians). Every axis is periodic and uses the wrapped Gaussian (sum over the periodic images; positive definite on
-the circle); within the evaluation window only the nearest image counts (the others are below
-``exp(-(n/2 / width)^2)``), so a window kernel value is ``exp(-((j - f) / width)^2)`` and is computed
-by a recurrence with three exponentials per axis.
+product of 1-D Gaussians). Every axis is periodic and uses the wrapped Gaussian (sum over the periodic
+images; positive definite on the circle); within the evaluation window only the nearest image counts
+(the others are below ``exp(-(n/2 / width)^2)``), so a window kernel value is
+``exp(-((j - f) / width)^2)``, computed by a recurrence with two exponentials per axis.
 
 A bounded coordinate ``x`` in ``[0, 1]`` (eccentricity, folded attitude angle) is handled by the cosine
 map ``x = (1 - cos(pi s)) / 2``: ``f(x(s))`` is an even, 2-periodic, smooth function of ``s`` whenever
