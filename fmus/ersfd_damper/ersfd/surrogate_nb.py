@@ -94,13 +94,50 @@ def _rbf_block(model, blk, s0, s1, s2, o_first, n_use):  # pragma: no cover - co
         f2, g2s, r2s = _axis_start(s2, model, a2)
         f2 += m2  # padded index of the window start
     w2 = 2 * m2 + 1
-    k2 = np.empty(w2)  # the angle-axis window kernel, shared by every (i, j) of the window
+    if w2 <= _KT:  # the angle-axis window kernel in registers (no allocation)
+        k2 = _ktuple(g2s, r2s, q2)
+        return _contract(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2,
+                         k2, w2, n_use)
+    k2a = np.empty(w2)
     g2 = g2s
     r2 = r2s
     for k in range(w2):
-        k2[k] = g2
+        k2a[k] = g2
         g2 *= r2
         r2 *= q2
+    return _contract(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2,
+                     k2a, w2, n_use)
+
+
+_KT = 9  # window lengths up to this keep the angle kernel in a tuple
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _ktuple(g, r, q):  # pragma: no cover - compiled
+    """Nine successive window kernel values ``g_k`` (``g_{k+1} = g_k r_k``, ``r_{k+1} = r_k q``)."""
+    k0 = g
+    k1 = k0 * r
+    r *= q
+    k2 = k1 * r
+    r *= q
+    k3 = k2 * r
+    r *= q
+    k4 = k3 * r
+    r *= q
+    k5 = k4 * r
+    r *= q
+    k6 = k5 * r
+    r *= q
+    k7 = k6 * r
+    r *= q
+    k8 = k7 * r
+    return (k0, k1, k2, k3, k4, k5, k6, k7, k8)
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _contract(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2, k2, w2,
+              n_use):  # pragma: no cover - compiled
+    """The window sum of :func:`_rbf_block` with the angle-axis kernel ``k2`` (tuple or array)."""
     acc0 = 0.0
     acc1 = 0.0
     acc2 = 0.0
