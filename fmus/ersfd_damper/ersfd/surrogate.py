@@ -506,16 +506,19 @@ class ERSFDSurrogate:
             outer = [(g.outer.boss_node, g.outer.alpha_node), (g.outer.boss_mid, g.outer.alpha_mid)]
             th_in = np.concatenate([t.ravel() for t, _, _ in inner])
             th_b = p.theta0 + 2 * p.gamma * np.arange(p.n_boss)
-            self._geom = (p.c1, p.c2, p.R, math.cos(p.gamma), np.cos(th_b), np.sin(th_b), np.cos(th_in),
-                          np.sin(th_in), np.concatenate([b.ravel() for _, b, _ in inner]).astype(np.int64),
-                          np.cos(np.concatenate([a.ravel() for _, _, a in inner])),
-                          np.concatenate([b.ravel() for b, _ in outer]).astype(np.int64),
-                          np.cos(np.concatenate([a.ravel() for _, a in outer])))
+            in_boss = np.concatenate([b.ravel() for _, b, _ in inner])
+            in_alpha = np.concatenate([a.ravel() for _, _, a in inner])
+            out_boss = np.concatenate([b.ravel() for b, _ in outer])
+            out_alpha = np.concatenate([a.ravel() for _, a in outer])
+            self._geom = np.concatenate([
+                [p.c1, p.c2, p.R, math.cos(p.gamma), p.n_boss, th_in.size, out_boss.size],
+                np.cos(th_b), np.sin(th_b), np.cos(th_in), np.sin(th_in), in_boss, np.cos(in_alpha),
+                out_boss, np.cos(out_alpha)]).astype(np.float64)
         return self._geom
 
     def h_min(self, x: float, y: float) -> float:
         """Smallest film thickness over the full model's grid at position ``(x, y)`` (exact), m."""
-        return float(h_min_nb(x, y, *self._geometry()))
+        return float(h_min_nb(x, y, self._geometry()))
 
     def _refuse(self, x: float, y: float) -> None:
         eps = math.hypot(x, y) / self.params.c1
@@ -551,7 +554,7 @@ class ERSFDSurrogate:
                 self._refuse(X[i, 0], X[i, 1])
         R = eval_many_nb(X, self._packed)
         geo = self._geometry()
-        hmin = np.array([h_min_nb(xi, yi, *geo) for xi, yi in R[:, 11:13].tolist()])
+        hmin = np.array([h_min_nb(xi, yi, geo) for xi, yi in R[:, 11:13].tolist()])
         return DamperResult(Fx=R[:, 0], Fy=R[:, 1], eps=R[:, 2], beta=R[:, 3], h_min=hmin,
                             p_max_inner=R[:, 4], p_max_outer=R[:, 5], Fx_outer=R[:, 6], Fy_outer=R[:, 7],
                             Fx_ring=R[:, 8], Fy_ring=R[:, 9], saturated=R[:, 10].astype(bool))

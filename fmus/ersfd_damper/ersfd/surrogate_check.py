@@ -157,39 +157,49 @@ def _compiled_loop(X, model):  # pragma: no cover - compiled
     return sx, sy
 
 
-def _median_time(fn, repeats: int) -> float:
-    ts = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
-    return float(np.median(ts))
-
-
 def speed(sur, full, n: int = 200, repeats: int = 5, seed: int = 3) -> dict:
-    """Median seconds per state: full ``evaluate``, surrogate ``evaluate`` / ``forces`` (Python scalar),
-    ``evaluate_many`` (batched, both), and ``eval_forces_nb`` from a compiled loop; ratios vs full."""
+    """Seconds per state: full ``evaluate`` / ``evaluate_many``, surrogate ``evaluate`` / ``forces``
+    (Python scalar), ``evaluate_many`` / ``forces_many`` (batched) and ``eval_forces_nb`` from a compiled
+    loop. Each repeat times all of them back to back, so the ratios (``speedup_*``, full / surrogate) are
+    taken per repeat and their median reported: robust to a machine whose load drifts during the run.
+    Times are medians over the repeats."""
     X = random_states(n, sur.params.c1, sur.eps_max, seed)
     rows = X.tolist()
     model = sur.packed()
     Xbig = np.repeat(X, 50, axis=0)
     sur.evaluate(*rows[0])
     sur.forces(*rows[0])
+    sur.forces_many(X[:2])
+    sur.evaluate_many(X[:2])
     _compiled_loop(X[:2], model)
     full.evaluate(*rows[0])
-    t_full = _median_time(lambda: [full.evaluate(*r) for r in rows], repeats) / n
-    t_full_many = _median_time(lambda: full.evaluate_many(X), repeats) / n
-    t_eval = _median_time(lambda: [sur.evaluate(*r) for r in rows], repeats) / n
-    t_forces = _median_time(lambda: [sur.forces(*r) for r in rows], repeats) / n
-    t_many = _median_time(lambda: sur.evaluate_many(X), repeats) / n
-    t_fmany = _median_time(lambda: sur.forces_many(Xbig), repeats) / Xbig.shape[0]
-    t_nb = _median_time(lambda: _compiled_loop(Xbig, model), repeats) / Xbig.shape[0]
-    return {
-        "full_evaluate_s": t_full, "full_evaluate_many_s": t_full_many,
-        "surrogate_evaluate_s": t_eval, "surrogate_forces_s": t_forces,
-        "surrogate_evaluate_many_s": t_many, "surrogate_forces_many_s": t_fmany,
-        "surrogate_compiled_s": t_nb,
-        "speedup_evaluate": t_full / t_eval, "speedup_forces": t_full / t_forces,
-        "speedup_batched": t_full_many / t_many, "speedup_forces_many": t_full_many / t_fmany,
-        "speedup_compiled": t_full / t_nb,
+
+    def clock(fn, count):
+        t = time.perf_counter()
+        fn()
+        return (time.perf_counter() - t) / count
+
+    cases = {
+        "full_evaluate_s": (lambda: [full.evaluate(*r) for r in rows], n),
+        "full_evaluate_many_s": (lambda: full.evaluate_many(X), n),
+        "surrogate_evaluate_s": (lambda: [sur.evaluate(*r) for r in rows], n),
+        "surrogate_forces_s": (lambda: [sur.forces(*r) for r in rows], n),
+        "surrogate_evaluate_many_s": (lambda: sur.evaluate_many(X), n),
+        "surrogate_forces_many_s": (lambda: sur.forces_many(Xbig), Xbig.shape[0]),
+        "surrogate_compiled_s": (lambda: _compiled_loop(Xbig, model), Xbig.shape[0]),
     }
+    runs = {k: [] for k in cases}
+    for _ in range(repeats):
+        for k, (fn, count) in cases.items():
+            runs[k].append(clock(fn, count))
+    r = {k: np.array(v) for k, v in runs.items()}
+    out = {k: float(np.median(v)) for k, v in r.items()}
+    fe, fm = r["full_evaluate_s"], r["full_evaluate_many_s"]
+    for name, key, base in (("speedup_evaluate", "surrogate_evaluate_s", fe),
+                            ("speedup_forces", "surrogate_forces_s", fe),
+                            ("speedup_batched", "surrogate_evaluate_many_s", fm),
+                            ("speedup_forces_many", "surrogate_forces_many_s", fm),
+                            ("speedup_compiled", "surrogate_compiled_s", fe)):
+        out[name] = float(np.median(base / r[key]))
+    out["repeats"] = repeats
+    return out

@@ -347,31 +347,45 @@ def forces_many_nb(X, model):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True)
-def h_min_nb(x, y, c1, c2, R, cos_gamma, boss_cos, boss_sin, in_cos, in_sin, in_boss, in_cos_alpha,
-             out_boss, out_cos_alpha):  # pragma: no cover - compiled
-    """Smallest film thickness over given inner and outer film angles (the full model's grid), m.
+def h_min_nb(x, y, geo):  # pragma: no cover - compiled
+    """Smallest film thickness over the full model's grid angles at journal position ``(x, y)``, m.
 
-    Exact (same definition as the full model's ``h_min``): inner ``h1 = c1 - x cos - y sin + r``,
-    outer ``h2 = c2 - r``, with the ring evaluated only where the bound ``r >= 0`` (inner) or
-    ``r <= delta`` (outer) cannot rule the angle out.
+    Exact (same definition and nodes as the full model's ``h_min``): inner ``h1 = c1 - x cos - y sin
+    + r``, outer ``h2 = c2 - r``, with the ring evaluated only where the bounds ``r >= 0`` (inner) and
+    ``r <= delta`` (outer) cannot rule the angle out. ``geo`` is one float64 array
+    ``[c1, c2, R, cos_gamma, n_boss, n_in, n_out, boss_cos (n_boss), boss_sin (n_boss), in_cos (n_in),
+    in_sin (n_in), in_boss (n_in), in_cos_alpha (n_in), out_boss (n_out), out_cos_alpha (n_out)]``
+    (:meth:`ersfd.surrogate.ERSFDSurrogate` builds it from the model's layouts).
     """
-    nb_ = boss_cos.shape[0]
+    c1, c2, R, cg = geo[0], geo[1], geo[2], geo[3]
+    nb_, n_in, n_out = int(geo[4]), int(geo[5]), int(geo[6])
+    o_bc = 7
+    o_bs = o_bc + nb_
+    o_ic = o_bs + nb_
+    o_is = o_ic + n_in
+    o_ib = o_is + n_in
+    o_ia = o_ib + n_in
+    o_ob = o_ia + n_in
+    o_oa = o_ob + n_out
+    dmax = 0.0
     delta = np.empty(nb_)
     for k in range(nb_):
-        delta[k] = max(0.0, x * boss_cos[k] + y * boss_sin[k])
+        delta[k] = max(0.0, x * geo[o_bc + k] + y * geo[o_bs + k])
+        dmax = max(dmax, delta[k])
     best = np.inf
-    for i in range(in_cos.shape[0]):
-        lo = c1 - x * in_cos[i] - y * in_sin[i]
+    for i in range(n_in):
+        lo = c1 - x * geo[o_ic + i] - y * geo[o_is + i]
         if lo < best:
-            d = delta[in_boss[i]]
+            d = delta[int(geo[o_ib + i])]
             r = 0.0
             if d > 0.0:
-                r = ring_point_cos(in_cos_alpha[i], d, R, cos_gamma)[0]
+                r = ring_point_cos(geo[o_ia + i], d, R, cg)[0]
             best = min(best, lo + r)
-    for i in range(out_boss.shape[0]):
-        d = delta[out_boss[i]]
-        if c2 - d < best and d > 0.0:
-            best = min(best, c2 - ring_point_cos(out_cos_alpha[i], d, R, cos_gamma)[0])
-        elif d == 0.0:
-            best = min(best, c2)
+    if c2 - dmax < best:
+        for i in range(n_out):
+            d = delta[int(geo[o_ob + i])]
+            if d == 0.0:
+                best = min(best, c2)
+            elif c2 - d < best:
+                best = min(best, c2 - ring_point_cos(geo[o_oa + i], d, R, cg)[0])
     return best
