@@ -68,6 +68,7 @@ from .surrogate_nb import (
     H_TOTAL,
     HEADER,
     KIND_HOMOGENEOUS,
+    _TAIL,
     KIND_LINEAR,
     eval_all_nb,
     eval_forces_nb,
@@ -488,6 +489,7 @@ class ERSFDSurrogate:
             parts.append(w)
             offset += w.size
         assert BLOCK == 3 * AXIS + 2
+        parts.append(np.zeros(_TAIL))
         return np.concatenate(parts)
 
     def packed(self) -> np.ndarray:

@@ -94,10 +94,10 @@ def _rbf_block(model, blk, s0, s1, s2, o_first, n_use):  # pragma: no cover - co
         f2, g2s, r2s = _axis_start(s2, model, a2)
         f2 += m2  # padded index of the window start
     w2 = 2 * m2 + 1
-    if w2 <= _KT:  # the angle-axis window kernel in registers (no allocation)
-        k2 = _ktuple(g2s, r2s, q2)
-        return _contract(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2,
-                         k2, w2, n_use)
+    if w2 <= _KT:  # the angle-axis window kernel in registers, zero-padded: unrolled 9-term sums
+        k = _ktuple(g2s, r2s, q2, w2)
+        return _contract9(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2,
+                          k, n_use)
     k2a = np.empty(w2)
     g2 = g2s
     r2 = r2s
@@ -110,11 +110,13 @@ def _rbf_block(model, blk, s0, s1, s2, o_first, n_use):  # pragma: no cover - co
 
 
 _KT = 9  # window lengths up to this keep the angle kernel in a tuple
+_TAIL = 16  # zeros after the last block: the unrolled 9-term sums may read past a window
 
 
 @nb.njit(cache=True, fastmath=True, inline="always")
-def _ktuple(g, r, q):  # pragma: no cover - compiled
-    """Nine successive window kernel values ``g_k`` (``g_{k+1} = g_k r_k``, ``r_{k+1} = r_k q``)."""
+def _ktuple(g, r, q, w):  # pragma: no cover - compiled
+    """Nine successive window kernel values ``g_k`` (``g_{k+1} = g_k r_k``, ``r_{k+1} = r_k q``), those
+    beyond the window length ``w`` set to 0."""
     k0 = g
     k1 = k0 * r
     r *= q
@@ -131,7 +133,50 @@ def _ktuple(g, r, q):  # pragma: no cover - compiled
     k7 = k6 * r
     r *= q
     k8 = k7 * r
-    return (k0, k1, k2, k3, k4, k5, k6, k7, k8)
+    return (k0, k1 if w > 1 else 0.0, k2 if w > 2 else 0.0, k3 if w > 3 else 0.0, k4 if w > 4 else 0.0,
+            k5 if w > 5 else 0.0, k6 if w > 6 else 0.0, k7 if w > 7 else 0.0, k8 if w > 8 else 0.0)
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _dot9(model, b, k):  # pragma: no cover - compiled
+    return (k[0] * model[b] + k[1] * model[b + 1] + k[2] * model[b + 2] + k[3] * model[b + 3]
+            + k[4] * model[b + 4] + k[5] * model[b + 5] + k[6] * model[b + 6] + k[7] * model[b + 7]
+            + k[8] * model[b + 8])
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _contract9(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2, k,
+               n_use):  # pragma: no cover - compiled
+    """The window sum of :func:`_rbf_block` with a zero-padded 9-entry angle kernel ``k`` (the packed
+    array ends with ``_TAIL`` zeros, so the padded reads stay in bounds)."""
+    acc0 = 0.0
+    acc1 = 0.0
+    acc2 = 0.0
+    acc3 = 0.0
+    i_c = f0 % n0
+    for _i in range(2 * m0 + 1):
+        j_c = f1s % n1
+        g1 = g1s
+        r1 = r1s
+        for _j in range(2 * m1 + 1):
+            ab = g0 * g1
+            base = off + (i_c * n1 + j_c) * n2p + f2
+            acc0 += ab * _dot9(model, base, k)
+            acc1 += ab * _dot9(model, base + ostride, k)
+            if n_use > 2:
+                acc2 += ab * _dot9(model, base + 2 * ostride, k)
+                acc3 += ab * _dot9(model, base + 3 * ostride, k)
+            g1 *= r1
+            r1 *= q1
+            j_c += 1
+            if j_c == n1:
+                j_c = 0
+        g0 *= r0
+        r0 *= q0
+        i_c += 1
+        if i_c == n0:
+            i_c = 0
+    return acc0, acc1, acc2, acc3
 
 
 @nb.njit(cache=True, fastmath=True, inline="always")
