@@ -249,10 +249,11 @@ class ErsfdDamper(Fmi2Slave):
 
     def _evaluate(self) -> tuple[Fmi2Status, str] | None:
         """Evaluate the kernel at the inputs; set the outputs, or return (status, message) and keep them."""
-        for name in INPUTS:
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                return Fmi2Status.error, f"input {name} = {value!r} is not finite"
+        if not math.isfinite(self.x + self.y + self.vx + self.vy):  # a finite sum: all finite
+            for name in INPUTS:
+                value = getattr(self, name)
+                if not math.isfinite(value):
+                    return Fmi2Status.error, f"input {name} = {value!r} is not finite"
         try:
             res = self._model.evaluate(self.x, self.y, self.vx, self.vy)
         except ersfd.ContactError as exc:
@@ -266,8 +267,8 @@ class ErsfdDamper(Fmi2Slave):
                 f"vy = {self.vy!r}: {type(exc).__name__}: {exc}"
             )
         values = {name: float(getattr(res, name)) for name in OUTPUTS}
-        bad = [f"{n} = {v!r}" for n, v in values.items() if not math.isfinite(v)]
-        if bad:
+        if not math.isfinite(sum(values.values())):
+            bad = [f"{n} = {v!r}" for n, v in values.items() if not math.isfinite(v)]
             return Fmi2Status.error, (
                 f"non-finite outputs {', '.join(bad)} at x = {self.x!r}, y = {self.y!r}, "
                 f"vx = {self.vx!r}, vy = {self.vy!r}"

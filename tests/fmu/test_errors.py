@@ -160,3 +160,33 @@ def test_gear_warns_once_when_the_rk4_substep_is_too_long():
     ok = Gear8Dof(instance_name="ok")
     ok.exit_initialization_mode()
     assert ok.do_step(0.0, 0.5 * ok._pair.recommended_step()) and not ok.log_queue
+
+
+def test_damper_never_publishes_non_finite_kernel_outputs():
+    """A kernel that returned NaN (or raised) must not reach the outputs: the step is refused."""
+    from dataclasses import replace
+
+    d = ErsfdDamper(instance_name="p")
+    d.backend = "full"
+    d.exit_initialization_mode()
+    d.x, d.vx = 2e-5, 0.01
+    assert d.do_step(0.0, 1e-4)
+    good = [getattr(d, n) for n in DAMPER_OUT]
+    real = d._model
+
+    class Broken:
+        def evaluate(self, *state):
+            return replace(real.evaluate(*state), Fy=math.nan)
+
+    d._model = Broken()
+    assert d.do_step(0.0, 1e-4) is False
+    assert "non-finite outputs Fy = nan" in d.log_queue[-1].msg
+    assert [getattr(d, n) for n in DAMPER_OUT] == good
+
+    class Raising:
+        def evaluate(self, *state):
+            raise ZeroDivisionError("boom")
+
+    d._model = Raising()
+    assert d.do_step(0.0, 1e-4) is False
+    assert "ZeroDivisionError: boom" in d.log_queue[-1].msg
