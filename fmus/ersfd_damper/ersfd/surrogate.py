@@ -50,6 +50,7 @@ from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult, check_state, check_states
 from .surrogate_fold import state_from_reduced
 from .surrogate_nb import (
+    _TAIL,
     AXIS,
     BLOCK,
     FORMAT,
@@ -68,7 +69,6 @@ from .surrogate_nb import (
     H_TOTAL,
     HEADER,
     KIND_HOMOGENEOUS,
-    _TAIL,
     KIND_LINEAR,
     eval_all_nb,
     eval_forces_nb,
@@ -279,6 +279,11 @@ def train(params: ERSFDParams | None = None, grid: Grid | None = None, film: str
                          f"(eps_limit = {p.eps_limit}, c1 = {p.c1}, c2 = {p.c2}); lower eps_max")
     say = log or (lambda msg: None)
     gamma = p.gamma
+    if p.n_boss % 2:
+        # boss contact switches (force discontinuities) at beta = theta_k +- pi/2: on the fold's edges
+        # only for an even n_boss; otherwise inside the folded domain, where the RBF smears them
+        say(f"warning: n_boss = {p.n_boss} is odd: boss contact switches fall inside the folded "
+            "domain; expect a larger surrogate error near them (check it with `gearcosim surrogate check`)")
     xe = _lobatto01(spec.n_eps)
     eps_n = np.maximum(_eps_from_x(xe, spec.eps_max), _EPS_FLOOR)
     b_n = np.maximum(gamma * _lobatto01(spec.n_b), _B_FLOOR)
