@@ -150,3 +150,34 @@ def test_fact_parameter_without_variability_is_refused(tmp_path):
     fmu = build_tiny(tmp_path, "NoVariability", "no_variability_slave", pvar=False)
     with pytest.raises(Exception, match="illegal combination of causality=\"parameter\""):
         read_model_description(str(fmu))
+
+
+def test_fmus_run_in_a_python_host_without_the_project(fmus, tmp_path):
+    """A fresh interpreter that has numpy/fmpy but not gearcosim/ersfd/gearpair: the FMUs run on their
+    bundled packages (and the damper on its bundled shipped surrogate)."""
+    import os
+    import site
+    import subprocess
+    import sys
+
+    script = textwrap.dedent(f"""
+        import sys
+        from fmpy import simulate_fmu
+        for name in ("ErsfdDamper", "Gear8Dof"):
+            path = {str(fmus["ErsfdDamper"].parent)!r} + "/" + name + ".fmu"
+            r = simulate_fmu(path, stop_time=2e-4, step_size=2e-5, output_interval=2e-5,
+                             start_values={{"x": 3e-5, "vy": 0.02}} if name == "ErsfdDamper" else {{}})
+            print(name, r[-1][1])
+        for pkg in ("ersfd", "gearpair", "ersfd_damper_slave", "gear_8dof_slave"):
+            print(pkg, sys.modules[pkg].__file__)
+    """)
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
+    env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages())  # no .pth files: no editable install
+    r = subprocess.run([sys.executable, "-S", "-c", script], env=env, capture_output=True, text=True,
+                       cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stderr[-3000:]
+    lines = dict(line.split(" ", 1) for line in r.stdout.splitlines() if " " in line)
+    for pkg in ("ersfd", "gearpair", "ersfd_damper_slave", "gear_8dof_slave"):
+        assert "/resources/" in lines[pkg] and "/work/main/fmus/" not in lines[pkg], lines[pkg]
+    assert np.isfinite(float(lines["ErsfdDamper"])) and float(lines["ErsfdDamper"]) != 0.0
+    assert np.isfinite(float(lines["Gear8Dof"]))
