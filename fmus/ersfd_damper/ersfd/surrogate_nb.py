@@ -94,6 +94,8 @@ def _rbf_block(model, blk, s0, s1, s2, o_first, n_use):  # pragma: no cover - co
         f2, g2s, r2s = _axis_start(s2, model, a2)
         f2 += m2  # padded index of the window start
     w2 = 2 * m2 + 1
+    if n2 == 1:  # 2-D block (the 2pi damping matrix)
+        return _contract2d(model, off, ostride, n0, n1, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, n_use)
     if w2 <= _KT:  # the angle-axis window kernel in registers, zero-padded: unrolled 9-term sums
         k = _ktuple(g2s, r2s, q2, w2)
         return _contract9(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2,
@@ -135,6 +137,40 @@ def _ktuple(g, r, q, w):  # pragma: no cover - compiled
     k8 = k7 * r
     return (k0, k1 if w > 1 else 0.0, k2 if w > 2 else 0.0, k3 if w > 3 else 0.0, k4 if w > 4 else 0.0,
             k5 if w > 5 else 0.0, k6 if w > 6 else 0.0, k7 if w > 7 else 0.0, k8 if w > 8 else 0.0)
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _contract2d(model, off, ostride, n0, n1, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1,
+                n_use):  # pragma: no cover - compiled
+    """The window sum of a 2-D block (no angle axis)."""
+    acc0 = 0.0
+    acc1 = 0.0
+    acc2 = 0.0
+    acc3 = 0.0
+    i_c = f0 % n0
+    for _i in range(2 * m0 + 1):
+        j_c = f1s % n1
+        g1 = g1s
+        r1 = r1s
+        for _j in range(2 * m1 + 1):
+            ab = g0 * g1
+            base = off + i_c * n1 + j_c
+            acc0 += ab * model[base]
+            acc1 += ab * model[base + ostride]
+            if n_use > 2:
+                acc2 += ab * model[base + 2 * ostride]
+                acc3 += ab * model[base + 3 * ostride]
+            g1 *= r1
+            r1 *= q1
+            j_c += 1
+            if j_c == n1:
+                j_c = 0
+        g0 *= r0
+        r0 *= q0
+        i_c += 1
+        if i_c == n0:
+            i_c = 0
+    return acc0, acc1, acc2, acc3
 
 
 @nb.njit(cache=True, fastmath=True, inline="always")
