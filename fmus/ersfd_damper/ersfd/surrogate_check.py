@@ -146,7 +146,7 @@ def source_form_check(sur, full, n_beta: int = 64, n_eps: int = 16, n_states: in
             "ours_on_orbit": _dist(err_ours), "source_on_random": _dist(err_rand)}
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=False)  # calls surrogate_nb (another file): never a stale cache
 def _compiled_loop(X, model):  # pragma: no cover - compiled
     sx = 0.0
     sy = 0.0

@@ -23,65 +23,13 @@ scalar evaluation paths, and callable from other compiled code).
 
 from __future__ import annotations
 
-import math
-
-import numba as nb
 import numpy as np
 
+# The compiled fold lives in surrogate_nb.py beside every compiled caller: numba's cache is keyed on
+# the defining file only, so keeping callers and callees in one file keeps the cache consistent.
+from .surrogate_nb import fold_state, fold_states, unfold_vector
+
 __all__ = ["fold_state", "fold_states", "state_from_reduced", "unfold_vector"]
-
-
-@nb.njit(cache=True, fastmath=False)
-def fold_state(x, y, vx, vy, c1, gamma, theta0):
-    """Reduced coordinates of one state.
-
-    Returns
-    -------
-    eps, beta, b, phi, speed, mirror, cb, sb : float
-        ``mirror`` is ``-1.0`` for a mirrored state, else ``1.0``; ``cb, sb = cos(beta), sin(beta)``
-        (-, rad, rad, rad, m/s, -, -, -).
-    """
-    e = math.sqrt(x * x + y * y)
-    eps = e / c1
-    beta = math.atan2(y, x)
-    if e > 0.0:
-        cb = x / e
-        sb = y / e
-    else:
-        cb = 1.0
-        sb = 0.0
-    pitch = 2.0 * gamma
-    r = (beta - theta0) % pitch
-    mirror = 1.0
-    b = r
-    if r > gamma:
-        b = pitch - r
-        mirror = -1.0
-    vr = vx * cb + vy * sb
-    vt = -vx * sb + vy * cb
-    speed = math.sqrt(vx * vx + vy * vy)
-    phi = mirror * math.atan2(vt, vr)
-    return eps, beta, b, phi, speed, mirror, cb, sb
-
-
-@nb.njit(cache=True)
-def unfold_vector(fr, ft, cb, sb, speed, mirror):
-    """Damper-frame vector ``speed * (fr e_r + mirror ft e_t)``, ``e_r = (cb, sb)`` (N for a force per
-    unit speed)."""
-    ft = mirror * ft
-    return speed * (fr * cb - ft * sb), speed * (fr * sb + ft * cb)
-
-
-@nb.njit(cache=True)
-def fold_states(x, y, vx, vy, c1, gamma, theta0):
-    """Vectorised :func:`fold_state`; returns six arrays ``eps, beta, b, phi, speed, mirror``."""
-    n = x.size
-    out = np.empty((6, n))
-    for i in range(n):
-        r = fold_state(x[i], y[i], vx[i], vy[i], c1, gamma, theta0)
-        for k in range(6):
-            out[k, i] = r[k]
-    return out[0], out[1], out[2], out[3], out[4], out[5]
 
 
 def state_from_reduced(eps, b, phi, speed, c1, theta0):

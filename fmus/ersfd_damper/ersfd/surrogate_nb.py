@@ -34,9 +34,18 @@ import numba as nb
 import numpy as np
 
 from .ring import ring_point_cos
-from .surrogate_fold import fold_state, unfold_vector
 
-__all__ = ["HEADER", "eval_all_nb", "eval_forces_nb", "eval_many_nb", "forces_many_nb", "h_min_nb"]
+__all__ = [
+    "HEADER",
+    "eval_all_nb",
+    "eval_forces_nb",
+    "eval_many_nb",
+    "fold_state",
+    "fold_states",
+    "forces_many_nb",
+    "h_min_nb",
+    "unfold_vector",
+]
 
 FORMAT = 1
 H_FORMAT, H_KIND, H_C1, H_GAMMA, H_THETA0, H_EPSMAX, H_ATANH = 0, 1, 2, 3, 4, 5, 6
@@ -49,6 +58,61 @@ HEADER = 60
 KIND_HOMOGENEOUS, KIND_LINEAR = 0, 1
 
 
+# -- symmetry fold (documented in surrogate_fold) ------------------------------------------------
+@nb.njit(cache=True, fastmath=False)
+def fold_state(x, y, vx, vy, c1, gamma, theta0):
+    """Reduced coordinates of one state.
+
+    Returns
+    -------
+    eps, beta, b, phi, speed, mirror, cb, sb : float
+        ``mirror`` is ``-1.0`` for a mirrored state, else ``1.0``; ``cb, sb = cos(beta), sin(beta)``
+        (-, rad, rad, rad, m/s, -, -, -).
+    """
+    e = math.sqrt(x * x + y * y)
+    eps = e / c1
+    beta = math.atan2(y, x)
+    if e > 0.0:
+        cb = x / e
+        sb = y / e
+    else:
+        cb = 1.0
+        sb = 0.0
+    pitch = 2.0 * gamma
+    r = (beta - theta0) % pitch
+    mirror = 1.0
+    b = r
+    if r > gamma:
+        b = pitch - r
+        mirror = -1.0
+    vr = vx * cb + vy * sb
+    vt = -vx * sb + vy * cb
+    speed = math.sqrt(vx * vx + vy * vy)
+    phi = mirror * math.atan2(vt, vr)
+    return eps, beta, b, phi, speed, mirror, cb, sb
+
+
+@nb.njit(cache=True)
+def unfold_vector(fr, ft, cb, sb, speed, mirror):
+    """Damper-frame vector ``speed * (fr e_r + mirror ft e_t)``, ``e_r = (cb, sb)`` (N for a force per
+    unit speed)."""
+    ft = mirror * ft
+    return speed * (fr * cb - ft * sb), speed * (fr * sb + ft * cb)
+
+
+@nb.njit(cache=True)
+def fold_states(x, y, vx, vy, c1, gamma, theta0):
+    """Vectorised :func:`fold_state`; returns six arrays ``eps, beta, b, phi, speed, mirror``."""
+    n = x.size
+    out = np.empty((6, n))
+    for i in range(n):
+        r = fold_state(x[i], y[i], vx[i], vy[i], c1, gamma, theta0)
+        for k in range(6):
+            out[k, i] = r[k]
+    return out[0], out[1], out[2], out[3], out[4], out[5]
+
+
+# -- RBF blocks --------------------------------------------------------------------------------------
 @nb.njit(cache=True, fastmath=True, inline="always")
 def _axis_start(s, model, ax):  # pragma: no cover - compiled
     """Window start of an axis at ``s``: ``(first centre index, kernel at it, first ratio)``.
@@ -427,7 +491,7 @@ def forces_many_nb(X, model):  # pragma: no cover - compiled
     return res
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=False)  # calls ersfd.ring (another file): not cached, so it never runs a stale ring
 def h_min_nb(x, y, geo):  # pragma: no cover - compiled
     """Smallest film thickness over the full model's grid angles at journal position ``(x, y)``, m.
 
