@@ -25,8 +25,11 @@ Model decisions (the design is silent on these; also in ``docs/analysis.md``):
 - **Classification thresholds.** The exponent is judged per forcing period, ``lambda T``:
   positive if ``lambda T > max(lam_tol, 3 err T)``, zero if ``|lambda T| <= max(lam_tol, 3 err T)``,
   negative otherwise (``lam_tol = 0.01``). 0-1: chaotic if ``K >= 0.8``, regular if ``K <= 0.2``.
-  period-k = period found, exponent not positive, K not chaotic; quasi-periodic = no period, exponent
-  zero, K regular; chaotic = no period, exponent positive, K chaotic; anything else: unclassified.
+  period-k = period found, exponent not positive, K not chaotic; quasi-periodic = no period, K
+  regular, exponent zero (a self-excited torus, e.g. after a Neimark-Sacker bifurcation) or negative
+  (a *forced* torus: the gear pair is forced at the mesh frequency and at both shaft frequencies
+  through the unbalance, so a stable motion need not repeat within k_max mesh periods; the reason
+  says which); chaotic = no period, exponent positive, K chaotic; anything else: unclassified.
 """
 
 from __future__ import annotations
@@ -568,6 +571,11 @@ def classify(
         return Classification("unclassified", k, lam_T, lam_err_T, K, reason)
     if sign in ("zero", "unknown") and zo == "regular":
         return Classification("quasi-periodic", None, lam_T, lam_err_T, K, note.rstrip("; "))
+    if sign == "negative" and zo == "regular":
+        # stable and regular but not periodic within k_max: a forced torus (incommensurate or very long
+        # forcing periods, e.g. shaft-rate unbalance beside the mesh excitation) or a long period
+        why = f"stable (lambda T = {lam_T:.3g}): forced torus or period > {period.residuals.size}"
+        return Classification("quasi-periodic", None, lam_T, lam_err_T, K, why)
     if sign in ("positive", "unknown") and zo == "chaotic":
         return Classification("chaotic", None, lam_T, lam_err_T, K, note.rstrip("; "))
     reason = (

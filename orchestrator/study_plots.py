@@ -16,6 +16,7 @@ Plotting decisions (also in ``docs/analysis.md``):
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -151,7 +152,15 @@ def point_panels(
                 a.text(0.5, 0.5, "not computed", ha="center", transform=a.transAxes)
             continue
         z = read_point(path)
-        s = z["scalars"]
+        spec_json = sweep_dir / "sweep.json"
+        if spec_json.exists():
+            from .sweep import AnalysisSettings, reclassify
+
+            an = json.loads(spec_json.read_text()).get("analysis", {})
+            an["poincare_coords"] = tuple(an.get("poincare_coords", (0,)))
+            s = reclassify(z["scalars"], AnalysisSettings(**an))
+        else:
+            s = z["scalars"]
         if s["label"] == "failed":
             a0.text(0.05, 0.5, f"failed: {s['reason'][:80]}", transform=a0.transAxes, fontsize=7)
             continue

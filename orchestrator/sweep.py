@@ -1156,6 +1156,29 @@ def _check_folder(spec: SweepSpec, out: Path) -> None:
 # ----------------------------------------------------------------------------------------------------
 # index and combined dataset
 # ----------------------------------------------------------------------------------------------------
+def reclassify(s: dict[str, Any], a: AnalysisSettings) -> dict[str, Any]:
+    """Class of a stored point recomputed from its stored measures with the current rules.
+
+    The index, dataset and report always apply :func:`gearcosim.measures.classify` as it is now, so
+    a rule refined after points were computed (thresholds, the forced-torus case) needs no
+    recomputation; the stored ``label`` is kept as ``label_at_run``.
+    """
+    if s.get("label") == "failed" or s.get("period_residual_min") is None:
+        return s
+    from .measures import PeriodResult
+
+    pk = PeriodResult(
+        k=s.get("period"),
+        residuals=np.full(a.k_max, float(s["period_residual_min"])),
+        rel_tol=a.period_rel_tol,
+    )
+    nan = float("nan")
+    lam = nan if s.get("lam_T") is None else s["lam_T"]
+    err = nan if s.get("lam_err_T") is None else s["lam_err_T"]
+    cls = classify(pk, lam, err, nan if s.get("K") is None else s["K"])
+    return {**s, "label_at_run": s["label"], "label": cls.label, "family": cls.family, "reason": cls.reason}
+
+
 def collect(spec: SweepSpec, out: Path) -> list[dict[str, Any]]:
     """Scalars of every stored point (sorted by case, direction, value)."""
     rows = []
@@ -1164,7 +1187,7 @@ def collect(spec: SweepSpec, out: Path) -> list[dict[str, Any]]:
             p = _point_path(out, spec.chain_name(c, d), i)
             if p.exists():
                 with np.load(p) as z:
-                    s = json.loads(str(z["scalars"]))
+                    s = reclassify(json.loads(str(z["scalars"])), spec.analysis)
                 s["file"] = str(p.relative_to(out))
                 rows.append(s)
     return rows
@@ -1228,7 +1251,7 @@ def write_dataset(spec: SweepSpec, out: Path) -> Path:
                 if not p.exists():
                     continue
                 z = read_point(p)
-                s = z["scalars"]
+                s = reclassify(z["scalars"], spec.analysis)
                 done[c, di, i] = True
                 label[c, di, i] = s["label"]
                 lam[c, di, i] = np.nan if s["lam_T"] is None else s["lam_T"]

@@ -192,3 +192,24 @@ def test_projector_removes_a_neutral_rigid_mode_that_masks_the_negative_exponent
     P = np.diag([1.0, 0.0, 1.0, 0.0])  # project out (phi, dphi)
     proj = largest_lyapunov(free_rotor_rhs, free_rotor_jac, y0, 0.0, T / 64, 64 * 200, 64, projector=P)
     assert proj.lam == pytest.approx(-0.15, rel=0.02)  # -c/2 of the flexible part
+
+
+@numba.njit
+def two_tone_rhs(t, y, p):  # damped oscillator forced at W and at an incommensurate W2
+    return np.array(
+        [y[1], -2 * p[0] * p[1] * y[1] - p[1] ** 2 * y[0] + np.cos(p[3] * t) + 0.3 * np.cos(p[4] * t)]
+    )
+
+
+def test_stable_motion_forced_at_two_incommensurate_frequencies_is_a_forced_torus():
+    p = np.array([0.05, 3.0, 1.0, 1.7, 1.7 * (np.sqrt(5) - 1) / 2])
+    T = 2 * np.pi / p[3]
+    _, y = rk4_orbit(two_tone_rhs, np.zeros(2), 0.0, T / 128, 300 * 128, 128, p)
+    t, orbit = rk4_orbit(two_tone_rhs, y[-1], 300 * T, T / 128, 1024 * 128, 1, p)
+    P = orbit[::128]
+    pk = period_k_test(P, np.ptp(orbit, axis=0))
+    lyap = largest_lyapunov(two_tone_rhs, osc_jac, orbit[-1], t[-1], T / 128, 128 * 200, 128, p)
+    assert pk.k is None
+    assert lyap.lam == pytest.approx(-p[0] * p[1], rel=0.02)  # all exponents negative: no neutral phase
+    c = classify(pk, lyap.lam * T, lyap.err * T, zero_one_test(P[:, 0], scale=np.ptp(orbit[:, 0])).K)
+    assert c.label == "quasi-periodic" and "forced torus" in c.reason
