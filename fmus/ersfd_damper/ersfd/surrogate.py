@@ -74,6 +74,7 @@ from .surrogate_nb import (
     eval_forces_nb,
     eval_many_nb,
     forces_many_nb,
+    h_min_many_nb,
     h_min_nb,
 )
 from .surrogate_rbf import Axis, TensorRBF, angle_axis, choose_window, even_axis, fit_tensor_rbf, to_even
@@ -560,8 +561,7 @@ class ERSFDSurrogate:
             if eps[i] > self.eps_max:
                 self._refuse(X[i, 0], X[i, 1])
         R = eval_many_nb(X, self._packed)
-        geo = self._geometry()
-        hmin = np.array([h_min_nb(xi, yi, geo) for xi, yi in R[:, 11:13].tolist()])
+        hmin = h_min_many_nb(np.ascontiguousarray(R[:, 11]), np.ascontiguousarray(R[:, 12]), self._geometry())
         return DamperResult(Fx=R[:, 0], Fy=R[:, 1], eps=R[:, 2], beta=R[:, 3], h_min=hmin,
                             p_max_inner=R[:, 4], p_max_outer=R[:, 5], Fx_outer=R[:, 6], Fy_outer=R[:, 7],
                             Fx_ring=R[:, 8], Fy_ring=R[:, 9], saturated=R[:, 10].astype(bool))

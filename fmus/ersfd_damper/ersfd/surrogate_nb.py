@@ -43,6 +43,7 @@ __all__ = [
     "fold_state",
     "fold_states",
     "forces_many_nb",
+    "h_min_many_nb",
     "h_min_nb",
     "unfold_vector",
 ]
@@ -534,3 +535,12 @@ def h_min_nb(x, y, geo):  # pragma: no cover - compiled
             elif c2 - d < best:
                 best = min(best, c2 - ring_point_cos(geo[o_oa + i], d, R, cg)[0])
     return best
+
+
+@nb.njit(cache=False)  # calls h_min_nb (uncached, see there)
+def h_min_many_nb(xs, ys, geo):  # pragma: no cover - compiled
+    """:func:`h_min_nb` over arrays of positions, m."""
+    out = np.empty(xs.shape[0])
+    for i in range(xs.shape[0]):
+        out[i] = h_min_nb(xs[i], ys[i], geo)
+    return out
