@@ -80,7 +80,10 @@ def fold_state(x, y, vx, vy, c1, gamma, theta0):
         cb = 1.0
         sb = 0.0
     pitch = 2.0 * gamma
-    r = (beta - theta0) % pitch
+    r = beta - theta0
+    r -= pitch * math.floor(r / pitch)  # in [0, pitch) (cheaper than the float %)
+    if r >= pitch:
+        r -= pitch
     mirror = 1.0
     b = r
     if r > gamma:
@@ -329,12 +332,15 @@ def _contract(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1
 
 @nb.njit(cache=True)
 def _coords(eps, b, model):  # pragma: no cover - compiled
-    """Axis coordinates ``(s_eps, s_b)`` of the cosine-mapped eccentricity and folded angle."""
+    """Axis coordinates ``(s_eps, s_b)`` of the cosine-mapped eccentricity and folded angle, and
+    ``log(1 - eps^2)`` (the normalisation's argument), from the two logarithms ``log(1 +- eps)``."""
+    lp = math.log1p(eps)
+    lm = math.log1p(-eps)
     a = model[H_ATANH]
-    xe = math.atanh(eps) / a if a > 0.0 else eps / model[H_EPSMAX]
+    xe = 0.5 * (lp - lm) / a if a > 0.0 else eps / model[H_EPSMAX]
     xb = b / model[H_GAMMA]
     return (math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * xe))) / math.pi,
-            math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * xb))) / math.pi)
+            math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * xb))) / math.pi, lp + lm)
 
 
 @nb.njit(cache=True)
@@ -356,8 +362,7 @@ def _reduced(x, y, vx, vy, model):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _forces_folded(eps, b, phi, model, n_force):  # pragma: no cover - compiled
     """Folded-frame forces per unit speed ``(fr, ft, fo_r, fo_t)`` (outer ones only if ``n_force == 4``)."""
-    s0, s1 = _coords(eps, b, model)
-    lg = math.log1p(-eps * eps)
+    s0, s1, lg = _coords(eps, b, model)
     if model[H_KIND] == KIND_LINEAR:
         c0, c1, c2, c3 = _rbf_block(model, H_FBLK, s0, s1, 0.0, 0, 4)
         cp = math.cos(phi)
@@ -382,8 +387,7 @@ def _forces_folded(eps, b, phi, model, n_force):  # pragma: no cover - compiled
 @nb.njit(cache=True)
 def _pmax_folded(eps, b, phi, model):  # pragma: no cover - compiled
     """Peak pressures per unit speed ``(p_in, p_out)`` at folded coordinates."""
-    s0, s1 = _coords(eps, b, model)
-    lg = math.log1p(-eps * eps)
+    s0, s1, lg = _coords(eps, b, model)
     p0, p1, _, _ = _rbf_block(model, H_PBLK, s0, s1, phi, 0, 2)
     return p0 * math.exp(model[H_Q + 2] * lg), p1 * math.exp(model[H_Q + 3] * lg)
 
