@@ -14,7 +14,8 @@ damper models' ``forces``), the straightforward implementation. Accuracy: error 
 ``N`` mesh periods against DOP853 at rtol 1e-12, each component scaled by its largest magnitude on
 the reference. The native engine runs at its production setting (128 RK4 steps per mesh period);
 solve_ivp (RK45) runs with the loosest rtol of a ladder whose error is <= the native error (equal or
-better accuracy). Rate = simulated mesh periods per second of wall time.
+better accuracy), first step T_m / 128 (without it RK45's first trial steps throw the journal out of
+the surrogate's domain, eps > 0.9, and the damper refuses). Rate = simulated mesh periods per second.
 
 Writes ``benchmarks/results/sweep.json``. Run: ``.venv/bin/python -m benchmarks sweep``.
 """
@@ -127,11 +128,18 @@ def native_vs_solve_ivp(n_periods: int = 40, repeats: int = 3) -> dict:
 
     e_nat = err(nat.y_final)
     chosen = None
+    ladder = []
     for rtol in (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
         t0 = time.perf_counter()
-        sol = solve_ivp(system.rhs, (0.0, span), y0, method="RK45", rtol=rtol, atol=rtol * scale)
+        try:
+            sol = solve_ivp(
+                system.rhs, (0.0, span), y0, method="RK45", rtol=rtol, atol=rtol * scale, first_step=T / 128
+            )
+        except Exception:  # a loose tolerance can wander out of the damper's domain: not accurate enough
+            continue
         dt = time.perf_counter() - t0
         e = err(sol.y[:, -1])
+        ladder.append({"rtol": rtol, "error": e, "seconds": dt, "nfev": int(sol.nfev)})
         if e <= e_nat:
             chosen = {"rtol": rtol, "error": e, "seconds": dt, "nfev": int(sol.nfev)}
             break
@@ -149,6 +157,7 @@ def native_vs_solve_ivp(n_periods: int = 40, repeats: int = 3) -> dict:
         "native_error": e_nat,
         "native_mesh_periods_per_s": r_nat,
         "solve_ivp": chosen,
+        "solve_ivp_ladder": ladder,
         "solve_ivp_mesh_periods_per_s": r_ivp,
         "ratio": r_nat / r_ivp,
         "target": 100.0,
