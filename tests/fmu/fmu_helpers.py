@@ -64,13 +64,16 @@ class FmpySlave:
         self.time += h
 
     def free(self) -> None:
+        """Terminate and free the instance, but keep the shared library loaded (no ``dlclose``):
+        unloading pythonfmu's library occasionally corrupts the heap, seen as an abort at process exit
+        (docs/fmus.md, known issues)."""
         if not self._freed:
             self._freed = True
             try:
                 self.fmu.terminate()
             except Exception:
                 pass
-            self.fmu.freeInstance()
+            self.fmu.fmi2FreeInstance(self.fmu.component)
 
 
 __all__ = ["STATUS", "FmpySlave"]

@@ -170,6 +170,9 @@ def test_fmus_run_in_a_python_host_without_the_project(fmus, tmp_path):
             print(name, r[-1][1])
         for pkg in ("ersfd", "gearpair", "ersfd_damper_slave", "gear_8dof_slave"):
             print(pkg, sys.modules[pkg].__file__)
+        sys.stdout.flush()
+        import os
+        os._exit(0)  # skip library destructors: see docs/fmus.md, known issues (unload + exit abort)
     """)
     env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
     env["PYTHONPATH"] = os.pathsep.join(site.getsitepackages())  # no .pth files: no editable install
