@@ -140,7 +140,7 @@ def _fmpy(name: str, unzipdir: str, buffers: bool, params: dict):
 
     def close() -> None:
         fmu.terminate()
-        fmu.freeInstance()
+        fmu.fmi2FreeInstance(fmu.component)  # library kept loaded: docs/fmus.md, known issues
 
     return block, state, close
 
