@@ -24,7 +24,7 @@ Decisions where the design is silent (also in docs/fmus.md):
   ``backend="auto"`` then uses the full model instead, with a warning saying why. The
   surrogate covers ``eps <= eps_max`` (0.9); beyond it a step is refused like contact
   (``contact="error"``) or clamped (``"saturate"``). The FLSFD has no surrogate: ``model="flsfd"``
-  always uses its full model (with a warning when ``backend="surrogate"``).
+  always uses its full model (with a warning unless ``backend="full"``).
 - Error statuses. pythonfmu 0.7 maps a Python exception to ``fmi2Fatal`` and ``do_step() == False``
   to ``fmi2Discard``; ``fmi2Error`` cannot be produced from Python. So: a bad input (NaN/inf) or a
   state at/past contact makes ``do_step`` log a ``logStatusError`` (bad value) or ``logStatusDiscard``
