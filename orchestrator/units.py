@@ -521,9 +521,12 @@ class FmuUnit(Unit):
     def terminate(self) -> None:
         fmu, self._fmu = self._fmu, None
         if fmu is not None:
-            for step in ("terminate", "freeInstance"):
+            # Free the instance but keep the shared library loaded: unloading pythonfmu's library
+            # (fmpy's ``freeInstance`` does both) occasionally aborts the process at exit inside
+            # scipy's Fortran runtime (docs/fmus.md, known issues).
+            for call in (fmu.terminate, lambda: fmu.fmi2FreeInstance(fmu.component)):
                 try:
-                    getattr(fmu, step)()
+                    call()
                 except Exception:
                     pass
         if self._unzipdir is not None:
