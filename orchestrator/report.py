@@ -457,7 +457,9 @@ def write_report(
         ws = wall_seconds if wall_seconds is not None else info["wall_seconds"]
         lines += [
             f"Wall time of this run: {ws:.0f} s ({info.get('computed', '?')} points computed, "
-            f"{info.get('skipped', '?')} resumed from disk).",
+            f"{info.get('skipped', '?')} resumed from disk); summed compute time of all stored points "
+            f"{info.get('point_seconds_total', float('nan')):.0f} s "
+            f"(over {info.get('workers', '?')} workers).",
             "",
         ]
     if info.get("fmu_check"):

@@ -933,6 +933,8 @@ def run_sweep(
         wall = time.perf_counter() - t0
         summary = _summary(spec, results, kind, wall)
         write_index(spec, out)
+        rows = collect(spec, out)
+        summary["point_seconds_total"] = float(sum(r.get("seconds_point") or 0.0 for r in rows))
         if spec.fmu_check_points and spec.point == "native":
             summary["fmu_check"] = _fmu_check(spec, out, spec.fmu_check_mesh_periods)
         (out / "sweep.json").write_text(json.dumps(summary, indent=2))
