@@ -167,7 +167,7 @@ def _rbf_block(model, blk, s0, s1, s2, o_first, n_use):  # pragma: no cover - co
     if w2 <= _KT:  # the angle-axis window kernel in registers, zero-padded: unrolled 9-term sums
         k = _ktuple(g2s, r2s, q2, w2)
         return _contract9(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2,
-                          k, n_use)
+                          k, w2, n_use)
     k2a = np.empty(w2)
     g2 = g2s
     r2 = r2s
@@ -241,18 +241,34 @@ def _contract2d(model, off, ostride, n0, n1, f0, g0, r0, q0, m0, f1s, g1s, r1s, 
     return acc0, acc1, acc2, acc3
 
 
+# Unsigned offsets: indexing with a uint64 skips numba's negative-index wrap-around select on every
+# load (the window sums are load-bound; ~20 % of an evaluation). Every index here is >= 0.
+_U1, _U2, _U3, _U4, _U5, _U6, _U7, _U8 = (np.uint64(i) for i in range(1, 9))
+
+
 @nb.njit(cache=True, fastmath=True, inline="always")
 def _dot9(model, b, k):  # pragma: no cover - compiled
-    return (k[0] * model[b] + k[1] * model[b + 1] + k[2] * model[b + 2] + k[3] * model[b + 3]
-            + k[4] * model[b + 4] + k[5] * model[b + 5] + k[6] * model[b + 6] + k[7] * model[b + 7]
-            + k[8] * model[b + 8])
+    """``sum_{i<9} k[i] model[b + i]`` (``b`` uint64)."""
+    return (k[0] * model[b] + k[1] * model[b + _U1] + k[2] * model[b + _U2] + k[3] * model[b + _U3]
+            + k[4] * model[b + _U4] + k[5] * model[b + _U5] + k[6] * model[b + _U6]
+            + k[7] * model[b + _U7] + k[8] * model[b + _U8])
 
 
 @nb.njit(cache=True, fastmath=True, inline="always")
-def _contract9(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2, k,
+def _dot7(model, b, k):  # pragma: no cover - compiled
+    """``sum_{i<7} k[i] model[b + i]`` (``b`` uint64): the 7-wide windows (m2 = 3) of the shipped models,
+    without the two zero-padded terms of :func:`_dot9`."""
+    return (k[0] * model[b] + k[1] * model[b + _U1] + k[2] * model[b + _U2] + k[3] * model[b + _U3]
+            + k[4] * model[b + _U4] + k[5] * model[b + _U5] + k[6] * model[b + _U6])
+
+
+@nb.njit(cache=True, fastmath=True, inline="always")
+def _contract9(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1, f2, k, w2,
                n_use):  # pragma: no cover - compiled
     """The window sum of :func:`_rbf_block` with a zero-padded 9-entry angle kernel ``k`` (the packed
-    array ends with ``_TAIL`` zeros, so the padded reads stay in bounds)."""
+    array ends with ``_TAIL`` zeros, so the padded reads stay in bounds); a 7-wide window (``w2 == 7``)
+    reads only its 7 entries."""
+    us = np.uint64(ostride)
     acc0 = 0.0
     acc1 = 0.0
     acc2 = 0.0
@@ -264,12 +280,19 @@ def _contract9(model, off, ostride, n0, n1, n2p, f0, g0, r0, q0, m0, f1s, g1s, r
         r1 = r1s
         for _j in range(2 * m1 + 1):
             ab = g0 * g1
-            base = off + (i_c * n1 + j_c) * n2p + f2
-            acc0 += ab * _dot9(model, base, k)
-            acc1 += ab * _dot9(model, base + ostride, k)
-            if n_use > 2:
-                acc2 += ab * _dot9(model, base + 2 * ostride, k)
-                acc3 += ab * _dot9(model, base + 3 * ostride, k)
+            base = np.uint64(off + (i_c * n1 + j_c) * n2p + f2)
+            if w2 == 7:
+                acc0 += ab * _dot7(model, base, k)
+                acc1 += ab * _dot7(model, base + us, k)
+                if n_use > 2:
+                    acc2 += ab * _dot7(model, base + us + us, k)
+                    acc3 += ab * _dot7(model, base + us + us + us, k)
+            else:
+                acc0 += ab * _dot9(model, base, k)
+                acc1 += ab * _dot9(model, base + us, k)
+                if n_use > 2:
+                    acc2 += ab * _dot9(model, base + us + us, k)
+                    acc3 += ab * _dot9(model, base + us + us + us, k)
             g1 *= r1
             r1 *= q1
             j_c += 1
