@@ -462,8 +462,22 @@ def write_report(
             f"(over {info.get('workers', '?')} workers).",
             "",
         ]
-    if info.get("fmu_check"):
-        lines += ["FMU cross-check: " + str(info["fmu_check"]), ""]
+    runs = info.get("runs") or []
+    if runs:
+        lines += ["Runs that produced this folder:", ""]
+        for r in runs:
+            git = r.get("git") or {}
+            rev = str(git.get("revision") or git.get("commit") or "?")[:10]
+            dirty = " (uncommitted changes)" if git.get("dirty") else ""
+            lines.append(
+                f"- {r.get('finished', '?')}: {r.get('computed', '?')} points computed, "
+                f"{r.get('skipped', '?')} resumed, {float(r.get('wall_seconds') or 0.0):.0f} s, "
+                f"revision {rev}{dirty}"
+            )
+        lines.append("")
+    check = info.get("fmu_check")
+    if check:
+        lines += _fmu_check_lines(check)
     lines += [
         "Classes are given by measures (period-k test, largest Lyapunov exponent, 0-1 test); a point"
         " where they disagree is *unclassified* (docs/analysis.md).",
@@ -516,3 +530,27 @@ def _inside(p: Path, folder: Path) -> bool:
         return True
     except ValueError:
         return False
+
+
+def _fmu_check_lines(check: dict) -> list[str]:
+    """The FMU cross-check as a table (native engine against the FMU co-simulation)."""
+    points = check.get("points") or []
+    if not points:
+        return [f"FMU cross-check: {check.get('status', '?')}", ""]
+    out = [
+        f"FMU cross-check ({check.get('status', '?')}): the same points through the FMU co-simulation "
+        "and the native engine, from the static equilibrium.",
+        "",
+        "| case | value | mesh periods | p-p native (um) | p-p FMU (um) | max difference / p-p |",
+        "|---|---|---|---|---|---|",
+    ]
+    for pt in points:
+        if pt.get("status") != "complete":
+            out.append(f"| {pt.get('case')} | {pt.get('value')} | - | - | - | {pt.get('status')} |")
+            continue
+        out.append(
+            f"| {pt.get('case')} | {pt.get('value'):g} | {pt.get('n_mesh_periods')} | "
+            f"{1e6 * pt['ptp_native']:.4g} | {1e6 * pt['ptp_fmu']:.4g} | {pt['max_diff_rel_ptp']:.2g} |"
+        )
+    out.append("")
+    return out

@@ -932,6 +932,7 @@ def run_sweep(
         results = _execute(spec, out, ex, kind, progress)
         wall = time.perf_counter() - t0
         summary = _summary(spec, results, kind, wall)
+        _add_provenance(summary, scenario, out)
         write_index(spec, out)
         rows = collect(spec, out)
         summary["point_seconds_total"] = float(sum(r.get("seconds_point") or 0.0 for r in rows))
@@ -983,6 +984,38 @@ def _summary(spec: SweepSpec, results: list[dict[str, Any]], kind: str, wall: fl
         "skipped": sum(r["skipped"] for r in results),
         "wall_seconds": wall,
     }
+
+
+def _add_provenance(summary: dict[str, Any], scenario: Any, out: Path) -> None:
+    """Add the scenario copy, versions, git revision and the history of runs of this folder.
+
+    A resumed sweep keeps the records of the earlier runs that computed its points, so the
+    summary says which revisions produced the stored data and how long each run took.
+    """
+    from .results import environment, now
+
+    previous: list[dict[str, Any]] = []
+    old = out / "sweep.json"
+    if old.exists():
+        try:
+            previous = list(json.loads(old.read_text()).get("runs", []))
+        except (ValueError, OSError):
+            previous = []
+    env = environment()
+    summary["environment"] = env
+    text = getattr(scenario, "text", None)
+    if isinstance(text, str):
+        summary["scenario"] = {"path": str(getattr(scenario, "path", "")), "text": text}
+    summary["runs"] = [
+        *previous,
+        {
+            "finished": now(),
+            "computed": summary["computed"],
+            "skipped": summary["skipped"],
+            "wall_seconds": summary["wall_seconds"],
+            "git": env.get("git"),
+        },
+    ]
 
 
 FMU_CHECK_MESH_PERIODS = 100

@@ -266,3 +266,16 @@ def test_a_failing_point_is_stored_and_the_chain_goes_on_from_rest(tmp_path):
 
     ds = xr.open_dataset(tmp_path / "sweep.nc", engine="h5netcdf")
     assert str(ds["label"].values[0, 0, 1]) == "failed" and np.isnan(ds["ptp"].values[0, 0, 1, 0])
+
+
+def test_sweep_summary_carries_provenance_and_the_history_of_runs(tmp_path):
+    block = _block(values=[1.0, 1.1])
+    run_sweep(load_sweep(block), tmp_path, executor="serial", progress=False)
+    first = json.loads((tmp_path / "sweep.json").read_text())
+    assert first["environment"]["versions"]["numpy"] == np.__version__
+    assert "revision" in first["environment"]["git"]
+    assert [r["computed"] for r in first["runs"]] == [first["computed"]] and first["computed"] > 0
+    run_sweep(load_sweep(block), tmp_path, executor="serial", progress=False)  # resume: nothing to do
+    second = json.loads((tmp_path / "sweep.json").read_text())
+    assert [r["computed"] for r in second["runs"]] == [first["computed"], 0]
+    assert second["runs"][1]["skipped"] == first["computed"]
