@@ -93,6 +93,11 @@ class CoupledSystem:
         base = self.pair.rhs(0.0, y, np.zeros(4))
         self._B = np.column_stack([self.pair.rhs(0.0, y, np.eye(4)[k]) - base for k in range(4)])
 
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state.pop("_hooks", None)  # compiled hooks: rebuilt on first use
+        return state
+
     def forces(self, t: float, y: np.ndarray) -> np.ndarray:
         """Damper forces ``[Fpx, Fpy, Fgx, Fgy]`` (N) at state ``y``."""
         fp = self.damper_p.forces(y[0], y[1], y[8], y[9])
@@ -126,12 +131,25 @@ class CoupledSystem:
         return np.asarray(self.pair.static_equilibrium(np.zeros(4)), dtype=float)
 
     def compiled_dampers(self) -> tuple[Any, Any, Any, Any] | None:
-        """``(fn_p, data_p, fn_g, data_g)`` when both dampers offer a numba evaluator, else None."""
+        """``(fn_p, data_p, fn_g, data_g)`` when both dampers offer a numba evaluator, else None.
+
+        Built once per pair of damper objects (a surrogate's ``packed()`` copies a few MB); when both
+        dampers run the same evaluator on equal data (the same surrogate on both journals), one array
+        serves both, so the RK4 loop keeps one copy of the weights in cache.
+        """
+        cached = getattr(self, "_hooks", None)
+        if cached is not None and cached[0] is self.damper_p and cached[1] is self.damper_g:
+            return cached[2]
         hooks = [_numba_hook(d) for d in (self.damper_p, self.damper_g)]
         if any(h is None for h in hooks):
-            return None
-        (fp, dp), (fg, dg) = hooks
-        return fp, dp, fg, dg
+            out = None
+        else:
+            (fp, dp), (fg, dg) = hooks
+            if fp is fg and _same_array(dp, dg):
+                dg = dp
+            out = (fp, dp, fg, dg)
+        self._hooks = (self.damper_p, self.damper_g, out)
+        return out
 
     # -- construction from a scenario ----------------------------------------------------------------
     @classmethod
@@ -179,6 +197,17 @@ class CoupledSystem:
         return system, {"gear": gear, **names}
 
 
+def _same_array(a: Any, b: Any) -> bool:
+    """True for two float64 arrays of equal shape and contents (bitwise)."""
+    return (
+        isinstance(a, np.ndarray)
+        and isinstance(b, np.ndarray)
+        and a.dtype == b.dtype == np.float64
+        and a.shape == b.shape
+        and bool(np.array_equal(a, b))
+    )
+
+
 def _numba_hook(damper: Any) -> tuple[Any, Any] | None:
     """A damper's numba evaluator ``(fn, data)``, ``fn(x, y, vx, vy, data) -> (Fx, Fy)``, or None.
 
@@ -200,52 +229,69 @@ def _numba_hook(damper: Any) -> tuple[Any, Any] | None:
 
 
 def _compiled_loop():
-    """The njit RK4 loop over gearpair.rhs_into and two numba damper evaluators (built on first use)."""
+    """The njit RK4 loop over the gear kernels and two numba damper evaluators (built on first use).
+
+    Per step: 4 stage states written in place (no allocation), 8 damper evaluations (two per stage,
+    nothing else: no pressures, film thickness or outer force), 3 trig sets (the two mid-step stages
+    share ``t + dt/2``). The damper forces at a recorded state are the first-stage forces of the next
+    step (the stage state is the recorded state), so recording them costs one extra pair of
+    evaluations per call, for the last record.
+    """
     import numba
-    from gearpair.dynamics import rhs_into
+    from gearpair.dynamics import forcing, rhs_forced
 
     @numba.njit(cache=False)
     def loop(t0, y0, dt, n_steps, record_every, p, fp, dp, fg, dg):
         n_rec = n_steps // record_every + 1
         ts = np.empty(n_rec)
         ys = np.empty((n_rec, 16))
+        Fs = np.empty((n_rec, 4))
         y = y0.copy()
-        k1, k2, k3, k4, tmp, F = (
-            np.empty(16),
-            np.empty(16),
-            np.empty(16),
-            np.empty(16),
-            np.empty(16),
-            np.empty(4),
-        )
+        k1, k2, k3, k4, tmp = np.empty(16), np.empty(16), np.empty(16), np.empty(16), np.empty(16)
+        h2 = 0.5 * dt
+        h6 = dt / 6.0
         ts[0] = t0
         ys[0] = y
         r = 1
         for k in range(n_steps):
             t = t0 + k * dt
-            for stage in range(4):
-                if stage == 0:
-                    tmp[:] = y
-                    ts_ = t
-                elif stage == 1:
-                    tmp[:] = y + 0.5 * dt * k1
-                    ts_ = t + 0.5 * dt
-                elif stage == 2:
-                    tmp[:] = y + 0.5 * dt * k2
-                    ts_ = t + 0.5 * dt
-                else:
-                    tmp[:] = y + dt * k3
-                    ts_ = t + dt
-                F[0], F[1] = fp(tmp[0], tmp[1], tmp[8], tmp[9], dp)
-                F[2], F[3] = fg(tmp[4], tmp[5], tmp[12], tmp[13], dg)
-                out = (k1, k2, k3, k4)[stage]
-                rhs_into(ts_, tmp, F, p, out)
-            y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            # stage 1 (at y itself)
+            f0, f1 = fp(y[0], y[1], y[8], y[9], dp)
+            f2, f3 = fg(y[4], y[5], y[12], y[13], dg)
+            if k % record_every == 0:
+                j = k // record_every
+                Fs[j, 0], Fs[j, 1], Fs[j, 2], Fs[j, 3] = f0, f1, f2, f3
+            kh, en, den, cp, sp, cg, sg = forcing(t, p)
+            rhs_forced(y, f0, f1, f2, f3, p, kh, en, den, cp, sp, cg, sg, k1)
+            # stages 2 and 3 (t + dt/2: one trig set)
+            for i in range(16):
+                tmp[i] = y[i] + h2 * k1[i]
+            f0, f1 = fp(tmp[0], tmp[1], tmp[8], tmp[9], dp)
+            f2, f3 = fg(tmp[4], tmp[5], tmp[12], tmp[13], dg)
+            kh, en, den, cp, sp, cg, sg = forcing(t + h2, p)
+            rhs_forced(tmp, f0, f1, f2, f3, p, kh, en, den, cp, sp, cg, sg, k2)
+            for i in range(16):
+                tmp[i] = y[i] + h2 * k2[i]
+            f0, f1 = fp(tmp[0], tmp[1], tmp[8], tmp[9], dp)
+            f2, f3 = fg(tmp[4], tmp[5], tmp[12], tmp[13], dg)
+            rhs_forced(tmp, f0, f1, f2, f3, p, kh, en, den, cp, sp, cg, sg, k3)
+            # stage 4
+            for i in range(16):
+                tmp[i] = y[i] + dt * k3[i]
+            f0, f1 = fp(tmp[0], tmp[1], tmp[8], tmp[9], dp)
+            f2, f3 = fg(tmp[4], tmp[5], tmp[12], tmp[13], dg)
+            kh, en, den, cp, sp, cg, sg = forcing(t + dt, p)
+            rhs_forced(tmp, f0, f1, f2, f3, p, kh, en, den, cp, sp, cg, sg, k4)
+            for i in range(16):
+                y[i] = y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
             if (k + 1) % record_every == 0 and r < n_rec:
                 ts[r] = t0 + (k + 1) * dt
                 ys[r] = y
                 r += 1
-        return ts[:r], ys[:r]
+        if r == n_rec and (r - 1) * record_every == n_steps:  # the last record: after the last step
+            Fs[r - 1, 0], Fs[r - 1, 1] = fp(y[0], y[1], y[8], y[9], dp)
+            Fs[r - 1, 2], Fs[r - 1, 3] = fg(y[4], y[5], y[12], y[13], dg)
+        return ts[:r], ys[:r], Fs[:r]
 
     return loop
 
@@ -253,16 +299,17 @@ def _compiled_loop():
 _LOOP = None
 
 
-def integrate_system(
+def _integrate(
     system: CoupledSystem, t0: float, y0: np.ndarray, dt: float, n_steps: int, record_every: int = 1
-) -> tuple[np.ndarray, np.ndarray, str]:
-    """RK4 of the coupled system, damper at every stage; returns ``(t, y, path)``."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, str]:
+    """:func:`integrate_system` plus the damper forces at the recorded states (None on the callback
+    path, where they are not computed)."""
     global _LOOP
     hooks = system.compiled_dampers()
     if hooks is not None:
         if _LOOP is None:
             _LOOP = _compiled_loop()
-        t, y = _LOOP(
+        t, y, F = _LOOP(
             float(t0),
             np.asarray(y0, float),
             float(dt),
@@ -271,11 +318,19 @@ def integrate_system(
             system.pair.packed,
             *hooks,
         )
-        return t, y, "compiled"
+        return t, y, F, "compiled"
     from gearpair import integrate
 
     t, y = integrate(system.pair, t0, y0, dt, n_steps, force_fn=system.forces, record_every=record_every)
-    return t, y, "callback"
+    return t, y, None, "callback"
+
+
+def integrate_system(
+    system: CoupledSystem, t0: float, y0: np.ndarray, dt: float, n_steps: int, record_every: int = 1
+) -> tuple[np.ndarray, np.ndarray, str]:
+    """RK4 of the coupled system, damper at every stage; returns ``(t, y, path)``."""
+    t, y, _, path = _integrate(system, t0, y0, dt, n_steps, record_every)
+    return t, y, path
 
 
 def simulate(
@@ -317,9 +372,10 @@ def simulate(
         )
     y0 = system.equilibrium() if y0 is None else np.asarray(y0, dtype=float)
     dt = T / steps_per_mesh_period
-    t, y, path = integrate_system(system, t0, y0, dt, n_mesh_periods * steps_per_mesh_period, record_every)
+    t, y, F, path = _integrate(system, t0, y0, dt, n_mesh_periods * steps_per_mesh_period, record_every)
     per = steps_per_mesh_period // record_every
-    F = np.array([system.forces(ti, yi) for ti, yi in zip(t, y, strict=True)])
+    if F is None:
+        F = np.array([system.forces(ti, yi) for ti, yi in zip(t, y, strict=True)])
     return NativeResult(
         t=t,
         y=y,
