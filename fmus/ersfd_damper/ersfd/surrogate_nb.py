@@ -211,6 +211,7 @@ def _ktuple(g, r, q, w):  # pragma: no cover - compiled
 def _contract2d(model, off, ostride, n0, n1, f0, g0, r0, q0, m0, f1s, g1s, r1s, q1, m1,
                 n_use):  # pragma: no cover - compiled
     """The window sum of a 2-D block (no angle axis)."""
+    us = np.uint64(ostride)
     acc0 = 0.0
     acc1 = 0.0
     acc2 = 0.0
@@ -222,12 +223,12 @@ def _contract2d(model, off, ostride, n0, n1, f0, g0, r0, q0, m0, f1s, g1s, r1s, 
         r1 = r1s
         for _j in range(2 * m1 + 1):
             ab = g0 * g1
-            base = off + i_c * n1 + j_c
+            base = np.uint64(off + i_c * n1 + j_c)
             acc0 += ab * model[base]
-            acc1 += ab * model[base + ostride]
+            acc1 += ab * model[base + us]
             if n_use > 2:
-                acc2 += ab * model[base + 2 * ostride]
-                acc3 += ab * model[base + 3 * ostride]
+                acc2 += ab * model[base + us + us]
+                acc3 += ab * model[base + us + us + us]
             g1 *= r1
             r1 *= q1
             j_c += 1
