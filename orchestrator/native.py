@@ -13,7 +13,9 @@ Integration paths (decisions; also in docs/orchestrator.md):
 
 - *compiled*: when both dampers offer a numba evaluator (``damper.numba_forces() -> (fn, data)`` with
   ``fn(x, y, vx, vy, data) -> (Fx, Fy)``, the hook the surrogate provides), one njit RK4 loop calls
-  ``gearpair.rhs_into`` and the damper evaluator at every stage;
+  the gear kernels (``gearpair.dynamics.forcing`` / ``rhs_forced``) and the damper evaluators at every
+  stage, forces only, no allocation; the recorded forces come from the loop (see
+  :func:`_compiled_loop`);
 - *callback*: otherwise ``gearpair.integrate`` with a Python ``force_fn`` (called at every RK4 stage),
   the same arithmetic at Python speed. ``NativeResult.path`` says which ran.
 
