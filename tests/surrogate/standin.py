@@ -10,27 +10,10 @@ integrated over z in closed form, then over theta by the periodic trapezoid rule
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
-from ersfd import ERSFDParams, Grid
-
-
-@dataclass(frozen=True)
-class StandinResult:
-    Fx: float
-    Fy: float
-    eps: float
-    beta: float
-    h_min: float
-    p_max_inner: float
-    p_max_outer: float
-    Fx_outer: float
-    Fy_outer: float
-    Fx_ring: float
-    Fy_ring: float
-    saturated: bool
+from ersfd import DamperResult, ERSFDParams, Grid
 
 
 class Standin:
@@ -76,7 +59,7 @@ class Standin:
 
     def evaluate(self, x, y, vx, vy):
         r = self.evaluate_many([[x, y, vx, vy]])
-        return StandinResult(Fx=float(r.Fx[0]), Fy=float(r.Fy[0]), eps=float(r.eps[0]),
+        return DamperResult(Fx=float(r.Fx[0]), Fy=float(r.Fy[0]), eps=float(r.eps[0]),
                              beta=float(r.beta[0]), h_min=float(r.h_min[0]),
                              p_max_inner=float(r.p_max_inner[0]), p_max_outer=float(r.p_max_outer[0]),
                              Fx_outer=float(r.Fx_outer[0]), Fy_outer=float(r.Fy_outer[0]),
