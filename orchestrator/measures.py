@@ -47,8 +47,10 @@ __all__ = [
     "PeriodResult",
     "ZeroOneResult",
     "classify",
+    "default_tangent",
     "largest_lyapunov",
     "largest_lyapunov_map",
+    "lyapunov_result",
     "period_k_test",
     "rk4_orbit",
     "zero_one_test",
@@ -326,7 +328,7 @@ def largest_lyapunov(
     if not dt > 0:
         raise ValueError(f"dt must be > 0, got {dt}")
     if v0 is None:
-        v0 = np.random.default_rng(12345).standard_normal(n)
+        v0 = default_tangent(n)
     v0 = np.ascontiguousarray(v0, dtype=float)
     if params is None:
         p = np.zeros(0)
@@ -339,7 +341,30 @@ def largest_lyapunov(
         raise ValueError(f"projector must be ({n}, {n}), got {P.shape}")
     loop = _benettin_loop_jit if (_is_numba_function(rhs) and _is_numba_function(jac)) else _benettin_loop
     y, _t, logs = loop(rhs, jac, y0, v0, float(t0), float(dt), int(n_steps), int(renorm_every), p, P)
-    block = renorm_every * dt
+    return lyapunov_result(logs, renorm_every * dt, y, discard_blocks)
+
+
+def default_tangent(n: int) -> np.ndarray:
+    """The initial tangent vector of :func:`largest_lyapunov`: a fixed pseudo-random vector (seed 12345)."""
+    return np.random.default_rng(12345).standard_normal(n)
+
+
+def lyapunov_result(
+    logs: np.ndarray, block: float, y: np.ndarray, discard_blocks: int | None = None
+) -> LyapunovResult:
+    """:class:`LyapunovResult` from the log-growth factors of the renormalisation blocks.
+
+    Parameters
+    ----------
+    logs : array (n_blocks,)
+        ``log`` of the tangent vector's growth over each block (any Benettin loop).
+    block : float
+        Block duration (s).
+    y : array
+        Final state.
+    discard_blocks : int, optional
+        Leading blocks left out (see :func:`largest_lyapunov`; default a tenth, >= 1 when > 2 blocks).
+    """
     nb = logs.size
     skip = (nb // 10 if nb > 2 else 0) if discard_blocks is None else int(discard_blocks)
     if not 0 <= skip <= nb - 2:

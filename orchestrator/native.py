@@ -36,7 +36,15 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CoupledSystem", "NativeEngine", "NativeResult", "run_native_scenario", "simulate"]
+__all__ = [
+    "CoupledSystem",
+    "NativeEngine",
+    "NativeResult",
+    "coupled_lyapunov",
+    "rigid_projector",
+    "run_native_scenario",
+    "simulate",
+]
 
 #: Indices of the journal states in the 16-vector: x, y, vx, vy of pinion and gear.
 PINION = (0, 1, 8, 9)
@@ -298,6 +306,185 @@ def _compiled_loop():
     return loop
 
 
+#: Relative step of the forward difference of the damper force along the tangent (compiled Benettin):
+#: truncation ~1e-7 relative, round-off ~1e-16 / 1e-7 ~ 1e-9 relative (well below the halves' error).
+FD_STEP = 1e-7
+
+
+def _compiled_benettin():
+    """The njit Benettin loop of the coupled system (built on first use).
+
+    The state takes the RK4 stages of :func:`_compiled_loop`; the tangent vector ``v`` takes the
+    same stages of the variational equation ``v' = J_gear v + M^-1 dF(v)``: ``J_gear v`` by
+    ``gearpair.dynamics.jvp_forced`` (analytic, piecewise in the backlash), ``dF(v)`` by one forward
+    difference of each damper along the journal part of ``v`` (step :data:`FD_STEP` of
+    ``max(|e|, 0.1 um)`` in position and of ``max(|v|, 0.1 mm/s)`` in velocity, whichever binds),
+    starting from the force the state stage already computed. Per step: 8 damper evaluations for
+    the state, 8 for the tangent, no allocation. ``P`` (16 x 16) is applied at every renormalisation.
+    """
+    import numba
+    from gearpair.dynamics import forcing, jvp_forced, rhs_forced
+
+    @numba.njit(cache=False, inline="always")
+    def dforce(fn, data, x, y, vx, vy, f0, f1, wx, wy, wvx, wvy):
+        sx = max(math.hypot(x, y), 1e-7)
+        sv = max(math.hypot(vx, vy), 1e-4)
+        a = max(math.hypot(wx, wy) / sx, math.hypot(wvx, wvy) / sv)
+        if a == 0.0:
+            return 0.0, 0.0
+        h = FD_STEP / a
+        g0, g1 = fn(x + h * wx, y + h * wy, vx + h * wvx, vy + h * wvy, data)
+        return (g0 - f0) / h, (g1 - f1) / h
+
+    @numba.njit(cache=False, inline="always")
+    def stage(ys, vs, p, fp, dp, fg, dg, kh, en, den, cp, sp, cg, sg, k, l):
+        f0, f1 = fp(ys[0], ys[1], ys[8], ys[9], dp)
+        f2, f3 = fg(ys[4], ys[5], ys[12], ys[13], dg)
+        rhs_forced(ys, f0, f1, f2, f3, p, kh, en, den, cp, sp, cg, sg, k)
+        d0, d1 = dforce(fp, dp, ys[0], ys[1], ys[8], ys[9], f0, f1, vs[0], vs[1], vs[8], vs[9])
+        d2, d3 = dforce(fg, dg, ys[4], ys[5], ys[12], ys[13], f2, f3, vs[4], vs[5], vs[12], vs[13])
+        jvp_forced(ys, vs, d0, d1, d2, d3, p, kh, en, l)
+
+    @numba.njit(cache=False)
+    def benettin(t0, y0, v0, dt, n_blocks, renorm_every, p, fp, dp, fg, dg, P):
+        y = y0.copy()
+        v = P @ v0
+        v /= math.sqrt(np.sum(v * v))
+        k1, k2, k3, k4 = np.empty(16), np.empty(16), np.empty(16), np.empty(16)
+        l1, l2, l3, l4 = np.empty(16), np.empty(16), np.empty(16), np.empty(16)
+        ys, vs = np.empty(16), np.empty(16)
+        logs = np.zeros(n_blocks)
+        h2 = 0.5 * dt
+        h6 = dt / 6.0
+        for b in range(n_blocks):
+            for s in range(renorm_every):
+                t = t0 + (b * renorm_every + s) * dt
+                kh, en, den, cp, sp, cg, sg = forcing(t, p)
+                stage(y, v, p, fp, dp, fg, dg, kh, en, den, cp, sp, cg, sg, k1, l1)
+                for i in range(16):
+                    ys[i] = y[i] + h2 * k1[i]
+                    vs[i] = v[i] + h2 * l1[i]
+                kh, en, den, cp, sp, cg, sg = forcing(t + h2, p)
+                stage(ys, vs, p, fp, dp, fg, dg, kh, en, den, cp, sp, cg, sg, k2, l2)
+                for i in range(16):
+                    ys[i] = y[i] + h2 * k2[i]
+                    vs[i] = v[i] + h2 * l2[i]
+                stage(ys, vs, p, fp, dp, fg, dg, kh, en, den, cp, sp, cg, sg, k3, l3)
+                for i in range(16):
+                    ys[i] = y[i] + dt * k3[i]
+                    vs[i] = v[i] + dt * l3[i]
+                kh, en, den, cp, sp, cg, sg = forcing(t + dt, p)
+                stage(ys, vs, p, fp, dp, fg, dg, kh, en, den, cp, sp, cg, sg, k4, l4)
+                for i in range(16):
+                    y[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                    v[i] += h6 * (l1[i] + 2.0 * l2[i] + 2.0 * l3[i] + l4[i])
+            v = P @ v
+            nv = math.sqrt(np.sum(v * v))
+            logs[b] = math.log(nv)
+            v /= nv
+        return y, logs
+
+    return benettin
+
+
+_BENETTIN = None
+
+
+def rigid_projector(system: CoupledSystem) -> np.ndarray:
+    """``P = I - R (L R)^-1 L`` (16 x 16) removing the pair's rigid rotation from a tangent vector.
+
+    R: the rigid mode (theta_p ~ lambda_g, theta_g ~ -lambda_p, mass-normalised) in positions and in
+    velocities; L = R^T M (mass-weighted left basis). The rigid rotation is a symmetry of the model
+    (no restoring moment): it carries a zero exponent with linear (Jordan) growth that would mask
+    every negative exponent; its complement is invariant under the tangent flow, so P commutes with it.
+    """
+    from gearpair.linear import rigid_mode
+
+    packed = system.pair.packed
+    phi = rigid_mode(packed)
+    m = packed[:8]
+    R = np.zeros((16, 2))
+    R[:8, 0] = phi
+    R[8:, 1] = phi
+    L = np.zeros((2, 16))
+    L[0, :8] = m * phi
+    L[1, 8:] = m * phi
+    return np.eye(16) - R @ np.linalg.solve(L @ R, L)
+
+
+def coupled_lyapunov(
+    system: CoupledSystem,
+    y0: np.ndarray,
+    n_mesh_periods: int,
+    steps_per_mesh_period: int = 128,
+    t0: float = 0.0,
+    v0: np.ndarray | None = None,
+):
+    """Largest Lyapunov exponent of the coupled system (Benettin, variational equations), 1/s.
+
+    Renormalisation once per mesh period, tangent vector projected off the rigid rotation
+    (:func:`rigid_projector`). Compiled (:func:`_compiled_benettin`) when both dampers offer numba
+    evaluators; otherwise :func:`gearcosim.measures.largest_lyapunov` on :meth:`CoupledSystem.rhs` /
+    :meth:`CoupledSystem.jacobian` (damper Jacobian by central differences), the same variational
+    equation at Python speed.
+
+    Parameters
+    ----------
+    system : CoupledSystem
+    y0 : ndarray (16,)
+        State on (or near) the attractor at ``t0`` (discard the transient first).
+    n_mesh_periods : int
+        Length of the run (>= 2 blocks).
+    steps_per_mesh_period : int
+        RK4 steps per mesh period.
+    t0 : float
+        Start time (s).
+    v0 : ndarray (16,), optional
+        Initial tangent (default :func:`gearcosim.measures.default_tangent`).
+
+    Returns
+    -------
+    gearcosim.measures.LyapunovResult
+    """
+    from gearcosim.measures import default_tangent, largest_lyapunov, lyapunov_result
+
+    global _BENETTIN
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    T = system.mesh_period
+    dt = T / steps_per_mesh_period
+    P = rigid_projector(system)
+    v0 = default_tangent(16) if v0 is None else np.ascontiguousarray(v0, dtype=float)
+    hooks = system.compiled_dampers()
+    if hooks is None:
+        return largest_lyapunov(
+            lambda t, y, p: system.rhs(t, y),
+            lambda t, y, p: system.jacobian(t, y),
+            y0,
+            t0,
+            dt,
+            n_mesh_periods * steps_per_mesh_period,
+            steps_per_mesh_period,
+            v0=v0,
+            projector=P,
+        )
+    if n_mesh_periods < 2:
+        raise ValueError(f"coupled_lyapunov: need at least 2 mesh periods (blocks), got {n_mesh_periods}")
+    if _BENETTIN is None:
+        _BENETTIN = _compiled_benettin()
+    y, logs = _BENETTIN(
+        float(t0),
+        y0,
+        v0,
+        float(dt),
+        int(n_mesh_periods),
+        int(steps_per_mesh_period),
+        system.pair.packed,
+        *hooks,
+        P,
+    )
+    return lyapunov_result(logs, T, y)
+
+
 _LOOP = None
 
 
@@ -394,8 +581,7 @@ class NativeEngine:
     """The coupled system as a sweep point engine (``gearcosim.sweep.PointEngine`` interface).
 
     ``advance(y0, n_periods, steps_per_period, record_every) -> (t, Y, P)`` integrates whole mesh
-    periods from mesh phase 0; ``lyapunov`` runs :func:`gearcosim.measures.largest_lyapunov` on
-    :meth:`CoupledSystem.rhs` / :meth:`CoupledSystem.jacobian`.
+    periods from mesh phase 0; ``lyapunov`` is :func:`coupled_lyapunov` (rigid rotation projected out).
     """
 
     def __init__(self, system: CoupledSystem) -> None:
@@ -408,19 +594,7 @@ class NativeEngine:
         return t, Y, Y[:: steps_per_period // record_every]
 
     def lyapunov(self, y0: np.ndarray, n_periods: int, steps_per_period: int):
-        from gearcosim.measures import largest_lyapunov
-
-        dt = self.period / steps_per_period
-        s = self.system
-        return largest_lyapunov(
-            lambda t, y, p: s.rhs(t, y),
-            lambda t, y, p: s.jacobian(t, y),
-            y0,
-            0.0,
-            dt,
-            n_periods * steps_per_period,
-            steps_per_period,
-        )
+        return coupled_lyapunov(self.system, y0, n_periods, steps_per_period)
 
     @classmethod
     def for_sweep_point(

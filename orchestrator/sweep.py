@@ -628,19 +628,14 @@ def native_point(spec: SweepSpec, case: Mapping[str, Any], value: float, state: 
 
 
 class CoupledLyapunov(PointEngine):
-    """A native engine whose ``lyapunov`` is Benettin on the coupled system with the rigid mode removed.
+    """A point engine over any object with ``system`` (a ``CoupledSystem``) and ``advance``, whose
+    ``lyapunov`` is :func:`gearcosim.native.coupled_lyapunov`.
 
-    Decisions (also in ``docs/analysis.md``):
-
-    - Jacobian = ``gearpair.jac`` (analytic, piecewise in the backlash) + ``B dF/dy`` with the damper
-      derivative by **central differences** on the damper's four inputs (x, y: step 1e-6 of
-      max(|e|, 0.1 um); vx, vy: 1e-6 of max(|v|, 0.1 mm/s)); B is the exact force-to-acceleration
-      map (the equations are linear in F). The same formula as ``CoupledSystem.jacobian``, compiled.
-    - The pair's rigid rotation (theta_p ~ lambda_g, theta_g ~ -lambda_p) is a symmetry: it carries a
-      zero exponent with linear (Jordan) growth that would mask every negative exponent. The tangent
-      vector is projected onto the flexible subspace (mass-orthogonal complement of the rigid mode in
-      positions and velocities, invariant under the tangent flow) at every renormalisation.
-    - Renormalisation once per mesh period.
+    Decisions (also in ``docs/analysis.md``): Benettin with the variational equations of the
+    piecewise-smooth model (gear part analytic, damper part by a forward difference along the
+    tangent on the compiled path, central differences on the Python path), the tangent vector
+    projected off the pair's rigid rotation (a symmetry with a zero exponent and linear growth that
+    would mask every negative exponent) at every renormalisation, once per mesh period.
     """
 
     def __init__(self, engine: Any) -> None:
@@ -652,106 +647,15 @@ class CoupledLyapunov(PointEngine):
         return self.engine.advance(y0, n_periods, steps_per_period, record_every)
 
     def projector(self) -> np.ndarray:
-        """P = I - R L removing the rigid mode (R right basis, L = R^T M-weighted left basis)."""
-        from gearpair.linear import rigid_mode
+        """:func:`gearcosim.native.rigid_projector` of the system."""
+        from .native import rigid_projector
 
-        packed = self.system.pair.packed
-        phi = rigid_mode(packed)  # mass-normalised (8,)
-        m = packed[:8]
-        R = np.zeros((16, 2))
-        R[:8, 0] = phi
-        R[8:, 1] = phi
-        L = np.zeros((2, 16))
-        L[0, :8] = m * phi
-        L[1, 8:] = m * phi
-        return np.eye(16) - R @ np.linalg.solve(L @ R, L)
+        return rigid_projector(self.system)
 
     def lyapunov(self, y0, n_periods, steps_per_period):
-        dt = self.period / steps_per_period
-        s = self.system
-        P = self.projector()
-        n = n_periods * steps_per_period
-        hooks = s.compiled_dampers()
-        if hooks is None:
-            return largest_lyapunov(
-                lambda t, y, p: s.rhs(t, y),
-                lambda t, y, p: s.jacobian(t, y),
-                y0,
-                0.0,
-                dt,
-                n,
-                steps_per_period,
-                projector=P,
-            )
-        fp, dp, fg, dg = hooks
-        rhs, jac = _coupled_kernels(fp, fg)
-        B = np.ascontiguousarray(s._B if hasattr(s, "_B") else _force_map(s))
-        params = (np.asarray(s.pair.packed), dp, dg, B)
-        return largest_lyapunov(rhs, jac, y0, 0.0, dt, n, steps_per_period, params=params, projector=P)
+        from .native import coupled_lyapunov
 
-
-def _force_map(system: Any) -> np.ndarray:
-    y = np.zeros(16)
-    base = system.pair.rhs(0.0, y, np.zeros(4))
-    return np.column_stack([system.pair.rhs(0.0, y, np.eye(4)[k]) - base for k in range(4)])
-
-
-_KERNELS: dict[tuple[int, int], tuple[Callable, Callable]] = {}
-
-
-def _coupled_kernels(fp: Callable, fg: Callable) -> tuple[Callable, Callable]:
-    """numba rhs(t, y, p) and jac(t, y, p) of the coupled system, p = (packed, data_p, data_g, B)."""
-    key = (id(fp), id(fg))
-    if key in _KERNELS:
-        return _KERNELS[key]
-    import numba
-    from gearpair.dynamics import jac as gear_jac
-    from gearpair.dynamics import rhs_into
-
-    @numba.njit
-    def rhs(t, y, p):
-        F = np.empty(4)
-        F[0], F[1] = fp(y[0], y[1], y[8], y[9], p[1])
-        F[2], F[3] = fg(y[4], y[5], y[12], y[13], p[2])
-        out = np.empty(16)
-        rhs_into(t, y, F, p[0], out)
-        return out
-
-    @numba.njit
-    def _dF(fn, data, u):
-        d = np.zeros((2, 4))
-        sx = max(np.hypot(u[0], u[1]), 1e-7)
-        sv = max(np.hypot(u[2], u[3]), 1e-4)
-        for k in range(4):
-            h = 1e-6 * (sx if k < 2 else sv)
-            up = u.copy()
-            um = u.copy()
-            up[k] += h
-            um[k] -= h
-            a0, a1 = fn(up[0], up[1], up[2], up[3], data)
-            b0, b1 = fn(um[0], um[1], um[2], um[3], data)
-            d[0, k] = (a0 - b0) / (2 * h)
-            d[1, k] = (a1 - b1) / (2 * h)
-        return d
-
-    @numba.njit
-    def jac(t, y, p):
-        J = gear_jac(t, y, p[0])
-        dF = np.zeros((4, 16))
-        up = np.array([y[0], y[1], y[8], y[9]])
-        ug = np.array([y[4], y[5], y[12], y[13]])
-        dp_ = _dF(fp, p[1], up)
-        dg_ = _dF(fg, p[2], ug)
-        ip = (0, 1, 8, 9)
-        ig = (4, 5, 12, 13)
-        for k in range(4):
-            for r in range(2):
-                dF[r, ip[k]] = dp_[r, k]
-                dF[2 + r, ig[k]] = dg_[r, k]
-        return J + p[3] @ dF
-
-    _KERNELS[key] = (rhs, jac)
-    return rhs, jac
+        return coupled_lyapunov(self.system, y0, n_periods, steps_per_period)
 
 
 _BUILTIN_POINTS: dict[str, Callable] = {"native": native_point, "duffing": duffing_point}

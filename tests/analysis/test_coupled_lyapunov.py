@@ -84,3 +84,37 @@ def test_coupled_benettin_matches_floquet_and_both_paths_agree():
     slow = CoupledLyapunov(_Engine(sysp)).lyapunov(Y[-1], 8, 128)
     fast = eng.lyapunov(Y[-1], 8, 128)
     assert slow.lam == pytest.approx(fast.lam, rel=1e-6)
+
+
+class _PythonOnly:
+    """A damper seen only through its Python ``forces`` (no numba hook): the callback path."""
+
+    def __init__(self, damper) -> None:
+        self._d = damper
+
+    def forces(self, x, y, vx, vy):
+        return self._d.forces(x, y, vx, vy)
+
+
+@pytest.mark.slow
+def test_compiled_tangent_matches_the_full_jacobian_path_on_the_shipped_surrogate():
+    """On the real (nonlinear) surrogate damper the compiled loop's forward difference along the
+    tangent and the Python path's central-difference 16 x 16 Jacobian give the same growth factors."""
+    import tomllib
+    from pathlib import Path
+
+    from gearcosim.native import NativeEngine, coupled_lyapunov, simulate
+
+    root = Path(__file__).resolve().parents[2]
+    data = tomllib.loads((root / "scenarios" / "paper_boss_thickness.toml").read_text())
+    case = {"damper_p.h_boss_mm": 0.20, "damper_g.h_boss_mm": 0.20}
+    sysc = NativeEngine.for_sweep_point(data, "gear.speed_rpm", case, 7600.0).system
+    assert sysc.compiled_dampers() is not None
+    y = simulate(sysc, 60, 128, record_every=128).y_final
+    sysp = CoupledSystem(sysc.pair, _PythonOnly(sysc.damper_p), _PythonOnly(sysc.damper_g))
+    assert sysp.compiled_dampers() is None
+    fast = coupled_lyapunov(sysc, y, 6, 128)
+    slow = coupled_lyapunov(sysp, y, 6, 128)
+    np.testing.assert_allclose(fast.y_final, slow.y_final, rtol=0, atol=1e-9 * np.abs(y).max())
+    assert fast.lam == pytest.approx(slow.lam, rel=1e-5)
+    np.testing.assert_allclose(fast.running, slow.running, rtol=1e-5)

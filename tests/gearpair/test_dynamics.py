@@ -53,6 +53,26 @@ def test_jacobian_matches_finite_differences_in_contact_and_in_backlash():
     assert jac(1.3e-4, y_contact, p)[8 + 3, 7] != 0.0
 
 
+def test_jvp_equals_the_jacobian_times_a_vector_plus_the_force_increment():
+    """``jvp_forced`` (the tangent kernel of the compiled Lyapunov loop) is ``jac @ v + M^-1 dF``, in
+    contact and inside the backlash."""
+    from gearpair.dynamics import forcing, jvp_forced
+    from gearpair.layout import P_MINV
+
+    pair = GearPair(GearParams(speed_rpm=4000.0))
+    p = pair.packed
+    rng = np.random.default_rng(3)
+    dF = np.array([1.5, -2.0, 0.7, 3.1])
+    for y, t in ((_perturbed(pair), 1.3e-4), (np.zeros(16), 2.1e-4)):
+        v = rng.normal(size=16)
+        kh, en, _, _, _, _, _ = forcing(t, p)
+        out = np.empty(16)
+        jvp_forced(y, v, dF[0], dF[1], dF[2], dF[3], p, kh, en, out)
+        ref = jac(t, y, p) @ v
+        ref[[8, 9, 12, 13]] += dF * p[P_MINV + np.array([0, 1, 4, 5])]
+        np.testing.assert_allclose(out, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
 def test_rk4_is_fourth_order():
     pair = GearPair(GearParams(speed_rpm=3000.0))
     p = pair.packed

@@ -67,6 +67,36 @@ def rhs_forced(y: np.ndarray, fpx: float, fpy: float, fgx: float, fgy: float, p:
         out[8 + i] *= p[P_MINV + i]
 
 
+@njit(cache=True, inline="always")
+def jvp_forced(y: np.ndarray, v: np.ndarray, dfpx: float, dfpy: float, dfgx: float, dfgy: float,
+               p: np.ndarray, kh: float, en: float, out: np.ndarray) -> None:
+    """Tangent ``J(y) v + M^-1 dF`` into out (16,): the Jacobian-vector product of :func:`rhs_forced`.
+
+    ``v`` (16,) is a tangent vector of the state (m, rad, m/s, rad/s), ``dfpx .. dfgy`` the damper
+    force increments along it (N); ``kh`` (N/m) and ``en`` (m) are the mesh terms of :func:`forcing`
+    at the stage time. The same piecewise Jacobian as :func:`jac` (backlash slope 1 in contact, 0
+    inside the backlash), without forming the 16 x 16 matrix.
+    """
+    lam = -en
+    dl = 0.0
+    ddl = 0.0
+    for i in range(8):
+        g = p[P_G + i]
+        lam += g * y[i]
+        dl += g * v[i]
+        ddl += g * v[8 + i]
+    dfn = kh * backlash_slope(lam, p[P_BC]) * dl + p[P_XIH] * ddl
+    for i in range(8):
+        out[i] = v[8 + i]
+        out[8 + i] = -p[P_K + i] * v[i] - p[P_C + i] * v[8 + i] - p[P_G + i] * dfn
+    out[8] += dfpx
+    out[9] += dfpy
+    out[12] += dfgx
+    out[13] += dfgy
+    for i in range(8):
+        out[8 + i] *= p[P_MINV + i]
+
+
 @njit(cache=True)
 def rhs_into(t: float, y: np.ndarray, F: np.ndarray, p: np.ndarray, out: np.ndarray) -> None:
     """Write dy/dt of state y (16,) at time t (s) under damper forces F (4,) into out (16,)."""
