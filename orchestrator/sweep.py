@@ -41,7 +41,7 @@ import json
 import math
 import os
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -853,23 +853,46 @@ def run_sweep(
 
 
 def _execute(spec: SweepSpec, out: Path, ex: Any, kind: str, progress: bool) -> list[dict[str, Any]]:
+    """Run every chain (serially, or one task each on ``ex``); progress counts the stored points.
+
+    Workers write each point file as it finishes, so the parent shows progress point by point by
+    counting the point files (any executor: the folder is shared by design), not chain by chain.
+    """
     chains = spec.chains()
     results: list[dict[str, Any]] = []
-    bar = _bar(len(chains), progress)
+    total = len(chains) * len(spec.values)
+    bar = _Progress(total, progress, _stored_points(out))
     try:
         if ex is None:
             for c, d in chains:
                 results.append(run_chain(spec, c, d, str(out)))
-                bar.update(1)
+                bar.set(_stored_points(out))
         else:
-            futs = [ex.submit(run_chain, spec, c, d, str(out)) for c, d in chains]
-            for f in _as_completed(futs, kind):
-                results.append(f.result())
-                bar.update(1)
+            pending = [ex.submit(run_chain, spec, c, d, str(out)) for c, d in chains]
+            while pending:
+                waiting = []
+                for f in pending:
+                    if f.done():
+                        results.append(f.result())  # a chain's exception surfaces here
+                    else:
+                        waiting.append(f)
+                pending = waiting
+                bar.set(_stored_points(out))
+                if pending:
+                    time.sleep(PROGRESS_POLL_S)
     finally:
         bar.close()
     results.sort(key=lambda r: r["chain"])
     return results
+
+
+#: Seconds between two looks at the point files while chains run (progress only).
+PROGRESS_POLL_S = 0.5
+
+
+def _stored_points(out: Path) -> int:
+    """Finished point files in a sweep folder (temporary files of points being written excluded)."""
+    return sum(1 for p in (out / "points").glob("*/*.npz") if p.stem.isdigit())
 
 
 def _summary(spec: SweepSpec, results: list[dict[str, Any]], kind: str, wall: float) -> dict[str, Any]:
@@ -1019,30 +1042,23 @@ def _write_study_report(spec, out: Path, ex, kind, progress, summary) -> Path:
     return write_report(out, figures=figs, sensitivity_dir=sens_dir, wall_seconds=summary["wall_seconds"])
 
 
-def _as_completed(futs: Sequence[Any], kind: str):
-    if kind == "dask" or type(futs[0]).__module__.startswith("distributed"):
-        from distributed import as_completed
+class _Progress:
+    """A progress bar over points (tqdm on stderr) that is set to a count, or nothing."""
 
-        return as_completed(futs)
-    from concurrent.futures import as_completed
+    def __init__(self, total: int, on: bool, initial: int = 0) -> None:
+        self._bar = None
+        if on:
+            from tqdm import tqdm
 
-    return as_completed(futs)
+            self._bar = tqdm(total=total, initial=initial, desc="sweep points", unit="pt")
 
-
-class _NoBar:
-    def update(self, n: int) -> None:
-        pass
+    def set(self, n: int) -> None:
+        if self._bar is not None and n != self._bar.n:
+            self._bar.update(min(n, self._bar.total) - self._bar.n)
 
     def close(self) -> None:
-        pass
-
-
-def _bar(n: int, on: bool):
-    if not on:
-        return _NoBar()
-    from tqdm import tqdm
-
-    return tqdm(total=n, desc="sweep chains", unit="chain")
+        if self._bar is not None:
+            self._bar.close()
 
 
 def _as_spec(scenario: Any) -> SweepSpec:

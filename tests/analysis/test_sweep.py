@@ -279,3 +279,18 @@ def test_sweep_summary_carries_provenance_and_the_history_of_runs(tmp_path):
     second = json.loads((tmp_path / "sweep.json").read_text())
     assert [r["computed"] for r in second["runs"]] == [first["computed"], 0]
     assert second["runs"][1]["skipped"] == first["computed"]
+
+
+def test_progress_counts_points_as_workers_store_them(tmp_path, capsys):
+    """Long sweeps show progress point by point (not chain by chain), and a resume starts at the
+    stored count."""
+    import re
+
+    block = _block(values=[1.2, 1.4, 1.6], cases={"g": [0.3], "delay_s": [0.3]}, workers=2)
+    run_sweep(load_sweep(block), tmp_path, progress=True)
+    err = capsys.readouterr().err
+    counts = {int(m) for m in re.findall(r"(\d+)/6 ", err)}
+    assert "sweep points" in err and 6 in counts
+    assert counts & {1, 2, 3, 4, 5}, err  # intermediate counts were shown while the chains ran
+    run_sweep(load_sweep(block), tmp_path, progress=True)  # resume: nothing left to do
+    assert {int(m) for m in re.findall(r"(\d+)/6 ", capsys.readouterr().err)} == {6}
