@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Claim", "damper_claims", "study_claims", "write_report"]
+__all__ = ["Claim", "damper_claims", "damper_figures", "study_claims", "write_report"]
 
 
 @dataclass
@@ -102,6 +102,49 @@ def damper_claims(eps: float = 0.5, beta: float = 0.3, whirl_rpm: float = 5000.0
         )
     )
     return out
+
+
+def damper_figures(
+    out_dir: str | Path, eps: float = 0.5, beta: float = 0.3, whirl_rpm: float = 5000.0
+) -> dict[str, Path]:
+    """The figures behind claims 1-2: pressure fields and the force-eccentricity comparison (PNG).
+
+    ``pressure_ersfd`` (inner and outer film) and ``pressure_flsfd`` at the state of claim 1 (eps,
+    attitude beta from the x axis, circular whirl at ``whirl_rpm``); ``force_eccentricity``: |F| on
+    circular centred orbits for the ERSFD at h_boss = 0.15 / 0.20 / 0.25 mm and the FLSFD of the
+    baseline clearance (full Reynolds models, pi film, default grids). Returns name -> path.
+    """
+    from gearcosim.commands.damper import build_model, linearity, orbit_curve
+    from gearcosim.damper_plots import plot_compare, plot_field
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    omega = whirl_rpm * 2 * math.pi / 60
+    er = build_model("ersfd", {}, "pi")
+    fl = build_model("flsfd", {}, "pi")
+    e = eps * er.params.c1
+    state = (e * math.cos(beta), e * math.sin(beta), -e * omega * math.sin(beta), e * omega * math.cos(beta))
+    paths: dict[str, Path] = {}
+    where = f"eps = {eps:g}, attitude {math.degrees(beta):.0f} deg, circular whirl {whirl_rpm:g} rpm, pi film"
+    for name, model in (("ersfd", er), ("flsfd", fl)):
+        p = out / f"pressure_{name}.png"
+        plot_field(model.pressure_field(*state), p, title=f"{name.upper()} pressure, {where} (claim 1)")
+        paths[f"pressure_{name}"] = p
+    eps_list = [round(float(x), 4) for x in np.linspace(0.05, 0.9, 18)]
+    curves = {}
+    for h in (0.15, 0.20, 0.25):
+        model = er if h == 0.20 else build_model("ersfd", {"h_boss": h * 1e-3}, "pi")
+        curves[f"ERSFD h_boss = {h:.2f} mm"] = orbit_curve(model, eps_list, beta, omega)
+    curves["FLSFD c = 0.20 mm"] = orbit_curve(fl, eps_list, beta, omega)
+    p = out / "force_eccentricity.png"
+    plot_compare(
+        curves,
+        p,
+        title=f"Film force on circular centred orbits, {whirl_rpm:g} rpm whirl, pi film (claim 2)",
+        measures={k: linearity(v) for k, v in curves.items()},
+    )
+    paths["force_eccentricity"] = p
+    return paths
 
 
 def _mirror_asymmetry(theta: np.ndarray, p: np.ndarray, beta: float) -> float:
@@ -432,13 +475,16 @@ def write_report(
     wall_seconds : float, optional
         Wall time of the study, reported.
     damper : bool
-        Measure the damper claims (full Reynolds models, a few seconds).
+        Measure the damper claims (full Reynolds models, a few seconds); with ``figures``, also
+        draw them (:func:`damper_figures`: pressure fields, force against eccentricity).
     """
     sweep_dir = Path(sweep_dir)
     out = Path(out) if out is not None else sweep_dir / "report.md"
     claims, caveats = study_claims(sweep_dir)
     if damper:
         claims = damper_claims() + claims
+        if figures is not None:
+            figures = {**damper_figures(out.parent / "figures"), **figures}
     info = json.loads((sweep_dir / "sweep.json").read_text()) if (sweep_dir / "sweep.json").exists() else {}
     lines = ["# Boss-thickness study: the source's claims beside our measured results", ""]
     an = info.get("analysis", {})
@@ -464,7 +510,15 @@ def write_report(
         ]
     runs = info.get("runs") or []
     if runs:
-        lines += ["Runs that produced this folder:", ""]
+        computing = [r for r in runs if r.get("computed")]
+        total = sum(float(r.get("wall_seconds") or 0.0) for r in computing)
+        lines += [
+            f"Wall time to compute the stored points: {total:.0f} s ({total / 60:.1f} min) over "
+            f"{len(computing)} run(s) that computed points, excluding the report step.",
+            "",
+            "Runs that produced this folder:",
+            "",
+        ]
         for r in runs:
             git = r.get("git") or {}
             rev = str(git.get("revision") or git.get("commit") or "?")[:10]

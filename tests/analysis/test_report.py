@@ -64,8 +64,10 @@ def test_report_is_written_with_claim_table_sensitivity_and_figures(study):
     assert text.count("| **") >= 13  # 2 damper claims + 11 study claims, each with a verdict
     assert "Sensitivity (baseline case" in text and "| d = 0.2 |" in text
     assert "![amplitude](figures/amplitude.png)" in text
-    for name in ("bifurcation_case0", "amplitude", "points_at_speeds"):
+    for name in ("bifurcation_case0", "amplitude", "points_at_speeds", "pressure_ersfd", "pressure_flsfd",
+                 "force_eccentricity"):
         assert (out / "figures" / f"{name}.png").exists()
+        assert f"![{name}](figures/{name}.png)" in text
     # the damper claims are measured (full Reynolds models), independent of the sweep
     assert "ERSFD force grows more linearly" in text
     ratio = float(text.split("|F|(0.9)/|F|(0.7) = ")[1].split(" ")[0])
