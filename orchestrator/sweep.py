@@ -830,13 +830,16 @@ def run_sweep(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     _check_folder(spec, out)
+    from .results import environment, now
+
+    started, env = now(), environment()  # the revision that runs the points: taken before they run
     t0 = time.perf_counter()
     ex, shutdown, kind = _make_executor(spec, executor)
     try:
         results = _execute(spec, out, ex, kind, progress)
         wall = time.perf_counter() - t0
         summary = _summary(spec, results, kind, wall)
-        _add_provenance(summary, scenario, out)
+        _add_provenance(summary, scenario, out, env, started)
         write_index(spec, out)
         rows = collect(spec, out)
         summary["point_seconds_total"] = float(sum(r.get("seconds_point") or 0.0 for r in rows))
@@ -913,13 +916,17 @@ def _summary(spec: SweepSpec, results: list[dict[str, Any]], kind: str, wall: fl
     }
 
 
-def _add_provenance(summary: dict[str, Any], scenario: Any, out: Path) -> None:
+def _add_provenance(
+    summary: dict[str, Any], scenario: Any, out: Path, env: dict[str, Any], started: str
+) -> None:
     """Add the scenario copy, versions, git revision and the history of runs of this folder.
 
     A resumed sweep keeps the records of the earlier runs that computed its points, so the
-    summary says which revisions produced the stored data and how long each run took.
+    summary says which revisions produced the stored data and how long each run took. ``env``
+    (:func:`gearcosim.results.environment`) and ``started`` are taken when the run starts: the code
+    that computes the points is the code of that moment, whatever the work tree holds at the end.
     """
-    from .results import environment, now
+    from .results import now
 
     previous: list[dict[str, Any]] = []
     old = out / "sweep.json"
@@ -928,7 +935,6 @@ def _add_provenance(summary: dict[str, Any], scenario: Any, out: Path) -> None:
             previous = list(json.loads(old.read_text()).get("runs", []))
         except (ValueError, OSError):
             previous = []
-    env = environment()
     summary["environment"] = env
     text = getattr(scenario, "text", None)
     if isinstance(text, str):
@@ -936,6 +942,7 @@ def _add_provenance(summary: dict[str, Any], scenario: Any, out: Path) -> None:
     summary["runs"] = [
         *previous,
         {
+            "started": started,
             "finished": now(),
             "computed": summary["computed"],
             "skipped": summary["skipped"],

@@ -281,6 +281,27 @@ def test_sweep_summary_carries_provenance_and_the_history_of_runs(tmp_path):
     assert second["runs"][1]["skipped"] == first["computed"]
 
 
+def test_the_run_record_carries_the_revision_of_its_start(tmp_path, monkeypatch):
+    """The work tree may change while a long sweep runs (the points run the code loaded at the
+    start): the record keeps the revision read before the points, not after."""
+    import gearcosim.results as results
+    import gearcosim.sweep as sweep
+
+    tree = {"revision": "before"}
+    duffing = sweep._BUILTIN_POINTS["duffing"]
+
+    def point(*args):  # a commit lands while the points run
+        tree["revision"] = "after"
+        return duffing(*args)
+
+    monkeypatch.setitem(sweep._BUILTIN_POINTS, "duffing", point)
+    monkeypatch.setattr(results, "environment", lambda: {"git": dict(tree)})
+    run_sweep(load_sweep(_block(values=[1.0, 1.1])), tmp_path, executor="serial", progress=False)
+    assert tree["revision"] == "after"
+    rec = json.loads((tmp_path / "sweep.json").read_text())["runs"][0]
+    assert rec["git"] == {"revision": "before"} and rec["started"] <= rec["finished"]
+
+
 def test_progress_counts_points_as_workers_store_them(tmp_path, capsys):
     """Long sweeps show progress point by point (not chain by chain), and a resume starts at the
     stored count."""
