@@ -64,11 +64,24 @@ def _film_map(ax, film, label: str, vmax: float):
     mesh = None
     for k in range(film.theta.shape[0]):
         th = np.degrees(film.theta[k])
-        mesh = ax.pcolormesh(th, 1e3 * film.z, film.p[k].T / 1e3, shading="gouraud", cmap="viridis",
-                             vmin=0.0 if film.p.min() >= 0 else -vmax / 1e3, vmax=vmax / 1e3)
+        for shift in _wraps(th):  # a cavity across 0 / 360 deg is drawn on both sides
+            mesh = ax.pcolormesh(th + shift, 1e3 * film.z, film.p[k].T / 1e3, shading="gouraud",
+                                 cmap="viridis", vmin=0.0 if film.p.min() >= 0 else -vmax / 1e3,
+                                 vmax=vmax / 1e3)
+    ax.set_xlim(0.0, 360.0)
     ax.set_ylabel("z [mm]")
     ax.set_title(label, fontsize=9)
     return mesh
+
+
+def _wraps(th_deg: np.ndarray) -> list[float]:
+    """Shifts (deg) that bring every part of an angle range into [0, 360]."""
+    shifts = [0.0]
+    if th_deg.min() < 0.0:
+        shifts.append(360.0)
+    if th_deg.max() > 360.0:
+        shifts.append(-360.0)
+    return shifts
 
 
 def plot_field(field, path: Path, title: str = "") -> None:
@@ -88,8 +101,11 @@ def plot_field(field, path: Path, title: str = "") -> None:
     for name, film in films:
         jm = film.p.shape[2] // 2
         for k in range(film.theta.shape[0]):
-            ax.plot(np.degrees(film.theta[k]), film.p[k, :, jm] / 1e3, color="C0" if "outer" not in name
-                    else "C1", label=name if k == 0 else None)
+            th = np.degrees(film.theta[k])
+            for shift in _wraps(th):
+                ax.plot(th + shift, film.p[k, :, jm] / 1e3, color="C0" if "outer" not in name else "C1",
+                        label=name if (k == 0 and shift == 0.0) else None)
+    ax.set_xlim(0.0, 360.0)
     ax.set_xlabel("theta [deg]")
     ax.set_ylabel("p(z = 0) [kPa]")
     ax.grid(alpha=0.3)
