@@ -351,7 +351,16 @@ def _amplitude_claim(ds, text: str, c: int, others: Sequence[int], smaller: bool
     ours = f"holds at {share:.0%} of {int(ok.sum())} speeds (up sweep); median ratio {ratio:.2f}"
     if not ok.any():
         return Claim(text, "no common points", "cannot tell", "")
-    return Claim(text, ours, "agrees" if share >= 0.7 else ("differs" if share < 0.3 else "differs (partly)"))
+    verdict = "agrees" if share >= 0.7 else ("differs" if share < 0.3 else "differs (partly)")
+    return Claim(text, ours, verdict, _BOSS_MECHANISM)
+
+
+#: What our damper model says about boss thickness (measured by :func:`damper_figures`).
+_BOSS_MECHANISM = (
+    "in our damper model h_boss sets both film clearances and the ring follows the journal, so at a "
+    "given eps the film force scales as h_boss^-2 (figure force_eccentricity: same shape, lower level): "
+    "a thicker boss is a weaker film (less damping), which tends to raise the resonance amplitudes"
+)
 
 
 def _jump_claim(ds, c: int, vc: float) -> Claim:
