@@ -216,9 +216,9 @@ def _band_claim(ds, c, text, lo, hi, cls, need=0.5) -> Claim:
     labels = _band(ds, c, lo, hi)
     share = _share(labels, cls)
     counts = {k: sum(_family(x) == k for x in labels) for k in sorted({_family(x) for x in labels})}
+    band = f"{lo:g}-{hi:g} rpm" if math.isfinite(hi) else f">= {lo:g} rpm"
     ours = (
-        f"{lo:g}-{hi:g} rpm: {len(labels)} points, {share:.0%} {cls} ({counts}); our {cls} ranges: "
-        f"{_ranges(ds, c, cls)}"
+        f"{band}: {len(labels)} points, {share:.0%} {cls} ({counts}); our {cls} ranges: {_ranges(ds, c, cls)}"
     )
     if not labels:
         return Claim(text, "no swept point in the band", "cannot tell", "sweep does not cover the band")
@@ -268,7 +268,9 @@ def study_claims(sweep_dir: str | Path) -> tuple[list[Claim], list[str]]:
             _band_claim(ds, c20, "0.20 mm: quasi-period-2 near 5600 rpm", 5400, 5800, "quasi-periodic", 0.3)
         )
         claims.append(_band_claim(ds, c20, "0.20 mm: chaos 7100-8200 rpm", 7100, 8200, "chaotic"))
-        claims.append(_band_claim(ds, c20, "0.20 mm: period-1 above 8200 rpm", 8250, 1e9, "period-1", 0.8))
+        claims.append(
+            _band_claim(ds, c20, "0.20 mm: period-1 above 8200 rpm", 8250, math.inf, "period-1", 0.8)
+        )
     if c15 is not None:
         claims.append(_band_claim(ds, c15, "0.15 mm: chaos 5200-8200 rpm", 5200, 8200, "chaotic"))
         if c20 is not None:
