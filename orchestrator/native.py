@@ -185,7 +185,7 @@ class CoupledSystem:
         gear = init("gear_8dof", gear_parameters)
         dp = init("ersfd_damper", damper_p_parameters)
         dg = init("ersfd_damper", damper_g_parameters)
-        return cls(gear._current_pair(), dp._model, dg._model)
+        return cls(gear.kernel(), dp.kernel(), dg.kernel())
 
     @classmethod
     def from_scenario(cls, scenario: Any) -> tuple[CoupledSystem, dict[str, str]]:

@@ -234,6 +234,15 @@ class ErsfdDamper(Fmi2Slave):
         self.log(f"{self.instance_name} t={current_time + step_size:.9g} s: {message}", status)
         return False
 
+    def kernel(self) -> Any:
+        """The physics kernel this instance evaluates (``ersfd.ERSFD``, ``FLSFD`` or a surrogate), for
+        hosts that run the same model outside FMI (the native engine). Raises ``ValueError`` with the
+        reason if the parameters are rejected."""
+        problem = self._ensure_model()
+        if problem is not None:
+            raise ValueError(f"{self.instance_name}: {problem[1]}")
+        return self._model
+
     def _ensure_model(self) -> tuple[Fmi2Status, str] | None:
         """Build the kernel if there is none; (status, message) if the parameters are rejected.
 

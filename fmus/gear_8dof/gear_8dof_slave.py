@@ -241,6 +241,11 @@ class Gear8Dof(Fmi2Slave):
                 Fmi2Status.warning,
             )
 
+    def kernel(self) -> GearPair:
+        """The physics kernel (``gearpair.GearPair``) for the current parameters, for hosts that run
+        the same model outside FMI (the native engine)."""
+        return self._current_pair()
+
     def _current_pair(self) -> GearPair:
         """The model for the current parameters. Per step only the tunable ones are compared (fixed
         parameters cannot change after initialisation, FMI 2.0); a restored state is checked fully."""

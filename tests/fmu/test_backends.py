@@ -107,3 +107,15 @@ def test_default_backend_is_the_shipped_surrogate(make_fmu):
         exact = full.evaluate(*st)
         scale = max(abs(exact.Fx), abs(exact.Fy))
         assert abs(d.Fx - exact.Fx) < 0.02 * scale and abs(d.Fy - exact.Fy) < 0.02 * scale
+
+
+def test_kernel_is_the_model_the_instance_evaluates_or_says_why_not():
+    """``kernel()`` (what the native engine runs) is the object behind the outputs; rejected
+    parameters raise with the slave's own reason instead of handing out nothing."""
+    d = _slave(backend="full")
+    d.x, d.y, d.vx, d.vy = STATES[0]
+    assert d.do_step(0.0, 1e-4) is True
+    assert d.kernel().forces(*STATES[0]) == pytest.approx((d.Fx, d.Fy), rel=1e-12)
+    bad = _slave(L=0.031)  # no surrogate trained for it
+    with pytest.raises(ValueError, match="no trained surrogate"):
+        bad.kernel()
