@@ -580,21 +580,24 @@ def simulate(
 class NativeEngine:
     """The coupled system as a sweep point engine (``gearcosim.sweep.PointEngine`` interface).
 
-    ``advance(y0, n_periods, steps_per_period, record_every) -> (t, Y, P)`` integrates whole mesh
-    periods from mesh phase 0; ``lyapunov`` is :func:`coupled_lyapunov` (rigid rotation projected out).
+    ``advance(y0, n_periods, steps_per_period, record_every, t0=0) -> (t, Y, P)`` integrates whole
+    mesh periods from time ``t0`` (a whole number of mesh periods: mesh phase 0; the shaft phases of
+    the unbalance continue); ``lyapunov`` is :func:`coupled_lyapunov` (rigid rotation projected out).
     """
 
     def __init__(self, system: CoupledSystem) -> None:
         self.system = system
         self.period = system.mesh_period
 
-    def advance(self, y0: np.ndarray, n_periods: int, steps_per_period: int, record_every: int):
+    def advance(
+        self, y0: np.ndarray, n_periods: int, steps_per_period: int, record_every: int, t0: float = 0.0
+    ):
         dt = self.period / steps_per_period
-        t, Y, _ = integrate_system(self.system, 0.0, y0, dt, n_periods * steps_per_period, record_every)
+        t, Y, _ = integrate_system(self.system, t0, y0, dt, n_periods * steps_per_period, record_every)
         return t, Y, Y[:: steps_per_period // record_every]
 
-    def lyapunov(self, y0: np.ndarray, n_periods: int, steps_per_period: int):
-        return coupled_lyapunov(self.system, y0, n_periods, steps_per_period)
+    def lyapunov(self, y0: np.ndarray, n_periods: int, steps_per_period: int, t0: float = 0.0):
+        return coupled_lyapunov(self.system, y0, n_periods, steps_per_period, t0)
 
     @classmethod
     def for_sweep_point(

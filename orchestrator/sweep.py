@@ -457,14 +457,21 @@ class PointEngine:
     period: float
 
     def advance(
-        self, y0: np.ndarray, n_periods: int, steps_per_period: int, record_every: int
+        self, y0: np.ndarray, n_periods: int, steps_per_period: int, record_every: int, t0: float = 0.0
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Integrate ``n_periods`` from ``y0`` at phase 0; returns (t, y every record_every steps
-        including y0, Poincaré states once per period including y0)."""
+        """Integrate ``n_periods`` from ``y0`` at time ``t0`` (s; a whole number of periods, so at
+        phase 0 of the section); returns (t, y every record_every steps including y0, Poincaré states
+        once per period including y0).
+
+        ``t0`` matters whenever the forcing has components that are not periodic in ``period`` (the
+        gear pair's shaft-order unbalance beside the mesh period): restarting at 0 would jump their
+        phase and start a new transient."""
         raise NotImplementedError
 
-    def lyapunov(self, y0: np.ndarray, n_periods: int, steps_per_period: int) -> LyapunovResult:
-        """Largest exponent over ``n_periods`` from ``y0`` (1/s)."""
+    def lyapunov(
+        self, y0: np.ndarray, n_periods: int, steps_per_period: int, t0: float = 0.0
+    ) -> LyapunovResult:
+        """Largest exponent over ``n_periods`` from ``y0`` at time ``t0`` (1/s)."""
         raise NotImplementedError
 
 
@@ -479,13 +486,14 @@ def steady_point(engine: PointEngine, y0: np.ndarray, a: AnalysisSettings) -> di
     t_start = time.perf_counter()
     T, spp = engine.period, a.steps_per_period
     obs = a.observable
-    # transient: at least transient_periods, then blocks until the Poincaré cloud settles
+    # transient: at least transient_periods, then blocks until the Poincaré cloud settles. One
+    # continuous trajectory: every call starts where (and when) the previous one ended.
     y = np.asarray(y0, float)
     if a.transient_periods:
-        _, _, P = engine.advance(y, a.transient_periods, spp, spp)
+        _, _, P = engine.advance(y, a.transient_periods, spp, spp, 0.0)
         y = P[-1]
     used = a.transient_periods
-    t, Y, P = engine.advance(y, a.record_periods, spp, a.record_every)
+    t, Y, P = engine.advance(y, a.record_periods, spp, a.record_every, used * T)
     P = P[1:]  # the state after each recorded period
     per = spp // a.record_every  # time-series samples per period
     while True:
@@ -494,7 +502,7 @@ def steady_point(engine: PointEngine, y0: np.ndarray, a: AnalysisSettings) -> di
         if st.settled or used + a.settle_block > a.max_transient_periods:
             break
         # not settled: slide the window one block on (the transient grows by one block)
-        _, Yb, Pb = engine.advance(P[-1], a.settle_block, spp, a.record_every)
+        _, Yb, Pb = engine.advance(P[-1], a.settle_block, spp, a.record_every, (used + a.record_periods) * T)
         Y = np.concatenate([Y[a.settle_block * per :], Yb[1:]])
         P = np.concatenate([P[a.settle_block :], Pb[1:]])
         used += a.settle_block
@@ -503,7 +511,7 @@ def steady_point(engine: PointEngine, y0: np.ndarray, a: AnalysisSettings) -> di
     pk = period_k_test(P[:, obs], scale[obs], k_max=a.k_max, rel_tol=a.period_rel_tol)
     K = zero_one_test(P[:, obs], scale=scale[obs]).K
     if a.lyapunov_periods:
-        ly = engine.lyapunov(y_final, a.lyapunov_periods, spp)
+        ly = engine.lyapunov(y_final, a.lyapunov_periods, spp, (used + a.record_periods) * T)
         lam_T, err_T, running = ly.lam * T, ly.err * T, ly.running * T
     else:
         lam_T, err_T, running = float("nan"), float("nan"), np.zeros(0)
@@ -585,15 +593,15 @@ class DuffingEngine(PointEngine):
         self.period = 2 * np.pi / w
         self.rhs, self.jac = _duffing_kernels()
 
-    def advance(self, y0, n_periods, steps_per_period, record_every):
+    def advance(self, y0, n_periods, steps_per_period, record_every, t0=0.0):
         dt = self.period / steps_per_period
-        t, Y = rk4_orbit(self.rhs, y0, 0.0, dt, n_periods * steps_per_period, record_every, self.p)
+        t, Y = rk4_orbit(self.rhs, y0, t0, dt, n_periods * steps_per_period, record_every, self.p)
         return t, Y, Y[:: steps_per_period // record_every]
 
-    def lyapunov(self, y0, n_periods, steps_per_period):
+    def lyapunov(self, y0, n_periods, steps_per_period, t0=0.0):
         dt = self.period / steps_per_period
         return largest_lyapunov(
-            self.rhs, self.jac, y0, 0.0, dt, n_periods * steps_per_period, steps_per_period, self.p
+            self.rhs, self.jac, y0, t0, dt, n_periods * steps_per_period, steps_per_period, self.p
         )
 
 
@@ -643,8 +651,8 @@ class CoupledLyapunov(PointEngine):
         self.system = engine.system
         self.period = engine.period
 
-    def advance(self, y0, n_periods, steps_per_period, record_every):
-        return self.engine.advance(y0, n_periods, steps_per_period, record_every)
+    def advance(self, y0, n_periods, steps_per_period, record_every, t0=0.0):
+        return self.engine.advance(y0, n_periods, steps_per_period, record_every, t0)
 
     def projector(self) -> np.ndarray:
         """:func:`gearcosim.native.rigid_projector` of the system."""
@@ -652,10 +660,10 @@ class CoupledLyapunov(PointEngine):
 
         return rigid_projector(self.system)
 
-    def lyapunov(self, y0, n_periods, steps_per_period):
+    def lyapunov(self, y0, n_periods, steps_per_period, t0=0.0):
         from .native import coupled_lyapunov
 
-        return coupled_lyapunov(self.system, y0, n_periods, steps_per_period)
+        return coupled_lyapunov(self.system, y0, n_periods, steps_per_period, t0)
 
 
 _BUILTIN_POINTS: dict[str, Callable] = {"native": native_point, "duffing": duffing_point}

@@ -118,3 +118,47 @@ def test_compiled_tangent_matches_the_full_jacobian_path_on_the_shipped_surrogat
     np.testing.assert_allclose(fast.y_final, slow.y_final, rtol=0, atol=1e-9 * np.abs(y).max())
     assert fast.lam == pytest.approx(slow.lam, rel=1e-5)
     np.testing.assert_allclose(fast.running, slow.running, rtol=1e-5)
+
+
+@pytest.mark.slow
+def test_steady_point_follows_one_continuous_trajectory_in_time():
+    """Transient, record, settle blocks and the Lyapunov run continue one trajectory: the shaft-order
+    unbalance (orders 1/z_p, 1/z_g) is not periodic in the mesh period, so restarting the clock at 0
+    between them would jump its phase and put a fresh transient at the start of the record (seen as
+    spurious period-k / quasi-periodic labels at high speed, where the unbalance is largest)."""
+    import tomllib
+    from pathlib import Path
+
+    from gearcosim.native import NativeEngine, simulate
+    from gearcosim.sweep import AnalysisSettings, steady_point
+
+    root = Path(__file__).resolve().parents[2]
+    data = tomllib.loads((root / "scenarios" / "paper_boss_thickness.toml").read_text())
+    case = {"damper_p.h_boss_mm": 0.20, "damper_g.h_boss_mm": 0.20}
+    eng = NativeEngine.for_sweep_point(data, "gear.speed_rpm", case, 9100.0)
+    y0 = eng.system.equilibrium()
+    a = AnalysisSettings(
+        transient_periods=24,
+        max_transient_periods=40,
+        record_periods=128,
+        lyapunov_periods=4,
+        settle_block=8,
+        k_max=4,
+        poincare_coords=(0, 1),
+        orbit_periods=2,
+    )
+    res = steady_point(CoupledLyapunov(eng), y0, a)
+    n = res["scalars"]["transient_periods"] + a.record_periods
+    ref = simulate(eng.system, n, a.steps_per_period, y0=y0, record_every=a.steps_per_period)
+    scale = np.abs(ref.poincare_y[:, 0]).max()
+    np.testing.assert_allclose(
+        res["poincare"][:, 0], ref.poincare_y[-a.record_periods :, 0], rtol=0, atol=1e-10 * scale
+    )
+    # the Lyapunov run continues in time too: from the record's end, at the record's end time
+    from gearcosim.native import coupled_lyapunov
+
+    T = eng.system.mesh_period
+    ly = coupled_lyapunov(eng.system, res["y_final"], 4, a.steps_per_period, n * T)
+    after = simulate(eng.system, 4, a.steps_per_period, y0=res["y_final"], record_every=128, t0=n * T)
+    np.testing.assert_allclose(ly.y_final, after.y_final, rtol=0, atol=1e-10 * np.abs(after.y_final).max())
+    assert res["scalars"]["lam_T"] == pytest.approx(ly.lam * T, rel=1e-12)
