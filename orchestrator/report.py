@@ -568,8 +568,10 @@ def write_report(
             "",
             table,
             "A conclusion above that rests on a class at one of these speeds is only as firm as this "
-            "table: where the class changes under a factor-2 change of b_c, e_n or the k_h variation, "
-            "the agreement or difference is a property of our parameter choice, not of the ERSFD.",
+            "table: where the class changes under a factor-2 change of b_c, e_n or the k_h variation "
+            "(our parameters), the agreement or difference is a property of our parameter choice, not "
+            "of the ERSFD. Rows of the source's own parameters (e.g. the input torque T_p) show how far "
+            "its operating point lies from other regimes of the same model.",
             "",
         ]
     else:

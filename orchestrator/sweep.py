@@ -1092,7 +1092,17 @@ def _as_spec(scenario: Any) -> SweepSpec:
     raise SweepError(f"run_sweep: cannot find a [sweep] in {type(scenario).__name__}")
 
 
+#: ``[sweep]`` keys that say how a sweep runs or is reported, not what its points are: a stored folder
+#: resumes under any value of them (a point's result does not depend on them).
+_EXECUTION_KEYS = ("workers", "scheduler", "report", "fmu_check_points", "fmu_check_mesh_periods")
+
+
 def _fingerprint(spec: SweepSpec) -> dict[str, Any]:
+    """What decides the stored points: axis, values, cases, point function, analysis and the scenario
+    without the sweep's execution and report settings (:data:`_EXECUTION_KEYS`)."""
+    base = dict(spec.base)
+    if isinstance(base.get("sweep"), Mapping):
+        base["sweep"] = {k: v for k, v in base["sweep"].items() if k not in _EXECUTION_KEYS}
     return json.loads(
         json.dumps(
             {
@@ -1101,7 +1111,7 @@ def _fingerprint(spec: SweepSpec) -> dict[str, Any]:
                 "cases": [dict(c) for c in spec.cases],
                 "point": spec.point,
                 "analysis": asdict(spec.analysis),
-                "base": spec.base,
+                "base": base,
             },
             default=str,
         )
@@ -1114,6 +1124,9 @@ def _check_folder(spec: SweepSpec, out: Path) -> None:
     fp = _fingerprint(spec)
     if fp_path.exists():
         old = json.loads(fp_path.read_text())
+        sw = old.get("base", {}).get("sweep") if isinstance(old.get("base"), dict) else None
+        if isinstance(sw, dict):  # folders written before the execution keys were left out
+            old["base"]["sweep"] = {k: v for k, v in sw.items() if k not in _EXECUTION_KEYS}
         if old != fp:
             diff = sorted(k for k in fp if fp.get(k) != old.get(k))
             raise SweepError(

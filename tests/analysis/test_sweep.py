@@ -111,6 +111,25 @@ def test_folder_of_another_sweep_is_refused(tmp_path):
         run_sweep(load_sweep(_block(values=[1.0, 1.2])), tmp_path, executor="serial", progress=False)
 
 
+def test_execution_and_report_settings_do_not_block_a_resume(tmp_path):
+    """Workers, scheduler, FMU cross-check and report settings do not change a point: the stored
+    points are reused under other values of them, while a scenario parameter change is refused."""
+    base = {"units": {"gear": {"T_p": 500.0}}}
+    block = _block(values=[1.0, 1.1])
+    run_sweep(load_sweep(block, base={**base, "sweep": block}), tmp_path, executor="serial", progress=False)
+    other = {**block, "workers": 1, "fmu_check_points": 0, "report": {"speeds": [1.1]}}
+    again = run_sweep(
+        load_sweep(_block(values=[1.0, 1.1], workers=1), base={**base, "sweep": other}),
+        tmp_path,
+        executor="serial",
+        progress=False,
+    )
+    assert again["computed"] == 0 and again["skipped"] == 4
+    changed = {"units": {"gear": {"T_p": 20.0}}, "sweep": block}
+    with pytest.raises(SweepError, match=r"different sweep \(differs in \['base'\]\)"):
+        run_sweep(load_sweep(block, base=changed), tmp_path, executor="serial", progress=False)
+
+
 # --- kill and resume -----------------------------------------------------------------------------------
 
 
