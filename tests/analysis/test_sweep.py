@@ -45,7 +45,8 @@ def _digest(path: Path) -> str:
 
 
 def _points(out: Path) -> dict[str, Path]:
-    return {str(p.relative_to(out)): p for p in sorted((out / "points").rglob("*.npz"))}
+    """Finished point files (not the temporary file of a point being written, ``00003.tmp<pid>.npz``)."""
+    return {str(p.relative_to(out)): p for p in sorted((out / "points").rglob("*.npz")) if p.stem.isdigit()}
 
 
 # --- validation --------------------------------------------------------------------------------------
