@@ -619,5 +619,11 @@ def _fmu_check_lines(check: dict) -> list[str]:
             f"| {pt.get('case')} | {pt.get('value'):g} | {pt.get('n_mesh_periods')} | "
             f"{1e6 * pt['ptp_native']:.4g} | {1e6 * pt['ptp_fmu']:.4g} | {pt['max_diff_rel_ptp']:.2g} |"
         )
-    out.append("")
+    out += [
+        "",
+        "The largest difference measures the co-simulation's accuracy where the motion is regular; where it "
+        "is chaotic, two orbits from the same start separate within the run whatever the method, and only "
+        "the peak-to-peak values compare.",
+        "",
+    ]
     return out
