@@ -59,7 +59,7 @@ def _study_data(workers: int) -> dict:
     return data
 
 
-def sweep_throughput(repeats: int = 3) -> dict:
+def sweep_throughput(repeats: int = 5) -> dict:
     """Points per second of the same study sweep on 1 and 2 local worker processes.
 
     Wall time of the whole ``run_sweep`` (pool start, points, their files, index, provenance), so
