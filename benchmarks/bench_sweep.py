@@ -284,7 +284,7 @@ def study_estimate(speedup_2_workers: float) -> dict:
     extrapolated from 10 simulated mesh periods and 2 Lyapunov periods instead (said in the output).
     """
     from gearcosim.native import NativeEngine
-    from gearcosim.sweep import CoupledLyapunov, load_sweep, native_point
+    from gearcosim.sweep import load_sweep, native_point
 
     data = tomllib.loads(STUDY.read_text())
     spec = load_sweep(data["sweep"], base=data)
@@ -309,7 +309,7 @@ def study_estimate(speedup_2_workers: float) -> dict:
         eng.advance(y0, 10, a.steps_per_period, a.record_every)
         per_sim = (time.perf_counter() - t0) / 10
         t0 = time.perf_counter()
-        CoupledLyapunov(eng).lyapunov(y0, 2, a.steps_per_period)
+        eng.lyapunov(y0, 2, a.steps_per_period)
         per_lyap = (time.perf_counter() - t0) / 2
         sec = (a.transient_periods + a.record_periods) * per_sim + a.lyapunov_periods * per_lyap
         how = "extrapolated from 10 mesh periods + 2 Lyapunov periods (callback path: no compiled damper)"

@@ -626,44 +626,14 @@ def native_point(spec: SweepSpec, case: Mapping[str, Any], value: float, state: 
     The scenario (``spec.base``) is re-validated with the case's parameters and ``parameter = value``
     (``NativeEngine.for_sweep_point``); the first point of a chain starts from the static
     equilibrium, the others from the previous point's final state. The Lyapunov exponent is computed
-    by :class:`CoupledLyapunov` (compiled when the dampers offer numba evaluators).
+    by :func:`gearcosim.native.coupled_lyapunov` (compiled when the dampers offer numba evaluators;
+    the rigid rotation projected out).
     """
     from .native import NativeEngine
 
     eng = NativeEngine.for_sweep_point(spec.base, spec.parameter, SweepSpec.case_parameters(case), value)
     y0 = eng.system.equilibrium() if state is None else np.asarray(state, float)
-    return steady_point(CoupledLyapunov(eng), y0, spec.analysis)
-
-
-class CoupledLyapunov(PointEngine):
-    """A point engine over any object with ``system`` (a ``CoupledSystem``) and ``advance``, whose
-    ``lyapunov`` is :func:`gearcosim.native.coupled_lyapunov`.
-
-    Decisions (also in ``docs/analysis.md``): Benettin with the variational equations of the
-    piecewise-smooth model (gear part analytic, damper part by a forward difference along the
-    tangent on the compiled path, central differences on the Python path), the tangent vector
-    projected off the pair's rigid rotation (a symmetry with a zero exponent and linear growth that
-    would mask every negative exponent) at every renormalisation, once per mesh period.
-    """
-
-    def __init__(self, engine: Any) -> None:
-        self.engine = engine
-        self.system = engine.system
-        self.period = engine.period
-
-    def advance(self, y0, n_periods, steps_per_period, record_every, t0=0.0):
-        return self.engine.advance(y0, n_periods, steps_per_period, record_every, t0)
-
-    def projector(self) -> np.ndarray:
-        """:func:`gearcosim.native.rigid_projector` of the system."""
-        from .native import rigid_projector
-
-        return rigid_projector(self.system)
-
-    def lyapunov(self, y0, n_periods, steps_per_period, t0=0.0):
-        from .native import coupled_lyapunov
-
-        return coupled_lyapunov(self.system, y0, n_periods, steps_per_period, t0)
+    return steady_point(eng, y0, spec.analysis)
 
 
 _BUILTIN_POINTS: dict[str, Callable] = {"native": native_point, "duffing": duffing_point}

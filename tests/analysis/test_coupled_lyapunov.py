@@ -11,8 +11,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
-from gearcosim.native import CoupledSystem
-from gearcosim.sweep import CoupledLyapunov
+from gearcosim.native import CoupledSystem, NativeEngine
 from scipy.integrate import solve_ivp
 
 
@@ -29,12 +28,6 @@ class LinearDamper:
 
     def forces(self, x, y, vx, vy):
         return _linear_fn(x, y, vx, vy, self.data)
-
-
-class _Engine:
-    def __init__(self, system):
-        self.system = system
-        self.period = system.mesh_period
 
 
 def _system(compiled: bool) -> CoupledSystem:
@@ -63,7 +56,7 @@ def test_coupled_benettin_matches_floquet_and_both_paths_agree():
 
     sysc = _system(compiled=True)
     y0 = sysc.equilibrium()
-    eng = CoupledLyapunov(_Engine(sysc))
+    eng = NativeEngine(sysc)
     # settle on the attractor, and check the premise: the mesh stays in contact (slope 1 everywhere)
     from gearcosim.native import integrate_system
 
@@ -81,7 +74,7 @@ def test_coupled_benettin_matches_floquet_and_both_paths_agree():
     assert res.err < 0.06 * abs(ref)
     # the Python path (jacobian by CoupledSystem) gives the same number over a shorter run
     sysp = _system(compiled=False)
-    slow = CoupledLyapunov(_Engine(sysp)).lyapunov(Y[-1], 8, 128)
+    slow = NativeEngine(sysp).lyapunov(Y[-1], 8, 128)
     fast = eng.lyapunov(Y[-1], 8, 128)
     assert slow.lam == pytest.approx(fast.lam, rel=1e-6)
 
@@ -147,7 +140,7 @@ def test_steady_point_follows_one_continuous_trajectory_in_time():
         poincare_coords=(0, 1),
         orbit_periods=2,
     )
-    res = steady_point(CoupledLyapunov(eng), y0, a)
+    res = steady_point(eng, y0, a)
     n = res["scalars"]["transient_periods"] + a.record_periods
     ref = simulate(eng.system, n, a.steps_per_period, y0=y0, record_every=a.steps_per_period)
     scale = np.abs(ref.poincare_y[:, 0]).max()
