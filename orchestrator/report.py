@@ -608,22 +608,25 @@ def _fmu_check_lines(check: dict) -> list[str]:
         f"FMU cross-check ({check.get('status', '?')}): the same points through the FMU co-simulation "
         "and the native engine, from the static equilibrium.",
         "",
-        "| case | value | mesh periods | p-p native (um) | p-p FMU (um) | max difference / p-p |",
-        "|---|---|---|---|---|---|",
+        "| case | value | mesh periods | p-p native (um) | p-p FMU (um) | max difference / p-p, second half "
+        "| the same, first tenth |",
+        "|---|---|---|---|---|---|---|",
     ]
     for pt in points:
         if pt.get("status") != "complete":
-            out.append(f"| {pt.get('case')} | {pt.get('value')} | - | - | - | {pt.get('status')} |")
+            out.append(f"| {pt.get('case')} | {pt.get('value')} | - | - | - | {pt.get('status')} | - |")
             continue
+        early = pt.get("max_diff_rel_ptp_first_tenth")
         out.append(
             f"| {pt.get('case')} | {pt.get('value'):g} | {pt.get('n_mesh_periods')} | "
-            f"{1e6 * pt['ptp_native']:.4g} | {1e6 * pt['ptp_fmu']:.4g} | {pt['max_diff_rel_ptp']:.2g} |"
+            f"{1e6 * pt['ptp_native']:.4g} | {1e6 * pt['ptp_fmu']:.4g} | {pt['max_diff_rel_ptp']:.2g} | "
+            f"{'-' if early is None else format(early, '.2g')} |"
         )
     out += [
         "",
-        "The largest difference measures the co-simulation's accuracy where the motion is regular; where it "
-        "is chaotic, two orbits from the same start separate within the run whatever the method, and only "
-        "the peak-to-peak values compare.",
+        "The largest difference over the second half measures the co-simulation's accuracy where the motion "
+        "is regular; where it is chaotic, two orbits from the same start separate within the run whatever "
+        "the method, and only the peak-to-peak values and the first tenth of the run compare.",
         "",
     ]
     return out

@@ -940,7 +940,9 @@ def _fmu_check(spec: SweepSpec, out: Path, n_mesh_periods: int = FMU_CHECK_MESH_
     equilibrium for ``n_mesh_periods`` by both the native engine (the sweep's settings) and the
     scenario's FMU co-simulation (backend ``fmu``, the scenario's master and ``[time]`` step), and
     pinion x is compared over the second half: peak-to-peak of each and the largest difference
-    relative to the native peak-to-peak. Co-simulation run folders go to ``fmu_check/<i>/``.
+    relative to the native peak-to-peak; and the largest difference over the first tenth of the run
+    (relative to the same peak-to-peak), the co-simulation error before a chaotic motion could
+    separate the two orbits. Co-simulation run folders go to ``fmu_check/<i>/``.
     """
     from .native import NativeEngine, simulate
     from .runner import run_scenario
@@ -968,6 +970,8 @@ def _fmu_check(spec: SweepSpec, out: Path, n_mesh_periods: int = FMU_CHECK_MESH_
         half = tf >= tf[-1] / 2
         xn = np.interp(tf[half], nat.t, nat.y[:, 0])
         ptp_n, ptp_f = float(np.ptp(xn)), float(np.ptp(xf[half]))
+        early = tf <= tf[-1] / 10  # before a chaotic motion could separate the two orbits
+        d_early = float(np.max(np.abs(xf[early] - np.interp(tf[early], nat.t, nat.y[:, 0]))))
         rows.append(
             {
                 "case": SweepSpec.case_label(spec.cases[0]),
@@ -978,6 +982,7 @@ def _fmu_check(spec: SweepSpec, out: Path, n_mesh_periods: int = FMU_CHECK_MESH_
                 "ptp_fmu": ptp_f,
                 "ptp_rel_diff": abs(ptp_f - ptp_n) / ptp_n if ptp_n > 0 else None,
                 "max_diff_rel_ptp": float(np.max(np.abs(xf[half] - xn)) / ptp_n) if ptp_n > 0 else None,
+                "max_diff_rel_ptp_first_tenth": d_early / ptp_n if ptp_n > 0 else None,
             }
         )
     return {"status": "done", "points": rows, "seconds": time.perf_counter() - t0}

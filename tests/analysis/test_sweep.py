@@ -260,6 +260,7 @@ def test_fmu_cross_check_of_native_sweep_points_agrees(tmp_path):
     assert row["value"] == 5000.0 and row["status"] == "complete"
     # the co-simulation (block iteration, rtol 1e-6) reproduces the monolithic engine
     assert row["max_diff_rel_ptp"] < 1e-3
+    assert 0 <= row["max_diff_rel_ptp_first_tenth"] < 1e-3
     assert (tmp_path / "fmu_check" / "0" / "manifest.json").exists()
 
 
