@@ -58,9 +58,7 @@ def damper_claims(eps: float = 0.5, beta: float = 0.3, whirl_rpm: float = 5000.0
     # --- claim 1: pressure field segmented, peaks off the offset line, asymmetric along it
     er = build_model("ersfd", {}, "pi")
     fl = build_model("flsfd", {}, "pi")
-    c = er.params.c1
-    e = eps * c
-    state = (e * math.cos(beta), e * math.sin(beta), -e * omega * math.sin(beta), e * omega * math.cos(beta))
+    state = _whirl_state(er.params.c1, eps, beta, omega)
     fld = er.pressure_field(*state).inner
     p_cav = fld.p.max(axis=(1, 2))  # peak per cavity
     th = fld.theta  # (n_cav, n_t)
@@ -104,6 +102,13 @@ def damper_claims(eps: float = 0.5, beta: float = 0.3, whirl_rpm: float = 5000.0
     return out
 
 
+def _whirl_state(c: float, eps: float, beta: float, omega: float) -> tuple[float, float, float, float]:
+    """Journal state ``(x, y, vx, vy)`` (m, m/s) on a circular centred orbit: eccentricity ``eps c`` at
+    attitude ``beta`` (rad, from the x axis), whirling in +theta at ``omega`` (rad/s)."""
+    e = eps * c
+    return (e * math.cos(beta), e * math.sin(beta), -e * omega * math.sin(beta), e * omega * math.cos(beta))
+
+
 def damper_figures(
     out_dir: str | Path, eps: float = 0.5, beta: float = 0.3, whirl_rpm: float = 5000.0
 ) -> dict[str, Path]:
@@ -122,8 +127,7 @@ def damper_figures(
     omega = whirl_rpm * 2 * math.pi / 60
     er = build_model("ersfd", {}, "pi")
     fl = build_model("flsfd", {}, "pi")
-    e = eps * er.params.c1
-    state = (e * math.cos(beta), e * math.sin(beta), -e * omega * math.sin(beta), e * omega * math.cos(beta))
+    state = _whirl_state(er.params.c1, eps, beta, omega)
     paths: dict[str, Path] = {}
     where = f"eps = {eps:g}, attitude {math.degrees(beta):.0f} deg, circular whirl {whirl_rpm:g} rpm, pi film"
     for name, model in (("ersfd", er), ("flsfd", fl)):
