@@ -3,20 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from analysis_testkit import FAST
 from gearcosim.report import study_claims, write_report
 from gearcosim.sweep import load_sweep, run_sweep
-
-FAST = {
-    "transient_periods": 100,
-    "max_transient_periods": 400,
-    "record_periods": 256,
-    "lyapunov_periods": 32,
-    "steps_per_period": 32,
-    "record_every": 1,
-    "settle_block": 64,
-    "poincare_coords": [0, 1],
-    "orbit_periods": 4,
-}
 
 
 @pytest.fixture(scope="module")
@@ -64,8 +53,14 @@ def test_report_is_written_with_claim_table_sensitivity_and_figures(study):
     assert text.count("| **") >= 13  # 2 damper claims + 11 study claims, each with a verdict
     assert "Sensitivity (baseline case" in text and "| d = 0.2 |" in text
     assert "![amplitude](figures/amplitude.png)" in text
-    for name in ("bifurcation_case0", "amplitude", "points_at_speeds", "pressure_ersfd", "pressure_flsfd",
-                 "force_eccentricity"):
+    for name in (
+        "bifurcation_case0",
+        "amplitude",
+        "points_at_speeds",
+        "pressure_ersfd",
+        "pressure_flsfd",
+        "force_eccentricity",
+    ):
         assert (out / "figures" / f"{name}.png").exists()
         assert f"![{name}](figures/{name}.png)" in text
     # the damper claims are measured (full Reynolds models), independent of the sweep

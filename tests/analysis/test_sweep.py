@@ -14,19 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from analysis_testkit import FAST
 from gearcosim.sweep import SweepError, load_sweep, read_point, run_sweep
-
-FAST = {
-    "transient_periods": 100,
-    "max_transient_periods": 400,
-    "record_periods": 256,
-    "lyapunov_periods": 32,
-    "steps_per_period": 32,
-    "record_every": 1,
-    "settle_block": 64,
-    "poincare_coords": [0, 1],
-    "orbit_periods": 4,
-}
 
 
 def _block(**over):
