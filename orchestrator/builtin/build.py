@@ -4,10 +4,13 @@ One implementation, used by ``python build_fmus.py``, ``gearcosim build-fmus``, 
 and runner (built-in units on the ``fmu`` backend) and the test fixtures.
 
 Each FMU bundles, in its ``resources/`` folder, its slave module (unique name: ``ersfd_damper_slave``,
-``gear_8dof_slave``), the FMI plumbing both slaves share (``gcs_fmi_slave.py``) and its physics
-package (unique name: ``ersfd``, ``gearpair``, with the ``ersfd`` shipped surrogates
-``data/*.npz``). All Python FMUs loaded into one process share ``sys.modules`` (docs/design.md
-section 2), so those names must never collide.
+``gear_8dof_slave``), the modules both slaves share (``gcs_fmu_env.py``: host check, compile cache,
+teardown guard; ``gcs_fmi_slave.py``: FMI plumbing and state machine; ``gcs_fmu_state.py``: the state
+format), its physics package (unique name: ``ersfd``, ``gearpair``, with the ``ersfd`` shipped
+surrogates ``data/*.npz``) and ``requirements.txt``. All Python FMUs loaded into one process share
+``sys.modules`` (docs/design.md section 2), so those names must never collide. After pythonfmu built
+the zip, :func:`gearcosim.builtin.model_description.finish_fmu` adds units, output dependencies and the
+requirements file.
 
 Decisions (also in docs/fmus.md):
 
@@ -15,13 +18,14 @@ Decisions (also in docs/fmus.md):
   ``<cache>/fmus/<version>-<hash>/<Name>.fmu`` (:func:`fmu_cache_dir`), where ``<cache>`` is
   ``$GEARCOSIM_CACHE`` (the folder the surrogate cache uses too), else ``$XDG_CACHE_HOME/gearcosim``,
   else ``~/.cache/gearcosim``; ``<version>`` is gearcosim's and ``<hash>`` a digest of every bundled
-  file, of this module and of the pythonfmu version (:func:`source_hash`). A cached FMU is therefore
-  reused across runs and processes as long as it exists, and any change to what goes into it gives a
-  new folder (old folders are not removed: another checkout or process may still use them). Never the
-  current folder: an installed package has no build folder of its own.
+  file, of the build modules, of the requirements file and of the pythonfmu version
+  (:func:`source_hash`). A cached FMU is therefore reused across runs and processes as long as it
+  exists, and any change to what goes into it gives a new folder (old folders are not removed: another
+  checkout or process may still use them). Never the current folder: an installed package has no build
+  folder of its own.
 - With an output folder (``--out``), an FMU is rebuilt only when it is missing or a bundled source file
-  (slave module, physics package, this file) is newer than it; ``force=True`` rebuilds
-  unconditionally.
+  (slave module, physics package, the build code, ``pyproject.toml``) is newer than it; ``force=True``
+  rebuilds unconditionally.
 - The FMU is written to a temporary name in the output folder and moved into place with an atomic
   rename, so a concurrent reader (another test session) never sees a half-written zip.
 - pythonfmu's builder imports the slave module and puts its folder on ``sys.path``; both are undone
@@ -42,11 +46,13 @@ from gearcosim import __version__
 from gearcosim.builtin.catalog import (
     BUILTIN_UNITS,
     FMU_SOURCES,
+    PYPROJECT,
     REINSTALL_HINT,
     REPO_ROOT,
     BuiltinError,
     FmuSource,
 )
+from gearcosim.builtin.model_description import finish_fmu, requirements_text
 from gearcosim.builtin.standalone import STANDALONE_FMUS, build_standalone
 
 __all__ = [
@@ -67,13 +73,17 @@ DEFAULT_OUT_DIR = REPO_ROOT / "build" / "fmus"
 #: Environment variable that relocates gearcosim's per-user cache (FMUs here, surrogates in ersfd).
 CACHE_ENV = "GEARCOSIM_CACHE"
 
-#: FMI capability flags written into the ``CoSimulation`` element of both FMUs.
+#: FMI capability flags written into the ``CoSimulation`` element of both FMUs. ``needsExecutionTool``:
+#: the FMU runs in a Python interpreter with numpy/numba (the host's, or libpython in a C host), a tool
+#: outside the FMU. ``canInterpolateInputs`` stays false: pythonfmu 0.7's binary answers
+#: ``fmi2SetRealInputDerivatives`` with fmi2Error.
 FMU_OPTIONS = {
     "canGetAndSetFMUstate": True,
     "canSerializeFMUstate": True,
     "canHandleVariableCommunicationStepSize": True,
     "canBeInstantiatedOnlyOncePerProcess": False,
-    "needsExecutionTool": False,
+    "needsExecutionTool": True,
+    "canInterpolateInputs": False,
 }
 
 
@@ -89,7 +99,8 @@ def source_hash(source: FmuSource) -> str:
     """Digest (16 hex digits) of everything that goes into one FMU.
 
     The bundled files by their names inside the FMU (so a checkout and an installed package of the same
-    sources agree), the two build modules of ``gearcosim.builtin`` and the pythonfmu version.
+    sources agree), the build modules of ``gearcosim.builtin``, the requirements file's text and the
+    pythonfmu version.
     """
     digest = hashlib.sha256()
     try:
@@ -98,7 +109,8 @@ def source_hash(source: FmuSource) -> str:
         digest.update(b"pythonfmu none\0")
     here = Path(__file__).resolve()
     named = [(p.name, p) for p in (source.script, *source.modules)]
-    named += [(f"gearcosim.builtin/{p.name}", p) for p in (here.with_name("catalog.py"), here)]
+    builders = (here.with_name("catalog.py"), here.with_name("model_description.py"), here)
+    named += [(f"gearcosim.builtin/{p.name}", p) for p in builders]
     for pkg in source.packages:
         named += [
             (f"{pkg.name}/{p.relative_to(pkg).as_posix()}", p)
@@ -107,6 +119,7 @@ def source_hash(source: FmuSource) -> str:
         ]
     for name, path in sorted(named):
         digest.update(name.encode() + b"\0" + path.read_bytes() + b"\0")
+    digest.update(requirements_text(source.requirements, PYPROJECT).encode())
     return digest.hexdigest()[:16]
 
 
@@ -183,6 +196,7 @@ def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool =
     from pythonfmu import FmuBuilder
 
     tmp = out / f".{name}.{os.getpid()}.tmp.fmu"
+    finished = out / f".{name}.{os.getpid()}.finished.fmu"
     saved_path = list(sys.path)
     modules = [p.stem for p in (source.script, *source.modules)]  # imported by the builder
     had_modules = {m for m in modules if m in sys.modules}
@@ -190,7 +204,14 @@ def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool =
         built = FmuBuilder.build_FMU(
             source.script, dest=tmp, project_files=[*source.packages, *source.modules], **FMU_OPTIONS
         )
-        os.replace(built, fmu)
+        slave_module = sys.modules[source.script.stem]
+        finish_fmu(
+            Path(built),
+            finished,
+            dependencies=getattr(slave_module, "OUTPUT_DEPENDENCIES", {}),
+            requirements=requirements_text(source.requirements, PYPROJECT),
+        )
+        os.replace(finished, fmu)
     except Exception as exc:
         raise BuiltinError(f"cannot build {name} into {out}: {type(exc).__name__}: {exc}") from exc
     finally:
@@ -198,8 +219,9 @@ def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool =
         for module in modules:
             if module not in had_modules:
                 sys.modules.pop(module, None)
-        if tmp.exists():
-            tmp.unlink()
+        for leftover in (tmp, finished):
+            if leftover.exists():
+                leftover.unlink()
     return fmu
 
 

@@ -26,7 +26,9 @@ from pathlib import Path
 
 __all__ = [
     "BUILTIN_UNITS",
+    "COMMON_MODULES",
     "FMU_SOURCES",
+    "PYPROJECT",
     "REINSTALL_HINT",
     "REPO_ROOT",
     "SOURCES_ROOT",
@@ -108,17 +110,29 @@ class FmuSource:
     modules : tuple of Path
         Single-file modules bundled next to the slave module in ``resources/`` (unique names too), such
         as the FMI plumbing both slaves import, ``fmus/common/gcs_fmi_slave.py``.
+    requirements : tuple of str
+        Python packages the FMU imports (numpy, numba, ...): ``resources/requirements.txt`` lists them
+        with the ranges of ``pyproject.toml``, and the FMU checks the host's Python against it.
     """
 
     name: str
     script: Path
     packages: tuple[Path, ...]
     modules: tuple[Path, ...] = ()
+    requirements: tuple[str, ...] = ()
 
     def source_files(self) -> list[Path]:
         """Every file whose change must trigger a rebuild (``__pycache__`` excluded)."""
         here = Path(__file__).resolve()
-        files = [self.script, *self.modules, here, here.with_name("build.py")]
+        files = [
+            self.script,
+            *self.modules,
+            here,
+            here.with_name("build.py"),
+            here.with_name("model_description.py"),
+        ]
+        if self.requirements and PYPROJECT.is_file():  # the ranges (an installed package: its metadata)
+            files.append(PYPROJECT)
         for pkg in self.packages:
             files.extend(p for p in pkg.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
         return files
@@ -126,19 +140,30 @@ class FmuSource:
 
 #: The FMI plumbing both slaves import (its docstring says how a slave finds it), in both FMUs.
 SLAVE_PLUMBING = SOURCES_ROOT / _PLUMBING
+#: Every module of ``fmus/common`` both FMUs bundle: the plumbing, the host checks, the state format.
+COMMON_MODULES = (
+    SOURCES_ROOT / "common" / "gcs_fmu_env.py",
+    SLAVE_PLUMBING,
+    SOURCES_ROOT / "common" / "gcs_fmu_state.py",
+)
+#: Where the dependency ranges of the requirements files come from in a checkout (an installed package
+#: has none: the ranges then come from its metadata).
+PYPROJECT = REPO_ROOT / "pyproject.toml"
 
 FMU_SOURCES: dict[str, FmuSource] = {
     "ErsfdDamper": FmuSource(
         name="ErsfdDamper",
         script=SOURCES_ROOT / "ersfd_damper" / "ersfd_damper_slave.py",
         packages=(_physics_package(SOURCES_ROOT / "ersfd_damper", "ersfd"),),
-        modules=(SLAVE_PLUMBING,),
+        modules=COMMON_MODULES,
+        requirements=("numpy", "numba"),
     ),
     "Gear8Dof": FmuSource(
         name="Gear8Dof",
         script=SOURCES_ROOT / "gear_8dof" / "gear_8dof_slave.py",
         packages=(_physics_package(SOURCES_ROOT / "gear_8dof", "gearpair"),),
-        modules=(SLAVE_PLUMBING,),
+        modules=COMMON_MODULES,
+        requirements=("numpy", "scipy", "numba"),
     ),
 }
 

@@ -48,7 +48,10 @@ def test_checkout_sources_are_the_fmus_folder_beside_the_package():
     assert FMU_SOURCES["ErsfdDamper"].script == REPO_ROOT / "fmus" / "ersfd_damper" / "ersfd_damper_slave.py"
     assert FMU_SOURCES["ErsfdDamper"].packages == (REPO_ROOT / "fmus" / "ersfd_damper" / "ersfd",)
     assert FMU_SOURCES["Gear8Dof"].packages == (REPO_ROOT / "fmus" / "gear_8dof" / "gearpair",)
-    assert FMU_SOURCES["Gear8Dof"].modules == (REPO_ROOT / "fmus" / PLUMBING,)
+    common = REPO_ROOT / "fmus" / "common"
+    assert FMU_SOURCES["Gear8Dof"].modules == tuple(
+        common / m for m in ("gcs_fmu_env.py", "gcs_fmi_slave.py", "gcs_fmu_state.py")
+    )
 
 
 def test_installed_sources_are_package_data_and_win_over_a_checkout(tmp_path):
@@ -104,8 +107,12 @@ def _copy_source(tmp_path: Path, name: str) -> catalog.FmuSource:
     )
     shutil.copy2(src.script, unit)
     (root / "common").mkdir()
-    shutil.copy2(src.modules[0], root / "common")
-    return catalog.FmuSource(name, unit / src.script.name, (unit / src.packages[0].name,), (root / PLUMBING,))
+    for module in src.modules:
+        shutil.copy2(module, root / "common")
+    modules = tuple(root / "common" / m.name for m in src.modules)
+    return catalog.FmuSource(
+        name, unit / src.script.name, (unit / src.packages[0].name,), modules, src.requirements
+    )
 
 
 def test_source_hash_covers_every_bundled_file_and_not_its_location(tmp_path):

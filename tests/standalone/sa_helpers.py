@@ -198,6 +198,8 @@ def reference(state, **params) -> list[float]:
     ref = ErsfdDamper(instance_name="ref")
     for k, v in params.items():
         setattr(ref, k, v)
+    ref.setup_experiment(0.0, None, None)
+    ref.enter_initialization_mode()
     ref.exit_initialization_mode()
     ref.x, ref.y, ref.vx, ref.vy = state
     assert ref.do_step(0.0, 1e-4)
