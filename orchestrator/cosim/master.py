@@ -39,6 +39,9 @@ leader's non-Real inputs and coupled outputs (with the Real residuals within the
 Timed inputs (input tables, ``input_tables``): FMI semantics. Before ``do_step(t, h)`` each table
 input is set to its value at the communication point ``t`` (after a jump listed at ``t``), and the
 unit holds it over the step; at initialization the value at the start time (before a jump there).
+A unit initialised with ``inputs_at_step_end = true`` (below) reads its inputs as the values at
+``t + h``: its table inputs are then set to the table's value at ``t + h`` (before a jump there), so
+the unit ramps between the table's values at the two ends of the step instead of a step behind.
 A unit with direct feedthrough therefore shows the value set at ``t`` in its outputs read after the
 step, recorded at ``t + h``, as in fmpy's ``simulate_fmu``.
 Input timing. FMI 2.0 reads an input set before ``doStep(t, h)`` as the value at ``t``; this master
@@ -76,6 +79,7 @@ __all__ = [
     "NonConvergenceError",
     "Recording",
     "StepStats",
+    "reads_inputs_at_step_end",
 ]
 
 
@@ -91,6 +95,12 @@ def unit_parameters(unit: Unit, given: Mapping[str, Any]) -> dict[str, Any]:
     if var is not None and var.causality == "parameter" and var.type == "Boolean":
         out.setdefault(STEP_END_INPUTS, True)
     return out
+
+
+def reads_inputs_at_step_end(unit: Unit, parameters: Mapping[str, Any]) -> bool:
+    """Whether ``unit``, initialised with ``parameters`` (:func:`unit_parameters`), reads the inputs
+    set before ``do_step(t, h)`` as the values at ``t + h``."""
+    return unit_parameters(unit, parameters).get(STEP_END_INPUTS) is True
 
 
 @dataclass(frozen=True)
@@ -332,6 +342,7 @@ class Master:
         self._relax = _Relaxation(self.settings)
         self._u_prev: np.ndarray | None = None
         self._warned = False
+        self._step_end: set[str] = set()  # units reading inputs at the step's end (initialize)
         self.time_in_units = dict.fromkeys(self.by_name, 0.0)
         self.t = 0.0
 
@@ -418,6 +429,9 @@ class Master:
         inputs and the input tables' values at ``start_time`` are set in initialization mode.
         """
         parameters = parameters or {}
+        self._step_end = {
+            u.name for u in self.units if reads_inputs_at_step_end(u, parameters.get(u.name, {}))
+        }
 
         def set_fixed(unit: Unit) -> None:
             for key, value in self.fixed_inputs.items():
@@ -536,7 +550,10 @@ class Master:
         if s.predictor == "linear" and self._u_prev is not None:
             u = 2.0 * self._u - self._u_prev
         for entry in self._tables:  # before the states are saved: a restore keeps these inputs
-            self._apply_table(entry, t, after_event=True)
+            if entry[0].name in self._step_end:  # the value the unit ramps to (module docstring)
+                self._apply_table(entry, t + h, after_event=False)
+            else:
+                self._apply_table(entry, t, after_event=True)
         if s.mode == "explicit":
             ut, _ = self._gauss_seidel_pass(t, h, u, rollback=False)
             stats = StepStats(1, float(np.max(np.abs(ut - u), initial=0.0)), 0.0, True)

@@ -88,3 +88,44 @@ def test_the_master_asks_units_that_offer_it_for_end_of_step_inputs():
     assert unit_parameters(damper, {"h_boss": 2e-4}) == {"h_boss": 2e-4}
     gear.initialize(0.0, None, unit_parameters(gear, {}))
     assert gear.slave.inputs_at_step_end is True
+
+
+class _SineForce:
+    """A table of the pinion force ``Fpx = F0 sin(w t)`` (N) (the TimedInputs protocol)."""
+
+    names = ("Fpx",)
+
+    def values_at(self, t: float, after_event: bool = True) -> list[float]:
+        return [2000.0 * math.sin(2 * math.pi * 900.0 * t)]
+
+
+def _gear_under_table(h: float, step_end: bool, t_end: float = 2e-3) -> float:
+    from gearcosim.builtin import load_slave_class
+    from gearcosim.cosim.master import Master, MasterSettings
+
+    gear = InProcessUnit("gear", load_slave_class("gear_8dof"))
+    master = Master(
+        [gear],
+        [],
+        MasterSettings(mode="explicit"),
+        fixed_inputs={"gear.Fpy": 0.0, "gear.Fgx": 0.0, "gear.Fgy": 0.0},
+        record=["gear.vx_p"],
+        input_tables={"gear": _SineForce()},
+    )
+    params = {"T_p": 0.0, "speed_rpm": 0.0, "gravity": 0.0, "n_substeps": 4, STEP_END_INPUTS: step_end}
+    master.initialize(0.0, t_end, {"gear": params})
+    rec = master.run(t_end, h)
+    master.terminate()
+    return float(rec.as_arrays()["values"][-1, 0])
+
+
+def test_a_table_into_a_unit_reading_inputs_at_the_step_end_is_set_at_the_step_end():
+    """The gear with end-of-step inputs ramps between the table's values at t and t + h: second order
+    in the step; at the communication point (standard) it holds the value at t: first order."""
+    ref = _gear_under_table(2.5e-6, step_end=True)
+    errors = {
+        mode: [abs(_gear_under_table(h, step_end=mode) - ref) for h in (4e-5, 2e-5)] for mode in (True, False)
+    }
+    assert errors[True][0] / errors[True][1] > 3.3  # second order (a step behind would give ~2)
+    assert 1.6 < errors[False][0] / errors[False][1] < 2.5  # the standard hold: first order
+    assert errors[True][1] < 0.2 * errors[False][1]
