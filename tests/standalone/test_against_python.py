@@ -205,3 +205,28 @@ def test_past_the_training_range_a_step_is_refused_or_clamped(sa_unzipped, name)
     s.set_inputs((0.5 * c1, 0.0, 0.0, 0.01))
     assert s.step() == 0 and not s.saturated()
     s.free()
+
+
+@pytest.mark.parametrize("name", SA)
+def test_outputs_follow_the_inputs_without_a_step_as_the_python_dampers_do(sa_unzipped, name):
+    """Direct feedthrough (declared in ModelStructure): a getter after setting inputs sees the film of
+    those inputs, with or without a step, in both FMUs; a refused evaluation in a getter is a warning
+    that keeps the outputs, and the step then says why."""
+    d = driver(sa_unzipped[name], "d")
+    py = Fmi2(sa_unzipped["ErsfdDamper"], "py")
+    d.initialize()
+    py.initialize()
+    for state in ((3e-5, -2e-5, 0.02, 0.01), (-6e-5, 4e-5, -0.03, 0.0), (1e-6, 0.0, 0.0, 0.0)):
+        d.set_inputs(state)
+        py.set_inputs(state)
+        got, want = np.array([d.outputs()]), np.array([py.outputs()])  # no step in between
+        assert scaled_error(got, want) < 1e-9, state
+        assert d.step() == 0 and d.outputs() == got[0].tolist()  # the step evaluates at the same state
+    before = d.outputs()
+    d.set(vx=math.nan)
+    assert d.outputs() == before  # kept, never NaN
+    status, category, message = d.messages[-1]
+    assert (status, category) == ("warning", "logStatusWarning") and "input vx = nan is not finite" in message
+    assert d.step() == 2 and d.messages[-1][2].endswith("input vx = nan is not finite")
+    d.free()
+    py.free()

@@ -251,6 +251,7 @@ static GcsStatus evaluate(GcsDamper* d) {
     }
     for (i = 0; i < GCS_N_OUTPUTS; ++i) d->v.real[GCS_VR_FX + i] = out[i];
     d->v.saturated = r.saturated != 0.0;
+    d->stale = 0;
     return GCS_OK;
 }
 
@@ -286,7 +287,7 @@ GcsStatus gcs_damper_step(GcsDamper* d, double t_end) {
         snprintf(d->msg, sizeof d->msg, "no surrogate loaded");
         s = GCS_ERROR;
     } else {
-        s = evaluate(d);
+        s = d->stale ? evaluate(d) : GCS_OK;
     }
     if (s == GCS_OK) return GCS_OK;
     snprintf(where, sizeof where, "t=%.9g s", t_end);
@@ -294,11 +295,23 @@ GcsStatus gcs_damper_step(GcsDamper* d, double t_end) {
     return GCS_DISCARD;
 }
 
+void gcs_damper_inputs_changed(GcsDamper* d) { d->stale = 1; }
+
+GcsStatus gcs_damper_refresh(GcsDamper* d, const char* where) {
+    GcsStatus s;
+    if (!d->stale || !d->loaded) return GCS_OK;
+    s = evaluate(d);
+    if (s == GCS_OK) return GCS_OK;
+    log_problem(d, where, GCS_WARNING);
+    return GCS_WARNING;
+}
+
 /* ------------------------------------------------------------------ FMU state */
 void gcs_damper_save(const GcsDamper* d, GcsValues* state) { *state = d->v; }
 
 GcsStatus gcs_damper_restore(GcsDamper* d, const GcsValues* state, int initialized) {
     d->v = *state;
+    d->stale = 1; /* a state saved between a set and a get holds outputs of older inputs */
     if (initialized && !(d->loaded && gcs_i_params_equal(&d->loaded_for, &d->v))) {
         gcs_i_unload(d);
         if (!gcs_i_choose_surrogate(d)) {

@@ -84,9 +84,17 @@ int gcs_damper_set_string(GcsDamper* d, unsigned vr, const char* value);
 /* exitInitializationMode: check the parameters, load the matching surrogate, evaluate at the start
  * inputs. GCS_OK, or GCS_ERROR with the reason logged. */
 GcsStatus gcs_damper_initialize(GcsDamper* d);
-/* doStep to t_end: evaluate at the current inputs. GCS_OK, or GCS_DISCARD with the reason logged (the
- * outputs keep their last values). */
+/* doStep to t_end: the outputs at the current inputs (evaluated unless a getter already did since the
+ * inputs were last set). GCS_OK, or GCS_DISCARD with the reason logged (the outputs keep their last
+ * values). */
 GcsStatus gcs_damper_step(GcsDamper* d, double t_end);
+
+/* An input was set: the outputs follow it at the next getter or step (direct feedthrough). */
+void gcs_damper_inputs_changed(GcsDamper* d);
+/* A getter after initialisation (`where` names it): evaluate the outputs at the current inputs if an
+ * input changed since the last evaluation. GCS_OK, or GCS_WARNING with the reason logged: the outputs
+ * keep their last values and the next step is refused with the same reason. */
+GcsStatus gcs_damper_refresh(GcsDamper* d, const char* where);
 
 /* FMU state: a copy of the values. gcs_damper_restore reloads the surrogate when the restored
  * parameters differ from the loaded ones (only if the instance is initialised). */

@@ -39,6 +39,7 @@ struct GcsDamper {
     double* pairs;   /* the RBF weights two outputs side by side (gcs_pairs_prepare), or NULL */
     double c1, eps_max;
     int saturate;
+    int stale; /* an input changed since the outputs were evaluated (direct feedthrough) */
     char msg[GCS_MSG_MAX];
 };
 

@@ -301,14 +301,21 @@ fmi2Status fmi2Reset(fmi2Component c) {
 }
 
 /* ------------------------------------------------------------------ variables */
+/* Direct feedthrough: after initialisation a getter sees the outputs of the current inputs. */
+static GcsStatus feedthrough(Instance* in, const char* where) {
+    return in->state == S_STEP ? gcs_damper_refresh(in->d, where) : GCS_OK;
+}
+
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     Instance* in = (Instance*)c;
+    fmi2Status status = fmi2OK;
     size_t i;
     if (!allowed(c, "fmi2GetReal", S_GET) || !check_array(in, "fmi2GetReal", vr, nvr, value)) return fmi2Error;
     for (i = 0; i < nvr; ++i)
         if (!gettable(in, "fmi2GetReal", vr[i], GCS_T_REAL)) return fmi2Error;
+    if (feedthrough(in, "fmi2GetReal") != GCS_OK) status = fmi2Warning;
     for (i = 0; i < nvr; ++i) value[i] = gcs_damper_values(in->d)->real[vr[i]];
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
@@ -324,13 +331,15 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     Instance* in = (Instance*)c;
+    fmi2Status status = fmi2OK;
     size_t i;
     if (!allowed(c, "fmi2GetBoolean", S_GET) || !check_array(in, "fmi2GetBoolean", vr, nvr, value))
         return fmi2Error;
     for (i = 0; i < nvr; ++i)
         if (!gettable(in, "fmi2GetBoolean", vr[i], GCS_T_BOOLEAN)) return fmi2Error;
+    if (feedthrough(in, "fmi2GetBoolean") != GCS_OK) status = fmi2Warning;
     for (i = 0; i < nvr; ++i) value[i] = gcs_damper_values(in->d)->saturated ? fmi2True : fmi2False;
-    return fmi2OK;
+    return status;
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
@@ -353,6 +362,7 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
     for (i = 0; i < nvr; ++i)
         if (!settable(in, "fmi2SetReal", vr[i], GCS_T_REAL)) return fmi2Error;
     for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->real[vr[i]] = value[i];
+    if (nvr > 0) gcs_damper_inputs_changed(in->d); /* after initialisation only inputs are settable */
     return fmi2OK;
 }
 

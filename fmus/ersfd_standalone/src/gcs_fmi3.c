@@ -283,16 +283,23 @@ fmi3Status fmi3Reset(fmi3Instance c) {
 }
 
 /* ------------------------------------------------------------------ variables */
+/* Direct feedthrough: after initialisation a getter sees the outputs of the current inputs. */
+static GcsStatus feedthrough(Instance* in, const char* where) {
+    return in->state == S_STEP ? gcs_damper_refresh(in->d, where) : GCS_OK;
+}
+
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 values[],
                           size_t nValues) {
     Instance* in = (Instance*)c;
+    fmi3Status status = fmi3OK;
     size_t i;
     if (!gcs3_allowed(c, "fmi3GetFloat64", S_GET) || !check_arrays(in, "fmi3GetFloat64", vr, nvr, values, nValues))
         return fmi3Error;
     for (i = 0; i < nvr; ++i)
         if (!of_type(in, "fmi3GetFloat64", vr[i], GCS_T_REAL)) return fmi3Error;
+    if (feedthrough(in, "fmi3GetFloat64") != GCS_OK) status = fmi3Warning;
     for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->real[vr[i]];
-    return fmi3OK;
+    return status;
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 values[],
@@ -310,13 +317,15 @@ fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean values[],
                           size_t nValues) {
     Instance* in = (Instance*)c;
+    fmi3Status status = fmi3OK;
     size_t i;
     if (!gcs3_allowed(c, "fmi3GetBoolean", S_GET) || !check_arrays(in, "fmi3GetBoolean", vr, nvr, values, nValues))
         return fmi3Error;
     for (i = 0; i < nvr; ++i)
         if (!of_type(in, "fmi3GetBoolean", vr[i], GCS_T_BOOLEAN)) return fmi3Error;
+    if (feedthrough(in, "fmi3GetBoolean") != GCS_OK) status = fmi3Warning;
     for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->saturated ? fmi3True : fmi3False;
-    return fmi3OK;
+    return status;
 }
 
 fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3String values[],
@@ -340,6 +349,7 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
     for (i = 0; i < nvr; ++i)
         if (!settable(in, "fmi3SetFloat64", vr[i], GCS_T_REAL)) return fmi3Error;
     for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->real[vr[i]] = values[i];
+    if (nvr > 0) gcs_damper_inputs_changed(in->d); /* after initialisation only inputs are settable */
     return fmi3OK;
 }
 
