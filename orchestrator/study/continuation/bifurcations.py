@@ -14,7 +14,8 @@ Detection between two consecutive points ``a, b`` (test functions of
 Refinement: Illinois regula falsi on the arclength ``s`` between ``a`` and ``b`` (each trial point
 corrected onto the branch on the hyperplane of ``a``'s tangent) until the bracket is shorter than
 ``REFINE_WIDTH`` (scaled arclength) or the test function vanishes. A bifurcation is **smooth** when the
-test function goes to zero at the refined point (``|psi| <= SMOOTH_PSI``); otherwise a multiplier jumps
+test function goes to zero at the refined point (``|psi| <= SMOOTH_PSI``, or below 2 % of its value at
+the nearer of ``a``, ``b``); otherwise a multiplier jumps
 across the unit circle there (a discontinuity-induced bifurcation, e.g. where the orbit starts to
 graze the backlash), which is reported as such.
 
@@ -129,15 +130,31 @@ def detect(a: BranchPoint, b: BranchPoint) -> list[str]:
     return out
 
 
+def _crosses_circle(p: BranchPoint, q: BranchPoint) -> bool:
+    """The pairs whose product is nearest 1 at ``p`` and ``q`` are complex pairs on both sides of the
+    unit circle (a Neimark-Sacker crossing between them, not a neutral saddle or a collision)."""
+    out = []
+    for pt in (p, q):
+        m1, m2 = torus_pair(pt.multipliers)
+        if m1.imag == 0 or abs(m1 - np.conj(m2)) > 1e-9 * max(1.0, abs(m1)):
+            return False
+        out.append(abs(m1) - 1.0)
+    return out[0] * out[1] <= 0
+
+
 def refine(cont: Continuation, a: BranchPoint, b: BranchPoint, kind: str, after: int) -> Bifurcation | None:
     """Locate a bifurcation of ``kind`` between consecutive points ``a`` and ``b``.
 
-    Returns None for a torus-test sign change that is no crossing (a complex pair turning real).
+    A trial point whose corrector fails (a step of the surrogate's residual) is moved by a twentieth of
+    the bracket, up to four times. Returns None for a torus-test sign change that is no Neimark-Sacker
+    crossing (a neutral saddle: the crossing pair is real).
     """
     f = _psi(kind)
     X0 = a.X(cont.s.mu_scale)
     lo, hi = 0.0, float(b.ds)
     f_lo, f_hi = f(a), f(b)
+    f0 = min(abs(f_lo), abs(f_hi))
+    p_lo, p_hi = a, b
     best, f_best = (a, f_lo) if abs(f_lo) <= abs(f_hi) else (b, f_hi)
     side = 0
     for _ in range(REFINE_ITERATIONS):
@@ -146,32 +163,33 @@ def refine(cont: Continuation, a: BranchPoint, b: BranchPoint, kind: str, after:
         s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
         if not lo < s < hi:
             s = 0.5 * (lo + hi)
-        res = cont.correct(X0 + s * a.tau, a.tau, limit=max(b.ds, 10 * cont.s.tol))
-        if res is None:  # the corrector failed inside the bracket: bisect instead
-            s = 0.5 * (lo + hi)
-            res = cont.correct(X0 + s * a.tau, a.tau, limit=max(b.ds, 10 * cont.s.tol))
-            if res is None:
+        res = None
+        for shift in (0.0, 0.05, -0.05, 0.1, -0.1):
+            st = min(hi - 0.01 * (hi - lo), max(lo + 0.01 * (hi - lo), s + shift * (hi - lo)))
+            res = cont.correct(X0 + st * a.tau, a.tau, limit=max(b.ds, 10 * cont.s.tol))
+            if res is not None:
+                s = st
                 break
+        if res is None:
+            break
         ev, it = res
         pt = cont.point(ev, cont.tangent(ev, a.tau), it, s)
         fs = f(pt)
         if abs(fs) < abs(f_best):
             best, f_best = pt, fs
         if np.sign(fs) == np.sign(f_lo):
-            lo, f_lo = s, fs
+            lo, f_lo, p_lo = s, fs, pt
             if side == -1:
                 f_hi *= 0.5
             side = -1
         else:
-            hi, f_hi = s, fs
+            hi, f_hi, p_hi = s, fs, pt
             if side == 1:
                 f_lo *= 0.5
             side = 1
-    smooth = abs(f_best) <= SMOOTH_PSI
-    if kind == "neimark-sacker":
-        a_, b_ = torus_pair(best.multipliers)
-        if not smooth or a_.imag == 0 or abs(a_ - np.conj(b_)) > 1e-9 * max(1.0, abs(a_)):
-            return None  # a neutral saddle (two real multipliers with product 1), or no crossing
+    smooth = abs(f_best) <= SMOOTH_PSI or abs(f_best) <= 0.02 * f0
+    if kind == "neimark-sacker" and not _crosses_circle(p_lo, p_hi):
+        return None
     return Bifurcation(
         kind=kind,
         point=best,
