@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from gearcosim.analysis.measures import largest_lyapunov, rk4_orbit
 from gearcosim.study import PointEngine, SweepError, SweepSpec, steady_point
+from gearcosim.study.continuation import OrbitFlow, OrbitModel
 
 
 def _duffing_rhs(t, y, p):  # x'' + d x' + a x + b x^3 = g cos(w t); p = (d, a, b, g, w, delay)
@@ -77,3 +78,90 @@ def duffing_point(spec: SweepSpec, case: Mapping[str, Any], value: float, state:
     if case.get("delay_s"):
         time.sleep(float(case["delay_s"]))
     return out
+
+
+# ----------------------------------------------------------------------------------------------------
+# the same family of oscillators as a continuation model (gearcosim.study.continuation.OrbitModel)
+# ----------------------------------------------------------------------------------------------------
+def _oscillator_rhs(t, y, p):  # x'' + d x' + (a + h cos(w t)) x + b x^3 = g cos(w t); p = (d, a, b, g, w, h)
+    return np.array(
+        [
+            y[1],
+            -p[0] * y[1]
+            - (p[1] + p[5] * np.cos(p[4] * t)) * y[0]
+            - p[2] * y[0] ** 3
+            + p[3] * np.cos(p[4] * t),
+        ]
+    )
+
+
+def _oscillator_jac(t, y, p):
+    return np.array([[0.0, 1.0], [-(p[1] + p[5] * np.cos(p[4] * t)) - 3.0 * p[2] * y[0] ** 2, -p[0]]])
+
+
+_oscillator_jit: tuple[Callable, Callable] | None = None
+
+
+def _oscillator_kernels() -> tuple[Callable, Callable]:
+    global _oscillator_jit
+    if _oscillator_jit is None:
+        import numba
+
+        _oscillator_jit = (numba.njit(_oscillator_rhs), numba.njit(_oscillator_jac))
+    return _oscillator_jit
+
+
+class OscillatorOrbitModel(OrbitModel):
+    """``x'' + d x' + (a + h cos(w t)) x + b x^3 = g cos(w t)`` as a continuation model.
+
+    The forced Duffing oscillator (h = 0), the damped Mathieu-Duffing oscillator (g = 0: the trivial
+    orbit loses stability by period-doubling at the principal parametric resonance w ~ 2 sqrt(a)) and
+    the forced linear oscillator (b = 0; a complex pair of multipliers crosses the unit circle where
+    the damping d changes sign). ``parameter`` names the continued coefficient (``w``, ``g``, ``d``,
+    ``h``, ...); the forcing period is 2 pi / w. RK4 with the variational matrix
+    (``gearcosim.analysis.floquet.rk4_monodromy``), ``steps_per_period`` steps per period.
+    """
+
+    n = 2
+    observable = 0
+    NAMES = ("d", "a", "b", "g", "w", "h")
+
+    def __init__(self, parameter: str = "w", steps_per_period: int = 128, scale: float = 1.0, **coef: float):
+        self.parameter = parameter
+        self.coef = {"d": 0.1, "a": 1.0, "b": 0.3, "g": 0.4, "w": 1.0, "h": 0.0, **coef}
+        self.steps_per_period = steps_per_period
+        self.scales = np.array([scale, scale])
+        self.rhs, self.jac = _oscillator_kernels()
+
+    def params(self, mu: float) -> np.ndarray:
+        c = {**self.coef, self.parameter: float(mu)}
+        return np.array([c[k] for k in self.NAMES])
+
+    def period(self, mu: float) -> float:
+        return 2 * np.pi / self.params(mu)[4]
+
+    def flow(self, y0, mu, n_periods, tangents):
+        from gearcosim.analysis.floquet import rk4_monodromy
+
+        p = self.params(mu)
+        spp = self.steps_per_period
+        dt = self.period(mu) / spp
+        ys, Phi = rk4_monodromy(self.rhs, self.jac, np.asarray(y0, float), 0.0, dt, n_periods * spp, p)
+        return OrbitFlow(
+            y=ys[-1].copy(), sections=ys[::spp].copy(), samples=ys[:, 0].copy(), Phi=Phi if tangents else None
+        )
+
+    def advance(self, y0, mu, n_periods):
+        p = self.params(mu)
+        dt = self.period(mu) / self.steps_per_period
+        n = n_periods * self.steps_per_period
+        return rk4_orbit(self.rhs, np.asarray(y0, float), 0.0, dt, n, max(n, 1), p)[1][-1].copy()
+
+    def start_state(self, mu):
+        return np.zeros(2)
+
+    def symmetry(self, mu):
+        return np.zeros((2, 0)), np.zeros((0, 2))
+
+    def describe(self):
+        return {"model": "oscillator stand-in", "parameter": self.parameter, **self.coef}
