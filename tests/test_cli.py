@@ -9,8 +9,8 @@ from gearcosim.cli import COMMAND_MODULES, build_parser
 def test_every_subcommand_is_registered():
     parser = build_parser()
     help_text = parser.format_help()
-    for name in COMMAND_MODULES:
-        assert name in help_text
+    for name in COMMAND_MODULES:  # module export_ssp -> command export-ssp, continue_ -> continue
+        assert name.rstrip("_").replace("_", "-") in help_text
 
 
 def test_console_script_runs():
