@@ -1,7 +1,13 @@
 """Atomic file writes and JSON encoding shared by every layer that writes files.
 
-A file is written to a temporary name in its folder and moved into place with :func:`os.replace`
-(atomic on POSIX): a reader, or a process killed at any instant, never sees a half file.
+A file is written to a temporary name in its folder, flushed to the disk and moved into place with
+:func:`os.replace` (atomic on POSIX): a reader, or a process killed at any instant, never sees a half
+file. A write that fails (a full disk: ``OSError`` ENOSPC) removes the temporary file and raises.
+
+NetCDF files are built in memory first (:func:`netcdf_bytes`) and then written as bytes: HDF5
+writing straight to a full disk does not raise a clean error but can crash the process
+(h5py 3.16, h5netcdf 1.8: "file write failed ... No space left on device", then a segmentation
+fault), while a plain write raises ``OSError`` and leaves nothing behind.
 """
 
 from __future__ import annotations
@@ -9,28 +15,51 @@ from __future__ import annotations
 import datetime as _dt
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["json_default", "write_atomic"]
+__all__ = ["json_default", "netcdf_bytes", "write_atomic", "write_atomic_group"]
 
 
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
-    """Write a file through ``write(tmp_path)`` and move it into place atomically."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    tmp_path = Path(tmp)
+    """Write a file through ``write(tmp_path)``, flush it to the disk and move it into place atomically."""
+    return write_atomic_group([(path, write)])[0]
+
+
+def write_atomic_group(files: Sequence[tuple[str | Path, Callable[[Path], None]]]) -> list[Path]:
+    """Write several files as :func:`write_atomic` does, all or none: each is written to its temporary
+    name and flushed first, and only when every one succeeded are they moved into place (a full disk
+    half-way leaves the earlier versions of all of them)."""
+    staged: list[tuple[Path, Path]] = []
     try:
-        write(tmp_path)
-        os.replace(tmp_path, path)
+        for path, write in files:
+            path = Path(path)
+            fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            os.close(fd)
+            staged.append((path, Path(tmp)))
+            try:
+                write(Path(tmp))
+                with open(tmp, "rb+") as fh:
+                    os.fsync(fh.fileno())
+            except OSError as exc:
+                if exc.errno is not None and exc.filename in (None, tmp, Path(tmp)):
+                    raise OSError(exc.errno, exc.strerror, str(path)) from exc
+                raise
+        for path, tmp in staged:
+            os.replace(tmp, path)
     finally:
-        if tmp_path.exists():
-            tmp_path.unlink()
-    return path
+        for _, tmp in staged:
+            if tmp.exists():
+                tmp.unlink()
+    return [path for path, _ in staged]
+
+
+def netcdf_bytes(ds: Any) -> memoryview:
+    """An xarray Dataset as the bytes of a NetCDF4 file (h5netcdf), built in memory."""
+    return ds.to_netcdf(engine="h5netcdf")
 
 
 def json_default(obj: Any) -> Any:

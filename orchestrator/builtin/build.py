@@ -1,43 +1,89 @@
 """Build the two Python FMUs (``ErsfdDamper.fmu``, ``Gear8Dof.fmu``) with pythonfmu.
 
-One implementation, used by ``python build_fmus.py``, ``gearcosim build-fmus`` and the test fixtures.
+One implementation, used by ``python build_fmus.py``, ``gearcosim build-fmus``, the scenario validator
+and runner (built-in units on the ``fmu`` backend) and the test fixtures.
 
 Each FMU bundles, in its ``resources/`` folder, its slave module (unique name: ``ersfd_damper_slave``,
-``gear_8dof_slave``), the FMI plumbing both slaves share (``gcs_fmi_slave.py``) and its physics
-package (unique name: ``ersfd``, ``gearpair``, with the ``ersfd`` shipped surrogates
-``data/*.npz``). All Python FMUs loaded into one process share ``sys.modules`` (docs/design.md
-section 2), so those names must never collide.
+``gear_8dof_slave``), the modules both slaves share (``gcs_fmu_env.py``: host check, compile cache,
+teardown guard; ``gcs_fmi_slave.py``: FMI plumbing and state machine; ``gcs_fmu_state.py``: the state
+format), its physics package (unique name: ``ersfd``, ``gearpair``, with the ``ersfd`` shipped
+surrogates ``data/*.npz``) and ``requirements.txt``. All Python FMUs loaded into one process share
+``sys.modules`` (docs/design.md section 2), so those names must never collide. After pythonfmu built
+the zip, :func:`gearcosim.builtin.model_description.finish_fmu` adds units, output dependencies and the
+requirements file.
 
 Decisions (also in docs/fmus.md):
 
-- An FMU is rebuilt only when it is missing or a bundled source file (slave module, physics package,
-  this file) is newer than it; ``force=True`` rebuilds unconditionally.
+- Where: without an output folder, an FMU goes to the per-user cache,
+  ``<cache>/fmus/<version>-<hash>/<Name>.fmu`` (:func:`fmu_cache_dir`), where ``<cache>`` is
+  ``$GEARCOSIM_CACHE`` (the folder the surrogate cache uses too), else ``$XDG_CACHE_HOME/gearcosim``,
+  else ``~/.cache/gearcosim``; ``<version>`` is gearcosim's and ``<hash>`` a digest of every bundled
+  file, of the build modules, of the requirements file and of the pythonfmu version
+  (:func:`source_hash`). A cached FMU is therefore reused across runs and processes as long as it
+  exists, and any change to what goes into it gives a new folder (old folders are not removed: another
+  checkout or process may still use them). Never the current folder: an installed package has no build
+  folder of its own.
+- With an output folder (``--out``), an FMU is rebuilt only when it is missing or a bundled source file
+  (slave module, physics package, the build code, ``pyproject.toml``) is newer than it; ``force=True``
+  rebuilds unconditionally.
 - The FMU is written to a temporary name in the output folder and moved into place with an atomic
   rename, so a concurrent reader (another test session) never sees a half-written zip.
 - pythonfmu's builder imports the slave module and puts its folder on ``sys.path``; both are undone
   after the build so the caller's import state is as before.
+- Every failure (missing sources, an output folder that cannot be written, pythonfmu failing) raises
+  :class:`~gearcosim.builtin.catalog.BuiltinError` naming the FMU, the file or folder and the cause.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import sys
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from gearcosim.builtin.catalog import BUILTIN_UNITS, FMU_SOURCES, REPO_ROOT, FmuSource
+from gearcosim import __version__
+from gearcosim.builtin.catalog import (
+    BUILTIN_UNITS,
+    FMU_SOURCES,
+    PYPROJECT,
+    REINSTALL_HINT,
+    REPO_ROOT,
+    BuiltinError,
+    FmuSource,
+)
+from gearcosim.builtin.model_description import finish_fmu, requirements_text
+from gearcosim.builtin.standalone import STANDALONE_FMUS, build_standalone
 
-__all__ = ["DEFAULT_OUT_DIR", "FMU_OPTIONS", "build_all", "build_fmu", "builtin_fmu_path", "is_stale"]
+__all__ = [
+    "CACHE_ENV",
+    "DEFAULT_OUT_DIR",
+    "FMU_OPTIONS",
+    "build_all",
+    "build_fmu",
+    "builtin_fmu_path",
+    "fmu_cache_dir",
+    "is_stale",
+    "source_hash",
+]
 
-#: Default output folder (build output, not committed).
+#: The checkout's build folder, default of ``python build_fmus.py`` (build output, not committed).
 DEFAULT_OUT_DIR = REPO_ROOT / "build" / "fmus"
 
-#: FMI capability flags written into the ``CoSimulation`` element of both FMUs.
+#: Environment variable that relocates gearcosim's per-user cache (FMUs here, surrogates in ersfd).
+CACHE_ENV = "GEARCOSIM_CACHE"
+
+#: FMI capability flags written into the ``CoSimulation`` element of both FMUs. ``needsExecutionTool``:
+#: the FMU runs in a Python interpreter with numpy/numba (the host's, or libpython in a C host), a tool
+#: outside the FMU. ``canInterpolateInputs`` stays false: pythonfmu 0.7's binary answers
+#: ``fmi2SetRealInputDerivatives`` with fmi2Error.
 FMU_OPTIONS = {
     "canGetAndSetFMUstate": True,
     "canSerializeFMUstate": True,
     "canHandleVariableCommunicationStepSize": True,
     "canBeInstantiatedOnlyOncePerProcess": False,
-    "needsExecutionTool": False,
+    "needsExecutionTool": True,
+    "canInterpolateInputs": False,
 }
 
 
@@ -49,15 +95,74 @@ def is_stale(fmu: Path, source: FmuSource) -> bool:
     return any(f.stat().st_mtime > built for f in source.source_files())
 
 
-def build_fmu(name: str, out_dir: str | os.PathLike = DEFAULT_OUT_DIR, force: bool = False) -> Path:
-    """Build one FMU (if stale) and return its path.
+def source_hash(source: FmuSource) -> str:
+    """Digest (16 hex digits) of everything that goes into one FMU.
+
+    The bundled files by their names inside the FMU (so a checkout and an installed package of the same
+    sources agree), the build modules of ``gearcosim.builtin``, the requirements file's text and the
+    pythonfmu version.
+    """
+    digest = hashlib.sha256()
+    try:
+        digest.update(f"pythonfmu {version('pythonfmu')}\0".encode())
+    except PackageNotFoundError:
+        digest.update(b"pythonfmu none\0")
+    here = Path(__file__).resolve()
+    named = [(p.name, p) for p in (source.script, *source.modules)]
+    builders = (here.with_name("catalog.py"), here.with_name("model_description.py"), here)
+    named += [(f"gearcosim.builtin/{p.name}", p) for p in builders]
+    for pkg in source.packages:
+        named += [
+            (f"{pkg.name}/{p.relative_to(pkg).as_posix()}", p)
+            for p in pkg.rglob("*")
+            if p.is_file() and "__pycache__" not in p.parts
+        ]
+    for name, path in sorted(named):
+        digest.update(name.encode() + b"\0" + path.read_bytes() + b"\0")
+    digest.update(requirements_text(source.requirements, PYPROJECT).encode())
+    return digest.hexdigest()[:16]
+
+
+def fmu_cache_dir(name: str) -> Path:
+    """The per-user cache folder of one built-in FMU: ``<cache>/fmus/<version>-<source hash>``.
+
+    ``<cache>`` is ``$GEARCOSIM_CACHE``, else ``$XDG_CACHE_HOME/gearcosim``, else
+    ``~/.cache/gearcosim`` (empty variables count as unset).
 
     Parameters
     ----------
     name : str
         ``"ErsfdDamper"`` or ``"Gear8Dof"``.
-    out_dir : path-like
-        Output folder, created if needed.
+    """
+    return cache_root() / "fmus" / f"{__version__}-{source_hash(_source(name))}"
+
+
+def cache_root() -> Path:
+    """``$GEARCOSIM_CACHE``, else ``$XDG_CACHE_HOME/gearcosim``, else ``~/.cache/gearcosim``."""
+    root = os.environ.get(CACHE_ENV)
+    if not root:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        root = os.path.join(xdg or os.path.join(os.path.expanduser("~"), ".cache"), "gearcosim")
+    return Path(root).expanduser()
+
+
+def _source(name: str) -> FmuSource:
+    if name not in FMU_SOURCES:
+        raise ValueError(f"unknown FMU {name!r}; available: {', '.join(FMU_SOURCES)}")
+    return FMU_SOURCES[name]
+
+
+def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool = False) -> Path:
+    """Build one FMU (if needed) and return its path.
+
+    Parameters
+    ----------
+    name : str
+        ``"ErsfdDamper"`` or ``"Gear8Dof"``.
+    out_dir : path-like, optional
+        Output folder, created if needed; the FMU is rebuilt there when it is older than a source
+        file. Default: the per-user cache (:func:`fmu_cache_dir`), where an existing FMU is up to
+        date by construction.
     force : bool
         Rebuild even if the FMU is up to date.
 
@@ -65,24 +170,33 @@ def build_fmu(name: str, out_dir: str | os.PathLike = DEFAULT_OUT_DIR, force: bo
     -------
     Path
         ``out_dir / f"{name}.fmu"``.
+
+    Raises
+    ------
+    ValueError
+        ``name`` is not a built-in FMU.
+    BuiltinError
+        The sources are missing, the folder cannot be written, or pythonfmu fails.
     """
-    if name not in FMU_SOURCES:
-        raise ValueError(f"unknown FMU {name!r}; available: {', '.join(FMU_SOURCES)}")
-    source = FMU_SOURCES[name]
+    source = _source(name)
     missing = [str(p) for p in (source.script, *source.packages, *source.modules) if not p.exists()]
     if missing:
-        raise FileNotFoundError(
-            f"cannot build {name}: missing {', '.join(missing)} (build from a source checkout)"
-        )
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+        raise BuiltinError(f"cannot build {name}: missing {', '.join(missing)} ({REINSTALL_HINT})")
+    cached = out_dir is None
+    out = fmu_cache_dir(name) if cached else Path(out_dir).expanduser()
     fmu = out / f"{name}.fmu"
-    if not force and not is_stale(fmu, source):
+    if not force and (fmu.is_file() if cached else not is_stale(fmu, source)):
         return fmu
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        hint = f"; set {CACHE_ENV} to a writable folder" if cached else ""
+        raise BuiltinError(f"cannot build {name}: cannot create the folder {out}: {exc}{hint}") from exc
 
     from pythonfmu import FmuBuilder
 
     tmp = out / f".{name}.{os.getpid()}.tmp.fmu"
+    finished = out / f".{name}.{os.getpid()}.finished.fmu"
     saved_path = list(sys.path)
     modules = [p.stem for p in (source.script, *source.modules)]  # imported by the builder
     had_modules = {m for m in modules if m in sys.modules}
@@ -90,35 +204,56 @@ def build_fmu(name: str, out_dir: str | os.PathLike = DEFAULT_OUT_DIR, force: bo
         built = FmuBuilder.build_FMU(
             source.script, dest=tmp, project_files=[*source.packages, *source.modules], **FMU_OPTIONS
         )
-        os.replace(built, fmu)
+        slave_module = sys.modules[source.script.stem]
+        finish_fmu(
+            Path(built),
+            finished,
+            dependencies=getattr(slave_module, "OUTPUT_DEPENDENCIES", {}),
+            requirements=requirements_text(source.requirements, PYPROJECT),
+        )
+        os.replace(finished, fmu)
+    except Exception as exc:
+        raise BuiltinError(f"cannot build {name} into {out}: {type(exc).__name__}: {exc}") from exc
     finally:
         sys.path[:] = saved_path
         for module in modules:
             if module not in had_modules:
                 sys.modules.pop(module, None)
-        if tmp.exists():
-            tmp.unlink()
+        for leftover in (tmp, finished):
+            if leftover.exists():
+                leftover.unlink()
     return fmu
 
 
-def build_all(out_dir: str | os.PathLike = DEFAULT_OUT_DIR, force: bool = False) -> dict[str, Path]:
-    """Build both FMUs (each only if stale).
+def build_all(
+    out_dir: str | os.PathLike | None = None, force: bool = False, surrogates: tuple = ()
+) -> dict[str, Path]:
+    """Build both Python FMUs and the standalone C damper FMUs (each only if needed, see :func:`build_fmu`).
 
     Parameters
     ----------
-    out_dir : path-like
-        Output folder (default ``build/fmus`` in the repository).
+    out_dir : path-like, optional
+        Output folder; default: the per-user cache (:func:`fmu_cache_dir`, one folder per FMU).
     force : bool
         Rebuild even if up to date.
+    surrogates : tuple of path-like
+        Surrogate files shipped in the standalone FMUs besides the shipped ones (docs/standalone_fmu.md).
 
     Returns
     -------
     dict of str to Path
-        ``{"ErsfdDamper": .../ErsfdDamper.fmu, "Gear8Dof": .../Gear8Dof.fmu}``.
+        ``{"ErsfdDamper": .../ErsfdDamper.fmu, "Gear8Dof": .../Gear8Dof.fmu}`` and the standalone FMUs
+        ``ErsfdDamperStandalone`` (FMI 2.0), ``ErsfdDamperStandalone3`` (FMI 3.0).
     """
-    return {name: build_fmu(name, out_dir, force=force) for name in FMU_SOURCES}
+    fmus = {name: build_fmu(name, out_dir, force=force) for name in FMU_SOURCES}
+    standalone_dir = out_dir if out_dir is not None else cache_root() / "fmus" / f"{__version__}-standalone"
+    return fmus | build_standalone(standalone_dir, force=force, surrogates=surrogates)
 
 
 def builtin_fmu_path(builtin: str) -> Path:
-    """Path of a built-in unit's FMU (``gear_8dof``, ``ersfd_damper``), built first when missing or stale."""
-    return build_fmu(BUILTIN_UNITS[builtin][0])
+    """Path of a built-in unit's FMU (``gear_8dof``, ``ersfd_damper``, ``ersfd_damper_standalone``), built
+    first when missing or stale."""
+    name = BUILTIN_UNITS[builtin][0]
+    if name in STANDALONE_FMUS:  # rebuilt when a C source or a surrogate is newer than it
+        return build_standalone(cache_root() / "fmus" / f"{__version__}-standalone", names=[name])[name]
+    return build_fmu(name)

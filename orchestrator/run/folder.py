@@ -5,28 +5,34 @@ One folder per run::
     manifest.json      scenario copy (text and resolved data), versions, git revision, timings,
                        convergence statistics, status (running | complete | interrupted | failed)
     timeseries.nc      xarray Dataset: dimension ``time`` (recorded variables, named "unit.variable",
-                       attrs ``units`` and ``description``) and ``step`` (per communication step:
+                       attrs ``units`` and ``description``; typed: Real float64, Integer int32,
+                       Boolean bool, String str) and ``step`` (per communication step:
                        ``iterations``, ``residual_force``, ``residual_displacement``, ``converged``)
-    timeseries.csv     time and the recorded variables
+    timeseries.csv     time and the recorded variables (Reals ``%.17g``, Integers as integers,
+                       Booleans ``true``/``false``, Strings as text, CSV-quoted when needed: the
+                       text of the FMI reference results)
     convergence.csv    per-step statistics
     *.png              figures (gearcosim.plots.run)
 
 Every file is written to a temporary name in the same folder and moved into place with
 :func:`os.replace` (atomic on POSIX): a reader, or a run killed at any instant, never sees a half
-file. While a run is going, a checkpoint of everything computed so far is written every
-``checkpoint_seconds`` (so even SIGKILL leaves complete files up to the last checkpoint); on Ctrl-C or
-SIGTERM the data up to the last accepted step is written and the manifest says ``interrupted``.
+file. While a run is going (in the temporary sibling ``OUT.partial``, :mod:`gearcosim.run.outdir`), a
+checkpoint of everything computed so far is written every ``checkpoint_seconds`` (so even SIGKILL
+leaves complete files up to the last checkpoint); on Ctrl-C, SIGTERM or SIGHUP the data up to the last
+accepted step is written and the manifest says ``interrupted``.
 """
 
 from __future__ import annotations
 
+import csv as _csv
+import io
 import json
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.files import json_default, write_atomic
+from gearcosim.files import json_default, netcdf_bytes, write_atomic, write_atomic_group
 
 __all__ = ["RunFolder", "read_manifest"]
 
@@ -37,7 +43,7 @@ class RunFolder:
     Parameters
     ----------
     path : path-like
-        Created if needed; files of an earlier run there are replaced.
+        Created if needed (the runner gives it a fresh folder: files are never mixed with another run's).
     """
 
     def __init__(self, path: str | Path) -> None:
@@ -63,7 +69,7 @@ class RunFolder:
         attrs: Mapping[str, Any],
         csv: bool = True,
     ) -> list[str]:
-        """Write ``timeseries.nc`` (and the CSV files); returns the file names written.
+        """Write ``timeseries.nc`` (and the CSV files), all or none; returns the file names written.
 
         Parameters
         ----------
@@ -72,9 +78,11 @@ class RunFolder:
         t : ndarray (n,)
             Recorded times (s).
         values : ndarray (n, len(names))
+            Reals, Integers and Booleans (0, 1) as float64; String columns are in ``steps["text"]``.
         steps : mapping
             Per-step arrays: ``step_t``, ``iterations``, ``residual_force``, ``residual_displacement``,
-            ``converged``.
+            ``converged``; and, from a typed recording (:meth:`gearcosim.cosim.Recording.as_arrays`),
+            ``types`` (value type per name; absent: all Real) and ``text`` (the String columns).
         var_info : mapping
             ``name -> (units, description)``.
         attrs : mapping
@@ -82,10 +90,12 @@ class RunFolder:
         """
         import xarray as xr
 
+        types = [str(x) for x in steps.get("types", ())] or ["Real"] * len(names)
+        columns = [_column(types[j], values[:, j], steps.get("text"), j) for j in range(len(names))]
         data_vars: dict[str, Any] = {}
         for j, n in enumerate(names):
             units, desc = var_info.get(n, ("", ""))
-            data_vars[n] = ("time", values[:, j], {"units": units, "long_name": desc})
+            data_vars[n] = ("time", columns[j], {"units": units, "long_name": desc})
         step_t = np.asarray(steps.get("step_t", np.zeros(0)))
         if step_t.size:
             data_vars["iterations"] = (
@@ -117,15 +127,23 @@ class RunFolder:
             if v is not None
         }
         ds = xr.Dataset(data_vars, coords=coords, attrs=clean_attrs)
-        write_atomic(self.path / "timeseries.nc", lambda p: ds.to_netcdf(p, engine="h5netcdf"))
-        files = ["timeseries.nc"]
+        data = netcdf_bytes(ds)  # in memory first: HDF5 on a full disk can crash (gearcosim.files)
+        group: list[tuple[Path, Any]] = [(self.path / "timeseries.nc", lambda p: p.write_bytes(data))]
         if csv:
             header = ",".join(["time", *names])
-            table = np.column_stack([t, values]) if len(names) else np.asarray(t)[:, None]
-            write_atomic(
-                self.path / "timeseries.csv",
-                lambda p: np.savetxt(p, table, delimiter=",", header=header, comments="", fmt="%.17g"),
-            )
+            if all(x == "Real" for x in types):
+                table = np.column_stack([t, values]) if len(names) else np.asarray(t)[:, None]
+                group.append(
+                    (
+                        self.path / "timeseries.csv",
+                        lambda p: np.savetxt(
+                            p, table, delimiter=",", header=header, comments="", fmt="%.17g"
+                        ),
+                    )
+                )
+            else:
+                text = _typed_csv(header, np.asarray(t), types, columns)
+                group.append((self.path / "timeseries.csv", lambda p: p.write_text(text, encoding="utf-8")))
             conv = (
                 np.column_stack(
                     [
@@ -139,19 +157,54 @@ class RunFolder:
                 if step_t.size
                 else np.zeros((0, 5))
             )
-            write_atomic(
-                self.path / "convergence.csv",
-                lambda p: np.savetxt(
-                    p,
-                    conv,
-                    delimiter=",",
-                    comments="",
-                    fmt="%.17g",
-                    header="step_time,iterations,residual_force,residual_displacement,converged",
-                ),
+            group.append(
+                (
+                    self.path / "convergence.csv",
+                    lambda p: np.savetxt(
+                        p,
+                        conv,
+                        delimiter=",",
+                        comments="",
+                        fmt="%.17g",
+                        header="step_time,iterations,residual_force,residual_displacement,converged",
+                    ),
+                )
             )
-            files += ["timeseries.csv", "convergence.csv"]
+        # all or none: a write that fails half-way (full disk) leaves the previous checkpoint's files
+        files = [p.name for p in write_atomic_group(group)]
         return files
+
+
+def _column(vtype: str, values: np.ndarray, text: Any, j: int) -> np.ndarray:
+    """One recorded column in its type: float64, int32 (Integers are exact in the float64 record),
+    bool, or str (from the recording's text columns)."""
+    if vtype == "Integer":
+        return values.astype(np.int32)
+    if vtype == "Boolean":
+        return values != 0
+    if vtype == "String":
+        return np.asarray(text[:, j] if text is not None else [""] * len(values), dtype=object).astype(str)
+    return values
+
+
+def _typed_csv(header: str, t: np.ndarray, types: Sequence[str], columns: Sequence[np.ndarray]) -> str:
+    """The CSV text of a recording with non-Real columns, in the text of the FMI reference results."""
+
+    def cell(vtype: str, v: Any) -> str:
+        if vtype == "Real":
+            return f"{v:.17g}"  # as np.savetxt's "%.17g" for all-Real runs: round-trips exactly
+        if vtype == "Integer":
+            return f"{int(v):d}"
+        if vtype == "Boolean":
+            return "true" if v else "false"
+        return str(v)
+
+    out = io.StringIO()
+    out.write(header + "\n")
+    writer = _csv.writer(out, lineterminator="\n")
+    for i in range(len(t)):
+        writer.writerow([f"{t[i]:.17g}", *(cell(vt, col[i]) for vt, col in zip(types, columns, strict=True))])
+    return out.getvalue()
 
 
 def read_manifest(folder: str | Path) -> dict[str, Any]:

@@ -3,13 +3,14 @@
 A scenario names its units (built-in FMUs ``gear_8dof`` / ``ersfd_damper`` or a path to any FMI 2.0
 co-simulation FMU), their parameters, the connections, the master settings, the backend, the time span
 and step, the outputs and an optional sweep. The full key reference is docs/scenarios.md; the shipped
-files in ``scenarios/`` are commented examples.
+files in ``scenarios/`` (``gearcosim examples``) are commented examples.
 
 Validation refuses, with the file, the key path and the reason (all problems at once):
 unknown keys (with the closest allowed key), wrong types, out-of-range values, missing or incompatible
 FMUs (not FMI 2.0 co-simulation, no state save where the iteration needs one), unknown variables,
-connections of the wrong causality or type, inputs connected twice or not at all, and parameters that
-the unit itself refuses (a dry initialisation of each unit with its parameters).
+values and connections of the wrong causality or type (the message names both), input tables that
+are malformed or do not cover the run, inputs given twice or not at all, and parameters that the
+unit itself refuses (a dry initialisation of each unit with its parameters).
 
 Decisions where the design is silent (also in docs/scenarios.md):
 
@@ -37,11 +38,16 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from gearcosim.builtin import BUILTIN_UNITS, builtin_fmu_path, load_slave_class
+from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_fmu_only, load_slave_class
 from gearcosim.cosim.interface import UnitError, describe_fmu, describe_slave
 from gearcosim.cosim.master import Connection, MasterSettings
+from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.units import FmuUnit, InProcessUnit
+from gearcosim.scenario.dependents import root_causes_once
+from gearcosim.scenario.fmufile import binary_problem
+from gearcosim.scenario.input_table import input_table_problems, span_problem
 from gearcosim.scenario.model import Scenario, ScenarioError, UnitSpec
+from gearcosim.scenario.ranges import number_problems, parameter_problem, record_size_problem
 from gearcosim.scenario.schema import (
     BACKENDS,
     SCHEMA,
@@ -50,6 +56,7 @@ from gearcosim.scenario.schema import (
     parameter_value,
     type_problem,
 )
+from gearcosim.scenario.values import causality_problem, checked_value, describe
 
 __all__ = ["TableCheck", "Validator"]
 
@@ -129,6 +136,7 @@ class Validator:
         for k in self.data:
             if k not in SCHEMA:
                 self.unknown(k, k, SCHEMA)
+        self.issues += number_problems(self.data)  # nan / inf anywhere (scenario.ranges)
         sc = self.table("scenario")
         time_t = self.table("time")
         master_t = self.table("master")
@@ -149,7 +157,11 @@ class Validator:
         self.state_capability(units, settings)
         mesh_period = self.mesh_period(units)
         start, stop, step, n_steps, record_every = self.time(time_t, mesh_period)
+        self.table_spans(units, start, stop, step, backend)
         outputs = self.outputs(outputs_t, units)
+        size = record_size_problem(n_steps, record_every, len(outputs), backend != "native")
+        if size:
+            self.fail("time", size)
         frac = outputs_t.get("transient_fraction", 0.5)
         if isinstance(frac, (int, float)) and not 0.0 <= frac < 1.0:
             self.fail("outputs.transient_fraction", f"{frac!r} out of range: allowed [0, 1)")
@@ -167,7 +179,7 @@ class Validator:
             }
             self.dry_initialize(clean)
         if self.issues:
-            raise ScenarioError(self.path, self.issues)
+            raise ScenarioError(self.path, root_causes_once(self.issues, self.data, units))
         return Scenario(
             path=self.path,
             text=self.text,
@@ -244,15 +256,21 @@ class Validator:
                         continue
                     spec.path = p
                     spec.interface = describe_fmu(p)
-                elif backend == "fmu":
+                    if problem := binary_problem(p):  # the unit is kept: its wiring is still checked
+                        self.fail(f"{key}.fmu", problem)
+                elif backend == "fmu" or is_fmu_only(builtin):  # no slave class: its FMU in any backend
                     spec.path = builtin_fmu_path(builtin)
                     spec.interface = describe_fmu(spec.path)
                 else:
                     spec.interface = describe_slave(load_slave_class(builtin)(instance_name=uname))
+            except BuiltinError as exc:
+                self.fail(f"{key}.fmu", str(exc))
+                continue
             except (UnitError, OSError, FileNotFoundError) as exc:
                 self.fail(f"{key}.fmu", f"incompatible or unreadable FMU: {exc}")
                 continue
             self.parameters(spec)
+            self.input_table(spec, u.get("input_table"))
             out[uname] = spec
         return out
 
@@ -265,20 +283,58 @@ class Validator:
             try:
                 target, value = parameter_value(params, pname, value)
             except UnknownParameter:
-                self.unknown(key, pname, params)
+                other = iface.variables.get(pname)
+                if other is not None:  # it exists, as an input, output, local...
+                    self.fail(key, causality_problem(spec.name, other, "parameter", list(params)))
+                else:
+                    self.unknown(key, pname, params)
                 continue
             except ValueError as exc:
                 self.fail(key, str(exc))
+                continue
+            problem = parameter_problem(spec.builtin, target, value)  # physical range (scenario.ranges)
+            if problem:
+                self.fail(key, problem)
                 continue
             spec.fmi_parameters[target] = value
             spec.param_keys[target] = pname
         for iname, value in spec.inputs.items():
             key = f"units.{spec.name}.inputs.{iname}"
             var = iface.variables.get(iname)
-            if var is None or var.causality != "input":
+            if var is None:
                 self.unknown(key, iname, iface.names("input"))
-            elif self.typed(key, value, float):
-                spec.inputs[iname] = float(value)
+            elif var.causality != "input":
+                self.fail(key, causality_problem(spec.name, var, "input", iface.names("input")))
+            else:
+                try:
+                    spec.inputs[iname] = checked_value(var, value)
+                except ValueError as exc:
+                    self.fail(key, str(exc))
+
+    def input_table(self, spec: UnitSpec, raw: Any) -> None:
+        """``[units.NAME.input_table]``: keys, file, columns and cells (the span: :meth:`table_spans`)."""
+        if isinstance(raw, dict) and spec.interface is not None:
+            spec.input_table, problems = input_table_problems(
+                raw, spec.name, spec.interface, self.path.parent
+            )
+            for key, reason in problems:
+                self.fail(key, reason)
+
+    def table_spans(
+        self, units: dict[str, UnitSpec], start: float, stop: float, step: float, backend: str
+    ) -> None:
+        """Every input table covers the run, and the backend can feed it."""
+        for uname, spec in units.items():
+            if spec.input_table is None:
+                continue
+            if backend == "native":
+                self.fail(
+                    f"units.{uname}.input_table",
+                    'input tables are fed by the master: use backend = "fmu" or "inprocess"',
+                )
+            problem = span_problem(spec.input_table, start, stop, step)
+            if problem:
+                self.fail(f"units.{uname}.input_table.file", problem)
 
     def order(self, master_t: dict[str, Any], units: dict[str, UnitSpec]) -> list[str]:
         order = master_t.get("order")
@@ -326,18 +382,19 @@ class Validator:
                     what = (
                         f"unit {uname!r} has no variable {var!r}"
                         if v is None
-                        else f"{var!r} of unit {uname!r} is an {v.causality}, not an {causality}"
+                        else f"{var!r} of unit {uname!r} is {describe(v)}, not an {causality}"
                     )
                     self.fail(key, f"{end!r}: {what}{hint} ({causality}s: {', '.join(allowed)})")
                     break
-                if v.type != "Real":
-                    self.fail(key, f"{end!r} is {v.type}; only Real variables can be coupled")
-                    break
-                ends.append((uname, var))
+                ends.append((uname, v))
             else:
-                (su, _), (du, _) = ends
+                (su, sv), (du, dv) = ends
                 if su == du:
                     self.fail(key, f"{item!r} connects a unit to itself")
+                    continue
+                problem = connection_problem(sv, dv)
+                if problem:
+                    self.fail(key, f"{item!r}: {problem}")
                     continue
                 if rank[su] >= rank[du] and du != order[0]:
                     self.fail(
@@ -358,15 +415,31 @@ class Validator:
         for uname, spec in units.items():
             if spec.interface is None:
                 continue
+            tabled = set(spec.input_table.names) if spec.input_table else set()
+            broken = any(k.startswith(f"units.{uname}.input_table") for k, _ in self.issues)
             for iname in spec.interface.names("input"):
                 full = f"{uname}.{iname}"
-                if full in targets and iname in spec.inputs:
-                    self.fail(f"units.{uname}.inputs.{iname}", "is also connected; give one or the other")
-                elif full not in targets and iname not in spec.inputs:
+                given = [
+                    where
+                    for where, yes in (
+                        ("coupling.connections", full in targets),
+                        (f"[units.{uname}.inputs]", iname in spec.inputs),
+                        (f"[units.{uname}.input_table]", iname in tabled),
+                    )
+                    if yes
+                ]
+                if len(given) > 1:
+                    key = (
+                        f"units.{uname}.inputs.{iname}"
+                        if iname in spec.inputs
+                        else f"units.{uname}.input_table"
+                    )
+                    self.fail(key, f"input {full!r} is given by {' and '.join(given)}; give it once")
+                elif not given and not broken:  # a refused table's inputs are not "unconnected" too
                     self.fail(
                         "coupling.connections",
                         f"input {full!r} is not connected (connect it, or give a "
-                        f"constant in [units.{uname}.inputs])",
+                        f"constant in [units.{uname}.inputs] or a column of [units.{uname}.input_table])",
                     )
 
     def master(self, master_t: dict[str, Any]) -> MasterSettings:
@@ -407,7 +480,12 @@ class Validator:
         g = gears[0]
         rpm = g.fmi_parameters.get("speed_rpm", g.interface.variables["speed_rpm"].start)
         teeth = g.fmi_parameters.get("n_teeth_p", g.interface.variables["n_teeth_p"].start)
-        if not isinstance(rpm, (int, float)) or rpm <= 0:
+        if (
+            not isinstance(rpm, (int, float))
+            or not 0 < rpm < math.inf
+            or not isinstance(teeth, int)
+            or teeth < 1
+        ):
             return None
         return 60.0 / (float(rpm) * int(teeth))
 
@@ -444,7 +522,8 @@ class Validator:
             self.fail("time.stop", f"{stop!r} s must be > time.start = {start!r} s")
         n_steps = 0
         if math.isfinite(stop) and math.isfinite(step) and step > 0 and stop > start:
-            n_steps = round((stop - start) / step)
+            ratio = (stop - start) / step  # inf for a start of -inf or -1e308 (refused below)
+            n_steps = round(ratio) if ratio < 1e12 else 10**12
             if n_steps < 1 or n_steps > 50_000_000:
                 self.fail("time", f"{n_steps} communication steps: allowed 1..5e7")
             stop = start + n_steps * step
@@ -461,7 +540,7 @@ class Validator:
                 for u, s in units.items()
                 if s.interface
                 for v in s.interface.variables.values()
-                if v.causality == "output" and v.type == "Real"
+                if v.causality == "output"
             ]
         out = []
         if not isinstance(names, list):
@@ -476,11 +555,8 @@ class Validator:
             if spec is None or spec.interface is None:
                 self.fail(key, f"unknown unit {uname!r}")
                 continue
-            v = spec.interface.variables.get(var)
-            if v is None or v.type != "Real":
-                self.unknown(
-                    key, var, [x.name for x in spec.interface.variables.values() if x.type == "Real"]
-                )
+            if var not in spec.interface.variables:  # any type, any causality: FMI can get every variable
+                self.unknown(key, var, list(spec.interface.variables))
                 continue
             out.append(n)
         return out
@@ -492,7 +568,7 @@ class Validator:
             self.fail(
                 "scenario.backend",
                 "native needs exactly one gear_8dof unit and ersfd_damper units "
-                'only (user FMUs run with backend = "fmu")',
+                'only (user FMUs and ersfd_damper_standalone run with backend = "fmu" or "inprocess")',
             )
             return
         g = gears[0]
@@ -518,7 +594,7 @@ class Validator:
             try:
                 unit = (
                     InProcessUnit(uname, load_slave_class(spec.builtin))
-                    if spec.builtin
+                    if spec.builtin and not is_fmu_only(spec.builtin)
                     else FmuUnit(uname, spec.path, interface=spec.interface)
                 )
             except Exception as exc:
@@ -531,7 +607,7 @@ class Validator:
                     spec.fmi_parameters,
                     in_initialization=lambda u, s=spec: [u.set_value(k, v) for k, v in s.inputs.items()],
                 )
-            except UnitError as exc:
+            except Exception as exc:  # UnitError, or whatever else an FMU's library raises
                 message = _root_message(exc)
                 # point at the parameter the unit names, when it names one of ours
                 named = [

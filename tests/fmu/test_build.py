@@ -13,7 +13,8 @@ from gearcosim.commands.build import main as build_main
 
 
 def test_both_fmus_are_built(fmus):
-    assert set(fmus) == {"ErsfdDamper", "Gear8Dof"}
+    # and the standalone C damper FMUs (tests/standalone)
+    assert set(fmus) == {"ErsfdDamper", "Gear8Dof", "ErsfdDamperStandalone", "ErsfdDamperStandalone3"}
     for name, path in fmus.items():
         assert path.name == f"{name}.fmu" and zipfile.is_zipfile(path)
 
@@ -62,10 +63,14 @@ def test_fmus_bundle_their_slave_and_package_under_unique_names(fmus):
         for f in pkg.rglob("*"):
             if f.is_file() and "__pycache__" not in f.parts:
                 assert f"resources/{pkg.name}/{f.relative_to(pkg).as_posix()}" in res
-    # the FMI plumbing both slaves share, byte for byte the source file, in both FMUs
+    # the modules both slaves share (host check, plumbing, state format), byte for byte, in both FMUs
+    from gearcosim.builtin.catalog import COMMON_MODULES
+
+    assert [p.name for p in COMMON_MODULES] == ["gcs_fmu_env.py", "gcs_fmi_slave.py", "gcs_fmu_state.py"]
     for res in (damper, gear):
-        shared = FMU_SOURCES["ErsfdDamper"].modules[0]
-        assert res[f"resources/{shared.name}"] == shared.read_bytes()
+        for shared in COMMON_MODULES:
+            assert res[f"resources/{shared.name}"] == shared.read_bytes()
+        assert b"numpy>=" in res["resources/requirements.txt"]
 
 
 def test_build_command_line(tmp_path, capsys):
@@ -105,3 +110,17 @@ def test_build_fmus_script_works_without_the_project_installed(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     for name in ("ErsfdDamper", "Gear8Dof"):
         assert validate_fmu(str(tmp_path / f"{name}.fmu")) == []
+
+
+def test_requirement_ranges_come_from_pyproject_or_the_installed_metadata(tmp_path):
+    """A checkout reads pyproject.toml; an installed gearcosim (no pyproject.toml) its metadata: the
+    same ranges, clause for clause."""
+    from gearcosim.builtin.catalog import PYPROJECT
+    from gearcosim.builtin.model_description import dependency_ranges, requirements_text
+
+    checkout = dependency_ranges(PYPROJECT)
+    installed = dependency_ranges(tmp_path / "no_pyproject.toml")
+    for name in ("numpy", "scipy", "numba"):
+        assert set(checkout[name].split(",")) == set(installed[name].split(",")), name
+    with pytest.raises(KeyError, match="tensorflow is not a dependency of gearcosim"):
+        requirements_text(["numpy", "tensorflow"], PYPROJECT)

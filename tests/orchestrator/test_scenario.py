@@ -112,7 +112,12 @@ def test_out_of_range_values_are_refused(tmp_path):
 def test_parameters_the_unit_refuses_point_at_the_key(tmp_path):
     issues = dict(refused(write(tmp_path, BASE), ["damper_p.h_boss_mm=-1", "gear.m_p=-2.0"]))
     assert "h_boss" in issues["units.damper_p.parameters.h_boss_mm"]
-    assert "refused by the unit" in issues["units.gear.parameters.m_p"]
+    assert "m_p = -2 kg out of range" in issues["units.gear.parameters.m_p"]  # (scenario.ranges)
+    # inside the physical ranges, but refused by the unit's own constraints
+    over = ["gear.face_width=0.5", "damper_p.boss_width_deg=60"]
+    issues = dict(refused(write(tmp_path, BASE), over))
+    assert "refused by the unit" in issues["units.gear.parameters.face_width"]
+    assert "boss_width" in issues["units.damper_p.parameters.boss_width_deg"]
 
 
 def test_missing_fmu_file(tmp_path):
@@ -143,7 +148,8 @@ def test_unconnected_and_doubly_connected_inputs(tmp_path):
     issues = refused(write(tmp_path, text))
     assert (
         "coupling.connections",
-        "input 'gear.Fpy' is not connected (connect it, or give a constant in [units.gear.inputs])",
+        "input 'gear.Fpy' is not connected (connect it, or give a constant in [units.gear.inputs] "
+        "or a column of [units.gear.input_table])",
     ) in issues
     text = BASE.replace('"damper_p.Fy -> gear.Fpy",', '"damper_p.Fy -> gear.Fpy", "damper_g.Fy -> gear.Fpy",')
     issues = dict(refused(write(tmp_path, text)))
@@ -159,7 +165,7 @@ def test_unconnected_and_doubly_connected_inputs(tmp_path):
 def test_wrong_causality_and_unknown_variables(tmp_path):
     text = BASE.replace('"gear.x_p -> damper_p.x"', '"gear.x_p -> damper_p.Fx"')
     issues = dict(refused(write(tmp_path, text)))
-    assert "is an output, not an input" in issues["coupling.connections[0]"]
+    assert "is a Real output, not an input" in issues["coupling.connections[0]"]
     text = BASE.replace('"gear.x_p -> damper_p.x"', '"gear.xp -> damper_p.x"')
     issues = dict(refused(write(tmp_path, text)))
     assert "did you mean 'x_p'" in issues["coupling.connections[0]"]
