@@ -17,6 +17,7 @@ from gearcosim import __version__
 COMMAND_MODULES = (
     "examples",
     "run",
+    "continue_",
     "validate",
     "plot",
     "damper",
