@@ -299,7 +299,7 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         problem = self._ensure_model()
         if problem is not None:
             raise ValueError(f"{self.instance_name}: {problem[1]}")
-        return self._model
+        return self._model.model if isinstance(self._model, _Fallback) else self._model
 
     def _ensure_model(self) -> gcs_fmi_slave.Problem | None:
         """Build the kernel if there is none; (status, message) if the parameters are rejected.

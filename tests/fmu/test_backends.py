@@ -47,6 +47,8 @@ def test_auto_backend_falls_back_to_the_full_model_with_a_warning():
         assert auto.do_step(0.0, 1e-4)
         res = full.evaluate(*st)
         assert [getattr(auto, n) for n in OUTPUTS] == [float(getattr(res, n)) for n in OUTPUTS]
+        # the native engine runs the same kernel (it used to get the stand-in, which has no forces())
+        assert auto.kernel().forces(*st) == (res.Fx, res.Fy)
 
 
 def test_flsfd_uses_its_full_model_and_says_so():
