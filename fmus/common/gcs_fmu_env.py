@@ -18,11 +18,11 @@ Three things, each found by a test in ``tests/fmu``:
   sources, i.e. in the extraction folder, so every fresh extraction recompiled the kernels (20-28 s).
   A cache locator keyed by the *content* of the bundled package puts the compiled kernels in one
   folder per machine and user: ``$GEARCOSIM_NUMBA_CACHE``, else ``$GEARCOSIM_CACHE/numba``, else
-  ``~/.cache/gearcosim/numba`` (``GEARCOSIM_NUMBA_CACHE=off`` keeps numba's default). The folder name
-  carries a hash of every source file of the package, so an FMU of other code never reads these
-  kernels (numba itself also checks each file's content hash, the bytecode and the CPU). The
-  locator also keeps working after the extraction folder is deleted (a host that loads the FMU again
-  from a new folder still compiles and saves).
+  ``$XDG_CACHE_HOME/gearcosim/numba``, else ``~/.cache/gearcosim/numba`` (``GEARCOSIM_NUMBA_CACHE=off``
+  keeps numba's default). The folder name carries a hash of every source file of the package, so an
+  FMU of other code never reads these kernels (numba itself also checks each file's content hash,
+  the bytecode and the CPU). The locator also keeps working after the extraction folder is deleted (a
+  host that loads the FMU again from a new folder still compiles and saves).
 - **The abort at exit** (:func:`guard_pythonfmu_teardown`). pythonfmu 0.7's binary keeps its
   interpreter guard in a static ``std::shared_ptr<PyState> pyState``. At process exit the C++ runtime
   destroys that object (freeing its 128-byte control block), and afterwards the library's
@@ -193,14 +193,18 @@ def compile_cache_root() -> Path | None:
     """The folder of the persistent compile cache, or None when it is switched off.
 
     ``$GEARCOSIM_NUMBA_CACHE`` (``off``, ``0``, ``no`` or empty: off), else ``$GEARCOSIM_CACHE/numba``,
-    else ``~/.cache/gearcosim/numba`` (the surrogate cache's root, ``ersfd.surrogate``).
+    else ``$XDG_CACHE_HOME/gearcosim/numba``, else ``~/.cache/gearcosim/numba`` (the surrogate cache's
+    root, ``ersfd.surrogate``).
     """
     value = os.environ.get("GEARCOSIM_NUMBA_CACHE")
     if value is not None:
         if value.strip().lower() in ("", "0", "off", "no", "none", "false"):
             return None
         return Path(value).expanduser()
-    base = os.environ.get("GEARCOSIM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "gearcosim")
+    base = os.environ.get("GEARCOSIM_CACHE")
+    if not base:  # the rule of gearcosim.builtin.build.cache_root (not importable inside an FMU)
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        base = os.path.join(xdg or os.path.join(os.path.expanduser("~"), ".cache"), "gearcosim")
     return Path(base) / "numba"
 
 

@@ -272,3 +272,28 @@ def test_pyproject_lists_every_package_of_the_gearcosim_folder():
         if "__pycache__" not in p.parts
     }
     assert found <= listed, sorted(found - listed)
+
+
+def test_fmu_surrogate_and_compile_caches_share_one_root_rule(monkeypatch, tmp_path):
+    """The three caches (FMUs here, surrogates in ersfd, compiled kernels in the FMUs' gcs_fmu_env) live
+    in one root that follows GEARCOSIM_CACHE, then XDG_CACHE_HOME, then ~/.cache."""
+    import ersfd_damper_slave  # noqa: F401  (puts fmus/common on sys.path, as in a checkout)
+    from ersfd.surrogate import default_cache_dir
+    from gcs_fmu_env import compile_cache_root
+    from gearcosim.builtin.build import cache_root
+
+    monkeypatch.delenv("GEARCOSIM_NUMBA_CACHE", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    for gcs, xdg, root in (
+        ("g", "x", tmp_path / "g"),
+        ("", "x", tmp_path / "x" / "gearcosim"),
+        (None, None, tmp_path / "home" / ".cache" / "gearcosim"),
+    ):
+        for name, value in (("GEARCOSIM_CACHE", gcs), ("XDG_CACHE_HOME", xdg)):
+            if value is None:
+                monkeypatch.delenv(name, raising=False)
+            else:
+                monkeypatch.setenv(name, str(tmp_path / value) if value else "")
+        assert cache_root() == root
+        assert default_cache_dir() == root / "surrogates"
+        assert compile_cache_root() == root / "numba"

@@ -849,9 +849,14 @@ def shipped(h_boss: float = 0.20e-3, film: str = "pi") -> ERSFDSurrogate:
 
 
 def default_cache_dir() -> Path:
-    """``$GEARCOSIM_CACHE`` or ``~/.cache/gearcosim``, subfolder ``surrogates``."""
-    root = os.environ.get("GEARCOSIM_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "gearcosim")
-    return Path(root) / "surrogates"
+    """``<cache>/surrogates``: ``<cache>`` is ``$GEARCOSIM_CACHE``, else ``$XDG_CACHE_HOME/gearcosim``,
+    else ``~/.cache/gearcosim`` (empty variables count as unset; the rule of gearcosim's FMU cache,
+    ``gearcosim.builtin.build.cache_root``, which this kernel package cannot import)."""
+    root = os.environ.get("GEARCOSIM_CACHE")
+    if not root:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        root = os.path.join(xdg or os.path.join(os.path.expanduser("~"), ".cache"), "gearcosim")
+    return Path(root).expanduser() / "surrogates"
 
 
 def for_params(
