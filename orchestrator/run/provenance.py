@@ -26,18 +26,36 @@ PACKAGES = (
 )
 
 
-def git_revision() -> dict[str, Any]:
-    """Git revision of the source tree (``None`` outside a checkout) and whether it has local changes."""
+def git_revision(root: Path | None = None) -> dict[str, Any]:
+    """Git revision of gearcosim's source checkout and whether it has local changes.
+
+    ``root`` (default: the folder above the package) counts only when it is the top of a git work tree
+    holding ``orchestrator/`` (gearcosim's checkout layout): an installed package lives in an
+    environment that may sit inside some other repository, whose revision says nothing about
+    gearcosim; then (and outside any checkout) both are ``None`` and the version identifies the code.
+    """
+    root = REPO_ROOT if root is None else root
+    if not (root / "orchestrator").is_dir():
+        return {"revision": None, "dirty": None}
     try:
+        top = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "--show-toplevel"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            check=True,
+        ).stdout.strip()
+        if Path(top).resolve() != root.resolve():
+            return {"revision": None, "dirty": None}
         rev = subprocess.run(
-            ["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"],
+            ["git", "-C", str(root), "rev-parse", "HEAD"],
             capture_output=True,
             text=True,
             timeout=10,
             check=True,
         ).stdout.strip()
         dirty = subprocess.run(
-            ["git", "-C", str(REPO_ROOT), "status", "--porcelain", "--untracked-files=no"],
+            ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
             capture_output=True,
             text=True,
             timeout=10,
