@@ -32,6 +32,24 @@ class UnitError(RuntimeError):
     """A unit refused a call (bad parameter, failed step, missing capability)."""
 
 
+class UnitTerminated(UnitError):
+    """A unit asked to end the simulation: its ``doStep`` returned ``fmi2Discard`` and
+    ``fmi2GetBooleanStatus(fmi2Terminated)`` is true (FMI 2.0, section 4.2.3), e.g. a model that
+    reached its own end. Not a failure: the results up to the last communication point stand.
+
+    Attributes
+    ----------
+    unit : str
+        The unit's name.
+    time : float
+        The communication point (s) from which the refused step started.
+    """
+
+    def __init__(self, unit: str, time: float, message: str) -> None:
+        super().__init__(message)
+        self.unit, self.time = unit, time
+
+
 @dataclass(frozen=True)
 class Variable:
     """One scalar variable of a unit (FMI 2.0 ``ScalarVariable``).

@@ -46,7 +46,17 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.cosim.interface import Interface, UnitError, Variable, describe_fmu, describe_slave
+from gearcosim.cosim.interface import (
+    Interface,
+    UnitError,
+    UnitTerminated,
+    Variable,
+    describe_fmu,
+    describe_slave,
+)
+
+#: FMI 2.0 values (fmi2Status, fmi2StatusKind) used without importing fmpy at module load.
+_FMI2_DISCARD, _FMI2_TERMINATED = 2, 3
 
 __all__ = [
     "Channel",
@@ -446,10 +456,24 @@ class FmuUnit(Unit):
         try:
             self._fmu.doStep(t, h, noSetFMUStatePriorToCurrentPoint=0 if rollback_possible else 1)
         except Exception as exc:
+            if getattr(exc, "status", None) == _FMI2_DISCARD and self._asks_to_terminate():
+                raise UnitTerminated(
+                    self.name,
+                    t,
+                    f"unit {self.name!r} ended the simulation at t = {t:.9g} s (its doStep to "
+                    f"{t + h:.9g} s returned fmi2Discard with fmi2Terminated = true){self._last_messages()}",
+                ) from exc
             raise UnitError(
                 f"unit {self.name!r}: doStep(t={t:.9g} s, h={h:.3g} s) failed: {exc}{self._last_messages()}"
             ) from exc
         self.time = t + h
+
+    def _asks_to_terminate(self) -> bool:
+        """``fmi2GetBooleanStatus(fmi2Terminated)`` after a discarded step (False if it cannot say)."""
+        try:
+            return bool(self._fmu.getBooleanStatus(_FMI2_TERMINATED))
+        except Exception:  # an FMU without the status function, or one that refuses the query
+            return False
 
     def get_state(self) -> Any:
         if not self.interface.can_get_and_set_state:

@@ -13,7 +13,9 @@ fmpy), ``native`` (the monolithic compiled engine). One lifecycle for all three:
 4. at the end, whatever happened, the data up to the last accepted step is written, then the
    figures (unless interrupted), then the manifest with status ``complete``, ``failed`` (any
    exception: the backend's failures by their message, anything else with its type; a file that
-   cannot be written, e.g. a full disk) or ``interrupted``;
+   cannot be written, e.g. a full disk) or ``interrupted``; a unit that ends the simulation itself
+   (FMI: ``fmi2Discard`` with ``fmi2Terminated``, :class:`~gearcosim.cosim.UnitTerminated`) makes a
+   ``complete`` run that ends there, with ``ended_by`` in the manifest and a note;
 5. ``OUT.partial`` is moved into place as ``OUT``; the lock is released.
 
 A SIGKILL ends the process at once: ``OUT.partial`` keeps the last checkpoint (manifest
@@ -30,7 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.cosim.interface import physical_unit
+from gearcosim.cosim.interface import UnitTerminated, physical_unit
 from gearcosim.plots.run import plot_run
 from gearcosim.run.backends import Backend, make_backend
 from gearcosim.run.folder import RunFolder
@@ -185,6 +187,7 @@ def _execute(
     info = _variable_info(scenario)
     backend: Backend | None = None
     status, message, detail = "complete", None, None
+    ended: dict[str, Any] | None = None
     bar = None
     last_checkpoint = _time.perf_counter()
 
@@ -225,6 +228,8 @@ def _execute(
                 backend.run(on_step)
             except _CheckpointError as exc:  # a checkpoint that cannot be written (full disk...)
                 status, message = "failed", _at(backend, str(exc))
+            except UnitTerminated as exc:  # a unit ended the simulation (FMI): complete, shorter
+                ended = {"unit": exc.unit, "t": exc.time, "reason": str(exc)}
             except Exception as exc:
                 status = "failed"
                 message = backend.failure_message(exc) if backend else f"{type(exc).__name__}: {exc}"
@@ -241,7 +246,7 @@ def _execute(
             except Exception as exc:  # a unit that fails to terminate does not hide the run's outcome
                 message = (message + "; " if message else "") + f"closing the units: {exc}"
     with interruptible():  # the data is written whole even if a signal arrives now (a second one stops)
-        return _finish(folder, scenario, backend, status, message, detail, write, figures)
+        return _finish(folder, scenario, backend, status, message, detail, write, figures, ended)
 
 
 class _CheckpointError(Exception):
@@ -265,8 +270,13 @@ def _finish(
     detail: str | None,
     write: Any,
     figures: bool | None,
+    ended: dict[str, Any] | None = None,
 ) -> RunOutcome:
-    """Write the data, the figures and the final manifest; a failure here makes the run ``failed``."""
+    """Write the data, the figures and the final manifest; a failure here makes the run ``failed``.
+
+    ``ended``: a unit ended the simulation before ``time.stop`` (unit, time, reason): recorded as
+    ``ended_by`` in the manifest and said in the notes.
+    """
     tic = _time.perf_counter()
     files: list[str] = []
     problems: list[str] = []
@@ -306,6 +316,9 @@ def _finish(
             extra = {"manifest_error": f"{type(exc).__name__}: {exc}"}
     extra.setdefault("timings", {})["write_s"] = _time.perf_counter() - tic
     notes = [n for n in [backend.watch.summary() if backend and backend.watch else None] if n]
+    if ended is not None:
+        notes.append(f"{ended['reason']}; the results end there, before time.stop = {scenario.stop:.9g} s")
+        extra["ended_by"] = ended
     try:
         folder.write_manifest(
             status=status,
