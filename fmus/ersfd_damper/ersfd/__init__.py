@@ -3,9 +3,11 @@
 Public API (docs/contracts.md): :class:`ERSFDParams`, :class:`FLSFDParams`, :class:`Grid`,
 :class:`ERSFD`, :class:`FLSFD`, :class:`DamperResult`, :class:`ContactError`; pressure fields through
 ``ERSFD.pressure_field`` / ``FLSFD.pressure_field`` (:class:`FilmField`, :class:`ERSFDField`); the
-protocol all damper models implement (the surrogate too), :class:`DamperModel`.
+protocol all damper models implement (the surrogate too), :class:`DamperModel`; linearised stiffness and
+damping matrices, :func:`linearise` -> :class:`DamperCoefficients` (``ersfd.coefficients``).
 """
 
+from .coefficients import DamperCoefficients, linearise, orbit_coefficients
 from .damper_protocol import DamperModel
 from .ersfd_model import ERSFD, FILMS, ERSFDField
 from .flsfd_model import FLSFD
@@ -18,6 +20,7 @@ __all__ = [
     "FILMS",
     "FLSFD",
     "ContactError",
+    "DamperCoefficients",
     "DamperModel",
     "DamperResult",
     "ERSFDField",
@@ -25,4 +28,6 @@ __all__ = [
     "FLSFDParams",
     "FilmField",
     "Grid",
+    "linearise",
+    "orbit_coefficients",
 ]
