@@ -1,4 +1,5 @@
-"""The damper models on circular centred orbits: models from ``--set`` values, force curves, fields.
+"""The damper models on circular centred orbits: models from ``--set`` values, force curves, fields,
+and the linearised coefficients about a static eccentricity.
 
 Library functions behind ``gearcosim damper`` and the study report's damper claims (the full film
 models of ``ersfd``; no I/O).
@@ -12,7 +13,22 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["build_model", "circular_orbit", "linearity", "orbit_curve", "orbit_field"]
+__all__ = [
+    "SIGN_CONVENTION",
+    "build_model",
+    "circular_orbit",
+    "coefficient_report",
+    "linearity",
+    "orbit_curve",
+    "orbit_field",
+]
+
+#: How the matrices of :func:`coefficient_report` read (also in its JSON).
+SIGN_CONVENTION = (
+    "K_ij = -dF_i/dq_j (N/m), C_ij = -dF_i/dv_j (N s/m), F the force on the journal, q and v its position "
+    "and velocity in the damper frame; matrices [[xx, xy], [yx, yy]]; positive diagonals restore and "
+    "dissipate"
+)
 
 
 def build_model(
@@ -102,3 +118,60 @@ def linearity(rows: Sequence[Mapping[str, float]], lo: float = 0.7, hi: float = 
     eps = np.array([r["eps"] for r in rows])
     F = np.array([r["F"] for r in rows])
     return float(np.interp(hi, eps, F) / np.interp(lo, eps, F))
+
+
+def _clearance(model: Any) -> float:
+    return model.params.c1 if hasattr(model.params, "c1") else model.params.c
+
+
+def coefficient_report(
+    model: Any,
+    eps: float,
+    beta: float,
+    *,
+    frequencies_hz: Sequence[float] = (),
+    amplitude: float = 0.05,
+    orbit: str = "line",
+) -> dict[str, Any]:
+    """Linearised coefficients of a damper model about a static eccentricity, as a JSON-able dict.
+
+    Parameters
+    ----------
+    model : ersfd.ERSFD or ersfd.FLSFD
+        The full film model (:func:`build_model`).
+    eps : float
+        Static eccentricity ratio ``e / c1`` (``e / c`` for the FLSFD), in ``[0, eps_limit)``.
+    beta : float
+        Attitude of the static position, rad, from inner boss 0 (``theta0``; the x axis for the FLSFD).
+    frequencies_hz : sequence of float
+        Frequencies (Hz) at which to add the equivalent coefficients of two orbits of amplitude
+        ``amplitude`` (:func:`ersfd.orbit_coefficients`); empty: the small-perturbation limit only.
+    amplitude : float
+        Orbit amplitude as a fraction of the clearance.
+    orbit : {"line", "circular"}
+        The orbit pair.
+
+    Returns
+    -------
+    dict
+        ``x0, y0`` (m), ``static_force`` (N), ``stiffness`` (N/m), ``damping`` (N s/m) of the total
+        force, ``parts``, ``step`` (m), ``convergence``, ``sign_convention``, and with frequencies
+        ``orbits``: one entry per frequency (``frequency_hz``, ``amplitude`` in m, ``orbit``, matrices,
+        ``parts``).
+
+    Raises
+    ------
+    ersfd.ContactError
+        The static position, a step or an orbit reaches contact.
+    """
+    from ersfd import linearise, orbit_coefficients
+
+    c = _clearance(model)
+    attitude = beta + getattr(model.params, "theta0", 0.0)
+    x0, y0 = eps * c * math.cos(attitude), eps * c * math.sin(attitude)
+    out: dict[str, Any] = {"sign_convention": SIGN_CONVENTION, **linearise(model, x0, y0).to_json()}
+    if frequencies_hz:
+        out["orbits"] = [
+            orbit_coefficients(model, x0, y0, f, amplitude * c, orbit=orbit).to_json() for f in frequencies_hz
+        ]
+    return out

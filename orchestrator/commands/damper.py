@@ -1,4 +1,5 @@
-"""`gearcosim damper curve|field|compare`: force–eccentricity curves and pressure fields of the films."""
+"""`gearcosim damper curve|field|compare|coefficients`: force–eccentricity curves, pressure fields and the
+linearised coefficients (``coefficients``: :mod:`gearcosim.commands.damper_coefficients`)."""
 
 from __future__ import annotations
 
@@ -9,9 +10,10 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
 
+from gearcosim.commands import damper_coefficients
 from gearcosim.commands._args import finite_float
+from gearcosim.commands._damper_args import parse_grid, parse_sets
 from gearcosim.damper_orbits import build_model, linearity, orbit_curve, orbit_field
 
 HELP = """\
@@ -23,6 +25,8 @@ curve    force against eccentricity ratio on a circular centred orbit: journal a
 field    inner and outer pressure fields (Pa) of one orbit state, as a figure.
 compare  the source's comparison: ERSFD vs FLSFD force–eccentricity (eps to 0.95), pressure field
          figures, the curves as CSV/JSON, and the linearity measure F(0.9)/F(0.7).
+coefficients  the linearised 2x2 stiffness and damping matrices about a static eccentricity
+         (N/m, N s/m; total force and per part), and equivalent ones of small orbits at a frequency.
 
 Geometry parameters are set in SI with --set KEY=VALUE (ERSFD keys: L, mu, h_boss, c1, c2, n_boss,
 boss_width, Rj, t, E, theta0, feed_holes, eps_limit; for the FLSFD the same keys apply, its clearance
@@ -33,6 +37,7 @@ examples:
   gearcosim damper curve --model flsfd --set L=0.005 --set c1=2e-4 --film 2pi --plot flsfd.png
   gearcosim damper field --eps 0.6 --beta 0.2 --plot field.png
   gearcosim damper compare --out results/quickstart
+  gearcosim damper coefficients --set h_boss=1.5e-4 --format json
 """
 
 DEFAULT_EPS = "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5,0.55,0.6,0.65,0.7,0.75,0.8,0.85,0.9,0.95"
@@ -118,41 +123,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--eps-max", type=finite_float, default=0.95, help="largest eccentricity ratio (default 0.95)"
     )
     m.set_defaults(func=_compare)
+    damper_coefficients.register(acts)
     p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
-
-
-# -- building the models ------------------------------------------------------------------------
-def _value(text: str):
-    for conv in (int, float):
-        try:
-            return conv(text)
-        except ValueError:
-            pass
-    return text
-
-
-def parse_sets(sets: list[str]) -> dict:
-    """``KEY=VALUE`` strings to a dict (ints, floats, else strings)."""
-    out = {}
-    for s in sets:
-        key, sep, val = s.partition("=")
-        if not sep or not key.strip():
-            raise ValueError(f"--set expects KEY=VALUE (SI units), got {s!r}")
-        out[key.strip()] = _value(val.strip())
-    return out
-
-
-def parse_grid(text: str | None) -> Any:
-    """``"NT,NZ"`` to a :class:`ersfd.Grid` (None: the model's default)."""
-    from ersfd import Grid
-
-    if text is None:
-        return None
-    try:
-        nt, nz = (int(v) for v in text.split(","))
-    except ValueError:
-        raise ValueError(f"--grid expects two integers NT,NZ, got {text!r}") from None
-    return Grid(nt, nz)
 
 
 def _eps_list(text: str) -> list[float]:

@@ -66,8 +66,12 @@ STEP_FRACTION = 1.0e-5
 VELOCITY_PER_STEP = 1.0e3
 
 
+def _num(v: float) -> float:
+    return float(v) + 0.0  # no "-0.0" in JSON
+
+
 def _matrix_json(a: np.ndarray) -> list[list[float]]:
-    return [[float(a[0, 0]), float(a[0, 1])], [float(a[1, 0]), float(a[1, 1])]]
+    return [[_num(a[0, 0]), _num(a[0, 1])], [_num(a[1, 0]), _num(a[1, 1])]]
 
 
 @dataclass(frozen=True)
@@ -118,9 +122,9 @@ class DamperCoefficients:
         Matrices as ``[[xx, xy], [yx, yy]]``; ``parts`` as ``{name: {"stiffness": .., "damping": ..}}``.
         """
         out = {
-            "x0": float(self.x0),
-            "y0": float(self.y0),
-            "static_force": [float(self.static_force[0]), float(self.static_force[1])],
+            "x0": _num(self.x0),
+            "y0": _num(self.y0),
+            "static_force": [_num(self.static_force[0]), _num(self.static_force[1])],
             "stiffness": _matrix_json(self.stiffness),
             "damping": _matrix_json(self.damping),
             "parts": {
