@@ -285,3 +285,14 @@ def test_orbit_refusals(kwargs, match):
     args = {"frequency_hz": 50.0, "amplitude": 1e-6} | kwargs
     with pytest.raises(ValueError, match=match):
         orbit_coefficients(ERSFD(), 0.0, 0.0, **args)
+
+
+def test_surrogate_gives_the_full_models_coefficients():
+    from ersfd import surrogate
+
+    s = surrogate.shipped(2.0e-4, film="pi")
+    m = ERSFD(s.params, film="pi")
+    for q in ((0.0, 0.0), (0.25 * s.params.c1, 0.0), (0.3 * s.params.c1, 0.2 * s.params.c1)):
+        a, b = linearise(s, *q), linearise(m, *q)
+        assert set(a.parts) == set(b.parts)
+        assert rel(a.damping, b.damping) < 1e-3 and rel(a.stiffness, b.stiffness) < 1e-9
