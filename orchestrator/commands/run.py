@@ -184,6 +184,16 @@ def _sweep(args: argparse.Namespace, scenario: Any, out: Path) -> int:
     failed, reasons = _failures(summary, out)
     for moved in summary.get("moved_aside", []):
         _say(f"warning: a damaged point file was moved aside and computed again: {moved}")
+    contact = summary.get("contact") or {}
+    if contact.get("points"):
+        _say(
+            f"warning: {contact['points']} of {summary.get('stored', '?')} points reached a damper's "
+            f"contact limit ({contact.get('in_record', '?')} in the recorded motion, the others in the "
+            f"transient), where the native engine clamps the surrogate (the forces there are the clamped "
+            f"model's): {', '.join(contact['first'])}"
+            f"{' ...' if contact['points'] > len(contact['first']) else ''} (contact_samples and "
+            f"contact_samples_transient in index.csv)"
+        )
     print(out)
     if failed:
         top = "; ".join(f"{n} x {r}" for r, n in list(reasons.items())[:3])

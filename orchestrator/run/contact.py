@@ -28,7 +28,14 @@ import numpy as np
 from gearcosim.builtin import load_slave_class
 from gearcosim.cosim.units import InProcessUnit
 
-__all__ = ["ContactLimit", "ContactWatch", "beyond_limit", "damper_kernel", "limit_text"]
+__all__ = [
+    "ContactLimit",
+    "ContactWatch",
+    "beyond_limit",
+    "damper_kernel",
+    "eccentricity_ratio",
+    "limit_text",
+]
 
 
 class ContactLimit(RuntimeError):
@@ -54,6 +61,13 @@ def _clearance(kernel: Any) -> float:
     """The clearance eps is relative to (m): ``c1`` of the ERSFD and its surrogate, ``c`` of the FLSFD."""
     p = _model(kernel).params
     return float(p.c1 if hasattr(p, "c1") else p.c)
+
+
+def eccentricity_ratio(kernel: Any, X: np.ndarray) -> np.ndarray:
+    """``eps = hypot(x, y) / c`` of journal states ``X`` (n, 2+) = ``[x, y, ...]`` (m), relative to
+    the clearance the kernel's limit is stated in (``c1``; ``c`` of the FLSFD)."""
+    X = np.asarray(X, float)
+    return np.hypot(X[:, 0], X[:, 1]) / _clearance(kernel)
 
 
 def limit_text(kernel: Any) -> str:

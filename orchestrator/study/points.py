@@ -15,11 +15,19 @@ from typing import Any
 
 import numpy as np
 from gearcosim.native import CoupledSystem, NativeEngine
+from gearcosim.run.contact import beyond_limit, eccentricity_ratio
 from gearcosim.scenario import scenario_from_data
 from gearcosim.study.spec import NativeSetup, SweepError, SweepSpec
 from gearcosim.study.steady import steady_point
 
-__all__ = ["native_engine", "native_point", "native_setup", "resolve_point", "setup_from_data"]
+__all__ = [
+    "journal_contact",
+    "native_engine",
+    "native_point",
+    "native_setup",
+    "resolve_point",
+    "setup_from_data",
+]
 
 #: Native set-ups validated from ``spec.base`` in this process (specs loaded without one).
 _SETUPS: dict[str, NativeSetup] = {}
@@ -67,7 +75,39 @@ def native_point(
     settings = {**SweepSpec.case_parameters(case), spec.parameter: float(value)}
     eng = native_engine(native_setup(spec), settings)
     y0 = eng.system.equilibrium() if state is None else np.asarray(state, float)
-    return steady_point(eng, y0, spec.analysis)
+    return steady_point(eng, y0, spec.analysis, check=journal_contact(eng.system))
+
+
+#: The journals in the native state vector: (scalar suffix, damper attribute, x and y indices).
+_JOURNALS = (("p", "damper_p", 0, 1), ("g", "damper_g", 4, 5))
+
+
+def journal_contact(system: CoupledSystem) -> Callable[[np.ndarray, np.ndarray], dict[str, Any]]:
+    """The contact check of a native point (the ``check`` of :func:`steady_point`).
+
+    The compiled native loop clamps a surrogate beyond its training range without a word (the
+    co-simulation's damper FMUs refuse such a step, a native run fails there), so every point stores
+    each journal's largest eccentricity ratio over its recorded motion, ``eps_max_p`` / ``eps_max_g``
+    (of ``c1``), and the samples beyond either damper's contact limit
+    (:func:`gearcosim.run.contact.beyond_limit`, the runs' rule) in the recorded motion,
+    ``contact_samples``, and in the transient before it, ``contact_samples_transient`` (both at the
+    record's rate). Such a point keeps its class; the sweep's summary counts the points and the command
+    line warns (decision: flagged, not failed, so that a class never depends on a limit the motion
+    grazes; the user sees which points and how far).
+    """
+
+    def check(Y: np.ndarray, Y_transient: np.ndarray) -> dict[str, Any]:
+        out: dict[str, Any] = {"contact_samples": 0, "contact_samples_transient": 0}
+        for suffix, attr, ix, iy in _JOURNALS:
+            kernel = getattr(system, attr)
+            X = Y[:, [ix, iy]]
+            out[f"eps_max_{suffix}"] = float(np.max(eccentricity_ratio(kernel, X), initial=0.0))
+            out["contact_samples"] += int(np.count_nonzero(beyond_limit(kernel, X)))
+            Xt = Y_transient[:, [ix, iy]]
+            out["contact_samples_transient"] += int(np.count_nonzero(beyond_limit(kernel, Xt)))
+        return out
+
+    return check
 
 
 _BUILTIN: dict[str, Callable] = {"native": native_point}

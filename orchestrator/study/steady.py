@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -46,8 +47,17 @@ class PointEngine:
         raise NotImplementedError
 
 
-def steady_point(engine: PointEngine, y0: np.ndarray, a: AnalysisSettings) -> dict[str, Any]:
+def steady_point(
+    engine: PointEngine,
+    y0: np.ndarray,
+    a: AnalysisSettings,
+    check: Callable[[np.ndarray, np.ndarray], dict[str, Any]] | None = None,
+) -> dict[str, Any]:
     """Transient with settling check, recording, measures and classification of one operating point.
+
+    ``check``, given the recorded states and those of the first transient (samples x state, both at
+    the record's rate), returns more scalars to store (e.g. the journals' largest eccentricity and the
+    samples beyond a damper's contact limit). The integration is the same with or without it.
 
     Returns a dict with ``y_final`` (state after the recording, phase 0), arrays (``poincare``,
     ``orbit_t``, ``orbit``, ``orders``, ``spectrum``, ``lyap_running``) and ``scalars`` (JSON-able:
@@ -60,8 +70,11 @@ def steady_point(engine: PointEngine, y0: np.ndarray, a: AnalysisSettings) -> di
     # transient: at least transient_periods, then blocks until the Poincaré cloud settles. One
     # continuous trajectory: every call starts where (and when) the previous one ended.
     y = np.asarray(y0, float)
-    if a.transient_periods:
-        _, _, P = engine.advance(y, a.transient_periods, spp, spp, 0.0)
+    Y_transient = y[None, :]
+    if a.transient_periods:  # recorded at the record's rate only when a check looks at it
+        _, Y_transient, P = engine.advance(
+            y, a.transient_periods, spp, a.record_every if check is not None else spp, 0.0
+        )
         y = P[-1]
     used = a.transient_periods
     t, Y, P = engine.advance(y, a.record_periods, spp, a.record_every, used * T)
@@ -109,6 +122,8 @@ def steady_point(engine: PointEngine, y0: np.ndarray, a: AnalysisSettings) -> di
         "seconds_simulation": time.perf_counter() - t_start if not a.lyapunov_periods else t_sim,
         "seconds_total": time.perf_counter() - t_start,
     }
+    if check is not None:
+        scalars.update(check(Y, Y_transient))
     return {
         "y_final": y_final,
         "poincare": P[:, coords].astype(np.float64),

@@ -35,6 +35,7 @@ __all__ = [
     "CorruptPoint",
     "check_folder",
     "collect",
+    "contact_summary",
     "failure_summary",
     "point_path",
     "prepare_sweep_folder",
@@ -214,6 +215,20 @@ def prepare_sweep_folder(out: Path, resume: bool, overwrite: bool) -> None:
         )
 
 
+def contact_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Points whose motion reached a damper's contact limit (``contact_samples`` or
+    ``contact_samples_transient`` > 0, stored by the native point function): how many, how many of them
+    in the recorded motion, and the first few as ``case direction value (eps)``."""
+    hit = [r for r in rows if (r.get("contact_samples") or 0) + (r.get("contact_samples_transient") or 0)]
+    listed = [
+        f"{r.get('case_label') or r.get('case')} {r.get('direction')} {r.get('value'):g} "
+        f"(eps {max(r.get('eps_max_p') or 0.0, r.get('eps_max_g') or 0.0):.3f})"
+        for r in hit[:5]
+    ]
+    recorded = sum(1 for r in hit if r.get("contact_samples"))
+    return {"points": len(hit), "in_record": recorded, "first": listed}
+
+
 def failure_summary(rows: list[dict[str, Any]]) -> tuple[int, dict[str, int]]:
     """How many stored points failed, and how often each reason occurred (most frequent first)."""
     reasons = collections.Counter(str(r.get("reason")) for r in rows if r.get("label") == "failed")
@@ -283,6 +298,10 @@ def write_index(spec: SweepSpec, out: Path) -> Path:
         "settled",
         "transient_periods",
         "ptp0",
+        "eps_max_p",
+        "eps_max_g",
+        "contact_samples",
+        "contact_samples_transient",
         "seconds_point",
         "file",
         "reason",

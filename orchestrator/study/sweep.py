@@ -29,7 +29,7 @@ from gearcosim.run.provenance import environment, now
 from gearcosim.study.executors import execute, make_executor
 from gearcosim.study.fmu_check import fmu_check
 from gearcosim.study.spec import NativeSetup, ReportSettings, SweepError, SweepSpec, format_value, load_sweep
-from gearcosim.study.storage import check_folder, collect, failure_summary, write_index
+from gearcosim.study.storage import check_folder, collect, contact_summary, failure_summary, write_index
 
 __all__ = ["run_sensitivity", "run_sweep", "sensitivity_spec", "sweep_spec", "write_summary"]
 
@@ -84,6 +84,7 @@ def run_sweep(
             summary["point_seconds_total"] = float(sum(r.get("seconds_point") or 0.0 for r in rows))
             summary["stored"] = len(rows)
             summary["failed"], summary["failures"] = failure_summary(rows)
+            summary["contact"] = contact_summary(rows)
             if spec.fmu_check_points and spec.point == "native":
                 summary["fmu_check"] = fmu_check(spec, out, spec.fmu_check_mesh_periods)
             write_summary(out, summary)

@@ -124,7 +124,10 @@ def test_study_points_unchanged(tmp_path):
     assert sorted(got) == sorted(want_scalars)
     exact = _exact()
     for name, point in got.items():
-        assert point["scalars"] == want_scalars[name] or not exact, f"{name}: scalars changed"
+        # every pinned scalar unchanged; scalars added since (e.g. the contact check) are not pinned
+        pinned = {k: point["scalars"].get(k) for k in want_scalars[name]}
+        assert pinned == want_scalars[name] or not exact, f"{name}: scalars changed"
+        assert {"eps_max_p", "eps_max_g", "contact_samples"} <= set(point["scalars"]), name
         for k, v in point["arrays"].items():
             w = want_arrays[f"{name}/{k}"]
             if exact:
