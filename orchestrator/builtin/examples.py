@@ -1,14 +1,15 @@
 """The example scenarios shipped with gearcosim: where they are, and copying them (``gearcosim examples``).
 
 The checkout's ``scenarios/`` folder (the quickstart, the FLSFD and user-FMU swaps, the study files
-and the user FMU's source ``user_fmus/linear_bearing.py``) is package data of an installed
+and the user FMUs' sources: ``user_fmus/linear_bearing.py``, the C rotor ``user_fmus/rigid_rotor.c``
+with its ``rigid_rotor.xml`` and ``build_rigid_rotor.py``) is package data of an installed
 ``gearcosim``, in ``gearcosim/builtin/scenarios/``; in a checkout it is read where it is.
 
 Decisions (also in docs/scenarios.md):
 
-- Copied: every ``*.toml``, ``*.csv`` (input tables) and ``user_fmus/*.py`` of the folder (nothing
-  built or run there, such as ``.fmu`` files or results). The relative layout is kept, so relative
-  paths in the files (``../build/user_fmus/LinearBearing.fmu``) mean the same in the copy.
+- Copied: every ``*.toml``, ``*.csv`` (input tables) and ``user_fmus/*.py``, ``*.c``, ``*.xml`` of the
+  folder (nothing built or run there, such as ``.fmu`` files or results). The relative layout is kept,
+  so relative paths in the files (``../build/user_fmus/LinearBearing.fmu``) mean the same in the copy.
 - A file already in the target folder with the same content is left as it is; one with other content
   (a user's edit) is never overwritten unless ``force`` is given, and then nothing is copied before
   all such files are named.
@@ -32,7 +33,7 @@ __all__ = [
 _HERE = Path(__file__).resolve().parent
 
 #: The example files, as globs relative to the examples folder (the same as the package data).
-EXAMPLE_PATTERNS = ("*.toml", "*.csv", "user_fmus/*.py")
+EXAMPLE_PATTERNS = ("*.toml", "*.csv", "user_fmus/*.py", "user_fmus/*.c", "user_fmus/*.xml")
 
 
 class ExamplesExist(FileExistsError):
