@@ -142,8 +142,10 @@ def test_the_wheel_carries_license_fmu_sources_surrogates_and_examples_only(dist
     want |= {f"ersfd/data/{p.name}" for p in (REPO / "fmus/ersfd_damper/ersfd/data").glob("*.npz")}
     assert want <= names, sorted(want - names)
     c_sources = [f for f in _tracked() if f.startswith("fmus/ersfd_standalone/src/")]
+    plumbing = [f for f in _tracked() if f.startswith("fmus/common/") and f.endswith(".py")]
     n_fmu_files = len([n for n in names if n.startswith("gearcosim/builtin/fmus/")])
-    assert n_fmu_files == 3 + len(c_sources)  # slaves, plumbing, the standalone C sources; no physics copies
+    # the two slaves, the shared plumbing, the standalone C sources; no physics copies
+    assert n_fmu_files == 2 + len(plumbing) + len(c_sources)
     shipped_tables = {
         f"gearcosim/builtin/{f}" for f in _tracked() if f.startswith("scenarios/") and f.count("/") == 1
     }
@@ -233,14 +235,15 @@ def test_examples_then_the_quickstart_on_every_backend(installed):
     assert sorted(p.name for p in work.iterdir()) == ["ex", "r_fmu", "r_inprocess", "r_native"]
     # every other example validates there too (one process: `gearcosim validate` for each file)
     examples = [str(p.relative_to(work)) for p in sorted((work / "ex").glob("*.toml"))]
-    examples.remove("ex/user_bearing.toml")  # needs the user's FMU (next test)
+    for needs_a_user_fmu in ("ex/user_bearing.toml", "ex/rigid_rotor.toml"):  # built in the next test
+        examples.remove(needs_a_user_fmu)
     loop = (
         "import sys\nfrom gearcosim.cli import main\n"
         "sys.exit(max(main(['validate', f]) for f in sys.argv[1:]))"
     )
     out = _run([installed["bin"] / "python", "-c", loop, *examples], work, installed["env"]).stdout
     n_toml = len([f for f in _tracked() if f.startswith("scenarios/") and f.endswith(".toml")])
-    assert out.count(": OK") == len(examples) == n_toml - 1, out
+    assert out.count(": OK") == len(examples) == n_toml - 2, out
 
 
 def test_the_user_fmu_example_builds_and_runs(installed):
@@ -260,6 +263,20 @@ def test_the_user_fmu_example_builds_and_runs(installed):
     )
     _gearcosim(installed, "run", "ex/user_bearing.toml", *QUICK, "--out", "r_user", "--no-figures")
     assert json.loads((work / "r_user" / "manifest.json").read_text())["status"] == "complete"
+    # the C gear-side stand-in: its build script, as the scenario's header says, then the scenario
+    built = _run([installed["bin"] / "python", "ex/user_fmus/build_rigid_rotor.py"], work, installed["env"])
+    assert (work / "build" / "user_fmus" / "RigidRotor.fmu").is_file(), _log(built)
+    _gearcosim(
+        installed,
+        "run",
+        "ex/rigid_rotor.toml",
+        "--set",
+        "time.stop=0.002",
+        "--out",
+        "r_rotor",
+        "--no-figures",
+    )
+    assert json.loads((work / "r_rotor" / "manifest.json").read_text())["status"] == "complete"
 
 
 def test_build_fmus_out_writes_valid_fmus(installed):
