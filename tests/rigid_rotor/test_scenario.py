@@ -232,3 +232,12 @@ def test_an_unbuilt_rotor_fmu_is_reported_with_the_build_command(tmp_path, capsy
     assert "units.gear.fmu: FMU file not found" in text and str(tmp_path / "build" / "user_fmus") in text, (
         text
     )
+
+
+def test_the_inprocess_backend_runs_the_same_fmus_through_fmpy(rotor_fmu, tmp_path):
+    """No unit of this scenario has a slave class: `inprocess` runs the same FMUs, the same numbers."""
+    fmu = _run(rotor_fmu, tmp_path / "fmu", "time.stop=0.002")
+    inproc = _run(rotor_fmu, tmp_path / "inprocess", "time.stop=0.002", "scenario.backend=inprocess")
+    assert fmu.sizes["step"] == 400
+    for v in fmu.data_vars:
+        np.testing.assert_array_equal(inproc[v].values, fmu[v].values, err_msg=v)
