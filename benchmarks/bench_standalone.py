@@ -156,7 +156,8 @@ def bench_fmpy(unzipped: dict[str, Path]) -> dict:
             "blocks_us": {name: [t * 1e6 for t in times[(how, name)]] for name in PAIR},
         }
         if how == "ctypes_direct":  # the floor is measured on this path
-            out[how]["ratio_net_of_floor"] = (med[PAIR[1]] - floor) / (med[PAIR[0]] - floor)
+            net = med[PAIR[0]] - floor  # the standalone FMU's own work; None within the floor's noise
+            out[how]["ratio_net_of_floor"] = (med[PAIR[1]] - floor) / net if net > 0.1 * floor else None
             out[how]["ratio_ceiling"] = med[PAIR[1]] / floor
     return out
 
@@ -298,7 +299,8 @@ def main() -> dict:
         extra = ""
         if "ratio_net_of_floor" in row:
             net, ceiling = row["ratio_net_of_floor"], row["ratio_ceiling"]
-            extra = f"   net of the host floor {net:.1f}, ceiling {ceiling:.1f}"
+            net_text = "n/a (the standalone FMU costs the floor)" if net is None else f"{net:.1f}"
+            extra = f"   net of the host floor {net_text}, ceiling {ceiling:.1f}"
         print(
             f"{label:28} {row['standalone_us']:16.2f} {row['pythonfmu_us']:15.2f} {row['ratio']:7.1f}{extra}"
         )
