@@ -215,6 +215,6 @@ def test_overrides_shorthand_and_dotted():
 
 def test_shipped_scenarios_validate():
     for path in sorted((REPO / "scenarios").glob("*.toml")):
-        if path.name == "user_bearing.toml":
-            continue  # needs the user's FMU built first (tests/orchestrator/test_run.py builds it)
+        if path.name in ("user_bearing.toml", "rigid_rotor.toml"):
+            continue  # need the user's FMU built first (tests/orchestrator/test_run.py, tests/rigid_rotor)
         load_scenario(path, backend="inprocess")

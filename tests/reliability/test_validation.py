@@ -150,7 +150,7 @@ def test_the_ranges_hold_the_shipped_defaults_and_scenarios():
         known = {n.rsplit("_", 1)[0] if n[-1].isdigit() else n for n in params}
         assert set(table) <= known, set(table) - known  # no range for a parameter that does not exist
     for f in sorted((REPO / "scenarios").glob("*.toml")):
-        if f.name != "user_bearing.toml":  # needs the user FMU built first
+        if f.name not in ("user_bearing.toml", "rigid_rotor.toml"):  # need the user FMU built first
             load_scenario(f, backend="inprocess", check_units=False)
     assert record_size_problem(6400, 1, 18, True) is None and record_size_problem(10**8, 1, 18, False)
 
