@@ -239,6 +239,7 @@ class SlavePlumbing:
             self._refuse_call("fmi2EnterInitializationMode", INSTANTIATED)
             return
         self._set_mode(INITIALIZATION)
+        self._on_enter_initialization()
 
     def exit_initialization_mode(self) -> None:
         """fmi2ExitInitializationMode: only from initialisation mode; runs the slave's initialisation."""
@@ -293,6 +294,10 @@ class SlavePlumbing:
         self, start_time: float, stop_time: float | None, tolerance: float | None
     ) -> None:
         """Hook: the experiment's start and stop time (s) and tolerance (default: ignored)."""
+
+    def _on_enter_initialization(self) -> None:
+        """Hook: outputs for the parameters set so far, for a host that reads them in initialisation
+        mode (default: nothing; never raise)."""
 
     def _on_exit_initialization(self) -> None:
         """Hook: compute the initial state and outputs (never raise; log a refusal instead)."""

@@ -7,8 +7,11 @@ results.
 Variables (SI; names are the contract of docs/contracts.md):
 
 - inputs ``Fpx, Fpy, Fgx, Fgy`` (N): damper forces on the pinion and gear journals, body frames;
-- outputs: the 16 state entries ``x_p ... dtheta_g`` (m, rad, m/s, rad/s), ``dte`` (m), ``mesh_force``
-  (N), ``lambda_n`` (m); they depend on the state only (no direct feedthrough);
+- outputs: the 16 state entries ``x_p ... dtheta_g`` (m, rad, m/s, rad/s) of the bodies (their
+  centres), ``dte`` (m), ``mesh_force`` (N), ``lambda_n`` (m), and the motion of the journals the
+  dampers sit on, ``xj_p, yj_p, vxj_p, vyj_p, xj_g, yj_g, vxj_g, vyj_g`` (m, m/s): with
+  ``support = "series"`` the journal DOFs (the bearings' outer races), with ``"parallel"`` the body
+  centres (equal to ``x_p`` ...); they depend on the state only (no direct feedthrough);
 - parameters: every field of :class:`gearpair.GearParams` (the Fourier tuples ``kh_cos`` ... as one
   Real per harmonic, ``kh_cos_1`` ... ``kh_cos_8``), ``n_substeps`` (RK4 sub-steps per communication
   step), ``inputs_at_step_end`` (Boolean, input timing, below). ``speed_rpm``, ``T_p`` and
@@ -77,10 +80,9 @@ gcs_fmu_env.prepare_host(__file__, "Gear8Dof", ("gearpair",))
 import gcs_fmi_slave  # noqa: E402
 import gearpair.modal  # noqa: E402, F401  (eager: a later lazy import would look in a deleted extraction)
 import numpy as np  # noqa: E402
-from gearpair.dynamics import step_interpolated  # noqa: E402
 from gearpair.mesh import mesh_state  # noqa: E402
 from gearpair.modal import modal_analysis  # noqa: E402
-from gearpair.pair import STATE_NAMES, GearPair  # noqa: E402
+from gearpair.pair import JOURNAL_NAMES, STATE_NAMES, GearPair  # noqa: E402
 from gearpair.params import MAX_HARMONICS, GearParams  # noqa: E402
 
 #: Inputs: name -> description (SI).
@@ -110,6 +112,19 @@ OUTPUTS: dict[str, str] = {
     "dte": "dynamic transmission error along the line of action [m]",
     "mesh_force": "normal mesh force F_n [N]",
     "lambda_n": "relative mesh displacement DTE - e_n(t) [m]",
+    **{
+        name: f"{'pinion' if body == 'p' else 'gear'} damper journal (series: bearing outer race; parallel: "
+        f"body centre) {what} {axis}_{body}, the damper's input {inp} [{unit}]"
+        for body, names in JOURNAL_NAMES.items()
+        for name, what, axis, inp, unit in zip(
+            names,
+            ("displacement along", "displacement along", "velocity along", "velocity along"),
+            ("x", "y", "x", "y"),
+            ("x", "y", "vx", "vy"),
+            ("m", "m", "m/s", "m/s"),
+            strict=True,
+        )
+    },
 }
 
 #: ModelStructure ``dependencies``: every output is a function of the state, none of the inputs
@@ -149,6 +164,12 @@ _UNITS = {
     "T_p": "N m",
     "speed_rpm": "rpm",
     "gravity": "m/s^2",
+    "support": "parallel | series",
+    "m_jp": "kg",
+    "m_jg": "kg",
+    "k_cp": "N/m",
+    "k_cg": "N/m",
+    "static_offset": "true | false",
 }
 _WHAT = {
     "z_p": "pinion teeth",
@@ -182,6 +203,12 @@ _WHAT = {
     "T_p": "input torque on the pinion about +z_p",
     "speed_rpm": "pinion speed",
     "gravity": "gravitational acceleration",
+    "support": "support topology: the damper on the body centre (parallel) or on the bearing's outer race",
+    "m_jp": "pinion journal (bearing outer race) mass, series support",
+    "m_jg": "gear journal (bearing outer race) mass, series support",
+    "k_cp": "pinion centring spring stiffness, series support",
+    "k_cg": "gear centring spring stiffness, series support",
+    "static_offset": "series support: centring springs offset against the static journal load",
 }
 #: FMI names of GearParams fields whose own name is taken by an output (``z_p``, ``z_g`` are the axial
 #: displacements of the contract; the teeth numbers become ``n_teeth_p``, ``n_teeth_g``).
@@ -346,7 +373,10 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
     def _set_outputs(self, t: float, values: list[float] | None = None) -> None:
         """State and mesh outputs at time t (``values``: ``self._y.tolist()`` if already made)."""
         d = self.__dict__
-        d.update(zip(STATE_NAMES, self._y.tolist() if values is None else values, strict=True))
+        values = self._y.tolist() if values is None else values
+        d.update(zip(STATE_NAMES, values[:16], strict=True))
+        for body, names in JOURNAL_NAMES.items():
+            d.update(zip(names, [values[i] for i in self._pair.journal_index[body]], strict=True))
         dte, lam, _, _, fn = mesh_state(float(t), self._y, self._pair.packed)
         d["dte"], d["lambda_n"], d["mesh_force"] = float(dte), float(lam), float(fn)
 
@@ -355,6 +385,22 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         self, start_time: float, stop_time: float | None, tolerance: float | None
     ) -> None:
         self._start_time = start_time
+
+    def _on_enter_initialization(self) -> None:
+        """Outputs in initialisation mode from the parameters set before it: the static equilibrium
+        under the current inputs, so a host that reads the outputs there (the gearcosim master feeds them
+        to the dampers) sees this model's start (with ``support = "series"`` a damper's ring force
+        depends on where its journal starts). Bad parameters leave the build-time outputs; they are
+        reported at ``exitInitializationMode``."""
+        F = self._inputs()
+        try:
+            if not all(math.isfinite(v) for v in F):
+                return
+            pair = self._make_pair()
+        except ValueError:
+            return
+        self._y = self._equilibrium(pair, F)
+        self._set_outputs(self._start_time)
 
     def _on_exit_initialization(self) -> None:
         """Static equilibrium of the pair under the start inputs; F_prev = start inputs.
@@ -413,7 +459,7 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         if problem is not None:
             return problem
         F0 = self._F_prev if self.inputs_at_step_end else F1
-        y1 = step_interpolated(t, self._y, h, int(self.n_substeps), F0, F1, pair.packed)
+        y1 = pair.step_interpolated(t, self._y, h, int(self.n_substeps), F0, F1)
         values = y1.tolist()
         if not math.isfinite(sum(values)):
             return Fmi2Status.discard, "the state became non-finite; a smaller step may help"

@@ -6,7 +6,7 @@ equations of motion, ``ersfd`` damper models) without the splitting of the maste
 (docs/contracts.md):
 
 - :class:`CoupledSystem` (gear parameters + one damper per journal) with ``rhs(t, y)`` and
-  ``jacobian(t, y)`` (16 x 16, for Lyapunov analysis);
+  ``jacobian(t, y)`` (16 x 16, 24 x 24 with the series support, for Lyapunov analysis);
 - :func:`simulate` ``(system, n_mesh_periods, steps_per_mesh_period=128, y0=None, record_every=1)``
   -> :class:`NativeResult` (``t, y, F, poincare_t, poincare_y, y_final, mesh_period``).
 
@@ -49,13 +49,14 @@ class NativeResult:
     Attributes
     ----------
     t : ndarray (n,)
-    y : ndarray (n, 16)
+    y : ndarray (n, n_state)
+        States (16 entries, 24 with the series support: ``CoupledSystem.n_state``).
     F : ndarray (n, 4)
         Damper forces ``[Fpx, Fpy, Fgx, Fgy]`` at the recorded states (N).
     poincare_t : ndarray (m,)
-    poincare_y : ndarray (m, 16)
+    poincare_y : ndarray (m, n_state)
         States once per mesh period, the initial state first.
-    y_final : ndarray (16,)
+    y_final : ndarray (n_state,)
     mesh_period : float
     path : str
         ``"compiled"`` or ``"callback"``.
@@ -72,25 +73,27 @@ class NativeResult:
 
 
 def rigid_projector(system: CoupledSystem) -> np.ndarray:
-    """``P = I - R (L R)^-1 L`` (16 x 16) removing the pair's rigid rotation from a tangent vector.
+    """``P = I - R (L R)^-1 L`` (n_state square) removing the pair's rigid rotation from a tangent vector.
 
     R: the rigid mode (theta_p ~ lambda_g, theta_g ~ -lambda_p, mass-normalised) in positions and in
     velocities; L = R^T M (mass-weighted left basis). The rigid rotation is a symmetry of the model
     (no restoring moment): it carries a zero exponent with linear (Jordan) growth that would mask
     every negative exponent; its complement is invariant under the tangent flow, so P commutes with it.
+    The rigid rotation has no journal component (series support): P is the identity on the journals.
     """
     from gearpair.linear import rigid_mode
 
     packed = system.pair.packed
+    n = system.n_state
     phi = rigid_mode(packed)
     m = packed[:8]
-    R = np.zeros((16, 2))
+    R = np.zeros((n, 2))
     R[:8, 0] = phi
-    R[8:, 1] = phi
-    L = np.zeros((2, 16))
+    R[8:16, 1] = phi
+    L = np.zeros((2, n))
     L[0, :8] = m * phi
-    L[1, 8:] = m * phi
-    return np.eye(16) - R @ np.linalg.solve(L @ R, L)
+    L[1, 8:16] = m * phi
+    return np.eye(n) - R @ np.linalg.solve(L @ R, L)
 
 
 def coupled_lyapunov(
@@ -113,7 +116,7 @@ def coupled_lyapunov(
     Parameters
     ----------
     system : CoupledSystem
-    y0 : ndarray (16,)
+    y0 : ndarray (n_state,)
         State on (or near) the attractor at ``t0`` (discard the transient first).
     n_mesh_periods : int
         Length of the run (>= 2 blocks).
@@ -121,7 +124,7 @@ def coupled_lyapunov(
         RK4 steps per mesh period.
     t0 : float
         Start time (s).
-    v0 : ndarray (16,), optional
+    v0 : ndarray (n_state,), optional
         Initial tangent (default :func:`gearcosim.analysis.measures.default_tangent`).
 
     Returns
@@ -133,7 +136,7 @@ def coupled_lyapunov(
     T = system.mesh_period
     dt = T / steps_per_mesh_period
     P = rigid_projector(system)
-    v0 = default_tangent(16) if v0 is None else np.ascontiguousarray(v0, dtype=float)
+    v0 = default_tangent(system.n_state) if v0 is None else np.ascontiguousarray(v0, dtype=float)
     hooks = system.compiled_dampers()
     if hooks is None:
         return largest_lyapunov(
@@ -170,7 +173,7 @@ def simulate(
         Span in mesh periods (>= 1).
     steps_per_mesh_period : int
         RK4 steps per mesh period (>= 4; 128 by default, docs/design.md section 5).
-    y0 : ndarray (16,), optional
+    y0 : ndarray (n_state,), optional
         Initial state; default the static equilibrium.
     record_every : int
         Keep every k-th step in ``t, y, F`` (must divide ``steps_per_mesh_period``).

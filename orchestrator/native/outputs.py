@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-from gearcosim.native.system import GEAR, PINION, CoupledSystem
+from gearcosim.native.system import CoupledSystem
 
 __all__ = ["recorded_values"]
 
@@ -28,26 +28,33 @@ def recorded_values(
         ``"unit.variable"`` names of gear states, gear outputs and damper outputs.
     t : ndarray (n,)
         Times (s).
-    Y : ndarray (n, 16)
+    Y : ndarray (n, n_state)
         States (SI).
 
     Returns
     -------
     ndarray (n, len(outputs))
-        SI values; gear outputs by ``GearPair.outputs``, damper outputs by the damper's ``evaluate``.
+        SI values; gear outputs by ``GearPair.outputs``, the journal outputs (``xj_p`` ...) from the
+    journal DOFs (series) or the body centres (parallel), damper outputs by the damper's ``evaluate``.
     """
-    from gearpair import STATE_NAMES
+    from gearpair import JOURNAL_NAMES
 
     gear = wiring["gear"]
-    body_of = {wiring["p"]: (system.damper_p, PINION), wiring["g"]: (system.damper_g, GEAR)}
+    state_index = {name: i for i, name in enumerate(system.pair.state_names)}
+    for body, idx in (("p", system.journal_p), ("g", system.journal_g)):
+        state_index.update(zip(JOURNAL_NAMES[body], idx, strict=True))
+    body_of = {
+        wiring["p"]: (system.damper_p, system.journal_p),
+        wiring["g"]: (system.damper_g, system.journal_g),
+    }
     out = np.empty((len(t), len(outputs)))
     gear_out: list[dict[str, float]] | None = None
     damper_res: dict[str, list] = {}
     for j, full in enumerate(outputs):
         unit, var = full.split(".", 1)
         if unit == gear:
-            if var in STATE_NAMES:
-                out[:, j] = Y[:, STATE_NAMES.index(var)]
+            if var in state_index:
+                out[:, j] = Y[:, state_index[var]]
             else:
                 if gear_out is None:
                     gear_out = [system.pair.outputs(ti, yi) for ti, yi in zip(t, Y, strict=True)]

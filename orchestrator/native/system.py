@@ -18,7 +18,8 @@ from gearcosim.cosim.units import InProcessUnit
 
 __all__ = ["GEAR", "PINION", "CoupledSystem"]
 
-#: Indices of the journal states in the 16-vector: x, y, vx, vy of pinion and gear.
+#: Indices of the journal states in the parallel 16-vector: x, y, vx, vy of pinion and gear (the body
+#: centres); a system's own are ``CoupledSystem.journal_p`` / ``journal_g`` (the journal DOFs in series).
 PINION = (0, 1, 8, 9)
 GEAR = (4, 5, 12, 13)
 
@@ -31,7 +32,15 @@ class CoupledSystem:
     gear : gearpair.GearParams or gearpair.GearPair
     damper_p, damper_g : damper
         Objects with ``forces(x, y, vx, vy) -> (Fx, Fy)`` (N, on the journal), e.g. ``ersfd.ERSFD``.
-        Each sees its journal's ``x, y, vx, vy`` in the body frame (docs/contracts.md).
+        Each sees its journal's ``x, y, vx, vy`` in the body frame (docs/contracts.md): the body centre
+        with ``support = "parallel"``, the journal (bearing outer race) DOFs with ``"series"``.
+
+    Attributes
+    ----------
+    n_state : int
+        16 (parallel) or 24 (series).
+    journal_p, journal_g : tuple of int
+        Indices of each damper's ``x, y, vx, vy`` in the state.
     """
 
     def __init__(self, gear: Any, damper_p: Any, damper_g: Any) -> None:
@@ -41,8 +50,11 @@ class CoupledSystem:
         self.damper_p = damper_p
         self.damper_g = damper_g
         self.mesh_period = self.pair.mesh_period
+        self.n_state = self.pair.n_state
+        self.journal_p = self.pair.journal_index["p"]
+        self.journal_g = self.pair.journal_index["g"]
         # Force-to-acceleration map: rhs is affine in F.
-        y = np.zeros(16)
+        y = np.zeros(self.n_state)
         base = self.pair.rhs(0.0, y, np.zeros(4))
         self._B = np.column_stack([self.pair.rhs(0.0, y, np.eye(4)[k]) - base for k in range(4)])
 
@@ -53,21 +65,26 @@ class CoupledSystem:
 
     def forces(self, t: float, y: np.ndarray) -> np.ndarray:
         """Damper forces ``[Fpx, Fpy, Fgx, Fgy]`` (N) at state ``y``."""
-        fp = self.damper_p.forces(y[0], y[1], y[8], y[9])
-        fg = self.damper_g.forces(y[4], y[5], y[12], y[13])
+        ip, ig = self.journal_p, self.journal_g
+        fp = self.damper_p.forces(y[ip[0]], y[ip[1]], y[ip[2]], y[ip[3]])
+        fg = self.damper_g.forces(y[ig[0]], y[ig[1]], y[ig[2]], y[ig[3]])
         return np.array([fp[0], fp[1], fg[0], fg[1]], dtype=float)
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """dy/dt (16,) of the coupled system."""
+        """dy/dt (n_state,) of the coupled system."""
         y = np.asarray(y, dtype=float)
         return self.pair.rhs(t, y, self.forces(t, y))
 
     def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
-        """d(dy/dt)/dy (16, 16): gear Jacobian + B dF/dy (damper part by central differences)."""
+        """d(dy/dt)/dy (n_state, n_state): gear Jacobian + B dF/dy (damper part by central differences)."""
         y = np.asarray(y, dtype=float)
         J = np.array(self.pair.jacobian(t, y), dtype=float)
-        dF = np.zeros((4, 16))
-        for rows, idx, damper in ((slice(0, 2), PINION, self.damper_p), (slice(2, 4), GEAR, self.damper_g)):
+        dF = np.zeros((4, self.n_state))
+        journals = (
+            (slice(0, 2), self.journal_p, self.damper_p),
+            (slice(2, 4), self.journal_g, self.damper_g),
+        )
+        for rows, idx, damper in journals:
             u = y[list(idx)]
             scale = max(np.hypot(u[0], u[1]), 1e-7)
             vscale = max(np.hypot(u[2], u[3]), 1e-4)

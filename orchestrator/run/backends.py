@@ -26,7 +26,7 @@ from gearcosim.builtin import builtin_fmu_path, is_fmu_only, load_slave_class
 from gearcosim.cosim.interface import UnitError
 from gearcosim.cosim.master import Master, NonConvergenceError, StepStats
 from gearcosim.cosim.units import FmuUnit, InProcessUnit, Unit
-from gearcosim.native import GEAR, PINION, CoupledSystem, integrate_system, recorded_values
+from gearcosim.native import CoupledSystem, integrate_system, recorded_values
 from gearcosim.run.contact import ContactLimit, ContactWatch, damper_kernel
 from gearcosim.scenario import Scenario
 
@@ -273,7 +273,10 @@ class NativeBackend(Backend):
     def _check_contact(self, t_c: np.ndarray, y_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, str | None]:
         """Truncate a chunk before its first step beyond a contact limit under ``contact = "error"``
         (returns the refusal message), and count the steps beyond it under ``"saturate"``."""
-        journals = {self.wiring["p"]: list(PINION[:2]), self.wiring["g"]: list(GEAR[:2])}
+        journals = {
+            self.wiring["p"]: list(self.system.journal_p[:2]),
+            self.wiring["g"]: list(self.system.journal_g[:2]),
+        }
         first, message = len(t_c), None
         for unit, idx in journals.items():
             i = self.watch.first_refused(unit, y_c[1:, idx])

@@ -56,6 +56,7 @@ from gearcosim.scenario.schema import (
     parameter_value,
     type_problem,
 )
+from gearcosim.scenario.support import gear_support, journal_sources, support_problems
 from gearcosim.scenario.values import causality_problem, checked_value, describe
 
 __all__ = ["TableCheck", "Validator"]
@@ -154,6 +155,8 @@ class Validator:
         connections = self.connections(units, order)
         settings = self.master(master_t)
         self.inputs_connected(units, connections)
+        for key, reason in support_problems(units, connections):
+            self.fail(key, reason)
         self.state_capability(units, settings)
         mesh_period = self.mesh_period(units)
         start, stop, step, n_steps, record_every = self.time(time_t, mesh_period)
@@ -572,6 +575,8 @@ class Validator:
             )
             return
         g = gears[0]
+        if any(k == "coupling.connections" for k, _ in self.issues):
+            return  # the wiring is refused already (the support topology): one root cause once
         feeds = {c.target: c.source for c in connections}
         for body in ("p", "g"):
             for comp in ("x", "y"):
@@ -579,12 +584,15 @@ class Validator:
                 if src is None:
                     continue
                 d = src.split(".", 1)[0]
-                want = {f"{d}.{v}": f"{g}.{v}_{body}" for v in ("x", "y", "vx", "vy")}
-                if src != f"{d}.F{comp}" or any(feeds.get(k) != v for k, v in want.items()):
+                allowed = journal_sources(g, body, gear_support(units[g]))
+                if src != f"{d}.F{comp}" or any(feeds.get(f"{d}.{v}") not in a for v, a in allowed.items()):
+                    names = " or ".join(
+                        ", ".join(a[i] for a in allowed.values()) for i in range(len(allowed["x"]))
+                    )
                     self.fail(
                         "coupling.connections",
-                        f"native backend: {g}.F{body}{comp} must come from a damper "
-                        f"fed by {g}.x_{body}, y_{body}, vx_{body}, vy_{body} (the standard wiring)",
+                        f"native backend: {g}.F{body}{comp} must come from a damper fed by {names} "
+                        "(the standard wiring)",
                     )
                     return
 

@@ -549,6 +549,19 @@ def _values(v: Any, where: str) -> tuple[float, ...]:
     return tuple(float(x) for x in vals)
 
 
+def _series_support(data: Mapping[str, Any]) -> bool:
+    """True when a unit of the scenario data sets ``support = "series"`` (the gear)."""
+    units = data.get("units") if isinstance(data, Mapping) else None
+    if not isinstance(units, Mapping):
+        return False
+    return any(
+        isinstance(u, Mapping)
+        and isinstance(u.get("parameters"), Mapping)
+        and u["parameters"].get("support") == "series"
+        for u in units.values()
+    )
+
+
 def sweep_problems(
     table: Any, data: Mapping[str, Any], units: Mapping[str, UnitSpec]
 ) -> list[tuple[str, str]]:
@@ -569,12 +582,13 @@ def sweep_problems(
         key, _, reason = msg.partition(": ")
         return [(key if key.startswith("sweep") else "sweep", reason or msg)]
     problems: list[tuple[str, str]] = []
-    if spec.point == "native":  # the coupled system has 16 states
+    if spec.point == "native":  # the coupled system has 16 states (24 with the series support)
         a = spec.analysis
-        bad = [c for c in (a.observable, *a.poincare_coords) if c >= 16]
+        n = 24 if _series_support(data) else 16
+        bad = [c for c in (a.observable, *a.poincare_coords) if c >= n]
         if bad:
             problems.append(
-                ("sweep.analysis", f"state indices {bad}: the native system has 16 states (0..15)")
+                ("sweep.analysis", f"state indices {bad}: the native system has {n} states (0..{n - 1})")
             )
     swept = [("sweep.parameter", spec.parameter, [float(v) for v in spec.values])]
     for k in {k for case in spec.cases for k in case if k != "label"}:

@@ -12,15 +12,20 @@ from .layout import GEAR_SPIN_SENSE, P_LEN
 from .mesh import backlash, excitation, mesh_state
 from .modal import CriticalSpeed, ModalResult, campbell, critical_speeds, modal_analysis
 from .normalised import from_normalised, normalised_parameters, rhs_normalised, to_normalised
-from .pair import STATE_NAMES, GearPair
-from .params import MAX_HARMONICS, GearParams
+from .pair import JOURNAL_INDEX, JOURNAL_NAMES, SERIES_STATE_NAMES, STATE_NAMES, GearPair
+from .params import MAX_HARMONICS, SUPPORTS, GearParams
+from .series import jac_series, rhs_series, step_interpolated_series
 
 __all__ = [
     "FORCE_DOF",
     "GEAR_SPIN_SENSE",
+    "JOURNAL_INDEX",
+    "JOURNAL_NAMES",
     "MAX_HARMONICS",
     "P_LEN",
+    "SERIES_STATE_NAMES",
     "STATE_NAMES",
+    "SUPPORTS",
     "BevelGeometry",
     "CriticalSpeed",
     "GearPair",
@@ -33,13 +38,16 @@ __all__ = [
     "from_normalised",
     "integrate",
     "jac",
+    "jac_series",
     "mesh_state",
     "modal_analysis",
     "normalised_parameters",
     "rhs",
     "rhs_normalised",
+    "rhs_series",
     "rk4_step",
     "simulate",
     "step_interpolated",
+    "step_interpolated_series",
     "to_normalised",
 ]

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 
 from .dynamics import rhs
+from .series import rhs_series
 
 ForceFn = Callable[[float, np.ndarray], np.ndarray]
 
@@ -34,8 +35,8 @@ def integrate(
         The model (its ``packed`` array is used).
     t0 : float
         Start time (s).
-    y0 : ndarray (16,)
-        Initial state (SI).
+    y0 : ndarray (pair.n_state,)
+        Initial state (SI): 16 entries, 24 with ``support = "series"``.
     dt : float
         Step (s), > 0.
     n_steps : int
@@ -49,7 +50,7 @@ def integrate(
     -------
     t : ndarray (n,)
         Recorded times (s).
-    y : ndarray (n, 16)
+    y : ndarray (n, pair.n_state)
         Recorded states.
     """
     if not dt > 0:
@@ -60,8 +61,13 @@ def integrate(
         )
     p = pair.packed
     y = np.array(y0, dtype=float)
-    if y.shape != (16,):
-        raise ValueError(f"integrate: y0 has shape {y.shape}; expected (16,)")
+    n = getattr(pair, "n_state", 16)
+    if y.shape != (n,):
+        raise ValueError(f"integrate: y0 has shape {y.shape}; expected ({n},)")
+    if n != 16:
+        rhs_kernel = rhs_series
+    else:
+        rhs_kernel = rhs
     zero = np.zeros(4)
 
     def force(t: float, state: np.ndarray) -> np.ndarray:
@@ -71,13 +77,13 @@ def integrate(
     ys = [y.copy()]
     for k in range(n_steps):
         t = t0 + k * dt
-        k1 = rhs(t, y, force(t, y), p)
+        k1 = rhs_kernel(t, y, force(t, y), p)
         y2 = y + 0.5 * dt * k1
-        k2 = rhs(t + 0.5 * dt, y2, force(t + 0.5 * dt, y2), p)
+        k2 = rhs_kernel(t + 0.5 * dt, y2, force(t + 0.5 * dt, y2), p)
         y3 = y + 0.5 * dt * k2
-        k3 = rhs(t + 0.5 * dt, y3, force(t + 0.5 * dt, y3), p)
+        k3 = rhs_kernel(t + 0.5 * dt, y3, force(t + 0.5 * dt, y3), p)
         y4 = y + dt * k3
-        k4 = rhs(t + dt, y4, force(t + dt, y4), p)
+        k4 = rhs_kernel(t + dt, y4, force(t + dt, y4), p)
         y = y + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
         if (k + 1) % record_every == 0:
             ts.append(t0 + (k + 1) * dt)

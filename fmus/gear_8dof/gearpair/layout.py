@@ -4,6 +4,12 @@ The kernels see the model as ``M q'' + C q' + K q = f0 + f_unb(t) + B F - g F_n`
 over the 8 coordinates ``q = [x_p, y_p, z_p, theta_p, x_g, y_g, z_g, theta_g]``, the mesh direction
 ``g = [n_p, lambda_p, n_g, lambda_g]`` (so that DTE = g . q), constant loads ``f0`` (gravity, torques),
 the unbalance forces and the damper forces ``F = [Fpx, Fpy, Fgx, Fgy]``.
+
+With ``support = "series"`` (``p[P_SER] = 1``) four journal coordinates follow
+(``[xj_p, yj_p, xj_g, yj_g]``, :mod:`gearpair.series`): their masses, centring-spring stiffnesses and
+constant loads (gravity, or gravity plus the static-load offset) are the ``P_MJ``, ``P_KC`` and ``P_FJ``
+entries; the bearing joining each journal to its body centre is that body's support entry of ``P_K``
+and ``P_C``. The parallel kernels never read these entries.
 """
 
 from __future__ import annotations
@@ -33,7 +39,15 @@ P_NH = 49  # number of harmonics in use (max of the kh and STE series)
 P_KH = 50  # MAX_HARMONICS pairs (cos, sin) of relative mesh stiffness coefficients
 P_STE = P_KH + 2 * MAX_HARMONICS  # MAX_HARMONICS pairs (cos, sin) of STE coefficients (m)
 P_MINV = P_STE + 2 * MAX_HARMONICS  # 8 inverse masses / inertias (1/kg, 1/(kg m^2))
-P_LEN = P_MINV + 8
+P_SER = P_MINV + 8  # 1.0 with support = "series", 0.0 with "parallel"
+P_MJ = P_SER + 1  # 4 journal masses (kg) of [xj_p, yj_p, xj_g, yj_g]
+P_MJINV = P_MJ + 4  # 4 inverse journal masses (1/kg)
+P_KC = P_MJINV + 4  # 4 centring-spring stiffnesses (N/m)
+P_FJ = P_KC + 4  # 4 constant journal loads (N): gravity, plus the static-load offset when it is on
+P_LEN = P_FJ + 4
+
+#: Body coordinate (index into q) that each journal coordinate [xj_p, yj_p, xj_g, yj_g] is joined to.
+JOURNAL_BODY_DOF = (0, 1, 4, 5)
 
 #: Sense of the gear's nominal spin about its +z axis (it turns opposite to the pinion's sense).
 GEAR_SPIN_SENSE = -1.0
@@ -84,4 +98,16 @@ def pack(params: GearParams, geo: BevelGeometry) -> np.ndarray:
         p[P_STE + 2 * j] = c
     for j, c in enumerate(params.ste_sin):
         p[P_STE + 2 * j + 1] = c
+    if params.support == "series":
+        p[P_SER] = 1.0
+        p[P_MJ : P_MJ + 4] = [params.m_jp, params.m_jp, params.m_jg, params.m_jg]
+        p[P_MJINV : P_MJINV + 4] = 1.0 / p[P_MJ : P_MJ + 4]
+        p[P_KC : P_KC + 4] = [params.k_cp, params.k_cp, params.k_cg, params.k_cg]
+        p[P_FJ : P_FJ + 4] = journal_gravity(params)
     return p
+
+
+def journal_gravity(params: GearParams) -> list[float]:
+    """Weight of the journals (N) on ``[xj_p, yj_p, xj_g, yj_g]``: ``+m_jp g`` on y_p, ``-m_jg g`` on y_g
+    (the bodies' signs: one global direction)."""
+    return [0.0, params.m_jp * params.gravity, 0.0, -params.m_jg * params.gravity]

@@ -13,6 +13,10 @@ The linear model has no gyroscopic or speed-dependent terms (the source's equati
 Campbell diagram the modes are horizontal lines; with speed-dependent film matrices pass a callable.
 A critical speed is where an excitation order ``k`` of the mesh frequency (``k z_p rpm / 60``) crosses
 a mode: ``rpm = 60 f / (k z_p)``.
+
+With ``support = "series"`` the model has 12 coordinates (``SERIES_DOF_NAMES``: the 8 of the bodies,
+then the journals ``xj_p, yj_p, xj_g, yj_g``) and 11 flexible modes; the 4 x 4 film matrices then act
+on the journals (where the dampers are), 12 x 12 matrices on everything.
 """
 
 from __future__ import annotations
@@ -28,25 +32,26 @@ from .linear import matrices, rigid_mode
 FilmMatrices = Callable[[float], tuple[np.ndarray | None, np.ndarray | None]]
 
 DOF_NAMES = ("x_p", "y_p", "z_p", "theta_p", "x_g", "y_g", "z_g", "theta_g")
+SERIES_DOF_NAMES = (*DOF_NAMES, "xj_p", "yj_p", "xj_g", "yj_g")
 
 
 @dataclass(frozen=True)
 class ModalResult:
     """Modes of the linearised pair, sorted by frequency (rigid mode excluded).
 
-    Attributes
+    Attributes (n = 8 coordinates and 7 flexible modes in parallel, 12 and 11 in series)
     ----------
-    f_hz : ndarray (7,)
+    f_hz : ndarray (n - 1,)
         Damped natural frequencies |s| / 2 pi (Hz).
-    zeta : ndarray (7,)
+    zeta : ndarray (n - 1,)
         Damping ratios -Re(s)/|s| (-).
-    f_undamped_hz : ndarray (7,)
+    f_undamped_hz : ndarray (n - 1,)
         Undamped natural frequencies (Hz).
-    shapes : ndarray (8, 7)
-        Real undamped mode shapes (mass-normalised columns), coordinates as ``DOF_NAMES``.
-    rigid_mode : ndarray (8,)
+    shapes : ndarray (n, n - 1)
+        Real undamped mode shapes (mass-normalised columns), coordinates as ``dof_names``.
+    rigid_mode : ndarray (n,)
         The zero-frequency rigid rotation mode (mass-normalised).
-    mesh_energy : ndarray (7,)
+    mesh_energy : ndarray (n - 1,)
         Share of each undamped mode's strain energy stored in the mesh, ``k (g.phi)^2 / omega^2``
         (0: a support mode the mesh cannot excite; the mesh excitation drives ``g.phi`` modes only).
     """
@@ -58,27 +63,31 @@ class ModalResult:
     rigid_mode: np.ndarray
     mesh_energy: np.ndarray
 
+    @property
+    def dof_names(self) -> tuple[str, ...]:
+        """Names of the coordinates of ``shapes`` (``DOF_NAMES`` or ``SERIES_DOF_NAMES``)."""
+        return DOF_NAMES if self.shapes.shape[0] == 8 else SERIES_DOF_NAMES
+
     def dominant_dof(self, k: int) -> str:
         """Name of the coordinate with the largest kinetic-energy share in mode k."""
-        return DOF_NAMES[int(np.argmax(self._energy_share(k)))]
+        return self.dof_names[int(np.argmax(self._energy_share(k)))]
 
     def _energy_share(self, k: int) -> np.ndarray:
         phi = self.shapes[:, k]
         return phi**2 / np.sum(phi**2)
 
 
-def _expand(film: np.ndarray | None) -> np.ndarray:
-    out = np.zeros((8, 8))
+def _expand(film: np.ndarray | None, n: int = 8) -> np.ndarray:
+    out = np.zeros((n, n))
     if film is None:
         return out
     film = np.asarray(film, dtype=float)
-    if film.shape == (8, 8):
+    if film.shape == (n, n):
         return film.copy()
     if film.shape != (4, 4):
-        raise ValueError(
-            f"film matrix has shape {film.shape}; expected (4, 4) on [x_p, y_p, x_g, y_g] or (8, 8)"
-        )
-    idx = [0, 1, 4, 5]
+        where = "[x_p, y_p, x_g, y_g]" if n == 8 else "the journals [xj_p, yj_p, xj_g, yj_g]"
+        raise ValueError(f"film matrix has shape {film.shape}; expected (4, 4) on {where} or ({n}, {n})")
+    idx = [0, 1, 4, 5] if n == 8 else [8, 9, 10, 11]
     out[np.ix_(idx, idx)] = film
     return out
 
@@ -91,20 +100,23 @@ def modal_analysis(
     Parameters
     ----------
     pair : GearPair
-    film_K, film_C : ndarray (4, 4) or (8, 8), optional
-        Linear film stiffness (N/m) and damping (N s/m) on [x_p, y_p, x_g, y_g] (or all 8 coordinates).
+    film_K, film_C : ndarray (4, 4) or (n, n), optional
+        Linear film stiffness (N/m) and damping (N s/m) on the dampers' journals: [x_p, y_p, x_g, y_g]
+        in parallel, [xj_p, yj_p, xj_g, yj_g] in series (or on all n = 8 / 12 coordinates).
     k_mesh : float, optional
         Mesh stiffness (N/m) of the linearisation (default k_m).
     """
     lin = matrices(pair.packed, k_mesh)
     M = lin["M"]
-    K = lin["K"] + _expand(film_K)
-    C = lin["C"] + _expand(film_C)
-    phi_r = rigid_mode(pair.packed)
+    n_q = M.shape[0]
+    K = lin["K"] + _expand(film_K, n_q)
+    C = lin["C"] + _expand(film_C, n_q)
+    phi_r = np.zeros(n_q)
+    phi_r[:8] = rigid_mode(pair.packed)
     # M-orthonormal basis of the complement of the rigid mode.
     L = np.sqrt(np.diag(M))
     u = L * phi_r  # unit vector in mass-weighted coordinates
-    Q = scipy.linalg.null_space(u[None, :])  # (8, 7), orthonormal
+    Q = scipy.linalg.null_space(u[None, :])  # (n, n - 1), orthonormal
     T = Q / L[:, None]  # q = T r, T^T M T = I
     Kr, Cr = T.T @ K @ T, T.T @ C @ T
     Kr, Cr = 0.5 * (Kr + Kr.T), 0.5 * (Cr + Cr.T)
@@ -162,7 +174,7 @@ def campbell(
 ) -> dict[str, np.ndarray]:
     """Campbell diagram data: mode frequencies and mesh-order lines against pinion speed.
 
-    Returns ``rpm`` (n,), ``modes_hz`` (n, 7) and ``orders_hz`` (n_orders, n) (= k z_p rpm / 60).
+    Returns ``rpm`` (n,), ``modes_hz`` (n, 7 or 11) and ``orders_hz`` (n_orders, n) (= k z_p rpm / 60).
     ``film(rpm) -> (K, C)`` may give speed-dependent film matrices.
     """
     rpm = np.asarray(rpm, dtype=float)

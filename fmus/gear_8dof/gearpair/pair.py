@@ -7,12 +7,13 @@ from functools import cached_property
 
 import numpy as np
 
-from .dynamics import jac, rhs
+from .dynamics import jac, rhs, step_interpolated
 from .geometry import BevelGeometry
-from .layout import P_BC, P_KM, P_WM, pack, torque_gear
+from .layout import JOURNAL_BODY_DOF, P_BC, P_FJ, P_K, P_KM, P_SER, P_WM, journal_gravity, pack, torque_gear
 from .linear import matrices, rigid_mode
 from .mesh import mesh_state
 from .params import GearParams
+from .series import SERIES_GEAR, SERIES_PINION, jac_series, rhs_series, step_interpolated_series
 
 #: Names of the 16 state entries (the FMU/contract names), SI.
 STATE_NAMES = (
@@ -33,6 +34,16 @@ STATE_NAMES = (
     "vz_g",
     "dtheta_g",
 )
+#: Names of the journal states that follow the 16 body states with ``support = "series"`` (m, m/s).
+SERIES_STATE_NAMES = ("xj_p", "yj_p", "xj_g", "yj_g", "vxj_p", "vyj_p", "vxj_g", "vyj_g")
+#: The motion each damper sees, by journal: the FMU output names, in (x, y, vx, vy) order.
+JOURNAL_NAMES = {"p": ("xj_p", "yj_p", "vxj_p", "vyj_p"), "g": ("xj_g", "yj_g", "vxj_g", "vyj_g")}
+#: Indices of each journal's (x, y, vx, vy) in the state, by topology: in parallel the journal is the
+#: body centre.
+JOURNAL_INDEX = {
+    "parallel": {"p": (0, 1, 8, 9), "g": (4, 5, 12, 13)},
+    "series": {"p": SERIES_PINION, "g": SERIES_GEAR},
+}
 
 
 class GearPair:
@@ -51,12 +62,41 @@ class GearPair:
         Everything the compiled kernels need (:mod:`gearpair.layout`).
     T_g : float
         Gear torque about +z_g balancing T_p in the mean (N m), ``T_p lambda_g / lambda_p``.
+    series : bool
+        True with ``support = "series"`` (24 states: the 16 body states, then the journals').
+    n_state : int
+        16 (parallel) or 24 (series).
+    state_names : tuple of str
+        Names of the state entries (``STATE_NAMES``, then ``SERIES_STATE_NAMES`` in series).
+    journal_index : dict
+        ``{"p": (ix, iy, ivx, ivy), "g": ...}``: where each damper's journal motion is in the state
+        (the body centre in parallel, the journal DOFs in series).
+    static_offset_force : ndarray (4,)
+        Series with ``static_offset``: the centring springs' offset force on ``[xj_p, yj_p, xj_g, yj_g]``
+        (N) that cancels the static journal load (mean mesh force at ``T_p`` and the weights); zeros
+        otherwise.
     """
 
     def __init__(self, params: GearParams | None = None) -> None:
         self.params = params if params is not None else GearParams()
         self.geometry = BevelGeometry.from_params(self.params)
         self.packed = pack(self.params, self.geometry)
+        self.series = self.packed[P_SER] == 1.0
+        self.n_state = 24 if self.series else 16
+        self.state_names = STATE_NAMES + SERIES_STATE_NAMES if self.series else STATE_NAMES
+        self.journal_index = JOURNAL_INDEX["series" if self.series else "parallel"]
+        self.static_offset_force = np.zeros(4)
+        if self.series and self.params.static_offset:
+            # The journal centred under the static load: the bodies then sit as on a rigidly held
+            # journal (the parallel statics with the bearing as the support), and the offset takes
+            # what the bearing and the weight put on the journal.
+            body = self.packed.copy()
+            body[P_SER] = 0.0
+            q = _static_q(body, self.params.T_p, None)
+            k_b = self.packed[[P_K + d for d in JOURNAL_BODY_DOF]]
+            loads = -k_b * q[list(JOURNAL_BODY_DOF)]
+            self.packed[P_FJ : P_FJ + 4] = loads
+            self.static_offset_force = loads - np.asarray(journal_gravity(self.params))
         self.packed.setflags(write=False)
         self.T_g = torque_gear(self.params, self.geometry)
 
@@ -100,13 +140,23 @@ class GearPair:
 
     # ---- kernels at Python level ----------------------------------------------------------------
     def rhs(self, t: float, y: np.ndarray, F: np.ndarray | None = None) -> np.ndarray:
-        """dy/dt (16,) at time t (s) with damper forces F (4,) (N; zero if omitted)."""
+        """dy/dt (n_state,) at time t (s) with damper forces F (4,) (N; zero if omitted)."""
         F = np.zeros(4) if F is None else np.asarray(F, dtype=float)
-        return rhs(float(t), np.asarray(y, dtype=float), F, self.packed)
+        kernel = rhs_series if self.series else rhs
+        return kernel(float(t), np.asarray(y, dtype=float), F, self.packed)
 
     def jacobian(self, t: float, y: np.ndarray) -> np.ndarray:
-        """Analytic d(dy/dt)/dy (16, 16), damper force derivatives excluded."""
-        return jac(float(t), np.asarray(y, dtype=float), self.packed)
+        """Analytic d(dy/dt)/dy (n_state, n_state), damper force derivatives excluded."""
+        kernel = jac_series if self.series else jac
+        return kernel(float(t), np.asarray(y, dtype=float), self.packed)
+
+    def step_interpolated(
+        self, t: float, y: np.ndarray, dt: float, n_sub: int, F0: np.ndarray, F1: np.ndarray
+    ) -> np.ndarray:
+        """Co-simulation step over [t, t + dt] (s): n_sub RK4 sub-steps, the damper force (N) linear
+        from F0 to F1 (``gearpair.dynamics.step_interpolated``, or its series form)."""
+        kernel = step_interpolated_series if self.series else step_interpolated
+        return kernel(t, y, dt, n_sub, F0, F1, self.packed)
 
     def outputs(self, t: float, y: np.ndarray) -> dict[str, float]:
         """Mesh outputs of a state: ``dte`` (m), ``lambda_n`` (m), ``mesh_force`` (N)."""
@@ -120,41 +170,54 @@ class GearPair:
         return rigid_mode(self.packed)
 
     def static_equilibrium(self, F: np.ndarray | None = None) -> np.ndarray:
-        """Static equilibrium state (16,) under the mean loads, zero velocities.
+        """Static equilibrium state (n_state,) under the mean loads, zero velocities.
 
         Mean torque, mean mesh stiffness k_m, zero-mean excitations (STE, stiffness ripple, unbalance)
-        dropped, gravity and optional constant damper forces F (4,) included. Solved piecewise for
-        drive contact (T_p > 0, lambda_n > b_c), coast contact (T_p < 0) or free play (T_p = 0; the
-        rotations are then put at the backlash centre lambda_n = 0). The rigid rotation, which the
-        statics leave undetermined, is fixed by ``phi_r^T M q = 0`` (the motion from rest keeps it so).
+        dropped, gravity and optional constant damper forces F (4,) included (on the body centres in
+        parallel, on the journals in series; in series the centring springs, the offset and the
+        journals' weight too). Solved piecewise for drive contact (T_p > 0, lambda_n > b_c), coast
+        contact (T_p < 0) or free play (T_p = 0; the rotations are then put at the backlash centre
+        lambda_n = 0). The rigid rotation, which the statics leave undetermined, is fixed by
+        ``phi_r^T M q = 0`` (the motion from rest keeps it so).
         """
-        p = self.packed
-        lin = matrices(p)
-        f = lin["f0"].copy()
-        if F is not None:
-            f[[0, 1, 4, 5]] += np.asarray(F, dtype=float)
-        phi = self.rigid_mode
-        Mphi = lin["M"] @ phi
-        g, b_c, k = lin["g"], p[P_BC], p[P_KM]
-        n = 8
+        q = _static_q(self.packed, self.params.T_p, F)
+        if not self.series:
+            return np.concatenate([q, np.zeros(8)])
+        return np.concatenate([q[:8], np.zeros(8), q[8:], np.zeros(4)])
 
-        def bordered(K: np.ndarray, rhs_vec: np.ndarray) -> np.ndarray:
-            A = np.zeros((n + 1, n + 1))
-            A[:n, :n], A[:n, n], A[n, :n] = K, Mphi, Mphi
-            return np.linalg.solve(A, np.append(rhs_vec, 0.0))[:n]
 
-        # The rotational equations fix the static mesh force F_n = T_p / lambda_p, so the sign of T_p
-        # decides the branch: drive contact (> 0), coast contact (< 0), free play (0).
-        T_p = self.params.T_p
-        if T_p != 0.0:
-            sign = 1.0 if T_p > 0 else -1.0
-            q = bordered(lin["K"], f + sign * k * b_c * g)
-        else:
-            # Free play: translations from the supports alone.
-            q = np.zeros(n)
-            tr = [0, 1, 2, 4, 5, 6]
-            q[tr] = f[tr] / np.diag(lin["K_s"])[tr]
-            # Rotations: lambda_n = 0 and phi^T M q = 0 (2 x 2 system).
-            A2 = np.array([[g[3], g[7]], [Mphi[3], Mphi[7]]])
-            q[[3, 7]] = np.linalg.solve(A2, [-(g[tr] @ q[tr]), -(Mphi[tr] @ q[tr])])
-        return np.concatenate([q, np.zeros(8)])
+def _static_q(p: np.ndarray, T_p: float, F: np.ndarray | None) -> np.ndarray:
+    """Static coordinates q (8 parallel, 12 series) of the packed model ``p`` under the input torque
+    T_p (N m) and constant damper forces F (4,) (N); see :meth:`GearPair.static_equilibrium`."""
+    lin = matrices(p)
+    n = len(lin["f0"])
+    f = lin["f0"].copy()
+    if F is not None:
+        f[[0, 1, 4, 5] if n == 8 else [8, 9, 10, 11]] += np.asarray(F, dtype=float)
+    phi = np.zeros(n)
+    phi[:8] = rigid_mode(p)
+    Mphi = lin["M"] @ phi
+    g, b_c, k = lin["g"], p[P_BC], p[P_KM]
+
+    def bordered(K: np.ndarray, rhs_vec: np.ndarray) -> np.ndarray:
+        A = np.zeros((n + 1, n + 1))
+        A[:n, :n], A[:n, n], A[n, :n] = K, Mphi, Mphi
+        return np.linalg.solve(A, np.append(rhs_vec, 0.0))[:n]
+
+    # The rotational equations fix the static mesh force F_n = T_p / lambda_p, so the sign of T_p
+    # decides the branch: drive contact (> 0), coast contact (< 0), free play (0).
+    if T_p != 0.0:
+        sign = 1.0 if T_p > 0 else -1.0
+        return bordered(lin["K"], f + sign * k * b_c * g)
+    # Free play: translations from the supports alone.
+    q = np.zeros(n)
+    tr = [0, 1, 2, 4, 5, 6]
+    if n == 8:
+        q[tr] = f[tr] / np.diag(lin["K_s"])[tr]
+    else:
+        tr = [*tr, 8, 9, 10, 11]
+        q[tr] = np.linalg.solve(lin["K_s"][np.ix_(tr, tr)], f[tr])
+    # Rotations: lambda_n = 0 and phi^T M q = 0 (2 x 2 system).
+    A2 = np.array([[g[3], g[7]], [Mphi[3], Mphi[7]]])
+    q[[3, 7]] = np.linalg.solve(A2, [-(g[tr] @ q[tr]), -(Mphi[tr] @ q[tr])])
+    return q

@@ -14,6 +14,13 @@ Model decisions where the design is silent (also in ``docs/gearpair.md``):
   ``c = 2 zeta_support sqrt(k m)`` (docs/design.md section 5: 2 % of critical per direction).
 - ``gravity`` (m/s^2) acts along +y_p and -y_g (the source's signs); in our frames both are the same
   global direction (normal to the plane of the two axes), see :mod:`gearpair.geometry`.
+- ``support`` (docs/gearpair.md, "Support topology"): ``"parallel"`` (the source) puts the damper force
+  on the body centre, in parallel with the support stiffness ``k_px ...``; ``"series"`` gives each
+  journal (the bearing's outer race) its own lateral DOF pair of mass ``m_jp`` / ``m_jg``, joined to the
+  body centre by the bearing (``k_px, k_py`` / ``k_gx, k_gy`` and their damping, ``zeta_support``) and
+  to the housing by the centring spring ``k_cp`` / ``k_cg`` in parallel with the damper; with
+  ``static_offset`` the centring spring is offset against the static load (mean mesh force and
+  gravity at ``T_p``), so the journal sits centred under the operating load.
 """
 
 from __future__ import annotations
@@ -26,6 +33,8 @@ from typing import Any
 
 #: Maximum number of harmonics of the mesh stiffness and STE Fourier series (packed array size).
 MAX_HARMONICS = 8
+#: Support topologies (docs/gearpair.md, "Support topology").
+SUPPORTS = ("parallel", "series")
 
 
 def _fail(name: str, value: Any, allowed: str) -> None:
@@ -74,6 +83,17 @@ class GearParams:
         Pinion speed (rpm), >= 0.
     gravity : float
         Gravitational acceleration (m/s^2), >= 0.
+    support : str
+        ``"parallel"`` (damper on the body centre, the source) or ``"series"`` (damper on a journal
+        that the bearing joins to the body centre).
+    m_jp, m_jg : float
+        Journal (bearing outer race) masses (kg), > 0; used with ``support="series"``.
+    k_cp, k_cg : float
+        Centring spring (squirrel cage) stiffness between each journal and the housing (N/m), >= 0;
+        used with ``support="series"``.
+    static_offset : bool
+        With ``support="series"``: offset the centring springs against the static journal load
+        (mean mesh force at ``T_p`` and gravity), so the static journal position is the damper centre.
     """
 
     z_p: int = 47
@@ -107,6 +127,12 @@ class GearParams:
     T_p: float = 500.0
     speed_rpm: float = 3000.0
     gravity: float = 9.81
+    support: str = "parallel"
+    m_jp: float = 0.25
+    m_jg: float = 0.25
+    k_cp: float = 3.5e6
+    k_cg: float = 3.5e6
+    static_offset: bool = True
 
     def __post_init__(self) -> None:
         for name in ("z_p", "z_g"):
@@ -127,8 +153,10 @@ class GearParams:
             "k_gz",
             "module",
             "face_width",
+            "m_jp",
+            "m_jg",
         )
-        nonneg = ("e_p", "e_g", "xi_h", "b_c", "speed_rpm", "gravity")
+        nonneg = ("e_p", "e_g", "xi_h", "b_c", "speed_rpm", "gravity", "k_cp", "k_cg")
         for name in positive:
             v = getattr(self, name)
             if not _is_real(v) or not v > 0 or not math.isfinite(v):
@@ -149,6 +177,10 @@ class GearParams:
             _fail("shaft_angle_deg", self.shaft_angle_deg, "(0, 180) deg")
         if self.side not in ("drive", "coast"):
             _fail("side", self.side, "'drive' or 'coast'")
+        if self.support not in SUPPORTS:
+            _fail("support", self.support, "'parallel' or 'series'")
+        if not isinstance(self.static_offset, bool):
+            _fail("static_offset", self.static_offset, "true or false")
         for name in ("kh_cos", "kh_sin", "ste_cos", "ste_sin"):
             v = getattr(self, name)
             if (
@@ -207,6 +239,8 @@ def _convert(key: str, raw: Any, current: Any) -> Any:
         if isinstance(current, tuple):
             return tuple(float(c) for c in text.split(",") if c.strip())
         if isinstance(current, bool):
+            if text.lower() not in ("1", "true", "yes", "0", "false", "no"):
+                raise ValueError
             return text.lower() in ("1", "true", "yes")
         if isinstance(current, int):
             return int(text)
