@@ -1,8 +1,11 @@
 """`gearcosim gear`: linearised modes and critical speeds, and the derived bevel geometry.
 
-- ``gearcosim gear modes [--set KEY=VALUE ...] [--format table|json] [--plot FILE]``: natural frequencies
-  (Hz), damping ratios, critical speeds (rpm) with the mesh order exciting each, compared with the
-  source's ~2200 and ~4200 rpm; ``--plot`` draws the Campbell diagram.
+- ``gearcosim gear modes [--set KEY=VALUE ...] [--damper auto|none|ersfd|flsfd] [--damper-set KEY=VALUE]
+  [--format table|json] [--plot FILE]``: natural frequencies (Hz), damping ratios, critical speeds (rpm)
+  with the mesh order exciting each, compared with the source's ~2200 and ~4200 rpm; ``--plot`` draws
+  the Campbell diagram. With a damper (``auto``: the ERSFD with ``support=series``, none in parallel,
+  as the source's modal analysis) the dampers are linearised about the static journal positions
+  (:mod:`gearcosim.native.modes`) and every mode's damping ratio includes theirs.
 - ``gearcosim gear geometry [--set KEY=VALUE ...] [--format table|json]``: cone angles, radii, lines of
   action, directional rotation radii.
 
@@ -15,6 +18,7 @@ import argparse
 import json
 import math
 import sys
+from typing import Any
 
 import numpy as np
 from gearcosim.commands._args import finite_float
@@ -61,6 +65,22 @@ def register(sub: argparse._SubParsersAction) -> None:
         type=finite_float,
         default=0.0,
         help="isotropic linear film damping on both journals, x and y (N s/m; default 0)",
+    )
+    m.add_argument(
+        "--damper",
+        choices=("auto", "none", "ersfd", "flsfd"),
+        default="auto",
+        help="damper on both journals, linearised about the static journal position (K and C from "
+        "ersfd.coefficients.linearise): auto = the ERSFD (journal_force total) with support=series, "
+        "none with support=parallel (default auto)",
+    )
+    m.add_argument(
+        "--damper-set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="change a damper parameter (ERSFDParams / FLSFDParams field, SI), e.g. --damper-set "
+        "h_boss=1.5e-4 (repeatable)",
     )
     m.add_argument("--plot", metavar="FILE", help="write the Campbell diagram to FILE (.png, .pdf, .svg)")
     m.set_defaults(func=_modes)
@@ -115,7 +135,22 @@ def _modes(args: argparse.Namespace) -> int:
         raise SystemExit(f"gearcosim gear modes: --rpm-range {lo} {hi}: need 0 <= MIN < MAX")
     film_K = args.film_k * np.eye(4) if args.film_k else None
     film_C = args.film_c * np.eye(4) if args.film_c else None
-    res = modal_analysis(pair, film_K, film_C)
+    damper = _damper(args, pair)
+    dm = None
+    if damper is not None:
+        from gearcosim.native.modes import damper_modes
+
+        try:
+            dm = damper_modes(pair, damper, damper, film_K, film_C)
+        except Exception as exc:  # ContactError: the static journal position is beyond the clearance
+            raise SystemExit(f"gearcosim gear modes: cannot linearise the damper: {exc}") from None
+        film_K, film_C = dm.K, dm.C
+        res = dm.modes
+    else:
+        res = modal_analysis(pair, film_K, film_C)
+    from gearcosim.native.modes import lateral_share
+
+    lateral = dm.lateral if dm is not None else lateral_share(res, pair)
     crits = critical_speeds(pair, (lo, hi), orders, film_K, film_C)
     coupled = [c for c in crits if c.mesh_coupled]
     coupled1 = [c for c in coupled if c.order == 1.0]
@@ -134,7 +169,11 @@ def _modes(args: argparse.Namespace) -> int:
                 else {"rpm": any_order.rpm, "mode": any_order.mode, "order": any_order.order},
             }
         )
+    low = next((i for i, s in enumerate(lateral) if s > 0.5), None)
     out = {
+        "support": pair.params.support,
+        "damper": _damper_json(args, damper, dm),
+        "lowest_lateral_mode": None if low is None else {"mode": low, "f_hz": float(res.f_hz[low])},
         "omega_n_hz": pair.omega_n / (2 * math.pi),
         "rigid_mode": {
             "f_hz": 0.0,
@@ -148,6 +187,8 @@ def _modes(args: argparse.Namespace) -> int:
                 "f_undamped_hz": float(res.f_undamped_hz[i]),
                 "dominant_dof": res.dominant_dof(i),
                 "mesh_energy": float(res.mesh_energy[i]),
+                "lateral_share": float(lateral[i]),
+                "support_mode": bool(lateral[i] > 0.5),
             }
             for i in range(len(res.f_hz))
         ],
@@ -162,7 +203,8 @@ def _modes(args: argparse.Namespace) -> int:
     if args.plot:
         from gearcosim.plots.gear import plot_campbell
 
-        data = campbell(pair, np.linspace(lo, hi, 200), orders)
+        fixed = (film_K, film_C)
+        data = campbell(pair, np.linspace(lo, hi, 200), orders, film=None if dm is None else lambda r: fixed)
         out["plot"] = str(plot_campbell(data, res, crits, args.plot, SOURCE_CRITICALS_RPM))
     if args.format == "json":
         json.dump(out, sys.stdout, indent=2)
@@ -170,12 +212,22 @@ def _modes(args: argparse.Namespace) -> int:
         return 0
     w = sys.stdout.write
     w(
-        f"8-DOF spiral bevel pair: omega_n = sqrt(k_m/m_e) = {out['omega_n_hz']:.1f} Hz; "
-        "rigid rotation mode at 0 Hz excluded\n\n"
+        f"8-DOF spiral bevel pair ({pair.params.support} support): omega_n = sqrt(k_m/m_e) = "
+        f"{out['omega_n_hz']:.1f} Hz; rigid rotation mode at 0 Hz excluded\n"
     )
-    w(f"{'mode':>4} {'f (Hz)':>10} {'zeta':>8} {'mesh energy':>12}  dominant\n")
+    if dm is not None:
+        d = out["damper"]
+        w(f"dampers ({d['model']}, {d['force']} force) linearised about the static journal positions:\n")
+        for body, j in d["journals"].items():
+            at = f"({1e6 * j['x0']:.1f}, {1e6 * j['y0']:.1f}) um"
+            w(f"  {body}: at {at}, Kxx {j['stiffness'][0][0]:.4g} N/m, Cxx {j['damping'][0][0]:.4g} N s/m\n")
+    w(f"\n{'mode':>4} {'f (Hz)':>10} {'zeta':>8} {'mesh energy':>12} {'lateral':>8}  dominant\n")
     for i, md in enumerate(out["modes"]):
-        w(f"{i:>4} {md['f_hz']:>10.1f} {md['zeta']:>8.4f} {md['mesh_energy']:>12.3g}  {md['dominant_dof']}\n")
+        w(
+            f"{i:>4} {md['f_hz']:>10.1f} {md['zeta']:>8.4f} {md['mesh_energy']:>12.3g} "
+            f"{md['lateral_share']:>8.2f}  {md['dominant_dof']}"
+            f"{'  (support mode)' if md['support_mode'] else ''}\n"
+        )
     w(f"\ncritical speeds {lo:g}-{hi:g} rpm (order x mesh frequency = mode; * = mesh cannot excite it)\n")
     w(f"{'rpm':>8} {'order':>6} {'mode':>5} {'f (Hz)':>9}\n")
     for c in crits:
@@ -197,6 +249,62 @@ def _modes(args: argparse.Namespace) -> int:
     if args.plot:
         w(f"\nCampbell diagram: {out['plot']}\n")
     return 0
+
+
+def _damper(args: argparse.Namespace, pair: Any) -> Any:
+    """The damper model of ``--damper`` / ``--damper-set`` (full Reynolds model), or None."""
+    kind = args.damper
+    if kind == "auto":
+        kind = "ersfd" if pair.params.support == "series" else "none"
+    if kind == "none":
+        if args.damper_set:
+            raise SystemExit("gearcosim gear modes: --damper-set needs a damper (--damper ersfd or flsfd)")
+        return None
+    from ersfd import ERSFD, FLSFD, ERSFDParams, FLSFDParams
+
+    changes: dict[str, float] = {}
+    for item in args.damper_set:
+        key, sep, value = item.partition("=")
+        try:
+            if not sep or not key.strip():
+                raise ValueError
+            changes[key.strip()] = float(value)
+        except ValueError:
+            raise SystemExit(
+                f"gearcosim gear modes: --damper-set {item!r}: expected KEY=NUMBER, "
+                "e.g. --damper-set h_boss=1.5e-4"
+            ) from None
+    try:
+        if kind == "ersfd":
+            force = "total" if pair.params.support == "series" else "inner"
+            return ERSFD(ERSFDParams().replace(**changes), journal_force=force)
+        return FLSFD(FLSFDParams().replace(**changes))
+    except (KeyError, TypeError, ValueError) as exc:
+        raise SystemExit(f"gearcosim gear modes: --damper-set: {exc.args[0] if exc.args else exc}") from None
+
+
+def _damper_json(args: argparse.Namespace, damper: Any, dm: Any) -> dict[str, Any] | None:
+    if damper is None:
+        return None
+    from dataclasses import asdict
+
+    return {
+        "model": "ersfd" if type(damper).__name__ == "ERSFD" else "flsfd",
+        "params": asdict(damper.params),
+        "force": dm.force,
+        "method": "K = -dF/dq, C = -dF/dv by finite differences of the full model about the static journal "
+        "position at rest (ersfd.coefficients.linearise); modes from the complex eigenvalues s of the "
+        "damped linear system: f = |s|/2pi, zeta = -Re(s)/|s|",
+        "journals": {
+            b: {
+                "x0": j["x0"],
+                "y0": j["y0"],
+                "stiffness": np.asarray(j["stiffness"]).tolist(),
+                "damping": np.asarray(j["damping"]).tolist(),
+            }
+            for b, j in dm.journals.items()
+        },
+    }
 
 
 def _geometry(args: argparse.Namespace) -> int:

@@ -96,9 +96,41 @@ class CoupledSystem:
                 dF[rows, i] = (np.asarray(damper.forces(*up)) - np.asarray(damper.forces(*um))) / (2 * d)
         return J + self._B @ dF
 
-    def equilibrium(self) -> np.ndarray:
-        """Static equilibrium of the gear pair (zero velocities: zero squeeze film force)."""
-        return np.asarray(self.pair.static_equilibrium(np.zeros(4)), dtype=float)
+    def equilibrium(self, max_iterations: int = 200, tol: float = 1e-13) -> np.ndarray:
+        """Static equilibrium of the gear pair on its dampers (zero velocities: zero squeeze film force).
+
+        At rest the films carry nothing; what a damper does carry at rest (the ERSFD ring's elastic force
+        with ``journal_force = "total"``) is found by a relaxed fixed point ``F <- F + 0.5 (F(y(F)) -
+        F)`` over the pair's linear statics ``y(F)`` (contraction ``|1 - 0.5 (1 + k_ring / k)|`` with
+        the ring stiffness against the journal's other springs). When the dampers give exactly zero
+        force at the first static state (the inner film alone), that state is returned as it is.
+
+        Raises
+        ------
+        RuntimeError
+            No fixed point within ``max_iterations`` (position change above ``tol`` m).
+        ersfd.ContactError
+            A static journal position beyond the damper's contact limit (e.g. ``support = "series"``
+            without ``static_offset`` at a high torque: the ring and centring spring cannot carry the
+            mesh force inside the clearance).
+        """
+        F = np.zeros(4)
+        y = np.asarray(self.pair.static_equilibrium(F), dtype=float)
+        F_new = self.forces(0.0, y)
+        if not np.any(F_new != 0.0):
+            return y
+        for _ in range(max_iterations):
+            F = F + 0.5 * (F_new - F)
+            y_next = np.asarray(self.pair.static_equilibrium(F), dtype=float)
+            step = float(np.max(np.abs(y_next - y)))
+            y = y_next
+            if step <= tol:
+                return y
+            F_new = self.forces(0.0, y)
+        raise RuntimeError(
+            f"static equilibrium on the dampers: no fixed point in {max_iterations} iterations "
+            f"(last position change {step:.3g} m)"
+        )
 
     def compiled_dampers(self) -> tuple[Any, Any, Any, Any] | None:
         """``(fn_p, data_p, fn_g, data_g)`` when both dampers offer a numba evaluator, else None.
