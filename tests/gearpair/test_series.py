@@ -1,4 +1,4 @@
-"""The series support (gearpair.series): closed forms, energy, statics, and the parallel topology untouched."""
+"""The series support (gearpair.series): closed forms, energy, statics; the parallel topology untouched."""
 
 from __future__ import annotations
 
@@ -101,7 +101,7 @@ def test_energy_balance_with_a_linear_damper() -> None:
     y0 = pair.static_equilibrium()
     y0[20:24] = [0.02, -0.01, 0.015, 0.03]  # journal velocities (m/s)
     dt, n = 2e-6, 3000
-    t, Y = integrate(pair, 0.0, y0, dt, n, force_fn=force)
+    _, Y = integrate(pair, 0.0, y0, dt, n, force_fn=force)
 
     def energy(y: np.ndarray) -> float:
         q = np.concatenate([y[:8], y[16:20]])
