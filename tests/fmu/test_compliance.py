@@ -46,6 +46,15 @@ CONTRACT = {
             "dte",
             "mesh_force",
             "lambda_n",
+            # the journals the dampers see (series: the bearings' outer races; parallel: = the bodies)
+            "xj_p",
+            "yj_p",
+            "vxj_p",
+            "vyj_p",
+            "xj_g",
+            "yj_g",
+            "vxj_g",
+            "vyj_g",
         ],
     ),
 }
