@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "gear",
     "build",
     "export_ssp",
+    "compare",
 )
 
 
