@@ -142,8 +142,10 @@ def test_the_wheel_carries_license_fmu_sources_surrogates_and_examples_only(dist
     want |= {f"ersfd/data/{p.name}" for p in (REPO / "fmus/ersfd_damper/ersfd/data").glob("*.npz")}
     assert want <= names, sorted(want - names)
     c_sources = [f for f in _tracked() if f.startswith("fmus/ersfd_standalone/src/")]
+    common = [f for f in _tracked() if f.startswith("fmus/common/") and f.endswith(".py")]
     n_fmu_files = len([n for n in names if n.startswith("gearcosim/builtin/fmus/")])
-    assert n_fmu_files == 3 + len(c_sources)  # slaves, plumbing, the standalone C sources; no physics copies
+    # the two slaves, the shared plumbing, the standalone C sources; no physics copies
+    assert n_fmu_files == 2 + len(common) + len(c_sources)
     shipped_tables = {
         f"gearcosim/builtin/{f}" for f in _tracked() if f.startswith("scenarios/") and f.count("/") == 1
     }
