@@ -28,7 +28,9 @@ __all__ = ["case_modes", "read_report_claims", "write_topology_report"]
 #: two lateral modes when none is below it.
 SUPPORT_BAND_HZ = 1000.0
 
-_ROW = re.compile(r"^\|\s*(\d+)\s*\|(.*)\|(.*)\|\s*\*\*(.*)\*\*\s*\|(.*)\|\s*$")
+#: A verdict row: the claim is the first cell; the result runs up to the last bold verdict cell (a
+#: result may itself contain "|", e.g. "|F|(0.9)").
+_ROW = re.compile(r"^\|\s*(\d+)\s*\|([^|]*)\|(.*)\|\s*\*\*([^*|]+)\*\*\s*\|(.*)\|\s*$")
 
 
 def read_report_claims(report: str | Path) -> list[Claim]:
@@ -200,5 +202,11 @@ _WHY = (
     "stay small (eps < 0.07) and the mesh-coupled modes above 2 kHz, which set the criticals, hardly "
     "move. The static load no longer deflects the films: the offset centres the journal, which then "
     "orbits the centre, where the source's ring kinematics switch bosses on and off (the force jumps; "
-    "docs/gearpair.md)."
+    "docs/gearpair.md). On a support 50 times softer the shaft-rate unbalance forces move the pair "
+    "enough to be seen at the once-per-mesh-period Poincare section: pinion and gear rates are "
+    "incommensurate with it (lcm(47, 53) mesh periods, longer than the record), so a stable orbit "
+    "that the period test called period-1 in parallel (its shaft-rate part below 1e-3 of the orbit) is "
+    "a forced torus, quasi-periodic, in series (without the mass eccentricities the same points are "
+    "period-1). Boss thickness now orders the amplitudes near the resonances the way the source says, "
+    "because the film damping is a real share of the support's."
 )
