@@ -25,6 +25,7 @@ COMMAND_MODULES = (
     "gear",
     "build",
     "export_ssp",
+    "compare",
 )
 
 
