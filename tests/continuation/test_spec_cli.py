@@ -83,6 +83,7 @@ def _cli(args, capsys):
     [
         (["continuation.step=-1.0"], "continuation.step: a number > 0, got -1.0"),
         (["gear.e_p_um=0.5"], "units.gear.parameters: the mass eccentricity (e_p = 0.5 um, e_g = 0 um)"),
+        (["gear.support=series"], "units.gear.parameters: support = 'series' is not continued"),
         (
             ["continuation.parameter=gear.nonsense"],
             "continuation.parameter: unit 'gear' has no parameter 'nonsense'",

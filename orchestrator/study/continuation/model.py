@@ -97,12 +97,19 @@ class OrbitModel:
 
 
 def unbalance_problem(gear_parameters: Mapping[str, Any]) -> str | None:
-    """Why a gear unit's parameters have no orbit of period k mesh periods, or None.
+    """Why a gear unit's parameters have no orbit of period k mesh periods that the continuation can
+    follow, or None (the series support is refused too: its state has 24 entries).
 
     The mass eccentricities force at the shaft orders 1/z_p and 1/z_g of the mesh frequency, so with
     either non-zero the forced system is periodic only over lcm(z_p, z_g) mesh periods
     (docs/analysis.md, "Continuation": the decision).
     """
+    if str(gear_parameters.get("support", "parallel")) != "parallel":
+        return (
+            "support = 'series' is not continued: the shooting and the monodromy are written for the "
+            "16 states of the parallel support (the series support has 24); continue with "
+            "gear.support = 'parallel', or run the series case as a [sweep]"
+        )
     e = {k: float(gear_parameters.get(k, 0.0) or 0.0) for k in ("e_p", "e_g")}
     if any(v != 0.0 for v in e.values()):
         zp, zg = gear_parameters.get("n_teeth_p", 47), gear_parameters.get("n_teeth_g", 53)
