@@ -120,3 +120,17 @@ def test_recommended_step_resolves_mesh_and_fastest_mode():
     assert slow.recommended_step() == pytest.approx(1 / (20 * f_max))
     with pytest.raises(ValueError, match="steps_per_mesh_period"):
         pair.recommended_step(0)
+
+
+def test_dominant_coordinate_is_the_largest_kinetic_energy():
+    """The dominant coordinate weighs each shape entry by its mass or inertia (m_i phi_i^2): a lateral
+    support mode is dominated by a translation, not by the pinion rotation whose mass-normalised shape
+    entry is large in radians."""
+    pair = GearPair(GearParams())
+    res = modal_analysis(pair)
+    M = np.diag(matrices(pair.packed)["M"])
+    for k in range(len(res.f_hz)):
+        energy = M * res.shapes[:, k] ** 2
+        assert res.dominant_dof(k) == res.dof_names[int(np.argmax(energy))]
+    support = [k for k in range(len(res.f_hz)) if res.mesh_energy[k] < 1e-12]
+    assert support and all(res.dominant_dof(k) in ("x_p", "y_p", "z_p", "x_g", "y_g", "z_g") for k in support)

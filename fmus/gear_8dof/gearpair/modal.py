@@ -54,6 +54,9 @@ class ModalResult:
     mesh_energy : ndarray (n - 1,)
         Share of each undamped mode's strain energy stored in the mesh, ``k (g.phi)^2 / omega^2``
         (0: a support mode the mesh cannot excite; the mesh excitation drives ``g.phi`` modes only).
+    masses : ndarray (n,), optional
+        The diagonal of the mass matrix (kg, kg m^2), for the kinetic-energy shares; without it the
+        shares are of ``phi**2`` alone.
     """
 
     f_hz: np.ndarray
@@ -62,6 +65,7 @@ class ModalResult:
     shapes: np.ndarray
     rigid_mode: np.ndarray
     mesh_energy: np.ndarray
+    masses: np.ndarray | None = None
 
     @property
     def dof_names(self) -> tuple[str, ...]:
@@ -74,7 +78,8 @@ class ModalResult:
 
     def _energy_share(self, k: int) -> np.ndarray:
         phi = self.shapes[:, k]
-        return phi**2 / np.sum(phi**2)
+        energy = phi**2 if self.masses is None else self.masses * phi**2  # metres and radians weighed
+        return energy / np.sum(energy)
 
 
 def _expand(film: np.ndarray | None, n: int = 8) -> np.ndarray:
@@ -137,6 +142,7 @@ def modal_analysis(
         shapes=shapes,
         rigid_mode=phi_r,
         mesh_energy=np.clip(mesh_energy, 0.0, 1.0),
+        masses=np.diag(M).copy(),
     )
 
 
