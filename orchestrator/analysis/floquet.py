@@ -18,6 +18,7 @@ from collections.abc import Callable
 
 import numba
 import numpy as np
+from gearcosim.analysis.measures import rk4_tangent_step, rk4_tangent_step_jit
 
 __all__ = [
     "crossing_multiplier",
@@ -30,32 +31,17 @@ __all__ = [
 ]
 
 
-def _monodromy_loop(rhs, jac, y0, t0, dt, n_steps, p):
-    """RK4 of the state and of the variational matrix; returns (states every step, V)."""
+def _monodromy_loop(step, rhs, jac, y0, t0, dt, n_steps, p):
+    """RK4 of the state and of the variational matrix (``step``: :func:`rk4_tangent_step` or its
+    compiled twin); returns (states every step, V)."""
     n = y0.size
     y = y0.copy()
     V = np.eye(n)
     out = np.empty((n_steps + 1, n))
     out[0] = y
     t = t0
-    h2 = 0.5 * dt
     for k in range(n_steps):
-        k1 = rhs(t, y, p)
-        L1 = jac(t, y, p) @ V
-        y2 = y + h2 * k1
-        V2 = V + h2 * L1
-        k2 = rhs(t + h2, y2, p)
-        L2 = jac(t + h2, y2, p) @ V2
-        y3 = y + h2 * k2
-        V3 = V + h2 * L2
-        k3 = rhs(t + h2, y3, p)
-        L3 = jac(t + h2, y3, p) @ V3
-        y4 = y + dt * k3
-        V4 = V + dt * L3
-        k4 = rhs(t + dt, y4, p)
-        L4 = jac(t + dt, y4, p) @ V4
-        y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        V = V + (dt / 6.0) * (L1 + 2.0 * L2 + 2.0 * L3 + L4)
+        y, V = step(rhs, jac, t, y, V, dt, p)
         t = t + dt
         out[k + 1] = y
     return out, V
@@ -99,8 +85,8 @@ def rk4_monodromy(
     y0 = np.ascontiguousarray(y0, dtype=float)
     p = np.zeros(0) if params is None else np.ascontiguousarray(params, dtype=float)
     jit = all(isinstance(f, numba.core.registry.CPUDispatcher) for f in (rhs, jac))
-    loop = _monodromy_loop_jit if jit else _monodromy_loop
-    return loop(rhs, jac, y0, float(t0), float(dt), int(n_steps), p)
+    loop, step = (_monodromy_loop_jit, rk4_tangent_step_jit) if jit else (_monodromy_loop, rk4_tangent_step)
+    return loop(step, rhs, jac, y0, float(t0), float(dt), int(n_steps), p)
 
 
 def n_unstable(multipliers: np.ndarray) -> int:

@@ -53,6 +53,8 @@ __all__ = [
     "lyapunov_result",
     "period_k_test",
     "rk4_orbit",
+    "rk4_tangent_step",
+    "rk4_tangent_step_jit",
     "zero_one_test",
 ]
 
@@ -157,11 +159,42 @@ class LyapunovResult:
     running: np.ndarray = field(repr=False)
 
 
-def _benettin_loop(rhs, jac, y0, v0, t0, dt, n_steps, renorm_every, p, proj):
+def rk4_tangent_step(rhs, jac, t, y, V, dt, p):
+    """One RK4 step of ``dy/dt = rhs(t, y, p)`` and of the tangents ``dV/dt = jac(t, y, p) V``.
+
+    ``V`` is one tangent vector (n,) or a matrix of tangent columns (n, m); the tangent stages use the
+    Jacobian at the state's own stages, so ``V`` follows the exact linearisation of the discrete RK4
+    map of the state. Returns ``(y, V)`` after the step. Plain Python; :data:`rk4_tangent_step_jit` is
+    the compiled twin the compiled loops take.
+    """
+    h2 = 0.5 * dt
+    k1 = rhs(t, y, p)
+    L1 = jac(t, y, p) @ V
+    y2 = y + h2 * k1
+    V2 = V + h2 * L1
+    k2 = rhs(t + h2, y2, p)
+    L2 = jac(t + h2, y2, p) @ V2
+    y3 = y + h2 * k2
+    V3 = V + h2 * L2
+    k3 = rhs(t + h2, y3, p)
+    L3 = jac(t + h2, y3, p) @ V3
+    y4 = y + dt * k3
+    V4 = V + dt * L3
+    k4 = rhs(t + dt, y4, p)
+    L4 = jac(t + dt, y4, p) @ V4
+    y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    V = V + (dt / 6.0) * (L1 + 2.0 * L2 + 2.0 * L3 + L4)
+    return y, V
+
+
+rk4_tangent_step_jit = numba.njit(cache=False)(rk4_tangent_step)
+
+
+def _benettin_loop(step, rhs, jac, y0, v0, t0, dt, n_steps, renorm_every, p, proj):
     """RK4 on the state and one tangent vector; returns (y, t, log-growth per renormalisation block).
 
-    The tangent stages use the Jacobian at the state's own RK4 stages, so the tangent integration is
-    the exact linearisation of the discrete RK4 map of the state.
+    ``step`` is :func:`rk4_tangent_step` (or its compiled twin): the tangent integration is the exact
+    linearisation of the discrete RK4 map of the state.
     """
     y = y0.copy()
     v = proj @ v0
@@ -170,25 +203,9 @@ def _benettin_loop(rhs, jac, y0, v0, t0, dt, n_steps, renorm_every, p, proj):
     n_blocks = n_steps // renorm_every
     logs = np.zeros(n_blocks)
     t = t0
-    h2 = 0.5 * dt
     for b in range(n_blocks):
         for _ in range(renorm_every):
-            k1 = rhs(t, y, p)
-            l1 = jac(t, y, p) @ v
-            y2 = y + h2 * k1
-            v2 = v + h2 * l1
-            k2 = rhs(t + h2, y2, p)
-            l2 = jac(t + h2, y2, p) @ v2
-            y3 = y + h2 * k2
-            v3 = v + h2 * l2
-            k3 = rhs(t + h2, y3, p)
-            l3 = jac(t + h2, y3, p) @ v3
-            y4 = y + dt * k3
-            v4 = v + dt * l3
-            k4 = rhs(t + dt, y4, p)
-            l4 = jac(t + dt, y4, p) @ v4
-            y = y + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-            v = v + (dt / 6.0) * (l1 + 2.0 * l2 + 2.0 * l3 + l4)
+            y, v = step(rhs, jac, t, y, v, dt, p)
             t = t + dt
         v = proj @ v
         nv = np.sqrt(np.sum(v * v))
@@ -339,8 +356,9 @@ def largest_lyapunov(
     P = np.eye(n) if projector is None else np.ascontiguousarray(projector, dtype=float)
     if P.shape != (n, n):
         raise ValueError(f"projector must be ({n}, {n}), got {P.shape}")
-    loop = _benettin_loop_jit if (_is_numba_function(rhs) and _is_numba_function(jac)) else _benettin_loop
-    y, _t, logs = loop(rhs, jac, y0, v0, float(t0), float(dt), int(n_steps), int(renorm_every), p, P)
+    jit = _is_numba_function(rhs) and _is_numba_function(jac)
+    loop, step = (_benettin_loop_jit, rk4_tangent_step_jit) if jit else (_benettin_loop, rk4_tangent_step)
+    y, _t, logs = loop(step, rhs, jac, y0, v0, float(t0), float(dt), int(n_steps), int(renorm_every), p, P)
     return lyapunov_result(logs, renorm_every * dt, y, discard_blocks)
 
 
