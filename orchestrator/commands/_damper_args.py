@@ -1,11 +1,30 @@
-"""Helpers of the ``gearcosim damper`` actions: ``--set`` and ``--grid`` values, the one-line refusal."""
+"""Helpers of the ``gearcosim damper`` actions: the ``--film``/``--grid`` options, ``--set`` and
+``--grid`` values, the one-line refusal."""
 
 from __future__ import annotations
 
+import argparse
 import sys
 from typing import Any
 
-__all__ = ["fail", "parse_grid", "parse_sets"]
+__all__ = ["add_film_and_grid", "fail", "parse_grid", "parse_sets"]
+
+
+def add_film_and_grid(q: argparse.ArgumentParser) -> None:
+    """The ``--film`` (cavitation rule) and ``--grid`` (FD grid) options every damper action takes."""
+    q.add_argument(
+        "--film",
+        choices=("pi", "2pi", "reynolds"),
+        default="pi",
+        help="cavitation rule: pi (half-Sommerfeld, default), 2pi, reynolds (p >= 0 LCP)",
+    )
+    q.add_argument(
+        "--grid",
+        default=None,
+        metavar="NT,NZ",
+        help="FD grid: theta intervals per cavity (ERSFD) or per 360 deg (FLSFD), axial intervals "
+        "(default: the model's measured 1%% grid)",
+    )
 
 
 def _value(text: str):

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from gearcosim.commands import damper_coefficients
 from gearcosim.commands._args import finite_float
-from gearcosim.commands._damper_args import parse_grid, parse_sets
+from gearcosim.commands._damper_args import add_film_and_grid, parse_grid, parse_sets
 from gearcosim.damper_orbits import build_model, linearity, orbit_curve, orbit_field
 
 HELP = """\
@@ -72,19 +72,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             default=DEFAULT_RPM,
             help=f"whirl speed of the orbit, rpm (default {DEFAULT_RPM:g})",
         )
-        q.add_argument(
-            "--film",
-            choices=("pi", "2pi", "reynolds"),
-            default="pi",
-            help="cavitation rule: pi (half-Sommerfeld, default), 2pi, reynolds (p >= 0 LCP)",
-        )
-        q.add_argument(
-            "--grid",
-            default=None,
-            metavar="NT,NZ",
-            help="FD grid: theta intervals per cavity (ERSFD) or per 360 deg (FLSFD), "
-            "axial intervals (default: the model's measured 1%% grid)",
-        )
+        add_film_and_grid(q)
 
     c = acts.add_parser(
         "curve",

@@ -8,7 +8,7 @@ import math
 import sys
 
 from gearcosim.commands._args import finite_float
-from gearcosim.commands._damper_args import fail, parse_grid, parse_sets
+from gearcosim.commands._damper_args import add_film_and_grid, fail, parse_grid, parse_sets
 from gearcosim.damper_orbits import SIGN_CONVENTION, build_model, coefficient_report
 
 HELP = """\
@@ -70,19 +70,7 @@ def register(acts: argparse._SubParsersAction) -> None:
     q.add_argument(
         "--beta", type=finite_float, default=0.0, help="attitude of the static position, rad (default 0)"
     )
-    q.add_argument(
-        "--film",
-        choices=("pi", "2pi", "reynolds"),
-        default="pi",
-        help="cavitation rule: pi (half-Sommerfeld, default), 2pi, reynolds (p >= 0 LCP)",
-    )
-    q.add_argument(
-        "--grid",
-        default=None,
-        metavar="NT,NZ",
-        help="FD grid: theta intervals per cavity (ERSFD) or per 360 deg (FLSFD), axial intervals "
-        "(default: the model's measured 1%% grid)",
-    )
+    add_film_and_grid(q)
     freq = q.add_mutually_exclusive_group()
     freq.add_argument(
         "--whirl-rpm",
