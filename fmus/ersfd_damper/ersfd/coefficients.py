@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -254,14 +255,32 @@ def linearise(
     h = STEP_FRACTION * _clearance(damper) if step is None else _positive_finite("step", step)
     u = VELOCITY_PER_STEP * h if velocity_step is None else _positive_finite("velocity_step", velocity_step)
     q0 = np.array([x0, y0])
-    static = _evaluate(damper, np.array([[x0, y0, 0.0, 0.0]]), "the static position")[:, 0, :]
+    static = _static_force(damper, x0, y0, "the static position")
     K1, C1 = _columns(damper, q0, h, u)
     K2, C2 = _columns(damper, q0, h / 2, u)
     K = (4 * K2 - K1) / 3  # central difference: error O(h^2)
     C = 2 * C2 - C1  # mean of one-sided limits: error O(h) where the contact set switches
     conv = max(_rel_change(K1, K2), _rel_change(C1, C2))
-    names = _part_names(damper)
-    parts = {name: (K[i], C[i]) for i, name in enumerate(names)}
+    return _coefficients(damper, x0, y0, static, K, C, step=h, convergence=conv)
+
+
+def _static_force(damper: DamperModel, x0: float, y0: float, where: str) -> np.ndarray:
+    """Every part's force (part, 2) at rest at ``(x0, y0)``; ``where`` names the position in messages."""
+    return _evaluate(damper, np.array([[x0, y0, 0.0, 0.0]]), where)[:, 0, :]
+
+
+def _coefficients(
+    damper: DamperModel,
+    x0: float,
+    y0: float,
+    static: np.ndarray,
+    K: np.ndarray,
+    C: np.ndarray,
+    **extra: Any,
+) -> DamperCoefficients:
+    """The result from per-part matrices ``K``, ``C`` (part, 2, 2) and forces at rest ``static``
+    (part, 2), the total last, with ``extra`` fields."""
+    parts = {name: (K[i], C[i]) for i, name in enumerate(_part_names(damper))}
     return DamperCoefficients(
         x0=x0,
         y0=y0,
@@ -269,8 +288,7 @@ def linearise(
         stiffness=K[-1].copy(),
         damping=C[-1].copy(),
         parts=parts,
-        step=h,
-        convergence=conv,
+        **extra,
     )
 
 
@@ -342,17 +360,5 @@ def orbit_coefficients(
     Fm = np.stack(F1, axis=-1)  # (part, i, orbit)
     H = -Fm @ np.linalg.inv(Q)
     K, C = H.real, H.imag / w
-    static = _evaluate(damper, np.array([[x0, y0, 0.0, 0.0]]), "the orbit centre")[:, 0, :]
-    names = _part_names(damper)
-    parts = {name: (K[i], C[i]) for i, name in enumerate(names)}
-    return DamperCoefficients(
-        x0=x0,
-        y0=y0,
-        static_force=static[-1].copy(),
-        stiffness=K[-1].copy(),
-        damping=C[-1].copy(),
-        parts=parts,
-        frequency_hz=f,
-        amplitude=a,
-        orbit=orbit,
-    )
+    static = _static_force(damper, x0, y0, "the orbit centre")
+    return _coefficients(damper, x0, y0, static, K, C, frequency_hz=f, amplitude=a, orbit=orbit)
