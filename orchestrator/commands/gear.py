@@ -148,7 +148,7 @@ def _modes(args: argparse.Namespace) -> int:
         res = dm.modes
     else:
         res = modal_analysis(pair, film_K, film_C)
-    from gearcosim.native.modes import lateral_share
+    from gearcosim.native.modes import lateral_share, lowest_lateral
 
     lateral = dm.lateral if dm is not None else lateral_share(res, pair)
     crits = critical_speeds(pair, (lo, hi), orders, film_K, film_C)
@@ -169,7 +169,7 @@ def _modes(args: argparse.Namespace) -> int:
                 else {"rpm": any_order.rpm, "mode": any_order.mode, "order": any_order.order},
             }
         )
-    low = next((i for i, s in enumerate(lateral) if s > 0.5), None)
+    low = lowest_lateral(res.f_hz, res.zeta, lateral)
     out = {
         "support": pair.params.support,
         "damper": _damper_json(args, damper, dm),

@@ -20,7 +20,14 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["LATERAL_SHARE", "DamperModes", "damper_modes", "lateral_share"]
+__all__ = [
+    "DEGENERATE_REL",
+    "LATERAL_SHARE",
+    "DamperModes",
+    "damper_modes",
+    "lateral_share",
+    "lowest_lateral",
+]
 
 #: Kinetic-energy share in lateral translations above which a mode counts as lateral (support) mode.
 LATERAL_SHARE = 0.5
@@ -54,21 +61,44 @@ class DamperModes:
     C: np.ndarray
 
     def lowest_lateral(self) -> int | None:
-        """Index of the lowest mode with a lateral share above :data:`LATERAL_SHARE` (None if none)."""
-        idx = np.flatnonzero(self.lateral > LATERAL_SHARE)
-        return int(idx[0]) if len(idx) else None
+        """Index of the lowest lateral mode (share above :data:`LATERAL_SHARE`), None if none.
+
+        Modes whose damped frequencies agree with the lowest lateral one to :data:`DEGENERATE_REL`
+        form one degenerate group (x and y of one journal, say); of the group the least damped is
+        reported, the mode that decides the response, so the pick does not depend on the order in
+        which rounding puts the group's members."""
+        return lowest_lateral(self.modes.f_hz, self.modes.zeta, self.lateral)
+
+
+#: Relative frequency difference below which two modes count as one degenerate group.
+DEGENERATE_REL = 1e-6
+
+
+def lowest_lateral(f_hz: np.ndarray, zeta: np.ndarray, lateral: np.ndarray) -> int | None:
+    """Index of the least damped of the lowest group of lateral modes (``DamperModes.lowest_lateral``).
+
+    Parameters
+    ----------
+    f_hz, zeta : ndarray (n_modes,)
+        Damped frequencies (Hz) and damping ratios (-), sorted by frequency.
+    lateral : ndarray (n_modes,)
+        Kinetic-energy share of each mode in the lateral translations (-).
+    """
+    idx = np.flatnonzero(np.asarray(lateral) > LATERAL_SHARE)
+    if not len(idx):
+        return None
+    f0 = f_hz[idx[0]]
+    group = [i for i in idx if abs(f_hz[i] - f0) <= DEGENERATE_REL * f0]
+    return int(min(group, key=lambda i: (zeta[i], i)))
 
 
 def lateral_share(result: Any, pair: Any) -> np.ndarray:
-    """Kinetic-energy share ``sum_lateral m_i phi_i^2 / sum_i m_i phi_i^2`` of each mode (columns of
-    ``result.shapes``, masses and inertias of ``pair``) in the lateral translations ``x, y``."""
-    from gearpair.linear import matrices
-
-    m = np.diag(matrices(pair.packed)["M"])
+    """Kinetic-energy share ``sum_lateral m_i |phi_i|^2 / sum_i m_i |phi_i|^2`` of each damped mode
+    (``result.damped_shapes``, the shape that belongs to that mode's frequency and damping; masses
+    and inertias of ``pair``) in the lateral translations ``x, y``."""
     names = result.dof_names
     lateral = [i for i, n in enumerate(names) if n.split("_")[0] in ("x", "y", "xj", "yj")]
-    energy = m[:, None] * result.shapes**2
-    return energy[lateral].sum(axis=0) / energy.sum(axis=0)
+    return result.damped_energy_share()[lateral].sum(axis=0)
 
 
 def damper_modes(

@@ -192,7 +192,7 @@ def _count(claims: list[Claim]) -> str:
 
 _WHY = (
     "In parallel the film sits beside a 3.0e8 N/m bearing: its damping (a few hundred to a few thousand "
-    "N s/m) is 1-2 % of critical on top of the assumed 2 %, and boss thickness changes the amplitudes "
+    "N s/m) is 0.7-3 % of critical on top of the assumed 2 %, and boss thickness changes the amplitudes "
     "by about 1 %. In series the bearing is stiff and the ring (2.2e6 N/m) with the centring spring "
     "(3.5e6 N/m) is the support: the pair's lateral modes fall from above 2 kHz to 250-370 Hz, and the "
     "film's damping becomes 7-47 % of critical, ordered by boss thickness (a thinner boss, a smaller "

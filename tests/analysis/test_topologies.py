@@ -49,8 +49,11 @@ def test_modal_damping_of_each_case_orders_by_boss_thickness() -> None:
         assert c[0] > c[1] > c[2] > 0  # thinner boss, more film damping
     zeta_par = [r["lowest_lateral"][1] for r in par]
     zeta_ser = [r["lowest_lateral"][1] for r in ser]
-    assert max(zeta_par) < 0.025 < 0.05 < min(zeta_ser)
-    assert zeta_ser[0] > 4 * zeta_ser[2]
+    # the lowest lateral mode is damped by the film on top of the assumed 2 % in parallel, ordered
+    # by boss thickness in both topologies, and far more in series (the films carry the support)
+    assert 0.02 < zeta_par[2] < zeta_par[1] < zeta_par[0] < 0.06
+    assert zeta_ser[0] > zeta_ser[1] > zeta_ser[2] and zeta_ser[0] > 4 * zeta_ser[2]
+    assert all(s > 2 * p for s, p in zip(zeta_ser, zeta_par, strict=True))
     assert max(r["lowest_lateral"][0] for r in ser) < 0.15 * min(r["lowest_lateral"][0] for r in par)
 
 

@@ -134,3 +134,37 @@ def test_dominant_coordinate_is_the_largest_kinetic_energy():
         assert res.dominant_dof(k) == res.dof_names[int(np.argmax(energy))]
     support = [k for k in range(len(res.f_hz)) if res.mesh_energy[k] < 1e-12]
     assert support and all(res.dominant_dof(k) in ("x_p", "y_p", "z_p", "x_g", "y_g", "z_g") for k in support)
+
+
+def test_damped_shapes_belong_to_their_eigenvalues():
+    """Each damped shape solves the quadratic eigenproblem of its own eigenvalue, (s^2 M + s C + K)
+    phi = 0, also where two undamped frequencies coincide (the pair's lateral x/y modes with a film):
+    the undamped shapes of such a group are an arbitrary basis and need not match the damped modes."""
+    from gearpair.modal import _expand
+
+    pair = GearPair(GearParams())
+    film_C = np.diag([1.3e3, 1.3e3, 0.6e3, 0.6e3])  # unequal on the two journals: a degenerate group splits
+    res = modal_analysis(pair, film_C=film_C)
+    lin = matrices(pair.packed)
+    M, K, C = lin["M"], lin["K"], lin["C"] + _expand(film_C)
+    s = -res.zeta * 2 * np.pi * res.f_hz + 1j * 2 * np.pi * res.f_hz * np.sqrt(1 - res.zeta**2)
+    for k in range(len(s)):
+        phi = res.damped_shapes[:, k]
+        r = (s[k] ** 2 * M + s[k] * C + K) @ phi
+        scale = np.abs(s[k] ** 2 * M @ phi).max()
+        assert np.abs(r).max() < 1e-8 * scale
+    share = res.damped_energy_share()
+    assert np.allclose(share.sum(axis=0), 1.0)
+
+
+def test_lowest_lateral_is_the_least_damped_of_a_degenerate_group_whatever_the_order():
+    from gearcosim.native.modes import lowest_lateral
+
+    f = np.array([1790.0, 2250.7907903, 2250.7907904, 2660.0])
+    zeta = np.array([0.03, 0.051, 0.020, 0.04])
+    lateral = np.array([0.4, 1.0, 0.9, 0.7])
+    assert lowest_lateral(f, zeta, lateral) == 2
+    swap = [0, 2, 1, 3]
+    assert lowest_lateral(f[swap], zeta[swap], lateral[swap]) == 1  # the same mode, listed first
+    assert lowest_lateral(f, zeta, np.array([0.4, 0.1, 0.2, 0.7])) == 3
+    assert lowest_lateral(f, zeta, np.zeros(4)) is None

@@ -57,6 +57,13 @@ class ModalResult:
     masses : ndarray (n,), optional
         The diagonal of the mass matrix (kg, kg m^2), for the kinetic-energy shares; without it the
         shares are of ``phi**2`` alone.
+    damped_shapes : ndarray (n, n - 1) complex, optional
+        The damped (state-space) mode shapes, column k paired with ``f_hz[k]`` and ``zeta[k]``
+        (displacement part of the eigenvector, unit mass-weighted norm; arbitrary complex phase).
+        Where undamped frequencies coincide, ``shapes`` is one arbitrary basis of the degenerate
+        group (the eigensolver's, which differs between CPUs) and its order need not match the
+        damped modes; ``damped_shapes`` are unique wherever the damped eigenvalues are distinct, so
+        properties *of a damped mode* (its lateral share, say) are read from them.
     """
 
     f_hz: np.ndarray
@@ -66,6 +73,14 @@ class ModalResult:
     rigid_mode: np.ndarray
     mesh_energy: np.ndarray
     masses: np.ndarray | None = None
+    damped_shapes: np.ndarray | None = None
+
+    def damped_energy_share(self) -> np.ndarray:
+        """Kinetic-energy share ``m_i |phi_i|^2 / sum m |phi|^2`` of every coordinate (rows) in every
+        damped mode (columns), from ``damped_shapes`` (those of ``shapes`` if absent)."""
+        phi = np.abs(self.shapes if self.damped_shapes is None else self.damped_shapes) ** 2
+        energy = phi if self.masses is None else self.masses[:, None] * phi
+        return energy / energy.sum(axis=0)
 
     @property
     def dof_names(self) -> tuple[str, ...]:
@@ -131,9 +146,18 @@ def modal_analysis(
     shapes = T @ V
     n = Kr.shape[0]
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Kr, -Cr]])
-    s = np.linalg.eigvals(A)
-    s = s[s.imag > 0] if np.count_nonzero(s.imag > 0) == n else _pair_overdamped(s, n)
-    s = s[np.argsort(np.abs(s))]
+    s_all, vec = np.linalg.eig(A)
+    if np.count_nonzero(s_all.imag > 0) == n:
+        pick = np.flatnonzero(s_all.imag > 0)
+        s = s_all[pick]
+    else:
+        s, pick = _pair_overdamped(s_all, n)
+    # Order by frequency; exact ties (to rounding) broken by damping, so the order is the same on
+    # every CPU wherever the modes differ at all.
+    order = np.lexsort((-s.real / np.abs(s), np.round(np.abs(s) / np.abs(s).max(), 10)))
+    s, pick = s[order], pick[order]
+    damped = T @ vec[:n, pick]  # displacement part of each eigenvector, back in q
+    damped = damped / np.sqrt(np.sum(np.diag(M)[:, None] * np.abs(damped) ** 2, axis=0))
     mesh_energy = lin["k_mesh"] * (lin["g"] @ shapes) ** 2 / w2
     return ModalResult(
         f_hz=np.abs(s) / (2 * np.pi),
@@ -143,18 +167,26 @@ def modal_analysis(
         rigid_mode=phi_r,
         mesh_energy=np.clip(mesh_energy, 0.0, 1.0),
         masses=np.diag(M).copy(),
+        damped_shapes=damped,
     )
 
 
-def _pair_overdamped(s: np.ndarray, n: int) -> np.ndarray:
-    """Overdamped modes (real pairs): report one per mode (|s| = geometric mean of the pair)."""
-    osc = s[s.imag > 1e-12 * np.abs(s).max()]
-    real = np.sort(s[np.abs(s.imag) <= 1e-12 * np.abs(s).max()].real)
+def _pair_overdamped(s: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Overdamped modes (real pairs): report one per mode (|s| = geometric mean of the pair).
+
+    Returns the n eigenvalues and, for each, the index into ``s`` of the eigenvector that stands for
+    it (for a real pair, the slower root's: the shape that persists)."""
+    tol = 1e-12 * np.abs(s).max()
+    osc = np.flatnonzero(s.imag > tol)
+    real_idx = np.flatnonzero(np.abs(s.imag) <= tol)
+    real_idx = real_idx[np.argsort(s[real_idx].real)]
+    real = s[real_idx].real
     pairs = [complex(-np.sqrt(real[2 * i] * real[2 * i + 1]), 0.0) for i in range(len(real) // 2)]
-    out = np.concatenate([osc, np.array(pairs, dtype=complex)])
+    out = np.concatenate([s[osc], np.array(pairs, dtype=complex)])
+    pick = np.concatenate([osc, real_idx[1 : 2 * len(pairs) : 2]]).astype(int)
     if len(out) != n:
         raise RuntimeError("modal_analysis: could not pair the state-space eigenvalues")
-    return out
+    return out, pick
 
 
 @dataclass(frozen=True)
