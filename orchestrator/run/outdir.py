@@ -35,6 +35,7 @@ import os
 import re
 import shutil
 import socket
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -89,7 +90,8 @@ class FolderLock:
     Parameters
     ----------
     path : Path
-        The lock file (created; removed on release).
+        The lock file (created; removed on release). Opened without following a symbolic link:
+        anything at that path but a plain file is refused (:class:`RunFolderError`) and left alone.
     what : str
         What is locked, for the refusal message (``"run folder results/q"``).
     """
@@ -110,10 +112,7 @@ class FolderLock:
             self._held = True
             return self
         while True:
-            try:
-                fd = os.open(self.path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
-            except OSError as exc:
-                raise RunFolderError(describe_os_error(exc, f"cannot lock the {self.what}")) from None
+            fd = self._open()
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
@@ -125,7 +124,7 @@ class FolderLock:
                     taken=True,
                 ) from None
             try:  # the file locked must still be the one at path (a holder removes it on release)
-                same = os.stat(self.path).st_ino == os.fstat(fd).st_ino
+                same = os.lstat(self.path).st_ino == os.fstat(fd).st_ino
             except FileNotFoundError:
                 same = False
             if same:
@@ -137,6 +136,36 @@ class FolderLock:
         _HELD[self._key] = [fd, 1]
         self._held = True
         return self
+
+    def _open(self) -> int:
+        """The lock file's descriptor, never through a symbolic link (``O_NOFOLLOW``): a link, or
+        anything but a plain file with one name, planted at the lock path is refused and left alone
+        (it was truncated and overwritten with the holder's pid through the link)."""
+        flags = os.O_RDWR | os.O_CREAT | os.O_CLOEXEC | os.O_NOFOLLOW | os.O_NONBLOCK
+        try:
+            fd = os.open(self.path, flags, 0o644)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP or self.path.is_symlink():
+                raise RunFolderError(self._refusal("is a symbolic link"), taken=True) from None
+            if exc.errno == errno.EISDIR:
+                raise RunFolderError(self._refusal("is a folder"), taken=True) from None
+            raise RunFolderError(describe_os_error(exc, f"cannot lock the {self.what}")) from None
+        st = os.fstat(fd)
+        problem = None
+        if not stat.S_ISREG(st.st_mode):
+            problem = "is not a regular file"
+        elif st.st_nlink != 1:
+            problem = f"is a file with {st.st_nlink} names (hard links)"
+        if problem:
+            os.close(fd)
+            raise RunFolderError(self._refusal(problem), taken=True)
+        return fd
+
+    def _refusal(self, problem: str) -> str:
+        return (
+            f"cannot lock the {self.what}: its lock file {self.path} {problem}, not a lock file "
+            "gearcosim made; it is left as it is: remove it, or choose another folder"
+        )
 
     def release(self) -> None:
         """Give the lock back (the lock file is removed by the last holder)."""
