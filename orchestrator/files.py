@@ -3,6 +3,8 @@
 A file is written to a temporary name in its folder, flushed to the disk and moved into place with
 :func:`os.replace` (atomic on POSIX): a reader, or a process killed at any instant, never sees a half
 file. A write that fails (a full disk: ``OSError`` ENOSPC) removes the temporary file and raises.
+The file gets the mode ``open`` would give it (:func:`file_mode`: the umask decides, ``0o644``
+under umask 022), not the private ``0o600`` of :func:`tempfile.mkstemp`.
 
 NetCDF files are built in memory first (:func:`netcdf_bytes`) and then written as bytes: HDF5
 writing straight to a full disk does not raise a clean error but can crash the process
@@ -21,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["json_default", "netcdf_bytes", "write_atomic", "write_atomic_group"]
+__all__ = ["file_mode", "json_default", "netcdf_bytes", "write_atomic", "write_atomic_group"]
 
 
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -34,11 +36,15 @@ def write_atomic_group(files: Sequence[tuple[str | Path, Callable[[Path], None]]
     name and flushed first, and only when every one succeeded are they moved into place (a full disk
     half-way leaves the earlier versions of all of them)."""
     staged: list[tuple[Path, Path]] = []
+    mode = file_mode()
     try:
         for path, write in files:
             path = Path(path)
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-            os.close(fd)
+            try:
+                os.fchmod(fd, mode)  # mkstemp makes it 0600; a result file is an ordinary file
+            finally:
+                os.close(fd)
             staged.append((path, Path(tmp)))
             try:
                 write(Path(tmp))
@@ -55,6 +61,22 @@ def write_atomic_group(files: Sequence[tuple[str | Path, Callable[[Path], None]]
             if tmp.exists():
                 tmp.unlink()
     return [path for path, _ in staged]
+
+
+def file_mode() -> int:
+    """The mode a new file gets from ``open``: ``0o666`` less this process's umask (``0o644`` under
+    umask 022). Read from ``/proc/self/status`` where it can be (setting the umask to read it back is
+    not thread-safe), else by setting and restoring it."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return 0o666 & ~int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    umask = os.umask(0o022)
+    os.umask(umask)
+    return 0o666 & ~umask
 
 
 def netcdf_bytes(ds: Any) -> memoryview:

@@ -187,10 +187,7 @@ def write_fmu(fmu_path: str | os.PathLike, files: Mapping[str, bytes | str | os.
                 else:
                     zf.write(content, name)
 
-    write_atomic(fmu_path, write)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(fmu_path, 0o666 & ~umask)  # mkstemp made it private; an FMU is an ordinary file
+    write_atomic(fmu_path, write)  # with the umask's mode, as any file
     return fmu_path
 
 
