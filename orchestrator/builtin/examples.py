@@ -13,6 +13,11 @@ Decisions (also in docs/scenarios.md):
 - A file already in the target folder with the same content is left as it is; one with other content
   (a user's edit) is never overwritten unless ``force`` is given, and then nothing is copied before
   all such files are named.
+- No symbolic link inside the target folder is followed: a link where an example file goes counts
+  as a file with other content (kept unless ``force``; then the link itself is replaced by the file,
+  the file it points to is not touched, and a dangling link creates nothing outside the folder); a
+  link where a subfolder goes (``user_fmus``) is refused. The target folder itself may be a link
+  (the user named it).
 """
 
 from __future__ import annotations
@@ -20,6 +25,8 @@ from __future__ import annotations
 import os
 import shutil
 from pathlib import Path
+
+from gearcosim.files import write_atomic
 
 __all__ = [
     "EXAMPLES_DIR",
@@ -43,9 +50,14 @@ class ExamplesExist(FileExistsError):
         self.paths = paths
         super().__init__(
             f"{len(paths)} file(s) already exist with other content and are kept: "
-            + ", ".join(str(p) for p in paths)
-            + " (choose another folder, or overwrite them with --force)"
+            + ", ".join(_shown(p) for p in paths)
+            + " (choose another folder, or overwrite them with --force; a symbolic link is then "
+            "replaced by the file, the file it points to is not touched)"
         )
+
+
+def _shown(path: Path) -> str:
+    return f"{path} (a symbolic link to {os.readlink(path)})" if path.is_symlink() else str(path)
 
 
 def locate_examples(package_dir: Path = _HERE, repo_root: Path = _HERE.parents[1]) -> Path:
@@ -97,9 +109,19 @@ def copy_examples(out: str | os.PathLike, force: bool = False) -> list[tuple[Pat
     plan = []
     for rel in files:
         src, dst = EXAMPLES_DIR / rel, out / rel
-        if dst.exists() and not dst.is_file():
+        for sub in [out / part for part in rel.parents if part != Path(".")][::-1]:
+            if sub.is_symlink():
+                raise IsADirectoryError(
+                    f"{sub} is a symbolic link (to {os.readlink(sub)}): the examples are not written "
+                    "through it; remove it, or choose another folder"
+                )
+            if sub.exists() and not sub.is_dir():
+                raise NotADirectoryError(f"{sub} exists and is not a folder; choose another folder")
+        if dst.is_symlink():
+            action = "overwritten"  # the link itself is replaced, never the file it points to
+        elif dst.exists() and not dst.is_file():
             raise IsADirectoryError(f"{dst} exists and is not a file; choose another folder")
-        if dst.is_file() and dst.read_bytes() == src.read_bytes():
+        elif dst.is_file() and dst.read_bytes() == src.read_bytes():
             action = "unchanged"
         elif dst.exists():
             action = "overwritten"
@@ -112,5 +134,6 @@ def copy_examples(out: str | os.PathLike, force: bool = False) -> list[tuple[Pat
     for src, dst, action in plan:
         if action != "unchanged":
             dst.parent.mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(src, dst)
+            # a new file moved over the name: a symbolic link there is replaced, its target untouched
+            write_atomic(dst, lambda tmp, src=src: shutil.copyfile(src, tmp))
     return [(dst, action) for _, dst, action in plan]

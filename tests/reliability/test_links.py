@@ -51,3 +51,51 @@ def test_a_sweep_refuses_a_symlinked_lock_too(tmp_path, capsys):
     code, _, err = cli(["run", scen, "--out", tmp_path / "sweep", "--no-progress"], capsys)
     line = one_line(err)
     assert code == 2 and "is a symbolic link" in line and victim.read_text() == "precious", line
+
+
+# -- gearcosim examples -------------------------------------------------------------------------------
+def test_examples_do_not_write_through_a_dangling_link_in_out(tmp_path, capsys):
+    out, outside = tmp_path / "ex", tmp_path / "outside"
+    out.mkdir()
+    outside.mkdir()
+    (out / "quickstart.toml").symlink_to(outside / "planted.toml")
+    code, _, err = cli(["examples", "--out", out], capsys)
+    line = one_line(err)
+    assert code == 2 and f"{out / 'quickstart.toml'} (a symbolic link to " in line and "--force" in line
+    assert list(outside.iterdir()) == [] and not (out / "flsfd_swap.toml").exists()  # nothing copied
+    code, stdout, _ = cli(["examples", "--out", out, "--force"], capsys)
+    assert code == 0 and "overwritten" in stdout
+    link = out / "quickstart.toml"
+    assert not link.is_symlink() and link.read_text() == QUICKSTART.read_text()
+    assert list(outside.iterdir()) == []  # the link was replaced, nothing created outside --out
+
+
+def test_examples_force_replaces_a_link_not_its_target(tmp_path, capsys):
+    out, target = tmp_path / "ex", tmp_path / "mine.toml"
+    out.mkdir()
+    target.write_text("# my own scenario\n")
+    (out / "quickstart.toml").symlink_to(target)
+    assert cli(["examples", "--out", out, "--force"], capsys)[0] == 0
+    assert target.read_text() == "# my own scenario\n"
+    assert not (out / "quickstart.toml").is_symlink()
+    assert (out / "quickstart.toml").read_text() == QUICKSTART.read_text()
+
+
+def test_examples_refuse_a_symlinked_subfolder_even_with_force(tmp_path, capsys):
+    out, elsewhere = tmp_path / "ex", tmp_path / "elsewhere"
+    out.mkdir()
+    elsewhere.mkdir()
+    (out / "user_fmus").symlink_to(elsewhere)
+    for extra in ([], ["--force"]):
+        code, _, err = cli(["examples", "--out", out, *extra], capsys)
+        line = one_line(err)
+        assert code == 2 and f"{out / 'user_fmus'} is a symbolic link (to {elsewhere})" in line, line
+    assert list(elsewhere.iterdir()) == [] and list(out.iterdir()) == [out / "user_fmus"]
+
+
+def test_examples_into_a_linked_out_folder_the_user_named_are_copied(tmp_path, capsys):
+    real = tmp_path / "real"
+    real.mkdir()
+    (tmp_path / "ex").symlink_to(real)
+    assert cli(["examples", "--out", tmp_path / "ex"], capsys)[0] == 0
+    assert (real / "quickstart.toml").read_text() == QUICKSTART.read_text()
