@@ -327,7 +327,8 @@ def claim_run_folder(out: str | os.PathLike, overwrite: bool = False) -> RunTarg
         The run folder. It may be missing or empty; one that holds an earlier run is refused unless
         ``overwrite`` (then it is replaced when the new run ends); one that holds anything else is
         always refused. A ``OUT.partial`` left by a killed run is refused unless ``overwrite``
-        (then it is removed).
+        (then it is removed); one that is a symbolic link or not a folder is refused even then
+        (neither it nor its target is touched).
     overwrite : bool
         Replace an earlier run (the command line's ``--overwrite``).
 
@@ -350,6 +351,17 @@ def claim_run_folder(out: str | os.PathLike, overwrite: bool = False) -> RunTarg
     try:
         _check_existing(final, shown, overwrite)
         partial = final.with_name(final.name + ".partial")
+        if partial.is_symlink() or (partial.exists() and not partial.is_dir()):
+            kind = (
+                f"a symbolic link (to {os.readlink(partial)})"
+                if partial.is_symlink()
+                else "not a folder (a file or a special file)"
+            )
+            raise RunFolderError(
+                f"{partial} is {kind}, not the temporary folder of a run: it is not followed or "
+                "removed, even with --overwrite; remove it yourself, or choose another --out",
+                taken=True,
+            )
         if partial.exists():
             if not overwrite:
                 m = read_run_manifest(partial) or {}

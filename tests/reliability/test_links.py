@@ -53,6 +53,32 @@ def test_a_sweep_refuses_a_symlinked_lock_too(tmp_path, capsys):
     assert code == 2 and "is a symbolic link" in line and victim.read_text() == "precious", line
 
 
+# -- OUT.partial ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("kind", ["link to a folder", "dangling link", "file"])
+def test_a_partial_that_is_a_link_or_a_file_is_refused_even_with_overwrite(tmp_path, capsys, kind):
+    victim = tmp_path / "mine"
+    victim.mkdir()
+    (victim / "data.txt").write_text("precious")
+    partial = tmp_path / "run.partial"
+    if kind == "link to a folder":
+        partial.symlink_to(victim)
+    elif kind == "dangling link":
+        partial.symlink_to(tmp_path / "missing")
+    else:
+        partial.write_text("not a folder")
+    shown = "is a symbolic link (to " if "link" in kind else "is not a folder (a file or a special file)"
+    for extra in ([], ["--overwrite"]):
+        code, _, err = cli([*RUN, "--out", tmp_path / "run", *extra], capsys)
+        line = one_line(err)
+        assert code == 2 and line.startswith("gearcosim run: refused: "), line
+        assert f"{partial} {shown}" in line and "even with --overwrite" in line, line
+    assert (victim / "data.txt").read_text() == "precious" and sorted(p.name for p in victim.iterdir()) == [
+        "data.txt"
+    ]
+    assert partial.is_symlink() == ("link" in kind) and not (tmp_path / "missing").exists()
+    assert not (tmp_path / "run").exists()
+
+
 # -- gearcosim examples -------------------------------------------------------------------------------
 def test_examples_do_not_write_through_a_dangling_link_in_out(tmp_path, capsys):
     out, outside = tmp_path / "ex", tmp_path / "outside"
