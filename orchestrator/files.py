@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import os
+import stat
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["file_mode", "json_default", "netcdf_bytes", "write_atomic", "write_atomic_group"]
+__all__ = ["file_mode", "file_problem", "json_default", "netcdf_bytes", "write_atomic", "write_atomic_group"]
 
 
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -77,6 +78,41 @@ def file_mode() -> int:
     umask = os.umask(0o022)
     os.umask(umask)
     return 0o666 & ~umask
+
+
+def file_problem(path: str | Path, what: str) -> str | None:
+    """Why ``path`` is not a regular file to read as ``what`` (``"a CSV file"``), or None when it is.
+
+    ``"file not found"`` only when nothing is there; a folder is ``"is a folder, not a file"`` and a
+    FIFO, device or socket ``"is not a regular file (a FIFO)"``: reading those would block (a FIFO)
+    or never end (``/dev/zero``). Symbolic links are followed (the user named the path).
+    """
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        if os.path.islink(path):
+            return f"{path} is a symbolic link to a missing file ({os.readlink(path)}): give {what}"
+        return f"file not found: {path}"
+    except OSError as exc:
+        return f"{path}: cannot be read: {exc.strerror or exc}"
+    if stat.S_ISDIR(st.st_mode):
+        return f"{path} is a folder, not a file: give {what}"
+    if not stat.S_ISREG(st.st_mode):
+        kind = next(
+            (name for test, name in _SPECIAL if test(st.st_mode)),
+            "a special file",
+        )
+        return f"{path} is not a regular file ({kind}): give {what}"
+    return None
+
+
+_SPECIAL = (
+    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
 
 
 def netcdf_bytes(ds: Any) -> memoryview:

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from gearcosim.cosim.interface import Interface, Variable
+from gearcosim.files import file_problem
 from gearcosim.scenario.values import causality_problem, cell_value, type_problem
 
 __all__ = [
@@ -169,8 +170,9 @@ def input_table_problems(
     path = Path(file).expanduser()
     if not path.is_absolute():
         path = (base / path).resolve()
-    if not path.is_file():
-        return None, [(f"{key}.file", f"file not found: {path} (paths are relative to the scenario file)")]
+    problem = file_problem(path, "a CSV file with a time column and one column per input")
+    if problem is not None:
+        return None, [(f"{key}.file", f"{problem} (paths are relative to the scenario file)")]
     table, found = read_input_table(path, unit, interface.variables, interpolation)
     return table, [(f"{key}.file", p) for p in found]
 

@@ -43,6 +43,7 @@ from gearcosim.cosim.interface import UnitError, describe_fmu, describe_slave
 from gearcosim.cosim.master import Connection, MasterSettings
 from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.units import FmuUnit, InProcessUnit
+from gearcosim.files import file_problem
 from gearcosim.scenario.dependents import root_causes_once
 from gearcosim.scenario.fmufile import binary_problem
 from gearcosim.scenario.input_table import input_table_problems, span_problem
@@ -250,11 +251,12 @@ class Validator:
                     p = Path(fmu).expanduser()
                     if not p.is_absolute():
                         p = (self.path.parent / p).resolve()
-                    if not p.is_file():
+                    problem = file_problem(p, "an .fmu file")
+                    if problem is not None:
                         self.fail(
                             f"{key}.fmu",
-                            f"FMU file not found: {p} (paths are relative to the "
-                            f"scenario file; built-ins: {', '.join(BUILTIN_UNITS)})",
+                            f"{'FMU ' if problem.startswith('file not found') else ''}{problem} (paths "
+                            f"are relative to the scenario file; built-ins: {', '.join(BUILTIN_UNITS)})",
                         )
                         continue
                     spec.path = p

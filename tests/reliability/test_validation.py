@@ -8,6 +8,7 @@ import math
 import os
 import shutil
 import zipfile
+from pathlib import Path
 
 import pytest
 from faultkit import QUICKSTART, REPO, cli, one_line
@@ -119,6 +120,39 @@ def test_a_directory_a_missing_file_and_an_unreadable_file_are_one_line(tmp_path
         line = one_line(err)
         assert code == 2 and line.startswith(f"{path}: ") and fragment in line, line
     locked.chmod(0o644)
+
+
+@pytest.mark.parametrize(
+    ("kind", "fragment"),
+    [
+        ("folder", "is a folder, not a file: give "),
+        ("fifo", "is not a regular file (a FIFO): give "),
+        ("/dev/zero", "is not a regular file (a character device): give "),
+        ("missing", "file not found: "),
+    ],
+)
+@pytest.mark.parametrize(
+    ("scenario", "key", "what"),
+    [
+        (QUICKSTART, "units.damper_p.fmu", "an .fmu file"),
+        (REPO / "scenarios" / "damper_orbit.toml", "units.damper.input_table.file", "a CSV file"),
+    ],
+)
+def test_an_fmu_or_input_table_that_is_no_regular_file_says_what_it_is(
+    tmp_path, capsys, kind, fragment, scenario, key, what
+):
+    path = {"folder": tmp_path, "fifo": tmp_path / "pipe", "/dev/zero": Path("/dev/zero")}.get(
+        kind, tmp_path / "missing"
+    )
+    if kind == "fifo":
+        os.mkfifo(path)
+    code, _, err = cli(["validate", scenario, "--set", f"{key}='{path}'"], capsys)
+    line = one_line(err)
+    assert code == 2 and f"{key}: " in line, line
+    if kind == "missing":
+        assert f"{fragment}{path}" in line, line
+    else:
+        assert f"{path} {fragment}{what}" in line and "not found" not in line, line
 
 
 @pytest.mark.fmu
