@@ -8,8 +8,10 @@ import sys
 from pathlib import Path
 
 from gearcosim.commands._scenario import load_for_command
+from gearcosim.run.outdir import RunFolderError, folder_lock
 from gearcosim.study.continuation import ContinuationError, run_continuation
 from gearcosim.study.continuation.figures import branch_figure, match_case
+from gearcosim.study.continuation.storage import check_folder_kind
 
 HELP = """\
 Continue the periodic orbits of a scenario's gear-damper system in one parameter (the [continuation]
@@ -25,7 +27,9 @@ periodic only over lcm(z_p, z_g) mesh periods. The orbits are those of the nativ
 Writes DIR/branch.json (every point: value, stable, multipliers as [re, im] pairs, peak-to-peak of
 the observable; every bifurcation: type, value, the multiplier that crossed), DIR/branch.nc (the
 same as NetCDF) and DIR/branch.png, drawn over a brute-force sweep with --over. An interrupted run
-(Ctrl-C, a kill) resumes when started again with the same --out.
+(Ctrl-C, a kill) resumes when started again with the same --out. DIR is locked while a continuation
+runs in it (a second one is refused at once), and a folder that holds a run, a sweep or anything but
+a continuation is refused.
 
 examples:
   gearcosim continue scenarios/continuation_h020.toml --out results/cont_h020
@@ -77,7 +81,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run)
 
 
+def _say(text: str) -> None:
+    print(f"gearcosim continue: {text}", file=sys.stderr)
+
+
 def _run(args: argparse.Namespace) -> int:
+    if args.over_case is not None and args.over is None:
+        _say(
+            f"--over-case {args.over_case} chooses a case of the sweep drawn under the branch, and no "
+            "sweep is given: add --over SWEEP_DIR, or drop --over-case"
+        )
+        return 2
     scenario = load_for_command(args.scenario, args.overrides, "native")
     if scenario is None:
         return 2
@@ -103,8 +117,15 @@ def _run(args: argparse.Namespace) -> int:
         stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
         out = Path("results") / f"{scenario.name}-continuation-{stamp}"
     try:
-        branch = run_continuation(scenario, out, progress=not args.no_progress)
-        figure = None if args.no_figure else branch_figure(out, over=args.over, case=case)
+        # the folder's lock first, held to the end: a second continuation on it is refused at once,
+        # before its model is built; a folder holding a run, a sweep or anything else is refused
+        with folder_lock(out, "continuation folder"):
+            check_folder_kind(out)
+            branch = run_continuation(scenario, out, progress=not args.no_progress)
+            figure = None if args.no_figure else branch_figure(out, over=args.over, case=case)
+    except RunFolderError as exc:
+        _say(f"refused: {exc}")
+        return 2
     except ContinuationError as exc:
         print(exc, file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 from gearcosim.native import CoupledSystem
+from gearcosim.run.outdir import RunFolderError, folder_lock
 from gearcosim.run.provenance import environment, now
 from gearcosim.study.continuation.arclength import BranchPoint, Continuation, StepSettings
 from gearcosim.study.continuation.bifurcations import Bifurcation, detect, refine, switch_at_period_doubling
@@ -28,6 +29,7 @@ from gearcosim.study.continuation.spec import ContinuationError, ContinuationSpe
 from gearcosim.study.continuation.storage import (
     append_record,
     check_folder,
+    check_folder_kind,
     fingerprint,
     load_segments,
     read_json,
@@ -140,7 +142,10 @@ def continue_orbits(
     model : OrbitModel
     spec : ContinuationSpec
     out_dir : path
-        The continuation folder (created; reused on resume).
+        The continuation folder (created; reused on resume). It is locked while the continuation
+        runs (the folder lock of runs and sweeps, ``PARENT/.NAME.lock``): a second continuation on it
+        is refused at once (:class:`ContinuationError` naming the holder's pid), as is a folder
+        that holds a run, a sweep or anything else but a continuation.
     base : mapping, optional
         The scenario data (fingerprint).
     scenario_info : mapping, optional
@@ -156,6 +161,28 @@ def continue_orbits(
         The ``branch.json`` content.
     """
     out = Path(out_dir)
+    lock = folder_lock(out, "continuation folder")
+    try:
+        lock.__enter__()
+    except RunFolderError as exc:
+        raise ContinuationError(str(exc)) from None
+    try:
+        return _continue_orbits(model, spec, out, base, scenario_info, progress, on_point)
+    finally:
+        lock.__exit__(None, None, None)
+
+
+def _continue_orbits(
+    model: OrbitModel,
+    spec: ContinuationSpec,
+    out: Path,
+    base: Mapping[str, Any] | None,
+    scenario_info: Mapping[str, Any] | None,
+    progress: bool,
+    on_point: Callable[[str, BranchPoint], None] | None,
+) -> dict[str, Any]:
+    """:func:`continue_orbits` holding the folder's lock."""
+    check_folder_kind(out)
     out.mkdir(parents=True, exist_ok=True)
     check_folder(out, fingerprint(spec, base, model.describe()))
     started, env, t0 = now(), environment(), time.perf_counter()

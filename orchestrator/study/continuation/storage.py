@@ -27,11 +27,13 @@ from typing import Any
 
 import numpy as np
 from gearcosim.files import write_atomic
+from gearcosim.run.outdir import read_run_manifest
 from gearcosim.study.continuation.spec import ContinuationError, ContinuationSpec
 
 __all__ = [
     "append_record",
     "check_folder",
+    "check_folder_kind",
     "fingerprint",
     "load_segment",
     "read_json",
@@ -110,8 +112,38 @@ def fingerprint(spec: ContinuationSpec, base: Mapping[str, Any] | None, model: M
     )
 
 
+def check_folder_kind(out: Path) -> None:
+    """Refuse a folder that is not (missing, empty, or) a continuation folder: a file, a folder holding
+    a run (``manifest.json`` of ``gearcosim run``) or a sweep (``sweep_spec.json``, ``points/``), or
+    one holding anything else but no ``continuation_spec.json``; ``branch.json`` would be written
+    among files no continuation wrote."""
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise ContinuationError(f"continuation folder {out} is a file, not a folder: choose another --out")
+    m = read_run_manifest(out)
+    if m is not None:
+        raise ContinuationError(
+            f"continuation folder {out} holds a run (manifest.json of 'gearcosim run', status "
+            f"{m.get('status')}): a continuation is not written into it; choose a new or empty folder"
+        )
+    if (out / "sweep_spec.json").exists() or (out / "points").is_dir():
+        raise ContinuationError(
+            f"continuation folder {out} holds a sweep (sweep_spec.json): a continuation is not written "
+            "into it; choose a new or empty folder (draw over the sweep with --over)"
+        )
+    if (out / "continuation_spec.json").exists() or not any(out.iterdir()):
+        return
+    raise ContinuationError(
+        f"continuation folder {out} is not empty and holds no continuation (no continuation_spec.json): "
+        "it is not used; choose a new or empty folder"
+    )
+
+
 def check_folder(out: Path, fp: Mapping[str, Any]) -> None:
-    """Refuse a folder holding a different continuation (its segments would mix)."""
+    """Refuse a folder that holds something else (:func:`check_folder_kind`) or a different
+    continuation (its segments would mix)."""
+    check_folder_kind(out)
     path = out / "continuation_spec.json"
     if path.exists():
         old = json.loads(path.read_text())
