@@ -154,7 +154,7 @@ class FolderLock:
         problem = None
         if not stat.S_ISREG(st.st_mode):
             problem = "is not a regular file"
-        elif st.st_nlink != 1:
+        elif st.st_nlink > 1:  # 0: a holder removed it meanwhile, acquire() opens the new one
             problem = f"is a file with {st.st_nlink} names (hard links)"
         if problem:
             os.close(fd)
