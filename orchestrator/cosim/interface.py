@@ -37,6 +37,10 @@ class UnitTerminated(UnitError):
     ``fmi2GetBooleanStatus(fmi2Terminated)`` is true (FMI 2.0, section 4.2.3), e.g. a model that
     reached its own end. Not a failure: the results up to the last communication point stand.
 
+    Not raised for an FMU whose generator reports ``fmi2Terminated = true`` after every discard
+    (:data:`TERMINATED_AFTER_EVERY_DISCARD`, PythonFMU): there the flag says nothing and a discard is a
+    refused step (:class:`UnitError`).
+
     Attributes
     ----------
     unit : str
@@ -95,14 +99,31 @@ class Variable:
         return "Enumeration (an Integer)" if self.type == "Enumeration" else self.type
 
 
+#: ``generationTool`` prefixes of FMU generators whose ``fmi2GetBooleanStatus(fmi2Terminated)`` is
+#: true after every ``fmi2Discard``, whatever the model meant: PythonFMU's C wrapper sets it in
+#: ``fmi2DoStep`` whenever the slave's ``do_step`` returns False (``wantsToTerminate = true``), and a
+#: slave cannot set it otherwise (docs/fmus.md, "Refused steps and the end of a simulation").
+TERMINATED_AFTER_EVERY_DISCARD = ("PythonFMU",)
+
+
 @dataclass(frozen=True)
 class Interface:
-    """What a unit offers, known before instantiating it (model description)."""
+    """What a unit offers, known before instantiating it (model description).
+
+    ``generation_tool`` is the model description's ``generationTool`` ("" if absent or in-process).
+    """
 
     model_name: str
     variables: dict[str, Variable]
     can_get_and_set_state: bool
     fmi_version: str = "2.0"
+    generation_tool: str = ""
+
+    @property
+    def reports_termination(self) -> bool:
+        """Whether ``fmi2Terminated`` after a discard says the model ended the simulation (False for
+        a generator that reports it after every discard, :data:`TERMINATED_AFTER_EVERY_DISCARD`)."""
+        return not self.generation_tool.strip().startswith(TERMINATED_AFTER_EVERY_DISCARD)
 
     def names(self, causality: str) -> list[str]:
         """Names of the variables of one causality, in declaration order."""
@@ -148,6 +169,7 @@ def describe_fmu(path: str | Path) -> Interface:
         variables=variables,
         can_get_and_set_state=bool(md.coSimulation.canGetAndSetFMUstate),
         fmi_version=str(md.fmiVersion),
+        generation_tool=str(getattr(md, "generationTool", None) or ""),
     )
 
 

@@ -456,12 +456,18 @@ class FmuUnit(Unit):
         try:
             self._fmu.doStep(t, h, noSetFMUStatePriorToCurrentPoint=0 if rollback_possible else 1)
         except Exception as exc:
-            if getattr(exc, "status", None) == _FMI2_DISCARD and self._asks_to_terminate():
+            discard = getattr(exc, "status", None) == _FMI2_DISCARD
+            if discard and self.interface.reports_termination and self._asks_to_terminate():
                 raise UnitTerminated(
                     self.name,
                     t,
                     f"unit {self.name!r} ended the simulation at t = {t:.9g} s (its doStep to "
                     f"{t + h:.9g} s returned fmi2Discard with fmi2Terminated = true){self._last_messages()}",
+                ) from exc
+            if discard:  # a refused step (the same words as the in-process path)
+                raise UnitError(
+                    f"unit {self.name!r}: doStep(t={t:.9g} s, h={h:.3g} s) refused (fmi2Discard)"
+                    f"{self._last_messages()}"
                 ) from exc
             raise UnitError(
                 f"unit {self.name!r}: doStep(t={t:.9g} s, h={h:.3g} s) failed: {exc}{self._last_messages()}"

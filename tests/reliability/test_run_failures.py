@@ -17,7 +17,7 @@ def _data(folder):
         return ds.load()
 
 
-@pytest.mark.parametrize("backend", ["native", "inprocess"])
+@pytest.mark.parametrize("backend", ["native", "inprocess", "fmu"])
 def test_a_run_reaching_the_contact_limit_fails_keeps_its_data_and_says_so(tmp_path, capsys, backend):
     out = tmp_path / "contact"
     code, stdout, err = cli(
@@ -29,6 +29,7 @@ def test_a_run_reaching_the_contact_limit_fails_keeps_its_data_and_says_so(tmp_p
     assert str(out) in stdout and str(out) in line
     m = manifest(out)
     assert m["status"] == "failed" and m["interrupted"] is False and "contact" in m["error"]
+    assert "eps = e/c1 = 0.924" in m["error"] and "ended_by" not in m  # the damper's own reason
     assert m["traceback"] is None  # a failure of the model, not of the program
     ds = _data(out)
     steps = m["completed"]["steps"]
@@ -41,14 +42,34 @@ def test_a_run_reaching_the_contact_limit_fails_keeps_its_data_and_says_so(tmp_p
 
 
 def test_native_and_fmu_path_stop_at_the_same_step(tmp_path):
-    """The native engine stops where the damper FMU refuses: the same accepted steps."""
+    """The native engine stops where the damper FMU refuses (in-process and as an FMU file): the same
+    accepted steps, every backend ``failed``."""
     steps = {}
-    for backend in ("native", "inprocess"):
+    for backend in ("native", "inprocess", "fmu"):
         s = load_scenario(QUICKSTART, CONTACT, backend=backend)
         o = run_scenario(s, tmp_path / backend, progress=False, figures=False)
         assert o.status == "failed"
         steps[backend] = manifest(o.folder)["completed"]["steps"]
-    assert steps["native"] == steps["inprocess"] == 25
+    assert steps["native"] == steps["inprocess"] == steps["fmu"] == 25
+
+
+#: Two communication steps per mesh period, one RK4 sub-step each: 128 us, beyond the gear's RK4
+#: stability limit (67 us).
+UNSTABLE = ["time.n_mesh_periods=3", "time.steps_per_mesh_period=2", "gear.n_substeps=1"]
+
+
+@pytest.mark.parametrize("backend", ["inprocess", "fmu"])
+def test_a_gear_step_beyond_the_rk4_stability_limit_fails_with_the_substeps_needed(tmp_path, capsys, backend):
+    """The gear refuses a sub-step beyond RK4's stability limit, on every backend: ``failed``, exit 1,
+    the gear's reason with the ``n_substeps`` needed (pythonfmu's fmi2Terminated after the discard is
+    no end of the simulation), only the initial state recorded."""
+    out = tmp_path / "unstable"
+    code, _, err = cli(["run", QUICKSTART, "--backend", backend, *sets(UNSTABLE), "--out", out], capsys)
+    assert code == 1, err
+    m = manifest(out)
+    assert m["status"] == "failed" and "ended_by" not in m, m.get("ended_by")
+    assert "beyond the stability limit" in m["error"] and "raise n_substeps to at least" in m["error"]
+    assert m["completed"]["steps"] == 0 and _data(out).sizes["time"] == 1
 
 
 def test_an_unexpected_error_is_a_failed_run_with_its_type_and_traceback(tmp_path, monkeypatch):

@@ -91,3 +91,27 @@ def test_a_plain_discard_is_a_failure_naming_the_unit(tmp_path, capsys, terminat
     assert code == 1, err
     m = manifest(tmp_path / "run")
     assert m["status"] == "failed" and "unit 'u': doStep(t=0.3 s" in m["error"] and "ended_by" not in m
+
+
+def test_a_refused_step_of_a_pythonfmu_fmu_is_a_failure_though_it_reports_terminated():
+    """pythonfmu's C wrapper reports fmi2Terminated = true after every discard (its fmi2DoStep sets
+    wantsToTerminate whenever do_step returns False): for such an FMU the flag says nothing, and the
+    refused step is a UnitError with the slave's reason, never UnitTerminated."""
+    from gearcosim.builtin import builtin_fmu_path
+    from gearcosim.cosim.interface import UnitError, UnitTerminated, describe_fmu
+    from gearcosim.cosim.units import FmuUnit
+
+    path = builtin_fmu_path("ersfd_damper")
+    assert describe_fmu(path).generation_tool.startswith("PythonFMU")
+    assert not describe_fmu(path).reports_termination
+    unit = FmuUnit("d", path, memoryless=True)
+    try:
+        unit.initialize(0.0, 1.0, {})
+        unit.set_value("x", float("nan"))
+        with pytest.raises(UnitError) as err:
+            unit.do_step(0.0, 1e-5)
+        assert not isinstance(err.value, UnitTerminated)
+        assert unit._fmu.getBooleanStatus(3)  # fmi2Terminated: pythonfmu's flag, true after any discard
+        assert "refused (fmi2Discard)" in str(err.value) and "input x = nan is not finite" in str(err.value)
+    finally:
+        unit.terminate()
