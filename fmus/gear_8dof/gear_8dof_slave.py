@@ -81,7 +81,6 @@ import gcs_fmi_slave  # noqa: E402
 import gearpair.modal  # noqa: E402, F401  (eager: a later lazy import would look in a deleted extraction)
 import numpy as np  # noqa: E402
 from gearpair.mesh import mesh_state  # noqa: E402
-from gearpair.modal import modal_analysis  # noqa: E402
 from gearpair.pair import JOURNAL_NAMES, STATE_NAMES, GearPair  # noqa: E402
 from gearpair.params import MAX_HARMONICS, GearParams  # noqa: E402
 
@@ -215,9 +214,6 @@ _WHAT = {
 FMI_NAMES = {"z_p": "n_teeth_p", "z_g": "n_teeth_g"}
 #: Parameters a master may change between communication steps.
 TUNABLE = ("speed_rpm", "T_p", "n_substeps")
-#: RK4 sub-steps longer than ``STABLE_OMEGA_H / omega_max`` are refused (RK4's stability limit on the
-#: imaginary axis is 2 sqrt(2) = 2.83; the margin covers the stiffness ripple above k_m).
-STABLE_OMEGA_H = 2.5
 STEP_END_DESCRIPTION = (
     "input timing: false (FMI 2.0) = the inputs set before doStep(t, h) are the values at t, held over "
     "the step; true = they are the values at t + h and the force is linear over the step from the "
@@ -257,7 +253,6 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         self._pair_key: tuple | None = None
         self._pair_tunable: tuple | None = None
         self._h_recommended: float | None = None
-        self._h_stable = math.inf
         self._substep_warned = False
         self._init_error: str | None = None
         self._start_time = 0.0
@@ -323,24 +318,15 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         return pair
 
     def _check_substep_size(self, h: float, pair: GearPair) -> gcs_fmi_slave.Problem | None:
-        """Refuse a sub-step beyond RK4's stability limit; warn once per model when it exceeds
-        ``GearPair.recommended_step``."""
+        """Refuse a sub-step beyond RK4's stability limit (``GearPair.substep_refusal``, shared with the
+        native engine); warn once per model when it exceeds ``GearPair.recommended_step``."""
         if self._h_recommended is None:
-            try:
-                self._h_recommended = float(pair.recommended_step())
-                f_max = float(modal_analysis(pair).f_hz.max())
-                self._h_stable = STABLE_OMEGA_H / (2.0 * math.pi * f_max) if f_max > 0 else math.inf
-            except Exception:  # advice only: never fail a step for it
-                self._h_recommended = self._h_stable = math.inf
+            self._h_recommended = pair.rk4_step_limits()[1]
             self._substep_warned = False
+        refusal = pair.substep_refusal(h, self.n_substeps)
+        if refusal is not None:
+            return Fmi2Status.discard, refusal
         h_sub = h / self.n_substeps
-        if h_sub > self._h_stable:
-            return Fmi2Status.discard, (
-                f"RK4 sub-step h/n_substeps = {h_sub:.3g} s is beyond the stability limit "
-                f"{self._h_stable:.3g} s of the fastest mode ({STABLE_OMEGA_H} / omega_max): the state "
-                f"would diverge; raise n_substeps to at least {math.ceil(h / self._h_recommended)} "
-                "(the recommended sub-step) or shorten the communication step"
-            )
         if not self._substep_warned and h_sub > self._h_recommended * (1 + 1e-9):
             self._substep_warned = True
             self.log(

@@ -34,6 +34,11 @@ STATE_NAMES = (
     "vz_g",
     "dtheta_g",
 )
+#: RK4 steps longer than ``STABLE_OMEGA_H / omega_max`` are refused (RK4's stability limit on the
+#: imaginary axis is 2 sqrt(2) = 2.83; the margin covers the stiffness ripple above k_m). The one
+#: definition of the limit: the gear FMU and the native engine both ask :meth:`GearPair.substep_refusal`.
+STABLE_OMEGA_H = 2.5
+
 #: Names of the journal states that follow the 16 body states with ``support = "series"`` (m, m/s).
 SERIES_STATE_NAMES = ("xj_p", "yj_p", "xj_g", "yj_g", "vxj_p", "vyj_p", "vxj_g", "vyj_g")
 #: The motion each damper sees, by journal: the FMU output names, in (x, y, vx, vy) order.
@@ -137,6 +142,41 @@ class GearPair:
 
         f_max = float(modal_analysis(self).f_hz.max())
         return min(self.mesh_period / steps_per_mesh_period, 1.0 / (f_max * steps_per_mode_period))
+
+    def rk4_step_limits(self) -> tuple[float, float]:
+        """``(stable, recommended)`` RK4 step (s), computed once per pair (a modal analysis).
+
+        ``stable`` is RK4's stability limit on the fastest linearised mode, ``STABLE_OMEGA_H /
+        omega_max``; ``recommended`` is :meth:`recommended_step`. Both are inf when the modal analysis
+        fails (advice only: a step is never refused for it) and ``stable`` is inf without a mode.
+        """
+        limits = self.__dict__.get("_rk4_limits")
+        if limits is None:
+            try:
+                from .modal import modal_analysis
+
+                recommended = float(self.recommended_step())
+                f_max = float(modal_analysis(self).f_hz.max())
+                stable = STABLE_OMEGA_H / (2.0 * math.pi * f_max) if f_max > 0 else math.inf
+            except Exception:
+                recommended = stable = math.inf
+            limits = self.__dict__["_rk4_limits"] = (stable, recommended)
+        return limits
+
+    def substep_refusal(self, h: float, n_substeps: int) -> str | None:
+        """Why RK4 sub-steps of ``h / n_substeps`` (s) would diverge, with the ``n_substeps`` needed;
+        None within the stability limit (:meth:`rk4_step_limits`)."""
+        stable, recommended = self.rk4_step_limits()
+        h_sub = h / n_substeps
+        if not h_sub > stable:
+            return None
+        need = math.ceil(h / recommended) if math.isfinite(recommended) else math.ceil(h / stable)
+        return (
+            f"RK4 sub-step h/n_substeps = {h_sub:.3g} s is beyond the stability limit "
+            f"{stable:.3g} s of the fastest mode ({STABLE_OMEGA_H} / omega_max): the state "
+            f"would diverge; raise n_substeps to at least {need} "
+            "(the recommended sub-step) or shorten the communication step"
+        )
 
     # ---- kernels at Python level ----------------------------------------------------------------
     def rhs(self, t: float, y: np.ndarray, F: np.ndarray | None = None) -> np.ndarray:
