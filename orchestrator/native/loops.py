@@ -532,9 +532,20 @@ def tangent_flow(
 
 
 def integrate_with_forces(
-    system: Any, t0: float, y0: np.ndarray, dt: float, n_steps: int, record_every: int = 1
+    system: Any,
+    t0: float,
+    y0: np.ndarray,
+    dt: float,
+    n_steps: int,
+    record_every: int = 1,
+    n_substeps: int = 1,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, str]:
     """RK4 of a :class:`~gearcosim.native.system.CoupledSystem`, damper at every stage.
+
+    With ``n_substeps`` > 1 each step of ``dt`` is ``n_substeps`` RK4 steps of ``dt / n_substeps``, as
+    the gear FMU sub-steps a communication step (``gear.n_substeps``); the records stay at the steps of
+    ``dt``. The sub-step times are ``t0 + j dt / n_substeps`` (the FMU's ``t + i dt / n_substeps``:
+    equal to rounding). ``n_substeps = 1`` is the plain loop, bit for bit.
 
     Parameters
     ----------
@@ -549,6 +560,8 @@ def integrate_with_forces(
         Number of steps.
     record_every : int
         Keep every k-th step (the start state first).
+    n_substeps : int
+        RK4 steps per step (>= 1).
 
     Returns
     -------
@@ -557,6 +570,11 @@ def integrate_with_forces(
         (None on the callback path, where they are not computed), and ``"compiled"`` or
         ``"callback"``.
     """
+    n_substeps = int(n_substeps)
+    if n_substeps < 1:
+        raise ValueError(f"integrate_with_forces: n_substeps = {n_substeps} must be >= 1")
+    if n_substeps > 1:  # the same loop on the sub-steps, recording at the steps
+        dt, n_steps, record_every = dt / n_substeps, n_steps * n_substeps, record_every * n_substeps
     hooks = system.compiled_dampers()
     if hooks is not None:
         loop, _ = _kernels(bool(system.pair.series))
@@ -577,10 +595,16 @@ def integrate_with_forces(
 
 
 def integrate_system(
-    system: Any, t0: float, y0: np.ndarray, dt: float, n_steps: int, record_every: int = 1
+    system: Any,
+    t0: float,
+    y0: np.ndarray,
+    dt: float,
+    n_steps: int,
+    record_every: int = 1,
+    n_substeps: int = 1,
 ) -> tuple[np.ndarray, np.ndarray, str]:
     """:func:`integrate_with_forces` without the forces; returns ``(t, y, path)``."""
-    t, y, _, path = integrate_with_forces(system, t0, y0, dt, n_steps, record_every)
+    t, y, _, path = integrate_with_forces(system, t0, y0, dt, n_steps, record_every, n_substeps)
     return t, y, path
 
 

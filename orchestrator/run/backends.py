@@ -30,7 +30,16 @@ from gearcosim.native import CoupledSystem, integrate_system, recorded_values
 from gearcosim.run.contact import ContactLimit, ContactWatch, damper_kernel
 from gearcosim.scenario import Scenario
 
-__all__ = ["Backend", "CosimBackend", "NativeBackend", "build_units", "make_backend"]
+__all__ = ["Backend", "CosimBackend", "IntegrationFailure", "NativeBackend", "build_units", "make_backend"]
+
+#: A native state with a displacement beyond this (m) has blown up (clearances are a fraction of a mm).
+BLOWN_UP_DISPLACEMENT = 1.0
+
+
+class IntegrationFailure(RuntimeError):
+    """The native integration cannot go on: an RK4 step beyond the gear's stability limit, or a state
+    that became non-finite or absurd; the message has the numbers."""
+
 
 #: ``on_step(t, steps_done, note)``: called after each accepted step (or chunk of steps).
 StepCallback = Callable[[float, int, str], None]
@@ -202,13 +211,19 @@ class NativeBackend(Backend):
 
     #: Chunks per run (progress, checkpoints and interruption are checked between chunks).
     CHUNKS = 50
-    failures = (ContactLimit,)
+    failures = (ContactLimit, IntegrationFailure)
+    #: Whether a communication step is ``gear.n_substeps`` RK4 steps, as the gear FMU takes it. Not
+    #: yet: it would change the pinned native quickstart (``n_substeps = 4``: by 3.8e-4 of a column's
+    #: largest value, tests/pinned), which is for the maintainers to re-pin; until then the native
+    #: engine takes one RK4 step per communication step, checked against the same stability limit.
+    HONOURS_SUBSTEPS = False
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)
         self.system: CoupledSystem | None = None
         self.wiring: dict[str, str] = {}
         self.path = "callback"
+        self.n_substeps = 1
         self._ts: list[np.ndarray] = []
         self._ys: list[np.ndarray] = []
         self._values: list[np.ndarray] = []  # recorded variables of each chunk, computed once
@@ -219,15 +234,29 @@ class NativeBackend(Backend):
         self.watch = ContactWatch(
             {self.wiring["p"]: self.system.damper_p, self.wiring["g"]: self.system.damper_g}
         )
+        self.n_substeps = self._gear_substeps() if self.HONOURS_SUBSTEPS else 1
         self.t_setup = _time.perf_counter() - tic
         y = self.system.equilibrium()
         self._ts, self._ys = [np.array([self.scenario.start])], [y[None, :]]
+
+    def _gear_substeps(self) -> int:
+        """RK4 steps per communication step: the gear unit's ``n_substeps``, as its FMU takes them."""
+        spec = self.scenario.units[self.wiring["gear"]]
+        value = spec.fmi_parameters.get("n_substeps")
+        if value is None and spec.interface is not None:
+            value = spec.interface.variables["n_substeps"].start
+        return int(value) if value is not None else 1
 
     def run(self, on_step: StepCallback) -> None:
         s = self.scenario
         n_total, every = s.n_steps, s.record_every
         chunk = max(every, (max(n_total // self.CHUNKS, 1) // every) * every)
         y = self._ys[-1][-1]
+        refusal = self.system.pair.substep_refusal(s.step, self.n_substeps)  # the gear FMU's own rule
+        if refusal is not None:
+            if not self.HONOURS_SUBSTEPS:
+                refusal += f" ({self._shorter_step()})"
+            raise IntegrationFailure(f"{self.wiring['gear']}: {refusal}")
         t0 = _time.perf_counter()
         try:
             while self.steps_done < n_total:
@@ -235,11 +264,16 @@ class NativeBackend(Backend):
                 n = min(chunk, n_total - done)
                 t_start = s.start + done * s.step
                 try:
-                    t_c, y_c, self.path = integrate_system(self.system, t_start, y, s.step, n, 1)
+                    t_c, y_c, self.path = integrate_system(
+                        self.system, t_start, y, s.step, n, 1, self.n_substeps
+                    )
                     error = None
                 except Exception as exc:  # a damper refused a state inside the chunk
                     t_c, y_c, error = self._until_failure(t_start, y, n, exc)
+                t_c, y_c, blown = self._check_blow_up(t_c, y_c)
                 t_c, y_c, refused = self._check_contact(t_c, y_c)
+                if refused is not None:
+                    blown = None  # the contact limit comes first
                 m = len(t_c) - 1  # accepted steps of this chunk
                 keep = [i for i in range(1, m + 1) if (done + i) % every == 0 or done + i == n_total]
                 self._ts.append(t_c[keep])
@@ -248,12 +282,46 @@ class NativeBackend(Backend):
                 self.t = s.start + self.steps_done * s.step
                 if refused is not None:
                     raise ContactLimit(refused)
+                if blown is not None:
+                    raise IntegrationFailure(blown)
                 if error is not None:
                     raise error
                 y = y_c[-1]
                 on_step(self.t, self.steps_done, f"{n} steps/chunk")
         finally:
             self.t_sim = _time.perf_counter() - t0
+
+    def _shorter_step(self) -> str:
+        """What makes the native RK4 step shorter."""
+        if self.HONOURS_SUBSTEPS:
+            return "raise gear.n_substeps or shorten the communication step"
+        return (
+            "the native engine takes one RK4 step per communication step: gear.n_substeps = "
+            f"{self._gear_substeps()} is not used there; shorten the communication step"
+        )
+
+    def _check_blow_up(self, t_c: np.ndarray, y_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, str | None]:
+        """Truncate a chunk before its first state that is not finite or has a displacement beyond
+        :data:`BLOWN_UP_DISPLACEMENT` (returns the message with the numbers)."""
+        names = self.system.pair.state_names
+        disp = [i for i, n in enumerate(names) if not n.startswith(("v", "d", "theta"))]
+        bad = ~np.isfinite(y_c[1:]).all(axis=1) | (np.abs(y_c[1:, disp]) > BLOWN_UP_DISPLACEMENT).any(axis=1)
+        if not bad.any():
+            return t_c, y_c, None
+        k = int(np.argmax(bad)) + 1
+        row = y_c[k]
+        worst = max(disp, key=lambda i: abs(row[i]) if np.isfinite(row[i]) else np.inf)
+        which = [n for n, v in zip(names, row, strict=True) if not np.isfinite(v)]
+        what = f"{', '.join(which[:4])} not finite" if which else f"{names[worst]} = {row[worst]:.3g} m"
+        stable, _ = self.system.pair.rk4_step_limits()
+        h_sub = self.scenario.step / self.n_substeps
+        message = (
+            f"t = {float(t_c[k]):.9g} s: the native integration blew up: {what} (a displacement beyond "
+            f"{BLOWN_UP_DISPLACEMENT:g} m or a non-finite state); RK4 step h/n_substeps = {h_sub:.3g} s, "
+            f"the gear's stability limit {stable:.3g} s (the dampers add stiffness and damping); "
+            f"{self._shorter_step()}; the data up to the step before is kept"
+        )
+        return t_c[:k], y_c[:k], message
 
     def _until_failure(
         self, t_start: float, y: np.ndarray, n: int, exc: Exception
@@ -263,7 +331,7 @@ class NativeBackend(Backend):
         ts, ys = [t_start], [y]
         for k in range(n):
             try:
-                t1, y1, _ = integrate_system(self.system, t_start + k * h, ys[-1], h, 1, 1)
+                t1, y1, _ = integrate_system(self.system, t_start + k * h, ys[-1], h, 1, 1, self.n_substeps)
             except Exception as err:
                 return np.asarray(ts), np.asarray(ys), err
             ts.append(float(t1[-1]))
@@ -312,10 +380,13 @@ class NativeBackend(Backend):
                 "per_step_ms": 1e3 * self.t_sim / max(done, 1),
             },
             "native_path": self.path,
+            "native_substeps": self.n_substeps,
         }
 
     def failure_message(self, exc: BaseException) -> str:
-        if isinstance(exc, ContactLimit):
+        if isinstance(exc, ContactLimit) or (
+            isinstance(exc, IntegrationFailure) and str(exc).startswith("t = ")
+        ):
             return str(exc)  # it names the time, the unit and the limit
         return super().failure_message(exc)
 

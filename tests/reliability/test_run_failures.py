@@ -58,7 +58,7 @@ def test_native_and_fmu_path_stop_at_the_same_step(tmp_path):
 UNSTABLE = ["time.n_mesh_periods=3", "time.steps_per_mesh_period=2", "gear.n_substeps=1"]
 
 
-@pytest.mark.parametrize("backend", ["inprocess", "fmu"])
+@pytest.mark.parametrize("backend", ["native", "inprocess", "fmu"])
 def test_a_gear_step_beyond_the_rk4_stability_limit_fails_with_the_substeps_needed(tmp_path, capsys, backend):
     """The gear refuses a sub-step beyond RK4's stability limit, on every backend: ``failed``, exit 1,
     the gear's reason with the ``n_substeps`` needed (pythonfmu's fmi2Terminated after the discard is
@@ -70,6 +70,42 @@ def test_a_gear_step_beyond_the_rk4_stability_limit_fails_with_the_substeps_need
     assert m["status"] == "failed" and "ended_by" not in m, m.get("ended_by")
     assert "beyond the stability limit" in m["error"] and "raise n_substeps to at least" in m["error"]
     assert m["completed"]["steps"] == 0 and _data(out).sizes["time"] == 1
+
+
+#: The issue's run: one step per mesh period, contact clamped (native: complete, |x_p| ~ 1e17 m).
+SATURATED_COARSE = ["time.n_mesh_periods=20", "time.steps_per_mesh_period=1", "ersfd_damper.contact=saturate"]
+
+
+def test_a_native_step_beyond_the_stability_limit_is_refused_not_integrated(tmp_path, capsys):
+    out = tmp_path / "coarse"
+    code, _, err = cli(
+        ["run", QUICKSTART, "--backend", "native", *sets(SATURATED_COARSE), "--out", out], capsys
+    )
+    assert code == 1, err
+    m = manifest(out)
+    assert m["status"] == "failed" and "gear: RK4 sub-step h/n_substeps = 0.000255 s" in m["error"]
+    assert "beyond the stability limit 6.67e-05 s" in m["error"] and m["completed"]["steps"] == 0
+
+
+def test_a_native_integration_that_blows_up_fails_with_numbers(tmp_path, capsys, monkeypatch):
+    """Past the stability check (switched off here), a state that leaves any physical size is not
+    ``complete``: the run fails at the first such step with the variable and value, the data before
+    it kept and finite."""
+    from gearpair.pair import GearPair
+
+    monkeypatch.setattr(GearPair, "substep_refusal", lambda self, h, n: None)
+    out = tmp_path / "blows"
+    code, _, err = cli(
+        ["run", QUICKSTART, "--backend", "native", *sets(SATURATED_COARSE), "--out", out], capsys
+    )
+    assert code == 1, err
+    m = manifest(out)
+    assert m["status"] == "failed" and "the native integration blew up: " in m["error"], m["error"]
+    assert " m (a displacement beyond 1 m or a non-finite state)" in m["error"] or "not finite" in m["error"]
+    ds = _data(out)
+    steps = m["completed"]["steps"]
+    assert 0 < steps < 20 and ds.sizes["time"] == steps + 1
+    assert np.all(np.abs(ds["gear.x_p"].values) < 1.0) and np.all(np.isfinite(ds["gear.x_p"].values))
 
 
 def test_an_unexpected_error_is_a_failed_run_with_its_type_and_traceback(tmp_path, monkeypatch):
