@@ -1,0 +1,323 @@
+"""The ERSFD with an elastic ring: the ring a structure between compliant boss contacts, loaded by both films.
+
+The source's kinematic ring (:class:`ersfd.ERSFD`, ``ring = "kinematic"``) prescribes every inner boss
+deflection as ``max(0, x cos theta_k + y sin theta_k)`` and holds the outer bosses still; its rate
+jumps where a boss starts or stops being pushed, and the film forces with it. Here the ring is the thin
+ring of :class:`ersfd.ring_structure.RingStructure` (coordinates ``d``: radial displacements at
+``2 n_boss n_per`` nodes, the bosses among them) and:
+
+* **Contacts.** Inner boss ``k`` touches the journal, outer boss ``k`` the housing, each a unilateral
+  contact of stiffness ``k_contact`` (N/m) with the assembly interference ``interference`` (m):
+  penetrations ``s_in,k = x cos theta_k + y sin theta_k - d(theta_k) + interference`` and
+  ``s_out,k = d(phi_k) + interference`` (``phi_k = theta_k + gamma``), forces ``k_contact max(s, 0)``
+  (outward on the ring at an inner boss, inward at an outer one). Continuous in the state: a boss that
+  starts or stops touching changes the force's slope, not its value.
+* **Films.** ``h1 = c1 - x cos theta - y sin theta + w(theta)``, ``h2 = c2 - w(theta)``, squeeze
+  velocities ``g1 = -vx cos theta - vy sin theta + w'(theta)``, ``g2 = -w'(theta)`` (``w = psi d``,
+  ``w' = psi ddot``): the films load the ring on both sides (two-way coupling).
+* **Massless ring, first order.** The ring carries no inertia (its mass, ~0.05 kg, is small against
+  the film damping at the frequencies of interest: the inertial force ``m w''`` at 10 kHz and 1 um
+  is 0.2 N against film forces of tens of N), so the balance of its stiffness, contacts and films
+  ``K_d d = Q_contact(x, y, d) + Q_inner(x, y, d, vx, vy, ddot) + Q_outer(d, ddot)`` fixes its rate
+  ``ddot``: the films' forces are linear in ``ddot`` for a given geometry, one small linear solve
+  (:func:`ersfd.ring_films.ring_rate`). The ring coordinates are states of the damper,
+  ``d' = ring_rate(x, y, vx, vy, d)`` (``ElasticERSFD.rate``).
+* **Films: 2pi only.** The films are full (the 2pi rule); the pi film's clipped balance has states
+  with no ring rate at all (:mod:`ersfd.ring_films` says why) and is refused.
+
+The force on the journal: ``journal_force = "inner"`` (the source's) is the inner film force;
+``"total"`` adds the contact forces of the inner bosses (the whole force the damper puts on the journal:
+with a massless ring, the outer film and housing contacts reach the journal through it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .ersfd_model import ERSFD
+from .params import ERSFDParams, Grid
+from .result import ContactError, DamperResult
+from .ring_films import film_response_fields, ring_rate
+from .ring_structure import RingStructure
+
+__all__ = ["ElasticERSFD", "ElasticRingParams", "RingRate"]
+
+
+def _positive(name: str, v: float) -> None:
+    if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be a finite number > 0 (SI units); got {v!r}")
+
+
+@dataclass(frozen=True)
+class ElasticRingParams:
+    """Structure and contacts of the elastic ring (SI units).
+
+    Parameters
+    ----------
+    k_contact : float
+        Stiffness of one boss contact, N/m (the boss, the contact and the local deformation of the
+        race or housing behind it, in series). Default 1e8 N/m: a 5 mm wall, 20 mm wide bearing outer
+        race loaded at 8 points deflects locally like a ring of 125x our ring's bending stiffness,
+        ~1.4e8 N/m per boss; the boss land itself (3.5 x 20 mm, 0.2 mm high) and its flat contact are
+        stiffer (1e9-1e10 N/m). docs/ersfd.md "Elastic ring" gives the derivation and the range.
+    interference : float
+        Radial interference of every boss contact at assembly, m (>= 0; 0: a line-to-line fit, the
+        source's geometry). Default 0.
+    n_per : int
+        Ring nodes per gap between an inner and the next outer boss (the ring's discretisation,
+        1-8). Default 4: the film force is within ~1 % of ``n_per = 8`` (docs/ersfd.md "Elastic
+        ring", convergence).
+    """
+
+    k_contact: float = 1.0e8
+    interference: float = 0.0
+    n_per: int = 4
+
+    def __post_init__(self) -> None:
+        _positive("k_contact", self.k_contact)
+        v = self.interference
+        if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0):
+            raise ValueError(f"interference must be a finite number >= 0 (m); got {v!r}")
+        if not (isinstance(self.n_per, int) and not isinstance(self.n_per, bool) and 1 <= self.n_per <= 8):
+            raise ValueError(
+                f"n_per (ring nodes per boss gap) must be an integer in [1, 8]; got {self.n_per!r}"
+            )
+
+
+@dataclass(frozen=True)
+class RingRate:
+    """The balance at one state: the ring's rate, the forces, the contacts.
+
+    Attributes
+    ----------
+    result : DamperResult
+        Forces on the journal and film measures (``Fx_ring, Fy_ring``: the inner boss contacts' force
+        on the journal).
+    d_dot : ndarray (n_nodes,)
+        Ring node rates, m/s.
+    contact_inner, contact_outer : ndarray (n_boss,)
+        Boss contact forces, N (>= 0).
+    D : ndarray (n_nodes, n_nodes)
+        The films' damping on the ring, ``dQ_film / dddot``, N s/m.
+    """
+
+    result: DamperResult
+    d_dot: np.ndarray
+    contact_inner: np.ndarray
+    contact_outer: np.ndarray
+    D: np.ndarray
+
+
+class ElasticERSFD:
+    """ERSFD with the elastic ring (module docstring); the ring state ``d`` is the caller's.
+
+    Parameters
+    ----------
+    params : ERSFDParams, optional
+        Geometry, material, oil.
+    ring : ElasticRingParams, optional
+        Contacts and discretisation of the ring.
+    grid : Grid, optional
+        Film grid (as :class:`ersfd.ERSFD`).
+    film : {"2pi"}
+        Cavitation rule: the full film only (the pi and reynolds films are refused, see
+        :mod:`ersfd.ring_films`).
+    journal_force : {"inner", "total"}
+    contact : {"error", "saturate"}
+        Policy at the film contact limit (as :class:`ersfd.ERSFD`).
+    """
+
+    def __init__(
+        self,
+        params: ERSFDParams | None = None,
+        ring: ElasticRingParams | None = None,
+        grid: Grid | None = None,
+        film: str = "2pi",
+        journal_force: str = "inner",
+        contact: str = "error",
+    ) -> None:
+        if film != "2pi":
+            raise ValueError(
+                f"the elastic ring takes film '2pi' only; got {film!r} (with a clipped pressure some states "
+                "have no ring rate that balances the films: see the module ersfd.ring_films)"
+            )
+        self._films = ERSFD(params, grid, film, journal_force, contact)
+        self.params = self._films.params
+        self.grid = self._films.grid
+        self.film = film
+        self.journal_force = journal_force
+        self.contact = contact
+        self.ring_params = ring if ring is not None else ElasticRingParams()
+        p = self.params
+        self.ring = RingStructure.from_params(p, n_per=self.ring_params.n_per)
+        self.K = self.ring.stiffness
+        self.n_state = self.ring.n_nodes
+        fi, fo = self._films.inner, self._films.outer
+        li, lo = fi.layout, fo.layout
+        self._psi = {
+            "in_node": self.ring.shapes(li.interior.ravel()),
+            "in_mid": self.ring.shapes(li.theta_mid.ravel()),
+            "in_full": self.ring.shapes(li.theta_node.ravel()),
+            "out_node": self.ring.shapes(lo.interior.ravel()),
+            "out_mid": self.ring.shapes(lo.theta_mid.ravel()),
+            "out_full": self.ring.shapes(lo.theta_node.ravel()),
+        }
+        th_i = li.interior.ravel()
+        self._cos_in, self._sin_in = np.cos(th_i), np.sin(th_i)
+        self._cos_in_mid, self._sin_in_mid = np.cos(li.theta_mid.ravel()), np.sin(li.theta_mid.ravel())
+        self._cos_in_full, self._sin_in_full = np.cos(li.theta_node.ravel()), np.sin(li.theta_node.ravel())
+        th_b = self.ring.node_theta[self.ring.inner_nodes]
+        self._boss_cos, self._boss_sin = np.cos(th_b), np.sin(th_b)
+        # signed scales of the generalised film forces: + outward on the ring
+        self._s1 = -fi.f_scale  # inner film pressure pushes the ring outward
+        self._s2 = fo.f_scale  # outer film pressure pushes it inward
+
+    @staticmethod
+    def _half_z(modes) -> tuple[int, np.ndarray]:
+        """Axial nodes up to the mid-plane and their weights (mirrored nodes counted twice)."""
+        nz = modes.wz.size
+        half = nz // 2 + 1 if nz % 2 else nz // 2
+        w = 2.0 * modes.wz[:half]
+        if nz % 2:
+            w[-1] = modes.wz[half - 1]
+        return half, np.ascontiguousarray(w)
+
+    # -- identity ----------------------------------------------------------------------------
+    def describe(self) -> dict:
+        """JSON-able identity (parameters, ring, grid, options) for caches and manifests."""
+        out = self._films.describe()
+        out.update({"model": "ersfd", "ring": "elastic", "ring_params": asdict(self.ring_params)})
+        return out
+
+    # -- statics -----------------------------------------------------------------------------
+    def contact_forces(self, x: float, y: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inner and outer boss contact forces (N, >= 0) at journal ``(x, y)`` (m), ring ``d`` (m)."""
+        rp = self.ring_params
+        s_in = x * self._boss_cos + y * self._boss_sin - d[self.ring.inner_nodes] + rp.interference
+        s_out = d[self.ring.outer_nodes] + rp.interference
+        return rp.k_contact * np.maximum(s_in, 0.0), rp.k_contact * np.maximum(s_out, 0.0)
+
+    def _contact_q(self, x: float, y: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        fin, fout = self.contact_forces(x, y, d)
+        q = np.zeros(self.n_state)
+        q[self.ring.inner_nodes] += fin
+        q[self.ring.outer_nodes] -= fout
+        return q, fin, fout
+
+    def static_ring(self, x: float = 0.0, y: float = 0.0, tol: float = 1e-13) -> np.ndarray:
+        """Ring node displacements (m) in static equilibrium with the journal held at ``(x, y)`` (m):
+        ``K_d d = Q_contact(x, y, d)`` (no film force at rest), by Newton on the contact set."""
+        d = np.zeros(self.n_state)
+        rp = self.ring_params
+        for _ in range(100):
+            q, fin, fout = self._contact_q(x, y, d)
+            r = self.K @ d - q
+            kc = np.zeros(self.n_state)
+            kc[self.ring.inner_nodes] = rp.k_contact * (fin > 0)
+            kc[self.ring.outer_nodes] = rp.k_contact * (fout > 0)
+            J = self.K + np.diag(kc)
+            # a ring touching nothing floats: hold its translation where the contacts leave it free
+            J = J + 1e-9 * rp.k_contact * np.eye(self.n_state)
+            step = np.linalg.solve(J, r)
+            d = d - step
+            if np.max(np.abs(step)) <= tol * max(self.params.c1, 1e-300):
+                return d
+        raise RuntimeError(f"static ring equilibrium at x = {x!r}, y = {y!r} did not converge")
+
+    # -- the balance -------------------------------------------------------------------------
+    def _films_at(self, x: float, y: float, d: np.ndarray):
+        p = self.params
+        ps = self._psi
+        fi, fo = self._films.inner, self._films.outer
+        n_cav, n_i = fi.layout.interior.shape
+        h1 = p.c1 - x * self._cos_in - y * self._sin_in + ps["in_node"] @ d
+        h1m = p.c1 - x * self._cos_in_mid - y * self._sin_in_mid + ps["in_mid"] @ d
+        h1f = p.c1 - x * self._cos_in_full - y * self._sin_in_full + ps["in_full"] @ d
+        h2 = p.c2 - ps["out_node"] @ d
+        h2m = p.c2 - ps["out_mid"] @ d
+        h2f = p.c2 - ps["out_full"] @ d
+        h_min = float(min(h1f.min(), h1m.min(), h2f.min(), h2m.min()))
+        no, nm = (n_cav, n_i), fi.layout.theta_mid.shape
+        no2, nm2 = fo.layout.interior.shape, fo.layout.theta_mid.shape
+        return (h1.reshape(no), h1m.reshape(nm)), (h2.reshape(no2), h2m.reshape(nm2)), h_min
+
+    def rate(self, x: float, y: float, vx: float, vy: float, d: np.ndarray) -> RingRate:
+        """The ring's rate and the forces at journal ``(x, y, vx, vy)`` (m, m/s) and ring ``d`` (m).
+
+        Raises
+        ------
+        ContactError
+            A film closes (``h_min <= (1 - eps_limit)`` of its clearance) or the journal is at the
+            contact limit, under ``contact = "error"``.
+        """
+        p = self.params
+        d = np.asarray(d, dtype=float)
+        if d.shape != (self.n_state,):
+            raise ValueError(f"ring state must have shape ({self.n_state},); got {d.shape}")
+        x, y, saturated = self._films._admit(x, y)
+        (h1, h1m), (h2, h2m), h_min = self._films_at(x, y, d)
+        if not h_min > (1.0 - p.eps_limit) * min(p.c1, p.c2):
+            if self.contact == "error" or not h_min > 0:
+                raise ContactError(
+                    f"a film closes with the elastic ring: h_min = {h_min:.6g} m at x = {x!r}, y = {y!r} "
+                    f"(limit (1 - eps_limit) min(c1, c2) = {(1 - p.eps_limit) * min(p.c1, p.c2):.6g} m)"
+                )
+            saturated = True
+        fi, fo = self._films.inner, self._films.outer
+        mi, mo = fi.modes, fo.modes
+        ps = self._psi
+        g0 = -(vx * self._cos_in + vy * self._sin_in)
+        G1 = np.vstack([g0[None, :], ps["in_node"].T])
+        G2 = -ps["out_node"].T
+        P1 = film_response_fields(
+            h1, h1m, np.ascontiguousarray(G1), fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src, mi.phi, False
+        )
+        P2 = film_response_fields(
+            h2, h2m, np.ascontiguousarray(G2), fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src, mo.phi, False
+        )
+        q_c, fin, fout = self._contact_q(x, y, d)
+        b = self.K @ d - q_c
+        # the fields are symmetric about the mid-plane: the half with the mirrored weights
+        hz1, w1 = self._half_z(mi)
+        hz2, w2 = self._half_z(mo)
+        u, Pi, Po, D = ring_rate(
+            P1[0, :, :hz1],
+            P1[1:, :, :hz1],
+            P2[:, :, :hz2],
+            ps["in_node"],
+            ps["out_node"],
+            w1,
+            w2,
+            self._s1,
+            self._s2,
+            b,
+        )
+        zi = Pi @ w1
+        zo = Po @ w2
+        fx_in = fi.f_scale * float(zi @ fi.cos)
+        fy_in = fi.f_scale * float(zi @ fi.sin)
+        fx_out = fo.f_scale * float(zo @ fo.cos)
+        fy_out = fo.f_scale * float(zo @ fo.sin)
+        frx = -float(fin @ self._boss_cos)
+        fry = -float(fin @ self._boss_sin)
+        fx, fy = fx_in, fy_in
+        if self.journal_force == "total":
+            fx, fy = fx + frx, fy + fry
+        res = DamperResult(
+            Fx=fx,
+            Fy=fy,
+            eps=math.hypot(x, y) / p.c1,
+            beta=math.atan2(y, x),
+            h_min=h_min,
+            p_max_inner=fi.p_scale * max(float(Pi.max()), 0.0),
+            p_max_outer=fo.p_scale * max(float(Po.max()), 0.0),
+            Fx_outer=fx_out,
+            Fy_outer=fy_out,
+            Fx_ring=frx,
+            Fy_ring=fry,
+            saturated=bool(saturated),
+        )
+        return RingRate(res, u, fin, fout, D)

@@ -1,0 +1,200 @@
+"""Time integration of the elastic ring's state: an L-stable implicit step, and driven orbits.
+
+The ring's rate ``d' = f(x, y, vx, vy, d)`` (:meth:`ersfd.elastic_ring.ElasticERSFD.rate`) is stiff:
+a boss in contact relaxes at ``k_contact / c`` (~1e5-1e6 1/s for the default contact stiffness
+against the local film damping), far faster than the journal moves. The step is Alexander's
+two-stage, second-order, L-stable SDIRK (``gamma = 1 - 1/sqrt 2``; stiff modes are damped, not
+amplified, at any step) with a Newton iteration per stage whose Jacobian
+``df/dd ~ D^-1 (K_d + K_contact)`` (``D = dQ_film/dd'``, the films' damping on the ring, from the
+balance itself; the film geometry's own dependence on ``d`` left out) is formed at every iterate.
+
+The journal's motion over a step is the caller's: a function ``journal(tau) -> (x, y, vx, vy)`` for
+``tau`` in ``[0, h]``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["RingStep", "advance", "drive", "ring_step"]
+
+GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
+#: Simplified-Newton iterations per stage before the step is refused.
+MAX_STAGE_NEWTON = 12
+#: Stage convergence: largest node update below this fraction of the inner clearance.
+STAGE_TOL = 5e-8
+
+Journal = Callable[[float], tuple[float, float, float, float]]
+
+
+@dataclass
+class RingStep:
+    """Result of one ring step: the new state, its rate, and the work done."""
+
+    d: np.ndarray
+    d_dot: np.ndarray
+    newton: int
+
+
+def _jacobian(model, rr) -> np.ndarray:
+    rp = model.ring_params
+    kc = np.zeros(model.n_state)
+    kc[model.ring.inner_nodes] = rp.k_contact * (rr.contact_inner > 0)
+    kc[model.ring.outer_nodes] = rp.k_contact * (rr.contact_outer > 0)
+    return np.linalg.solve(rr.D, model.K + np.diag(kc))
+
+
+def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
+    """Advance the ring state ``d`` (m) by ``h`` (s) with the journal moving as ``journal(tau)``.
+
+    Parameters
+    ----------
+    model : ersfd.elastic_ring.ElasticERSFD
+    d : ndarray (n_state,)
+        Ring node displacements at the step's start, m.
+    h : float
+        Step, s (> 0).
+    journal : callable
+        ``tau -> (x, y, vx, vy)`` (m, m/s) over ``[0, h]``.
+
+    Raises
+    ------
+    RingStepError
+        A stage's Newton iteration does not converge (the step is too long for the contacts'
+        switching: :func:`advance` halves it).
+    """
+    if not (h > 0 and math.isfinite(h)):
+        raise ValueError(f"ring step h must be a finite number > 0 (s); got {h!r}")
+    d = np.asarray(d, dtype=float)
+    tol = STAGE_TOL * model.params.c1
+    rr0 = model.rate(*journal(0.0), d)
+    stages = []
+    guess_rate = rr0.d_dot
+    total = 0
+    for i, c in enumerate((GAMMA, 1.0)):
+        base = d.copy()
+        if i == 1:
+            base += (1.0 - GAMMA) * h * stages[0]
+        state = journal(c * h)
+        z = d + c * h * guess_rate
+        rr = model.rate(*state, z)
+        g = z - base - GAMMA * h * rr.d_dot
+        gn = float(np.linalg.norm(g))
+        it = 0
+        while np.max(np.abs(g)) > tol:
+            it += 1
+            if it > MAX_STAGE_NEWTON:
+                raise RingStepError(
+                    f"elastic ring: stage {i + 1} of a {h:.6g} s step did not converge in {MAX_STAGE_NEWTON} "
+                    f"iterations (residual {np.max(np.abs(g)):.3g} m); take a shorter step"
+                )
+            # Newton with the contact set and film damping where the iterate is, and a backtracking
+            # line search on the stage residual: a contact that opens or closes makes the rate
+            # piecewise smooth, and full steps can cycle across the kink
+            A = np.eye(model.n_state) - GAMMA * h * _jacobian(model, rr)
+            dz = np.linalg.solve(A, g)
+            alpha = 1.0
+            for _ in range(20):
+                zt = z - alpha * dz
+                rrt = model.rate(*state, zt)
+                gt = zt - base - GAMMA * h * rrt.d_dot
+                gtn = float(np.linalg.norm(gt))
+                if gtn < (1.0 - 1e-4 * alpha) * gn:
+                    break
+                alpha *= 0.5
+            else:
+                raise RingStepError(
+                    f"elastic ring: stage {i + 1} of a {h:.6g} s step: no descent (residual "
+                    f"{np.max(np.abs(g)):.3g} m); take a shorter step"
+                )
+            z, rr, g, gn = zt, rrt, gt, gtn
+        total += it
+        stages.append(rr.d_dot)
+        guess_rate = rr.d_dot
+    return RingStep(z, stages[1], total)
+
+
+#: Halvings of a step whose stage Newton fails before the failure is reported.
+MAX_HALVINGS = 10
+
+
+class RingStepError(RuntimeError):
+    """A ring step's stage Newton failed (see :func:`ring_step`)."""
+
+
+def advance(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
+    """:func:`ring_step` over ``h``, halved (recursively, up to :data:`MAX_HALVINGS` times) where a
+    stage's Newton iteration fails: a contact that opens or closes within the step, or a transient
+    faster than the step, is resolved by shorter steps rather than refused."""
+
+    def go(d, t0, h, depth):
+        try:
+            return ring_step(model, d, h, lambda tau: journal(t0 + tau))
+        except RingStepError:
+            if depth >= MAX_HALVINGS:
+                raise
+            a = go(d, t0, 0.5 * h, depth + 1)
+            b = go(a.d, t0 + 0.5 * h, 0.5 * h, depth + 1)
+            return RingStep(b.d, b.d_dot, a.newton + b.newton)
+
+    return go(np.asarray(d, dtype=float), 0.0, h, 0)
+
+
+def drive(
+    model,
+    orbit: Callable[[float], tuple[float, float, float, float]],
+    t: np.ndarray,
+    d0: np.ndarray | None = None,
+    substeps: int = 1,
+) -> dict[str, np.ndarray]:
+    """Drive the damper along a prescribed journal orbit and record forces and ring states.
+
+    Parameters
+    ----------
+    model : ersfd.elastic_ring.ElasticERSFD
+    orbit : callable
+        ``t -> (x, y, vx, vy)`` (s -> m, m/s).
+    t : ndarray
+        Sample times, s (increasing); the ring is integrated between them in ``substeps`` steps.
+    d0 : ndarray, optional
+        Ring state at ``t[0]`` (default: the static ring at the orbit's first position).
+    substeps : int
+        Ring steps between two samples.
+
+    Returns
+    -------
+    dict
+        ``t`` (s), ``Fx, Fy`` (N, the model's journal force), ``Fx_ring, Fy_ring`` (N), ``d`` (m,
+        (n, n_state)), ``d_dot`` (m/s), ``contact_inner`` (N, (n, n_boss)), ``power`` (W, the power
+        the journal puts into the damper, ``-(Fx vx + Fy vy)`` of the total force).
+    """
+    t = np.asarray(t, dtype=float)
+    x0, y0, _, _ = orbit(float(t[0]))
+    d = model.static_ring(x0, y0) if d0 is None else np.asarray(d0, dtype=float).copy()
+    out = {k: [] for k in ("Fx", "Fy", "Fx_ring", "Fy_ring", "d", "d_dot", "contact_inner", "power")}
+    for k in range(len(t)):
+        if k:
+            h = (t[k] - t[k - 1]) / substeps
+            for j in range(substeps):
+                t0 = t[k - 1] + j * h
+                d = advance(model, d, h, lambda tau, t0=t0: orbit(t0 + tau)).d
+        x, y, vx, vy = orbit(float(t[k]))
+        rr = model.rate(x, y, vx, vy, d)
+        r = rr.result
+        fin_x = r.Fx if model.journal_force == "total" else r.Fx + r.Fx_ring
+        fin_y = r.Fy if model.journal_force == "total" else r.Fy + r.Fy_ring
+        out["Fx"].append(r.Fx)
+        out["Fy"].append(r.Fy)
+        out["Fx_ring"].append(r.Fx_ring)
+        out["Fy_ring"].append(r.Fy_ring)
+        out["d"].append(d.copy())
+        out["d_dot"].append(rr.d_dot)
+        out["contact_inner"].append(rr.contact_inner)
+        out["power"].append(-(fin_x * vx + fin_y * vy))
+    res = {k: np.asarray(v) for k, v in out.items()}
+    res["t"] = t
+    return res
