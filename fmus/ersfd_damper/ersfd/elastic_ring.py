@@ -40,7 +40,8 @@ import numpy as np
 from .ersfd_model import ERSFD
 from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult
-from .ring_films import film_response_fields, ring_rate
+from .reynolds import modes_to_field
+from .ring_films import film_response_modes, ring_rate
 from .ring_structure import RingStructure
 
 __all__ = ["ElasticERSFD", "ElasticRingParams", "RingRate"]
@@ -175,16 +176,6 @@ class ElasticERSFD:
         self._s1 = -fi.f_scale  # inner film pressure pushes the ring outward
         self._s2 = fo.f_scale  # outer film pressure pushes it inward
 
-    @staticmethod
-    def _half_z(modes) -> tuple[int, np.ndarray]:
-        """Axial nodes up to the mid-plane and their weights (mirrored nodes counted twice)."""
-        nz = modes.wz.size
-        half = nz // 2 + 1 if nz % 2 else nz // 2
-        w = 2.0 * modes.wz[:half]
-        if nz % 2:
-            w[-1] = modes.wz[half - 1]
-        return half, np.ascontiguousarray(w)
-
     # -- identity ----------------------------------------------------------------------------
     def describe(self) -> dict:
         """JSON-able identity (parameters, ring, grid, options) for caches and manifests."""
@@ -272,31 +263,21 @@ class ElasticERSFD:
         g0 = -(vx * self._cos_in + vy * self._sin_in)
         G1 = np.vstack([g0[None, :], ps["in_node"].T])
         G2 = -ps["out_node"].T
-        P1 = film_response_fields(
-            h1, h1m, np.ascontiguousarray(G1), fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src, mi.phi, False
+        X1 = film_response_modes(
+            h1, h1m, np.ascontiguousarray(G1), fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src
         )
-        P2 = film_response_fields(
-            h2, h2m, np.ascontiguousarray(G2), fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src, mo.phi, False
+        X2 = film_response_modes(
+            h2, h2m, np.ascontiguousarray(G2), fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src
         )
         q_c, fin, fout = self._contact_q(x, y, d)
         b = self.K @ d - q_c
-        # the fields are symmetric about the mid-plane: the half with the mirrored weights
-        hz1, w1 = self._half_z(mi)
-        hz2, w2 = self._half_z(mo)
-        u, Pi, Po, D = ring_rate(
-            P1[0, :, :hz1],
-            P1[1:, :, :hz1],
-            P2[:, :, :hz2],
-            ps["in_node"],
-            ps["out_node"],
-            w1,
-            w2,
-            self._s1,
-            self._s2,
-            b,
+        u, x1, x2, D = ring_rate(
+            X1, X2, ps["in_node"], ps["out_node"], mi.wint, mo.wint, self._s1, self._s2, b
         )
-        zi = Pi @ w1
-        zo = Po @ w2
+        zi = mi.wint @ x1
+        zo = mo.wint @ x2
+        Pi = modes_to_field(x1, mi.phi)
+        Po = modes_to_field(x2, mo.phi)
         fx_in = fi.f_scale * float(zi @ fi.cos)
         fy_in = fi.f_scale * float(zi @ fi.sin)
         fx_out = fo.f_scale * float(zo @ fo.cos)

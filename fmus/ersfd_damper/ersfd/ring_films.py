@@ -24,17 +24,17 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .reynolds import film_operator, modes_to_field, solve_modes
+from .reynolds import film_operator
 
-__all__ = ["film_response_fields", "ring_rate"]
+__all__ = ["film_response_modes", "ring_rate"]
 
 
 @numba.njit(cache=True)
-def film_response_fields(h_node, h_mid, G, c, inv_dth2, lam_k, src, phi, periodic):  # pragma: no cover
-    """Unclipped normalised pressure fields of squeeze-velocity patterns ``G`` (n_rhs, N) at the
-    interior nodes of a film of thickness ``h_node`` (n_cav, n_i) / ``h_mid`` (m).
-
-    Returns ``(n_rhs, N, n_z_nodes)`` fields, ``N = n_cav n_i``."""
+def film_response_modes(h_node, h_mid, G, c, inv_dth2, lam_k, src):  # pragma: no cover
+    """Axial-mode coefficients of the unclipped normalised pressure of squeeze-velocity patterns
+    ``G`` (n_rhs, N) in a film of thickness ``h_node`` (n_cav, n_i) / ``h_mid`` (m): ``(n_rhs, M, N)``,
+    ``N = n_cav n_i``, ``M`` the axial modes (the field is ``modes_to_field(X[r], phi)``, its axial
+    integral ``wint @ X[r]``). The film operator is built once for all patterns."""
     n_cav, n_i = h_node.shape
     n = n_cav * n_i
     inv_c = 1.0 / c
@@ -43,33 +43,48 @@ def film_response_fields(h_node, h_mid, G, c, inv_dth2, lam_k, src, phi, periodi
         for b in range(h_mid.shape[1]):
             t = h_mid[a, b] * inv_c
             h3m[a, b] = t * t * t
-    lo, up, dg0 = film_operator(h3m, inv_dth2, periodic)
+    lo, up, dg0 = film_operator(h3m, inv_dth2, False)
     h3 = np.empty(n)
     for a in range(n_cav):
         for b in range(n_i):
             t = h_node[a, b] * inv_c
             h3[a * n_i + b] = t * t * t
+    # per axial mode: factor the tridiagonal system once (the film is not periodic: cavities have
+    # edges), then a forward and a back sweep per pattern
     m = src.shape[0]
     nb = G.shape[0]
-    out = np.empty((nb, n, phi.shape[1]))
-    rhs = np.empty((m, n))
-    for r in range(nb):
-        for k in range(m):
-            for i in range(n):
-                rhs[k, i] = src[k] * G[r, i]
-        x = solve_modes(lo, up, dg0, h3, lam_k, rhs, periodic)
-        out[r] = modes_to_field(x, phi)
+    out = np.empty((nb, m, n))
+    cp = np.empty(n)
+    inv = np.empty(n)
+    dp = np.empty(n)
+    for k in range(m):
+        lk = lam_k[k]
+        iv = 1.0 / (dg0[0] - lk * h3[0])
+        inv[0] = iv
+        cp[0] = up[0] * iv
+        for i in range(1, n):
+            iv = 1.0 / (dg0[i] - lk * h3[i] - lo[i] * cp[i - 1])
+            inv[i] = iv
+            cp[i] = up[i] * iv
+        sk = src[k]
+        for r in range(nb):
+            dp[0] = sk * G[r, 0] * inv[0]
+            for i in range(1, n):
+                dp[i] = (sk * G[r, i] - lo[i] * dp[i - 1]) * inv[i]
+            o = out[r, k]
+            o[n - 1] = dp[n - 1]
+            for i in range(n - 2, -1, -1):
+                o[i] = dp[i] - cp[i] * o[i + 1]
     return out
 
 
 def ring_rate(
-    P1_0: np.ndarray,
-    P1b: np.ndarray,
-    P2b: np.ndarray,
+    X1: np.ndarray,
+    X2: np.ndarray,
     psi1: np.ndarray,
     psi2: np.ndarray,
-    wz1: np.ndarray,
-    wz2: np.ndarray,
+    wint1: np.ndarray,
+    wint2: np.ndarray,
     s1: float,
     s2: float,
     b: np.ndarray,
@@ -78,14 +93,15 @@ def ring_rate(
 
     Parameters
     ----------
-    P1_0 : ndarray (N1, nz1)
-        The inner film's normalised pressure of the journal's squeeze alone.
-    P1b, P2b : ndarray (n_d, N, nz)
-        Fields of unit ring-coordinate rates (inner, outer film).
+    X1 : ndarray (1 + n_d, M1, N1)
+        Inner film modal solutions (:func:`film_response_modes`): the journal's squeeze, then unit
+        ring-coordinate rates.
+    X2 : ndarray (n_d, M2, N2)
+        Outer film modal solutions of unit ring-coordinate rates.
     psi1, psi2 : ndarray (N, n_d)
         Ring shape functions at the films' interior nodes.
-    wz1, wz2 : ndarray (nz,)
-        Axial weights.
+    wint1, wint2 : ndarray (M,)
+        Axial integrals of the modes.
     s1, s2 : float
         Signed force scales (N per unit normalised pressure integral; + pushes the ring outward).
     b : ndarray (n_d,)
@@ -93,14 +109,15 @@ def ring_rate(
 
     Returns
     -------
-    ddot, P1, P2, D
-        The rate (m/s), the inner and outer normalised fields at that rate, and ``D = dQ/dddot`` (N s/m).
+    ddot, x1, x2, D
+        The rate (m/s), the inner and outer modal solutions at that rate ((M, N) each), and
+        ``D = dQ/dddot`` (N s/m).
     """
-    Z1b = P1b @ wz1  # (n_d, N1): z-integrated unit responses
-    Z2b = P2b @ wz2
-    D = s1 * (psi1.T @ Z1b.T) + s2 * (psi2.T @ Z2b.T)
-    q0 = s1 * (psi1.T @ (P1_0 @ wz1))
+    Z1 = np.einsum("rkn,k->rn", X1, wint1)  # axial integrals of the unit responses
+    Z2 = np.einsum("rkn,k->rn", X2, wint2)
+    D = s1 * (psi1.T @ Z1[1:].T) + s2 * (psi2.T @ Z2.T)
+    q0 = s1 * (psi1.T @ Z1[0])
     u = np.linalg.solve(D, b - q0)
-    P1 = P1_0 + np.tensordot(u, P1b, axes=1)
-    P2 = np.tensordot(u, P2b, axes=1)
-    return u, P1, P2, D
+    x1 = X1[0] + np.tensordot(u, X1[1:], axes=1)
+    x2 = np.tensordot(u, X2, axes=1)
+    return u, x1, x2, D
