@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "RING_KEYS",
     "SIGN_CONVENTION",
     "build_model",
     "circular_orbit",
@@ -31,26 +32,61 @@ SIGN_CONVENTION = (
 )
 
 
+#: ``--set`` keys of the ring (not ERSFDParams fields): the model and the elastic ring's parameters.
+RING_KEYS = ("ring", "k_contact", "interference", "n_per")
+
+
 def build_model(
-    kind: str, sets: Mapping[str, Any], film: str, grid: Any = None, contact: str = "error"
+    kind: str,
+    sets: Mapping[str, Any],
+    film: str,
+    grid: Any = None,
+    contact: str = "error",
+    *,
+    allow_elastic: bool = False,
 ) -> Any:
-    """An :class:`ersfd.ERSFD` or :class:`ersfd.FLSFD` from parameter values (SI).
+    """An :class:`ersfd.ERSFD`, :class:`ersfd.FLSFD` or elastic-ring damper from parameter values (SI).
 
     Parameters
     ----------
     kind : str
         ``"ersfd"`` or ``"flsfd"`` (the plain SFD of the same clearance, ``FLSFDParams.from_ersfd``).
     sets : mapping
-        ``ERSFDParams`` fields to change (SI); ``c`` sets the FLSFD clearance (m).
+        ``ERSFDParams`` fields to change (SI); ``c`` sets the FLSFD clearance (m); ``ring``
+        (``"kinematic"``, the default, or ``"elastic"``: :class:`ersfd.elastic_ring.ElasticERSFD`) and
+        the elastic ring's ``k_contact`` (N/m), ``interference`` (m), ``n_per``.
     film : str
-        ``"pi"``, ``"2pi"`` or ``"reynolds"``.
+        ``"pi"``, ``"2pi"`` or ``"reynolds"`` (the elastic ring: ``"2pi"`` only).
     grid : ersfd.Grid, optional
     contact : str
         ``"error"`` or ``"saturate"``.
+    allow_elastic : bool
+        Whether the caller handles a model with internal state (the elastic ring has no
+        ``evaluate(x, y, vx, vy)``); if not, ``ring = "elastic"`` is refused with the reason.
     """
     from ersfd import ERSFD, FLSFD, ERSFDParams, FLSFDParams
 
     sets = dict(sets)
+    ring = {k: sets.pop(k) for k in RING_KEYS if k in sets}
+    kind_ring = ring.pop("ring", "kinematic")
+    if kind_ring not in ("kinematic", "elastic"):
+        raise ValueError(f"ring must be 'kinematic' or 'elastic'; got {kind_ring!r}")
+    if kind_ring == "kinematic" and ring:
+        raise ValueError(f"{', '.join(sorted(ring))} apply to ring=elastic only")
+    if kind_ring == "elastic":
+        if kind != "ersfd":
+            raise ValueError("ring=elastic is a parameter of the ERSFD, not of the plain SFD")
+        if film != "2pi":
+            raise ValueError(f"ring=elastic takes the 2pi film only (--film 2pi); got film {film!r}")
+        if not allow_elastic:
+            raise ValueError(
+                "ring=elastic has internal state (the ring's coordinates): this action evaluates a "
+                "memoryless force; `gearcosim damper coefficients` takes it"
+            )
+        from ersfd.elastic_ring import ElasticERSFD, ElasticRingParams
+
+        p = ERSFDParams().replace(**sets) if sets else ERSFDParams()
+        return ElasticERSFD(p, ElasticRingParams(**ring), grid=grid, film=film, contact=contact)
     if "c" in sets:
         if kind == "ersfd":
             raise ValueError("the ERSFD has clearances c1 and c2 (or h_boss), not 'c'")
@@ -165,13 +201,54 @@ def coefficient_report(
         The static position, a step or an orbit reaches contact.
     """
     from ersfd import linearise, orbit_coefficients
+    from ersfd.elastic_ring import ElasticERSFD
 
     c = _clearance(model)
     attitude = beta + getattr(model.params, "theta0", 0.0)
     x0, y0 = eps * c * math.cos(attitude), eps * c * math.sin(attitude)
+    if isinstance(model, ElasticERSFD):
+        return _elastic_report(model, x0, y0, frequencies_hz, amplitude * c, orbit)
     out: dict[str, Any] = {"sign_convention": SIGN_CONVENTION, **linearise(model, x0, y0).to_json()}
     if frequencies_hz:
         out["orbits"] = [
             orbit_coefficients(model, x0, y0, f, amplitude * c, orbit=orbit).to_json() for f in frequencies_hz
         ]
+    return out
+
+
+#: Frequencies (Hz) of the elastic ring's linearised coefficients when none are asked for.
+ELASTIC_FREQUENCIES_HZ = (10.0, 100.0, 1000.0, 10000.0)
+
+
+def _elastic_report(
+    model: Any, x0: float, y0: float, frequencies_hz: Sequence[float], amplitude: float, orbit: str
+) -> dict[str, Any]:
+    """:func:`coefficient_report` of the elastic ring: coefficients per frequency (the ring's state
+    makes them frequency dependent), linearised where the force is differentiable, and the
+    equivalent coefficients of line orbits at the asked frequencies."""
+    from ersfd.elastic_coefficients import elastic_linearise, elastic_orbit_coefficients
+
+    if orbit != "line":
+        raise ValueError("ring=elastic: only line orbits (--orbit line) are implemented")
+    freqs = list(frequencies_hz) or list(ELASTIC_FREQUENCIES_HZ)
+    out: dict[str, Any] = {
+        "sign_convention": SIGN_CONVENTION,
+        "x0": x0,
+        "y0": y0,
+        "frequency_dependent": True,
+    }
+    try:
+        lin = elastic_linearise(model, x0, y0, freqs)
+    except ValueError as exc:
+        if not frequencies_hz:
+            raise ValueError(f"{exc}; give --freq-hz for the orbits' equivalent coefficients") from None
+        out["linearised_note"] = str(exc)
+        lin = []
+    out["linearised"] = [r.to_json() for r in lin]
+    if frequencies_hz:
+        out["orbits"] = [
+            elastic_orbit_coefficients(model, x0, y0, f, amplitude).to_json() for f in frequencies_hz
+        ]
+    first = (out["linearised"] or out["orbits"])[0]
+    out["static_force"] = first["static_force"]
     return out

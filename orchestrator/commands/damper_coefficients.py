@@ -120,7 +120,7 @@ def _frequencies(args: argparse.Namespace) -> list[float]:
 def _model(args: argparse.Namespace):
     grid = parse_grid(args.grid)
     try:
-        return build_model(args.model, parse_sets(args.sets), args.film, grid)
+        return build_model(args.model, parse_sets(args.sets), args.film, grid, allow_elastic=True)
     except ValueError as exc:
         raise ValueError(f"--set: {exc}") from None
 
@@ -196,10 +196,25 @@ def format_table(doc: dict) -> str:
         f"Fy = {doc['static_force'][1]:.6g} N",
         SIGN_CONVENTION,
         "",
-        f"small-perturbation limit (frequency independent; step {doc['step']:.3g} m, change on halving "
-        f"the step {doc['convergence']:.2g}):",
     ]
-    out = "\n".join(lines) + "\n" + _block(doc)
+    if doc.get("frequency_dependent"):  # the elastic ring: per frequency
+        lines.append(
+            "linearised coefficients per frequency (the ring's state makes them frequency dependent):"
+        )
+        out = "\n".join(lines) + "\n"
+        for o in doc["linearised"]:
+            out += (
+                f"\n{o['frequency_hz']:g} Hz (step {o['step']:.3g} m, change on halving the step "
+                f"{o['convergence']:.2g}):\n" + _block(o)
+            )
+        if doc.get("linearised_note"):
+            out += f"\nno linearisation: {doc['linearised_note']}\n"
+    else:
+        lines.append(
+            f"small-perturbation limit (frequency independent; step {doc['step']:.3g} m, change on halving "
+            f"the step {doc['convergence']:.2g}):"
+        )
+        out = "\n".join(lines) + "\n" + _block(doc)
     for o in doc.get("orbits", []):
         out += (
             f"\nequivalent coefficients of {o['orbit']} orbits, amplitude {o['amplitude']:.4g} m, "

@@ -130,3 +130,45 @@ def test_argparse_refusals(capsys, argv, needle):
         main(["damper", "coefficients", *argv])
     err = capsys.readouterr().err
     assert exc.value.code == 2 and needle in err and "Traceback" not in err
+
+
+# -- ring=elastic: frequency-dependent coefficients ----------------------------------------------
+def test_elastic_ring_coefficients_per_frequency_match_the_kernel(capsys):
+    from ersfd.elastic_coefficients import elastic_linearise
+    from ersfd.elastic_ring import ElasticERSFD, ElasticRingParams
+
+    d = coefficients_json(
+        capsys, "--set", "ring=elastic", "--set", "n_per=1", "--film", "2pi", "--eps", "0.3"
+    )
+    assert d["frequency_dependent"] and "orbits" not in d and d["set"] == {"ring": "elastic", "n_per": 1}
+    freqs = [o["frequency_hz"] for o in d["linearised"]]
+    assert freqs == [10.0, 100.0, 1000.0, 10000.0]
+    want = elastic_linearise(ElasticERSFD(ring=ElasticRingParams(n_per=1)), d["x0"], d["y0"], freqs)
+    for got, w in zip(d["linearised"], want, strict=True):
+        assert set(got["parts"]) == {"inner_film", "ring", "total"}
+        np.testing.assert_allclose(got["stiffness"], w.stiffness, rtol=1e-12)
+        np.testing.assert_allclose(got["damping"], w.damping, rtol=1e-12)
+    code, out, _ = run(capsys, "--set", "ring=elastic", "--set", "n_per=1", "--film", "2pi", "--eps", "0.3")
+    assert code == 0 and "10000 Hz" in out and "frequency dependent" in out
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--set", "ring=elastic"], "2pi film only (--film 2pi)"),
+        (["--set", "ring=elastic", "--film", "2pi"], "contact switch"),  # the centre: no derivative
+        (["--set", "ring=springy", "--film", "2pi"], "'kinematic' or 'elastic'"),
+        (["--set", "k_contact=1e7"], "ring=elastic only"),
+        (["--model", "flsfd", "--set", "ring=elastic", "--film", "2pi"], "not of the plain SFD"),
+        (["--set", "ring=elastic", "--set", "n_per=0", "--film", "2pi"], "n_per"),
+    ],
+)
+def test_elastic_ring_refusals(capsys, argv, words):
+    code, _, err = run(capsys, *argv)
+    assert code == 2 and words in err and "Traceback" not in err
+
+
+def test_other_damper_actions_refuse_the_elastic_ring(capsys):
+    code = main(["damper", "curve", "--set", "ring=elastic", "--film", "2pi"])
+    err = capsys.readouterr().err
+    assert code == 2 and "internal state" in err

@@ -174,6 +174,20 @@ def _result(x0, y0, static, K, C, **extra) -> DamperCoefficients:
     )
 
 
+def _period_parts(model: ElasticERSFD, orbit, t: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Drive one period from ring state ``d``: the parts' forces at its samples (part, n, 2) without
+    the closing sample, and the ring state at its end."""
+    out = drive(model, orbit, t, d)
+    ring = np.stack([out["Fx_ring"], out["Fy_ring"]], axis=-1)
+    journal = np.stack([out["Fx"], out["Fy"]], axis=-1)
+    inner = journal - ring if model.journal_force == "total" else journal
+    return np.stack([inner, ring, inner + ring])[:, :-1], out["d"][-1]
+
+
+#: A period is settled when it repeats the previous one to this fraction of the force's swing.
+SETTLED = 1e-3
+
+
 def elastic_orbit_coefficients(
     model: ElasticERSFD,
     x0: float,
@@ -182,32 +196,31 @@ def elastic_orbit_coefficients(
     amplitude: float,
     *,
     n_samples: int = 64,
-    periods: int = 3,
+    max_periods: int = 400,
 ) -> DamperCoefficients:
     """Equivalent ``K`` and ``C`` of line orbits along x and y about ``(x0, y0)`` at one frequency.
 
-    The journal is driven on ``dq = a sin(w t) e_j`` for ``periods`` periods, ``n_samples`` a period
-    (:func:`ersfd.ring_dynamics.drive`); the fundamental of the force over the last period gives
+    The journal is driven on ``dq = a sin(w t) e_j``, ``n_samples`` a period
+    (:func:`ersfd.ring_dynamics.drive`), period after period until one repeats the previous to
+    ``SETTLED`` of the force's swing; the fundamental of the force over that period gives
     ``F1 = -(K + i w C) Q`` per part, as :func:`ersfd.orbit_coefficients`. The ring starts on the
-    linearised periodic response where the force is differentiable at ``q0`` (its slowest modes
-    relax in ~7 ms, many periods at high frequency), else at rest (``static_ring(q0)``); either way
-    the result is the settled orbit's, checked over the last two periods.
+    linearised periodic response where the force is differentiable at ``q0`` (its slowest modes relax
+    in ~7 ms), else at rest (``static_ring(q0)``).
 
     Raises
     ------
     RuntimeError
-        The last two periods differ by more than 1e-3 of the force (not settled: more ``periods``).
+        Not settled in ``max_periods`` periods.
     """
     x0, y0, _, _ = check_state(x0, y0, 0.0, 0.0)
     f = _positive("frequency_hz", frequency_hz)
     a = _positive("amplitude", amplitude)
     if not (isinstance(n_samples, int) and n_samples >= 8 and n_samples % 2 == 0):
         raise ValueError(f"n_samples must be an even integer >= 8; got {n_samples!r}")
-    if not (isinstance(periods, int) and periods >= 2):
-        raise ValueError(f"periods must be an integer >= 2; got {periods!r}")
+    if not (isinstance(max_periods, int) and max_periods >= 2):
+        raise ValueError(f"max_periods must be an integer >= 2; got {max_periods!r}")
     w = 2 * math.pi * f
-    T = 1.0 / f
-    t = np.linspace(0.0, periods * T, periods * n_samples + 1)
+    t = np.linspace(0.0, 1.0 / f, n_samples + 1)
     d0 = model.static_ring(x0, y0)
     h = STEP_FRACTION * model.params.c1
     try:
@@ -218,29 +231,30 @@ def elastic_orbit_coefficients(
     n = model.n_state
     F1 = []
     for e in (np.array([1.0, 0.0]), np.array([0.0, 1.0])):
-        start = d0
+        d = d0
         if J is not None:  # dq = Re(-i a e^{iwt}) e: the ring's linear response at t = 0
             rhs = (J[:n, 0:2] + 1j * w * J[:n, 2:4]) @ (-1j * a * e)
-            start = d0 + np.linalg.solve(1j * w * np.eye(n) - J[:n, 4:], rhs).real
+            d = d0 + np.linalg.solve(1j * w * np.eye(n) - J[:n, 4:], rhs).real
 
         def orbit(tt, e=e):
             s, c = math.sin(w * tt), math.cos(w * tt)
             return x0 + a * s * e[0], y0 + a * s * e[1], a * w * c * e[0], a * w * c * e[1]
 
-        out = drive(model, orbit, t, start)
-        ring = np.stack([out["Fx_ring"], out["Fy_ring"]], axis=-1)
-        journal = np.stack([out["Fx"], out["Fy"]], axis=-1)
-        inner = journal - ring if model.journal_force == "total" else journal
-        P = np.stack([inner, ring, inner + ring])  # (part, n, 2)
-        last, prev = P[:, -n_samples - 1 : -1], P[:, -2 * n_samples - 1 : -n_samples - 1]
-        if np.max(np.abs(last - prev)) > 1e-3 * max(
-            np.max(np.abs(last - last.mean(axis=1, keepdims=True))), 1e-30
-        ):
+        prev, d = _period_parts(model, orbit, t, d)
+        for _ in range(2, max_periods + 1):
+            last, d = _period_parts(model, orbit, t, d)
+            change = float(np.max(np.abs(last - prev)))
+            swing = float(np.max(np.abs(last - last.mean(axis=1, keepdims=True))))
+            if change <= SETTLED * max(swing, 1e-30):
+                break
+            prev = last
+        else:
             raise RuntimeError(
-                f"the orbit at {f:g} Hz has not settled in {periods} periods (the last two differ by "
-                f"{np.max(np.abs(last - prev)):.3g} N); take more periods"
+                f"the orbit at {f:g} Hz about ({x0:.6g}, {y0:.6g}) m has not settled in {max_periods} "
+                f"periods "
+                f"(the last two differ by {change:.3g} N of a {swing:.3g} N swing)"
             )
-        ph = w * t[-n_samples - 1 : -1]
+        ph = w * t[:-1]
         Fc = 2.0 / n_samples * np.einsum("pni,n->pi", last, np.cos(ph))
         Fs = 2.0 / n_samples * np.einsum("pni,n->pi", last, np.sin(ph))
         F1.append(Fc - 1j * Fs)  # F ~ Re(F1 e^{iwt})
