@@ -49,8 +49,9 @@ import math
 import struct
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
+import numpy as np
 from pythonfmu import Fmi2Slave, Fmi2Variability
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
@@ -68,6 +69,9 @@ except ModuleNotFoundError as exc:  # the source tree: fmus/common (see gcs_fmi_
 gcs_fmu_env.prepare_host(__file__, "ErsfdDamper", ("ersfd",))
 
 import ersfd  # noqa: E402
+import ersfd.elastic_ring  # noqa: E402
+import ersfd.ring_dynamics  # noqa: E402
+import ersfd.ring_unit  # noqa: E402
 import ersfd.surrogate  # noqa: E402  (eager: a later lazy import would look in a deleted extraction)
 import gcs_fmi_slave  # noqa: E402
 
@@ -90,6 +94,21 @@ OUTPUTS: dict[str, str] = {
     "p_max_outer": "maximum outer film gauge pressure [Pa]",
     "Fx_outer": "outer film force on the ring, x component [N]",
     "Fy_outer": "outer film force on the ring, y component [N]",
+}
+#: Bosses whose ring deflection is an output (``ring_in_k``, ``ring_out_k``; 0 for k >= n_boss).
+N_BOSS_OUTPUTS = 8
+#: The ring's outputs: name -> description (SI); registered after the film's so that those keep their
+#: value references (the standalone C FMU shares them and has no ring state).
+RING_OUTPUTS: dict[str, str] = {
+    **{
+        f"ring_in_{k}": f"ring radial deflection at inner boss {k}, outward (kinematic ring: max(0, x cos + "
+        "y sin)) [m]"
+        for k in range(N_BOSS_OUTPUTS)
+    },
+    **{
+        f"ring_out_{k}": f"ring radial deflection at outer boss {k}, outward (kinematic ring: 0) [m]"
+        for k in range(N_BOSS_OUTPUTS)
+    },
 }
 
 #: Direct feedthrough (ModelStructure ``dependencies``): output -> the inputs it depends on; the outputs
@@ -143,8 +162,34 @@ STRING_PARAMS: dict[str, tuple[str, tuple[str, ...], str]] = {
 }
 
 
+#: The elastic ring's parameters: name -> (default, allowed values or None, description); registered
+#: after the film's outputs (see RING_OUTPUTS).
+RING_PARAMS: dict[str, tuple[Any, tuple[str, ...] | None, str]] = {
+    "ring": (
+        "kinematic",
+        ("kinematic", "elastic"),
+        "ERSFD ring: kinematic (the source's, memoryless) or elastic (a structure with state; 2pi film, "
+        "backend full)",
+    ),
+    "k_contact": (1.0e8, None, "elastic ring: stiffness of one boss contact [N/m]"),
+    "interference": (0.0, None, "elastic ring: radial interference of every boss contact at assembly [m]"),
+    "n_per": (4, None, "elastic ring: ring nodes per gap between an inner and an outer boss, 1-8 [1]"),
+}
+
+#: Description of the input-timing parameter (the gear FMU's, for the elastic ring's state).
+STEP_END_DESCRIPTION = (
+    "input timing of the elastic ring: false (FMI 2.0) = the inputs set before doStep(t, h) are the "
+    "journal's state at t, moving on with its velocity over the step; true = they are the state at t + h "
+    "and the journal follows the cubic through both ends (set by the gearcosim master); the kinematic "
+    "ring is memoryless and ignores it [true | false]"
+)
+
+
 class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
     """Squeeze film damper slave (FMI 2.0 co-simulation, pythonfmu); see the module docstring."""
+
+    #: The elastic ring's state (None for the memoryless kinematic ring and before initialisation).
+    _STATE_ATTRS: ClassVar[tuple[str, ...]] = ("_ring_d", "_u_prev")
 
     author = "gearcosim"
     description = (
@@ -169,8 +214,16 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             self._register_parameter(name, int(default), Fmi2Variability.fixed, desc)
         for name, (default, allowed, desc) in STRING_PARAMS.items():
             self._register_parameter(name, default, Fmi2Variability.fixed, f"{desc} [{' | '.join(allowed)}]")
+        self._ring_d: Any = None
+        self._u_prev: Any = None
         self._set_rest_outputs()
         for name, desc in OUTPUTS.items():
+            self._register_output(name, desc)
+        for name, (default, allowed, desc) in RING_PARAMS.items():
+            text = f"{desc} [{' | '.join(allowed)}]" if allowed else desc
+            self._register_parameter(name, default, Fmi2Variability.fixed, text)
+        self._register_parameter("inputs_at_step_end", False, Fmi2Variability.fixed, STEP_END_DESCRIPTION)
+        for name, desc in RING_OUTPUTS.items():
             self._register_output(name, desc)
         self._index_reals()
 
@@ -183,9 +236,12 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         self.p_max_inner = self.p_max_outer = 0.0
         self.eps = self.beta = 0.0
         self.h_min = float(min(c1, c2)) if self.model == "ersfd" else float(c1)
+        for k in range(N_BOSS_OUTPUTS):
+            setattr(self, f"ring_in_{k}", 0.0)
+            setattr(self, f"ring_out_{k}", 0.0)
 
     def _param_key(self) -> tuple:
-        names = (*REAL_PARAMS, *INT_PARAMS, *STRING_PARAMS)
+        names = (*REAL_PARAMS, *INT_PARAMS, *STRING_PARAMS, *RING_PARAMS, "inputs_at_step_end")
         return tuple(getattr(self, n) for n in names)
 
     def _data_dirs(self) -> list[Path]:
@@ -200,7 +256,7 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
 
     def _build_model(self) -> None:
         """Validate the parameters and build the damper kernel; ValueError names the bad one."""
-        for name, (_, allowed, _) in STRING_PARAMS.items():
+        for name, (_, allowed, _) in (*STRING_PARAMS.items(), ("ring", RING_PARAMS["ring"])):
             value = getattr(self, name)
             if value not in allowed:
                 raise ValueError(f"parameter {name} = {value!r} is not one of {allowed}")
@@ -236,6 +292,8 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             journal_force=self.journal_force,
             contact=self.contact,
             data_dirs=self._data_dirs(),
+            ring=self.ring,
+            ring_params=(self.k_contact, self.interference, int(self.n_per)),
         )
         if self.model == "flsfd" and self.backend != "full":
             self.log(
@@ -262,17 +320,59 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         later ``do_step`` refuses with the same message.
         """
         problem = self._ensure_model()
+        if problem is None and isinstance(self._model, ersfd.ring_unit.RingUnit):
+            problem = self._start_ring()
         if problem is None:
             problem = self._evaluate()
         if problem is not None:
             self._log_problem("initialisation", problem[1], Fmi2Status.error)
 
+    def _start_ring(self) -> gcs_fmi_slave.Problem | None:
+        """The elastic ring at rest in static equilibrium with the journal at the start inputs."""
+        u = (self.x, self.y, self.vx, self.vy)
+        if not math.isfinite(sum(u)):
+            return None  # _evaluate names the bad input
+        try:
+            self._model.reset(self.x, self.y)
+        except Exception as exc:
+            return Fmi2Status.error, f"the ring's static equilibrium at x = {self.x!r}, y = {self.y!r}: {exc}"
+        self._ring_d = self._model.d.copy()
+        self._u_prev = np.array(u, dtype=float)
+        return None
+
     def _step(self, t: float, h: float) -> gcs_fmi_slave.Problem | None:
-        """Evaluate the film force at the current inputs (memoryless damper)."""
+        """Advance the elastic ring's state over the step (the kinematic ring has none), then evaluate
+        the force at the current inputs."""
         problem = self._ensure_model()
+        if problem is None and isinstance(self._model, ersfd.ring_unit.RingUnit):
+            problem = self._step_ring(h)
         if problem is None:
             problem = self._evaluate()
         return problem
+
+    def _step_ring(self, h: float) -> gcs_fmi_slave.Problem | None:
+        u = np.array([self.x, self.y, self.vx, self.vy], dtype=float)
+        if not np.all(np.isfinite(u)):
+            return None  # _evaluate names the bad input
+        if self._ring_d is None:
+            return Fmi2Status.error, "the elastic ring has no state (restored from before initialisation)"
+        unit = self._model
+        unit.d = self._ring_d.copy()
+        motion = "ends" if self.inputs_at_step_end else "hold"
+        try:
+            unit.step(self._u_prev, u, h, motion)
+        except ersfd.ContactError as exc:
+            return (
+                Fmi2Status.discard,
+                f"contact during the ring's step of {h!r} s ({exc}); a smaller step may help",
+            )
+        except ersfd.ring_dynamics.RingStepError as exc:
+            return Fmi2Status.discard, f"{exc}"
+        except Exception as exc:
+            return Fmi2Status.error, f"the ring's step failed: {type(exc).__name__}: {exc}"
+        self._ring_d = unit.d.copy()
+        self._u_prev = u
+        return None
 
     def get_real(self, vrs: list[int]) -> list[float]:
         """Real values by value reference; outputs follow the current inputs (direct feedthrough).
@@ -299,6 +399,11 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         problem = self._ensure_model()
         if problem is not None:
             raise ValueError(f"{self.instance_name}: {problem[1]}")
+        if isinstance(self._model, ersfd.ring_unit.RingUnit):
+            raise ValueError(
+                f"{self.instance_name}: ring = 'elastic' has internal state; a host evaluating the "
+                "kernel outside FMI (the native engine) does not carry it yet"
+            )
         return self._model.model if isinstance(self._model, _Fallback) else self._model
 
     def _ensure_model(self) -> gcs_fmi_slave.Problem | None:
@@ -321,7 +426,10 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             bad = [f"input {n} = {getattr(self, n)!r}" for n in INPUTS if not math.isfinite(getattr(self, n))]
             if bad:
                 return Fmi2Status.error, f"{', '.join(bad)} is not finite"
+        ring = isinstance(self._model, ersfd.ring_unit.RingUnit)
         try:
+            if ring:
+                self._model.d = self._ring_d.copy()
             res = self._model.evaluate(self.x, self.y, self.vx, self.vy)
         except ersfd.ContactError as exc:
             return Fmi2Status.discard, (
@@ -341,8 +449,24 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
                 f"vx = {self.vx!r}, vy = {self.vy!r}"
             )
         self.__dict__.update(values)
+        self.__dict__.update(self._boss_outputs(ring))
         self._evaluated = struct.pack("4d", self.x, self.y, self.vx, self.vy)
         return None
+
+    def _boss_outputs(self, ring: bool) -> dict[str, float]:
+        """``ring_in_k``, ``ring_out_k``: the elastic ring's state, the kinematic ring's push."""
+        n = int(self.n_boss) if self.model == "ersfd" else 0
+        out = {f"ring_{side}_{k}": 0.0 for side in ("in", "out") for k in range(N_BOSS_OUTPUTS)}
+        if ring:
+            inner, outer = self._model.boss_deflections()
+        elif n:
+            th = self.theta0 + 2 * math.pi * np.arange(n) / n
+            inner, outer = np.maximum(self.x * np.cos(th) + self.y * np.sin(th), 0.0), np.zeros(n)
+        else:
+            return out
+        for k in range(min(n, N_BOSS_OUTPUTS)):
+            out[f"ring_in_{k}"], out[f"ring_out_{k}"] = float(inner[k]), float(outer[k])
+        return out
 
     # ------------------------------------------------------------------ FMU state
     def _state_restored(self) -> None:
@@ -363,6 +487,8 @@ def make_damper(
     journal_force: str,
     contact: str,
     data_dirs: list[Path] | None = None,
+    ring: str = "kinematic",
+    ring_params: tuple[float, float, int] | None = None,
 ) -> Any:
     """The damper kernel for the slave's parameters (implements ``evaluate(x, y, vx, vy)``).
 
@@ -378,6 +504,11 @@ def make_damper(
         or one in the user's surrogate cache (``gearcosim surrogate train``); none is trained here.
     data_dirs : list of Path, optional
         Folders of shipped surrogates to search (default: the package's ``ersfd/data``).
+    ring : {"kinematic", "elastic"}
+        ``"elastic"``: an :class:`ersfd.ring_unit.RingUnit` over the full model (there is no
+        surrogate of the elastic ring yet: ``backend="surrogate"`` is refused, ``"auto"`` warns).
+    ring_params : (k_contact, interference, n_per), optional
+        The elastic ring's :class:`ersfd.elastic_ring.ElasticRingParams`.
 
     Raises
     ------
@@ -386,7 +517,25 @@ def make_damper(
         from the closest shipped file), or a rejected option.
     """
     if model == "flsfd":
+        if ring != "kinematic":
+            raise ValueError(
+                f"parameter ring = {ring!r} applies to model 'ersfd' (the plain SFD has no ring)"
+            )
         return ersfd.FLSFD(ersfd.FLSFDParams.from_ersfd(params), grid=grid, film=film, contact=contact)
+    if ring == "elastic":
+        if backend == "surrogate":
+            raise ValueError(
+                "ring = 'elastic' has no surrogate yet: set backend = 'full' (or 'auto') for the full model"
+            )
+        rp = ersfd.elastic_ring.ElasticRingParams(*ring_params) if ring_params else None
+        unit = ersfd.ring_unit.RingUnit(
+            ersfd.elastic_ring.ElasticERSFD(
+                params, rp, grid=grid, film=film, journal_force=journal_force, contact=contact
+            )
+        )
+        if backend == "auto":
+            return _Fallback(unit, "ring = 'elastic' has no surrogate yet: the full model is used")
+        return unit
 
     def full() -> Any:
         return ersfd.ERSFD(params, grid=grid, film=film, journal_force=journal_force, contact=contact)

@@ -275,9 +275,23 @@ class Validator:
                 self.fail(f"{key}.fmu", f"incompatible or unreadable FMU: {exc}")
                 continue
             self.parameters(spec)
+            self.elastic_ring(spec)
             self.input_table(spec, u.get("input_table"))
             out[uname] = spec
         return out
+
+    def elastic_ring(self, spec: UnitSpec) -> None:
+        """The built-in damper with ``ring = "elastic"`` is refused in runs: it has state (its ring),
+        while the run treats the built-in damper as memoryless, and the native engine and the
+        surrogate do not carry the ring yet."""
+        if spec.builtin == "ersfd_damper" and spec.parameters.get("ring") == "elastic":
+            self.fail(
+                f"units.{spec.name}.parameters.ring",
+                "'elastic' is not available in runs yet (the run, the native engine and the surrogate "
+                "treat the damper as memoryless); the elastic ring is in the damper FMU for other hosts "
+                "(ring = 'elastic', backend = 'full', film = '2pi') and in `gearcosim damper coefficients "
+                "--set ring=elastic`; allowed here: 'kinematic'",
+            )
 
     def parameters(self, spec: UnitSpec) -> None:
         iface = spec.interface

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from ersfd_damper_slave import INPUTS as DAMPER_INPUTS
 from ersfd_damper_slave import OUTPUTS as DAMPER_OUTPUTS
+from ersfd_damper_slave import RING_OUTPUTS as DAMPER_RING_OUTPUTS
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 from gear_8dof_slave import INPUTS as GEAR_INPUTS
@@ -22,7 +23,9 @@ from gear_8dof_slave import OUTPUTS as GEAR_OUTPUTS
 CONTRACT = {
     "ErsfdDamper": (
         ["x", "y", "vx", "vy"],
-        ["Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer"],
+        ["Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer"]
+        + [f"ring_in_{k}" for k in range(8)]
+        + [f"ring_out_{k}" for k in range(8)],
     ),
     "Gear8Dof": (
         ["Fpx", "Fpy", "Fgx", "Fgy"],
@@ -92,7 +95,7 @@ def test_every_gear_parameter_has_a_unit_and_a_description():
 
 def test_slave_tables_match_the_contract():
     assert list(DAMPER_INPUTS) == CONTRACT["ErsfdDamper"][0]
-    assert list(DAMPER_OUTPUTS) == CONTRACT["ErsfdDamper"][1]
+    assert [*DAMPER_OUTPUTS, *DAMPER_RING_OUTPUTS] == CONTRACT["ErsfdDamper"][1]
     assert list(GEAR_INPUTS) == CONTRACT["Gear8Dof"][0]
     assert list(GEAR_OUTPUTS) == CONTRACT["Gear8Dof"][1]
 

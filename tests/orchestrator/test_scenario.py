@@ -120,6 +120,13 @@ def test_parameters_the_unit_refuses_point_at_the_key(tmp_path):
     assert "boss_width" in issues["units.damper_p.parameters.boss_width_deg"]
 
 
+def test_the_elastic_ring_is_refused_in_runs_with_where_it_is_available(tmp_path):
+    issues = dict(refused(write(tmp_path, BASE), ["damper_p.ring='elastic'"]))
+    msg = issues["units.damper_p.parameters.ring"]
+    assert "not available in runs yet" in msg and "damper coefficients" in msg and "'kinematic'" in msg
+    load_scenario(write(tmp_path, BASE), ["damper_p.ring='kinematic'"])  # the kinematic ring: accepted
+
+
 def test_missing_fmu_file(tmp_path):
     issues = dict(refused(write(tmp_path, BASE), ["units.damper_g.fmu='nowhere/Bearing.fmu'"]))
     assert "FMU file not found" in issues["units.damper_g.fmu"]

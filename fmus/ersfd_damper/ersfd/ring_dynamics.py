@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .result import ContactError
+
 __all__ = ["RingStep", "advance", "drive", "ring_step"]
 
 GAMMA = 1.0 - 1.0 / math.sqrt(2.0)
@@ -66,6 +68,8 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
     RingStepError
         A stage's Newton iteration does not converge (the step is too long for the contacts'
         switching: :func:`advance` halves it).
+    ContactError
+        The journal itself, or the ring at the stage's base point, closes a film.
     """
     if not (h > 0 and math.isfinite(h)):
         raise ValueError(f"ring step h must be a finite number > 0 (s); got {h!r}")
@@ -80,8 +84,15 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
         if i == 1:
             base += (1.0 - GAMMA) * h * stages[0]
         state = journal(c * h)
-        z = d + c * h * guess_rate
-        rr = model.rate(*state, z)
+        # predictor: the last rate carried over the stage; where it closes a film (a stiff start, a
+        # jump of the journal) the stage's base point, from which Newton's first step is the
+        # linearly implicit Euler step
+        try:
+            z = d + c * h * guess_rate
+            rr = model.rate(*state, z)
+        except ContactError:
+            z = base.copy()
+            rr = model.rate(*state, z)
         g = z - base - GAMMA * h * rr.d_dot
         gn = float(np.linalg.norm(g))
         it = 0
@@ -100,7 +111,11 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
             alpha = 1.0
             for _ in range(20):
                 zt = z - alpha * dz
-                rrt = model.rate(*state, zt)
+                try:
+                    rrt = model.rate(*state, zt)
+                except ContactError:  # the trial closes a film: a shorter step along dz
+                    alpha *= 0.5
+                    continue
                 gt = zt - base - GAMMA * h * rrt.d_dot
                 gtn = float(np.linalg.norm(gt))
                 if gtn < (1.0 - 1e-4 * alpha) * gn:
