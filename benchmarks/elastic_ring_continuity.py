@@ -1,7 +1,8 @@
 """Measured: how continuous the elastic ring's force is along driven orbits, and its convergence.
 
 Run: ``.venv/bin/python -m benchmarks.elastic_ring_continuity [--k-contact K] [--n-per N]
-[--interference I]`` (prints the figures quoted in docs/ersfd.md "Elastic ring"). Two orbits at
+[--interference I] [--inertia yes|no] [--orbit circle|line|both]`` (prints the figures quoted in
+docs/ersfd.md "Elastic ring"). Two orbits at
 5000 rpm, eps 0.5: a centred circle and a line through the centre (along x). Each is driven from a
 state without start-up transient (the circle: half a turn at 400 samples a turn first; the line: from
 its turning point, where the journal is at rest and the static ring is the ring's state), then sampled
@@ -45,15 +46,18 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--interference", type=float, default=ElasticRingParams.interference)
     ap.add_argument("--n-per", type=int, default=ElasticRingParams.n_per)
     ap.add_argument("--orbit", choices=("circle", "line", "both"), default="both")
+    ap.add_argument("--inertia", choices=("yes", "no"), default="yes" if ElasticRingParams.inertia else "no")
     a = ap.parse_args(argv)
-    ring = ElasticRingParams(k_contact=a.k_contact, interference=a.interference, n_per=a.n_per)
+    ring = ElasticRingParams(
+        k_contact=a.k_contact, interference=a.interference, n_per=a.n_per, inertia=a.inertia == "yes"
+    )
     model = ElasticERSFD(ring=ring, journal_force="total")
     omega = RPM * 2 * math.pi / 60
     period = 2 * math.pi / omega
     amp = EPS * model.params.c1
     print(
         f"k_contact = {ring.k_contact:.3g} N/m, interference = {ring.interference:.3g} m, "
-        f"n_per = {ring.n_per}"
+        f"n_per = {ring.n_per}, inertia = {ring.inertia}"
     )
     if a.orbit in ("circle", "both"):
 

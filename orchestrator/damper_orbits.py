@@ -33,7 +33,7 @@ SIGN_CONVENTION = (
 
 
 #: ``--set`` keys of the ring (not ERSFDParams fields): the model and the elastic ring's parameters.
-RING_KEYS = ("ring", "k_contact", "interference", "n_per")
+RING_KEYS = ("ring", "k_contact", "interference", "n_per", "inertia", "density")
 
 
 def build_model(
@@ -54,7 +54,8 @@ def build_model(
     sets : mapping
         ``ERSFDParams`` fields to change (SI); ``c`` sets the FLSFD clearance (m); ``ring``
         (``"kinematic"``, the default, or ``"elastic"``: :class:`ersfd.elastic_ring.ElasticERSFD`) and
-        the elastic ring's ``k_contact`` (N/m), ``interference`` (m), ``n_per``.
+        the elastic ring's ``k_contact`` (N/m), ``interference`` (m), ``n_per``, ``inertia``
+        (``true``/``false``), ``density`` (kg/m^3).
     film : str
         ``"pi"``, ``"2pi"`` or ``"reynolds"`` (the elastic ring: ``"2pi"`` only).
     grid : ersfd.Grid, optional
@@ -85,6 +86,11 @@ def build_model(
             )
         from ersfd.elastic_ring import ElasticERSFD, ElasticRingParams
 
+        if isinstance(ring.get("inertia"), str):  # --set inertia=true|false
+            flag = ring["inertia"].strip().lower()
+            if flag not in ("true", "false"):
+                raise ValueError(f"inertia must be true or false; got {ring['inertia']!r}")
+            ring["inertia"] = flag == "true"
         p = ERSFDParams().replace(**sets) if sets else ERSFDParams()
         return ElasticERSFD(p, ElasticRingParams(**ring), grid=grid, film=film, contact=contact)
     if "c" in sets:

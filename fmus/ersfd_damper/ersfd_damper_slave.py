@@ -174,6 +174,12 @@ RING_PARAMS: dict[str, tuple[Any, tuple[str, ...] | None, str]] = {
     "k_contact": (1.0e8, None, "elastic ring: stiffness of one boss contact [N/m]"),
     "interference": (0.0, None, "elastic ring: radial interference of every boss contact at assembly [m]"),
     "n_per": (4, None, "elastic ring: ring nodes per gap between an inner and an outer boss, 1-8 [1]"),
+    "ring_inertia": (
+        True,
+        None,
+        "elastic ring: keep the ring's mass (its velocity a state) or not (massless, a low-frequency "
+        "model) [true | false]",
+    ),
 }
 
 #: Description of the input-timing parameter (the gear FMU's, for the elastic ring's state).
@@ -293,7 +299,7 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             contact=self.contact,
             data_dirs=self._data_dirs(),
             ring=self.ring,
-            ring_params=(self.k_contact, self.interference, int(self.n_per)),
+            ring_params=(self.k_contact, self.interference, int(self.n_per), bool(self.ring_inertia)),
         )
         if self.model == "flsfd" and self.backend != "full":
             self.log(
@@ -488,7 +494,7 @@ def make_damper(
     contact: str,
     data_dirs: list[Path] | None = None,
     ring: str = "kinematic",
-    ring_params: tuple[float, float, int] | None = None,
+    ring_params: tuple[float, float, int, bool] | None = None,
 ) -> Any:
     """The damper kernel for the slave's parameters (implements ``evaluate(x, y, vx, vy)``).
 
@@ -507,7 +513,7 @@ def make_damper(
     ring : {"kinematic", "elastic"}
         ``"elastic"``: an :class:`ersfd.ring_unit.RingUnit` over the full model (there is no
         surrogate of the elastic ring yet: ``backend="surrogate"`` is refused, ``"auto"`` warns).
-    ring_params : (k_contact, interference, n_per), optional
+    ring_params : (k_contact, interference, n_per, inertia), optional
         The elastic ring's :class:`ersfd.elastic_ring.ElasticRingParams`.
 
     Raises

@@ -161,6 +161,7 @@ def test_elastic_ring_coefficients_per_frequency_match_the_kernel(capsys):
         (["--set", "k_contact=1e7"], "ring=elastic only"),
         (["--model", "flsfd", "--set", "ring=elastic", "--film", "2pi"], "not of the plain SFD"),
         (["--set", "ring=elastic", "--set", "n_per=0", "--film", "2pi"], "n_per"),
+        (["--set", "ring=elastic", "--set", "inertia=maybe", "--film", "2pi"], "true or false"),
     ],
 )
 def test_elastic_ring_refusals(capsys, argv, words):

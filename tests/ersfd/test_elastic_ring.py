@@ -19,8 +19,19 @@ OMEGA = 5000 * 2 * math.pi / 60  # rad/s
 
 @pytest.fixture(scope="module")
 def model1():
-    """n_per = 1: the cheapest ring, for the properties that do not depend on the discretisation."""
-    return ElasticERSFD(ring=ElasticRingParams(n_per=1))
+    """The massless ring, n_per = 1 (the cheapest), for the properties of the film balance."""
+    return ElasticERSFD(ring=ElasticRingParams(n_per=1, inertia=False))
+
+
+@pytest.fixture(scope="module")
+def massive1():
+    """The ring with its mass (the default), n_per = 1."""
+    return ElasticERSFD(ring=ElasticRingParams(n_per=1, inertia=True))
+
+
+@pytest.fixture(params=["massless", "massive"])
+def either(request, model1, massive1):
+    return model1 if request.param == "massless" else massive1
 
 
 # -- the ring alone ---------------------------------------------------------------------------
@@ -142,7 +153,10 @@ def test_rate_is_affine_in_the_journal_velocity(model1):
     d = model1.static_ring(x, y) + 1e-7 * np.sin(3 * model1.ring.node_theta)
     r0, ra, rb, rab = (model1.rate(x, y, vx, vy, d) for vx, vy in [(0, 0), (0.2, 0), (0, -0.1), (0.2, -0.1)])
     np.testing.assert_allclose(
-        rab.d_dot, ra.d_dot + rb.d_dot - r0.d_dot, rtol=0, atol=1e-9 * np.abs(rab.d_dot).max()
+        rab.state_rate,
+        ra.state_rate + rb.state_rate - r0.state_rate,
+        rtol=0,
+        atol=1e-9 * np.abs(rab.state_rate).max(),
     )
     f = lambda r: np.array([r.result.Fx, r.result.Fy])  # noqa: E731
     np.testing.assert_allclose(f(rab), f(ra) + f(rb) - f(r0), rtol=0, atol=1e-9 * np.abs(f(rab)).max())
@@ -165,7 +179,9 @@ def test_rotation_by_a_boss_pitch_permutes_the_ring(model1):
     c, s = math.cos(g), math.sin(g)
     shift = model1.n_state // P.n_boss
     rr = model1.rate(c * x - s * y, s * x + c * y, c * vx - s * vy, s * vx + c * vy, np.roll(d, shift))
-    np.testing.assert_allclose(rr.d_dot, np.roll(r.d_dot, shift), rtol=0, atol=1e-8 * np.abs(r.d_dot).max())
+    np.testing.assert_allclose(
+        rr.state_rate, np.roll(r.state_rate, shift), rtol=0, atol=1e-8 * np.abs(r.state_rate).max()
+    )
     F = np.array([r.result.Fx, r.result.Fy])
     np.testing.assert_allclose(
         [rr.result.Fx, rr.result.Fy], [c * F[0] - s * F[1], s * F[0] + c * F[1]], atol=1e-8 * np.abs(F).max()
@@ -184,7 +200,7 @@ def _largest_step(F):
     return float(np.max(np.hypot(np.diff(F[:, 0]), np.diff(F[:, 1]))))
 
 
-def test_force_is_continuous_through_the_centre(model1):
+def test_force_is_continuous_through_the_centre(either):
     """A line orbit through the centre, where every boss switches, sampled at h and h/2 across the
     crossing: the elastic ring's largest force change halves with the step (no jump: the force is
     Lipschitz in time, on the contacts' time scale ``D / k_contact`` of a few us, resolved here with
@@ -198,7 +214,7 @@ def test_force_is_continuous_through_the_centre(model1):
     k_model = ERSFD(film="2pi")
     for n in (40, 80):
         t = np.r_[lead, np.linspace(-w, w, n + 1)]
-        out = drive(model1, orbit, t)
+        out = drive(either, orbit, t)
         steps[n] = _largest_step(np.c_[out["Fx"], out["Fy"]][lead.size :])
         Fk = np.array([[(r := k_model.evaluate(*orbit(tk))).Fx, r.Fy] for tk in t[lead.size :]])
         kin[n] = _largest_step(Fk)
@@ -207,7 +223,7 @@ def test_force_is_continuous_through_the_centre(model1):
     assert kin[80] > 5 * steps[80]
 
 
-def test_work_per_cycle_is_positive_on_a_closed_orbit(model1):
+def test_work_per_cycle_is_positive_on_a_closed_orbit(either):
     """The damper dissipates: over a settled turn of a circular orbit the journal does positive work."""
     eps = 0.4
     orbit = lambda t: (  # noqa: E731
@@ -219,7 +235,7 @@ def test_work_per_cycle_is_positive_on_a_closed_orbit(model1):
     period = 2 * math.pi / OMEGA
     n = 96
     t = np.linspace(0.0, 2 * period, 2 * n + 1)
-    out = drive(model1, orbit, t)
+    out = drive(either, orbit, t)
     # settled: the second turn repeats the first's end state
     d = out["d"]
     assert np.max(np.abs(d[-1] - d[n])) < 1e-3 * np.max(np.abs(d))
@@ -235,10 +251,64 @@ def test_convergence_in_the_ring_discretisation():
     st = (0.4 * C1 * math.cos(0.2), 0.4 * C1 * math.sin(0.2), -0.3, 0.2)
     F = {}
     for n_per in (2, 4, 8):
-        m = ElasticERSFD(ring=ElasticRingParams(n_per=n_per))
+        m = ElasticERSFD(ring=ElasticRingParams(n_per=n_per, inertia=False))
         r = m.rate(*st, m.static_ring(*st[:2])).result
         F[n_per] = np.array([r.Fx, r.Fy])
     d24 = np.linalg.norm(F[2] - F[4])
     d48 = np.linalg.norm(F[4] - F[8])
     assert d48 < d24 / 5
     assert d48 < 0.02 * np.linalg.norm(F[8])
+
+
+# -- the ring with its mass (second order) ----------------------------------------------------
+
+
+def test_mass_matrix_gives_the_ring_mass_for_a_translation():
+    ring = RingStructure.from_params(P, n_per=2)
+    rho_a = 7850.0 * P.L * P.t
+    M = ring.mass(rho_a)
+    np.testing.assert_allclose(M, M.T, atol=1e-15 * np.abs(M).max())
+    assert np.linalg.eigvalsh(M)[0] > 0
+    tx = np.cos(ring.node_theta)  # w = cos theta at the nodes: the rigid translation, exactly
+    assert tx @ M @ tx == pytest.approx(2 * math.pi * ring.R_m * rho_a, rel=1e-9)
+
+
+def test_massive_ring_state_and_its_rate(massive1):
+    n = massive1.n_nodes
+    assert massive1.n_state == 2 * n
+    x, y = 0.3 * C1, 0.1 * C1
+    z = massive1.static_ring(x, y)
+    assert z.shape == (2 * n,) and np.all(z[n:] == 0)
+    w = 1e-3 * np.sin(2 * massive1.ring.node_theta)
+    r = massive1.rate(x, y, 0.1, -0.2, np.r_[z[:n], w])
+    np.testing.assert_allclose(r.state_rate[:n], w)  # d' = w
+    np.testing.assert_allclose(r.velocity, w)
+    # the acceleration is affine in the journal velocity and in the ring velocity
+    a = [
+        massive1.rate(x, y, vx, 0.0, np.r_[z[:n], s * w]).state_rate[n:]
+        for vx, s in ((0, 0), (0.1, 0), (0, 1), (0.1, 1))
+    ]
+    np.testing.assert_allclose(a[3], a[1] + a[2] - a[0], rtol=0, atol=1e-9 * np.abs(a[3]).max())
+    # the films' damping acts through the mass: d(acc)/dw = M^-1 D
+    np.testing.assert_allclose(r.jacobian[n:, n:], massive1.M_inv @ r.D, rtol=1e-12)
+
+
+def test_massive_ring_matches_the_massless_at_the_orbit_frequency(model1, massive1):
+    """At 83 Hz the ring's inertia (0.05 kg) is small against the films and contacts: the two models
+    give the same forces on a circular orbit (median difference < 0.2 %, the power they absorb within
+    1 %); they differ only just after a boss engages, where the massless ring relaxes at once and the
+    massive one rings down."""
+    eps = 0.4
+    orbit = lambda t: (  # noqa: E731
+        eps * C1 * math.cos(OMEGA * t),
+        eps * C1 * math.sin(OMEGA * t),
+        -eps * C1 * OMEGA * math.sin(OMEGA * t),
+        eps * C1 * OMEGA * math.cos(OMEGA * t),
+    )
+    t = np.linspace(0.0, math.pi / OMEGA, 97)
+    a, b = drive(model1, orbit, t), drive(massive1, orbit, t)
+    Fa, Fb = np.c_[a["Fx"], a["Fy"]][48:], np.c_[b["Fx"], b["Fy"]][48:]
+    dF = np.hypot(*(Fa - Fb).T)
+    assert np.median(dF) < 2e-3 * np.max(np.hypot(*Fa.T))
+    pa, pb = np.sum(a["power"][48:]), np.sum(b["power"][48:])
+    assert pb > 0 and abs(pb - pa) < 1e-2 * pa  # both dissipate, alike

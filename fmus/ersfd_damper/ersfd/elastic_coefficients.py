@@ -56,12 +56,14 @@ def _parts(model: ElasticERSFD, rr: RingRate) -> np.ndarray:
 
 def _outputs(model: ElasticERSFD, z: np.ndarray) -> np.ndarray:
     rr = model.rate(z[0], z[1], z[2], z[3], z[4:])
-    return np.concatenate([rr.d_dot, _parts(model, rr).ravel()])
+    return np.concatenate([rr.state_rate, _parts(model, rr).ravel()])
 
 
 def _jacobian(model: ElasticERSFD, z0: np.ndarray, h: float, u: float) -> np.ndarray:
-    """Central differences of ``(d_dot, parts)`` in ``z = (x, y, vx, vy, d)``: (n_out, n_z)."""
-    steps = np.r_[h, h, u, u, np.full(model.n_state, h)]
+    """Central differences of ``(state rate, parts)`` in ``z = (x, y, vx, vy, state)``: (n_out, n_z)
+    (position steps ``h`` for the displacements, velocity steps ``u`` for the ring's velocities)."""
+    n = model.n_nodes
+    steps = np.r_[h, h, u, u, np.full(n, h), np.full(model.n_state - n, u)]
     cols = []
     for j, s in enumerate(steps):
         zp, zm = z0.copy(), z0.copy()
@@ -73,6 +75,7 @@ def _jacobian(model: ElasticERSFD, z0: np.ndarray, h: float, u: float) -> np.nda
 
 def _check_contacts(model: ElasticERSFD, x0: float, y0: float, d0: np.ndarray, h: float) -> None:
     rp = model.ring_params
+    d0 = model.displacements(d0)
     s_in = x0 * model._boss_cos + y0 * model._boss_sin - d0[model.ring.inner_nodes] + rp.interference
     s_out = d0[model.ring.outer_nodes] + rp.interference
     s = np.abs(np.r_[s_in, s_out])
@@ -181,7 +184,7 @@ def _period_parts(model: ElasticERSFD, orbit, t: np.ndarray, d: np.ndarray) -> t
     ring = np.stack([out["Fx_ring"], out["Fy_ring"]], axis=-1)
     journal = np.stack([out["Fx"], out["Fy"]], axis=-1)
     inner = journal - ring if model.journal_force == "total" else journal
-    return np.stack([inner, ring, inner + ring])[:, :-1], out["d"][-1]
+    return np.stack([inner, ring, inner + ring])[:, :-1], out["state"][-1]
 
 
 #: A period is settled when it repeats the previous one to this fraction of the force's swing.

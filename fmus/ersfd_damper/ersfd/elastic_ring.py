@@ -15,13 +15,14 @@ ring of :class:`ersfd.ring_structure.RingStructure` (coordinates ``d``: radial d
 * **Films.** ``h1 = c1 - x cos theta - y sin theta + w(theta)``, ``h2 = c2 - w(theta)``, squeeze
   velocities ``g1 = -vx cos theta - vy sin theta + w'(theta)``, ``g2 = -w'(theta)`` (``w = psi d``,
   ``w' = psi ddot``): the films load the ring on both sides (two-way coupling).
-* **Massless ring, first order.** The ring carries no inertia (its mass, ~0.05 kg, is small against
-  the film damping at the frequencies of interest: the inertial force ``m w''`` at 10 kHz and 1 um
-  is 0.2 N against film forces of tens of N), so the balance of its stiffness, contacts and films
-  ``K_d d = Q_contact(x, y, d) + Q_inner(x, y, d, vx, vy, ddot) + Q_outer(d, ddot)`` fixes its rate
-  ``ddot``: the films' forces are linear in ``ddot`` for a given geometry, one small linear solve
-  (:func:`ersfd.ring_films.ring_rate`). The ring coordinates are states of the damper,
-  ``d' = ring_rate(x, y, vx, vy, d)`` (``ElasticERSFD.rate``).
+* **The ring's motion: with its mass (default), or massless.** The films' forces are linear in the
+  ring's rate ``ddot`` for a given geometry: ``Q_inner + Q_outer = Q_0 + D ddot``
+  (:func:`ersfd.ring_films.film_matrices`). With its mass (``inertia = True``; the state is the node
+  displacements and velocities) ``M_d ddot' = Q_contact + Q_0 + D ddot - K_d d``: second order, the
+  ring's velocity a state that cannot jump. Massless (``inertia = False``; the state is ``d``):
+  ``K_d d = Q_contact + Q_0 + D ddot`` fixes ``ddot`` by one small linear solve. The mass matters:
+  the ring (0.05 kg) has an inertial stiffness ``m w^2`` of 2e6 N/m at 1 kHz, as large as its elastic
+  stiffness, so the massless ring is a low-frequency model (docs/ersfd.md "Elastic ring").
 * **Films: 2pi only.** The films are full (the 2pi rule); the pi film's clipped balance has states
   with no ring rate at all (:mod:`ersfd.ring_films` says why) and is refused.
 
@@ -41,7 +42,7 @@ from .ersfd_model import ERSFD
 from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult
 from .reynolds import modes_to_field
-from .ring_films import film_response_modes, ring_rate
+from .ring_films import film_matrices, film_response_modes, modal_solutions
 from .ring_structure import RingStructure
 
 __all__ = ["ElasticERSFD", "ElasticRingParams", "RingRate"]
@@ -71,17 +72,28 @@ class ElasticRingParams:
         Ring nodes per gap between an inner and the next outer boss (the ring's discretisation,
         1-8). Default 4: the film force is within ~1 % of ``n_per = 8`` (docs/ersfd.md "Elastic
         ring", convergence).
+    inertia : bool
+        Keep the ring's mass (default; second order: the state is the node displacements and
+        velocities); False: the massless ring (first order: the displacements; the rate from the film
+        balance), a low-frequency model (module docstring).
+    density : float
+        Ring material density, kg/m^3 (with ``inertia``). Default 7850 (steel).
     """
 
     k_contact: float = 1.0e8
     interference: float = 0.0
     n_per: int = 4
+    inertia: bool = True
+    density: float = 7850.0
 
     def __post_init__(self) -> None:
         _positive("k_contact", self.k_contact)
         v = self.interference
         if not (isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) and v >= 0):
             raise ValueError(f"interference must be a finite number >= 0 (m); got {v!r}")
+        if not isinstance(self.inertia, bool):
+            raise ValueError(f"inertia must be True or False; got {self.inertia!r}")
+        _positive("density", self.density)
         if not (isinstance(self.n_per, int) and not isinstance(self.n_per, bool) and 1 <= self.n_per <= 8):
             raise ValueError(
                 f"n_per (ring nodes per boss gap) must be an integer in [1, 8]; got {self.n_per!r}"
@@ -97,19 +109,27 @@ class RingRate:
     result : DamperResult
         Forces on the journal and film measures (``Fx_ring, Fy_ring``: the inner boss contacts' force
         on the journal).
-    d_dot : ndarray (n_nodes,)
-        Ring node rates, m/s.
+    state_rate : ndarray (n_state,)
+        Time derivative of the ring's state (massless: the node velocities, m/s; with inertia: the
+        node velocities and accelerations, m/s and m/s^2).
+    velocity : ndarray (n_nodes,)
+        Ring node velocities, m/s.
     contact_inner, contact_outer : ndarray (n_boss,)
         Boss contact forces, N (>= 0).
     D : ndarray (n_nodes, n_nodes)
         The films' damping on the ring, ``dQ_film / dddot``, N s/m.
+    jacobian : ndarray (n_state, n_state)
+        ``d state_rate / d state`` with the films' geometry held (the films' damping, the ring's and
+        the active contacts' stiffness, the mass): the Newton matrix of the implicit ring step.
     """
 
     result: DamperResult
-    d_dot: np.ndarray
+    state_rate: np.ndarray
+    velocity: np.ndarray
     contact_inner: np.ndarray
     contact_outer: np.ndarray
     D: np.ndarray
+    jacobian: np.ndarray
 
 
 class ElasticERSFD:
@@ -155,7 +175,10 @@ class ElasticERSFD:
         p = self.params
         self.ring = RingStructure.from_params(p, n_per=self.ring_params.n_per)
         self.K = self.ring.stiffness
-        self.n_state = self.ring.n_nodes
+        self.n_nodes = self.ring.n_nodes
+        rp = self.ring_params
+        self.M_inv = np.linalg.inv(self.ring.mass(rp.density * p.L * p.t)) if rp.inertia else None  # (kg)^-1
+        self.n_state = 2 * self.n_nodes if rp.inertia else self.n_nodes
         fi, fo = self._films.inner, self._films.outer
         li, lo = fi.layout, fo.layout
         self._psi = {
@@ -184,8 +207,13 @@ class ElasticERSFD:
         return out
 
     # -- statics -----------------------------------------------------------------------------
-    def contact_forces(self, x: float, y: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Inner and outer boss contact forces (N, >= 0) at journal ``(x, y)`` (m), ring ``d`` (m)."""
+    def displacements(self, state: np.ndarray) -> np.ndarray:
+        """The node displacements (m) of a ring state (the first ``n_nodes`` entries)."""
+        return np.asarray(state, dtype=float)[: self.n_nodes]
+
+    def contact_forces(self, x: float, y: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inner and outer boss contact forces (N, >= 0) at journal ``(x, y)`` (m), ring ``state``."""
+        d = self.displacements(state)
         rp = self.ring_params
         s_in = x * self._boss_cos + y * self._boss_sin - d[self.ring.inner_nodes] + rp.interference
         s_out = d[self.ring.outer_nodes] + rp.interference
@@ -193,30 +221,36 @@ class ElasticERSFD:
 
     def _contact_q(self, x: float, y: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         fin, fout = self.contact_forces(x, y, d)
-        q = np.zeros(self.n_state)
+        q = np.zeros(self.n_nodes)
         q[self.ring.inner_nodes] += fin
         q[self.ring.outer_nodes] -= fout
         return q, fin, fout
 
     def static_ring(self, x: float = 0.0, y: float = 0.0, tol: float = 1e-13) -> np.ndarray:
-        """Ring node displacements (m) in static equilibrium with the journal held at ``(x, y)`` (m):
-        ``K_d d = Q_contact(x, y, d)`` (no film force at rest), by Newton on the contact set."""
-        d = np.zeros(self.n_state)
+        """The ring's state at rest in static equilibrium with the journal held at ``(x, y)`` (m):
+        ``K_d d = Q_contact(x, y, d)`` (no film force at rest), by Newton on the contact set; with
+        inertia the node velocities (zero) follow the displacements."""
+        n = self.n_nodes
+        d = np.zeros(n)
         rp = self.ring_params
         for _ in range(100):
             q, fin, fout = self._contact_q(x, y, d)
             r = self.K @ d - q
-            kc = np.zeros(self.n_state)
-            kc[self.ring.inner_nodes] = rp.k_contact * (fin > 0)
-            kc[self.ring.outer_nodes] = rp.k_contact * (fout > 0)
-            J = self.K + np.diag(kc)
+            J = self.K + np.diag(self._contact_stiffness(fin, fout))
             # a ring touching nothing floats: hold its translation where the contacts leave it free
-            J = J + 1e-9 * rp.k_contact * np.eye(self.n_state)
+            J = J + 1e-9 * rp.k_contact * np.eye(n)
             step = np.linalg.solve(J, r)
             d = d - step
             if np.max(np.abs(step)) <= tol * max(self.params.c1, 1e-300):
-                return d
+                return np.r_[d, np.zeros(n)] if rp.inertia else d
         raise RuntimeError(f"static ring equilibrium at x = {x!r}, y = {y!r} did not converge")
+
+    def _contact_stiffness(self, fin: np.ndarray, fout: np.ndarray) -> np.ndarray:
+        """Diagonal stiffness (N/m) of the active boss contacts on the ring coordinates."""
+        kc = np.zeros(self.n_nodes)
+        kc[self.ring.inner_nodes] = self.ring_params.k_contact * (fin > 0)
+        kc[self.ring.outer_nodes] = self.ring_params.k_contact * (fout > 0)
+        return kc
 
     # -- the balance -------------------------------------------------------------------------
     def _films_at(self, x: float, y: float, d: np.ndarray):
@@ -235,8 +269,9 @@ class ElasticERSFD:
         no2, nm2 = fo.layout.interior.shape, fo.layout.theta_mid.shape
         return (h1.reshape(no), h1m.reshape(nm)), (h2.reshape(no2), h2m.reshape(nm2)), h_min
 
-    def rate(self, x: float, y: float, vx: float, vy: float, d: np.ndarray) -> RingRate:
-        """The ring's rate and the forces at journal ``(x, y, vx, vy)`` (m, m/s) and ring ``d`` (m).
+    def rate(self, x: float, y: float, vx: float, vy: float, state: np.ndarray) -> RingRate:
+        """The ring's state rate and the forces at journal ``(x, y, vx, vy)`` (m, m/s) and ring
+        ``state`` (node displacements, m; with inertia followed by the node velocities, m/s).
 
         Raises
         ------
@@ -245,9 +280,11 @@ class ElasticERSFD:
             contact limit, under ``contact = "error"``.
         """
         p = self.params
-        d = np.asarray(d, dtype=float)
-        if d.shape != (self.n_state,):
-            raise ValueError(f"ring state must have shape ({self.n_state},); got {d.shape}")
+        state = np.asarray(state, dtype=float)
+        if state.shape != (self.n_state,):
+            raise ValueError(f"ring state must have shape ({self.n_state},); got {state.shape}")
+        n = self.n_nodes
+        d = state[:n]
         x, y, saturated = self._films._admit(x, y)
         (h1, h1m), (h2, h2m), h_min = self._films_at(x, y, d)
         if not h_min > (1.0 - p.eps_limit) * min(p.c1, p.c2):
@@ -271,9 +308,17 @@ class ElasticERSFD:
         )
         q_c, fin, fout = self._contact_q(x, y, d)
         b = self.K @ d - q_c
-        u, x1, x2, D = ring_rate(
-            X1, X2, ps["in_node"], ps["out_node"], mi.wint, mo.wint, self._s1, self._s2, b
-        )
+        q0, D = film_matrices(X1, X2, ps["in_node"], ps["out_node"], mi.wint, mo.wint, self._s1, self._s2)
+        Kt = self.K + np.diag(self._contact_stiffness(fin, fout))
+        if self.M_inv is None:  # massless: the films balance the ring, D u = K d - Q_contact - q0
+            u = np.linalg.solve(D, b - q0)
+            rate = u
+            jac = np.linalg.solve(D, Kt)
+        else:  # M w' = Q_contact + q0 + D w - K d
+            u = state[n:]
+            rate = np.r_[u, self.M_inv @ (q0 + D @ u - b)]
+            jac = np.block([[np.zeros((n, n)), np.eye(n)], [-self.M_inv @ Kt, self.M_inv @ D]])
+        x1, x2 = modal_solutions(X1, X2, u)
         zi = mi.wint @ x1
         zo = mo.wint @ x2
         Pi = modes_to_field(x1, mi.phi)
@@ -301,4 +346,4 @@ class ElasticERSFD:
             Fy_ring=fry,
             saturated=bool(saturated),
         )
-        return RingRate(res, u, fin, fout, D)
+        return RingRate(res, rate, u, fin, fout, D, jac)

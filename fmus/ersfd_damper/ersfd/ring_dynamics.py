@@ -1,12 +1,14 @@
 """Time integration of the elastic ring's state: an L-stable implicit step, and driven orbits.
 
-The ring's rate ``d' = f(x, y, vx, vy, d)`` (:meth:`ersfd.elastic_ring.ElasticERSFD.rate`) is stiff:
+The ring's state rate ``z' = f(x, y, vx, vy, z)`` (:meth:`ersfd.elastic_ring.ElasticERSFD.rate`; ``z``
+the node displacements, with inertia also their velocities) is stiff:
 a boss in contact relaxes at ``k_contact / c`` (~1e5-1e6 1/s for the default contact stiffness
 against the local film damping), far faster than the journal moves. The step is Alexander's
 two-stage, second-order, L-stable SDIRK (``gamma = 1 - 1/sqrt 2``; stiff modes are damped, not
-amplified, at any step) with a Newton iteration per stage whose Jacobian
-``df/dd ~ D^-1 (K_d + K_contact)`` (``D = dQ_film/dd'``, the films' damping on the ring, from the
-balance itself; the film geometry's own dependence on ``d`` left out) is formed at every iterate.
+amplified, at any step) with a Newton iteration per stage whose Jacobian ``df/dz`` is the model's
+(``RingRate.jacobian``: massless ``D^-1 (K_d + K_contact)``, ``D = dQ_film/dd'`` the films' damping on
+the ring; with inertia the second-order system's; the film geometry's own dependence on ``d`` left
+out), formed at every iterate.
 
 The journal's motion over a step is the caller's: a function ``journal(tau) -> (x, y, vx, vy)`` for
 ``tau`` in ``[0, h]``.
@@ -37,17 +39,9 @@ Journal = Callable[[float], tuple[float, float, float, float]]
 class RingStep:
     """Result of one ring step: the new state, its rate, and the work done."""
 
-    d: np.ndarray
-    d_dot: np.ndarray
+    state: np.ndarray
+    state_rate: np.ndarray
     newton: int
-
-
-def _jacobian(model, rr) -> np.ndarray:
-    rp = model.ring_params
-    kc = np.zeros(model.n_state)
-    kc[model.ring.inner_nodes] = rp.k_contact * (rr.contact_inner > 0)
-    kc[model.ring.outer_nodes] = rp.k_contact * (rr.contact_outer > 0)
-    return np.linalg.solve(rr.D, model.K + np.diag(kc))
 
 
 def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
@@ -77,7 +71,7 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
     tol = STAGE_TOL * model.params.c1
     rr0 = model.rate(*journal(0.0), d)
     stages = []
-    guess_rate = rr0.d_dot
+    guess_rate = rr0.state_rate
     total = 0
     for i, c in enumerate((GAMMA, 1.0)):
         base = d.copy()
@@ -93,7 +87,7 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
         except ContactError:
             z = base.copy()
             rr = model.rate(*state, z)
-        g = z - base - GAMMA * h * rr.d_dot
+        g = z - base - GAMMA * h * rr.state_rate
         gn = float(np.linalg.norm(g))
         it = 0
         while np.max(np.abs(g)) > tol:
@@ -106,7 +100,7 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
             # Newton with the contact set and film damping where the iterate is, and a backtracking
             # line search on the stage residual: a contact that opens or closes makes the rate
             # piecewise smooth, and full steps can cycle across the kink
-            A = np.eye(model.n_state) - GAMMA * h * _jacobian(model, rr)
+            A = np.eye(model.n_state) - GAMMA * h * rr.jacobian
             dz = np.linalg.solve(A, g)
             alpha = 1.0
             for _ in range(20):
@@ -116,7 +110,7 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
                 except ContactError:  # the trial closes a film: a shorter step along dz
                     alpha *= 0.5
                     continue
-                gt = zt - base - GAMMA * h * rrt.d_dot
+                gt = zt - base - GAMMA * h * rrt.state_rate
                 gtn = float(np.linalg.norm(gt))
                 if gtn < (1.0 - 1e-4 * alpha) * gn:
                     break
@@ -128,8 +122,8 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
                 )
             z, rr, g, gn = zt, rrt, gt, gtn
         total += it
-        stages.append(rr.d_dot)
-        guess_rate = rr.d_dot
+        stages.append(rr.state_rate)
+        guess_rate = rr.state_rate
     return RingStep(z, stages[1], total)
 
 
@@ -153,8 +147,8 @@ def advance(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
             if depth >= MAX_HALVINGS:
                 raise
             a = go(d, t0, 0.5 * h, depth + 1)
-            b = go(a.d, t0 + 0.5 * h, 0.5 * h, depth + 1)
-            return RingStep(b.d, b.d_dot, a.newton + b.newton)
+            b = go(a.state, t0 + 0.5 * h, 0.5 * h, depth + 1)
+            return RingStep(b.state, b.state_rate, a.newton + b.newton)
 
     return go(np.asarray(d, dtype=float), 0.0, h, 0)
 
@@ -183,20 +177,22 @@ def drive(
     Returns
     -------
     dict
-        ``t`` (s), ``Fx, Fy`` (N, the model's journal force), ``Fx_ring, Fy_ring`` (N), ``d`` (m,
-        (n, n_state)), ``d_dot`` (m/s), ``contact_inner`` (N, (n, n_boss)), ``power`` (W, the power
-        the journal puts into the damper, ``-(Fx vx + Fy vy)`` of the total force).
+        ``t`` (s), ``Fx, Fy`` (N, the model's journal force), ``Fx_ring, Fy_ring`` (N), ``state``
+        ((n, n_state)), ``d`` (m, (n, n_nodes)), ``d_dot`` (m/s, (n, n_nodes)), ``contact_inner`` (N,
+        (n, n_boss)), ``power`` (W, the power the journal puts into the damper, ``-(Fx vx + Fy vy)``
+        of the total force).
     """
     t = np.asarray(t, dtype=float)
     x0, y0, _, _ = orbit(float(t[0]))
     d = model.static_ring(x0, y0) if d0 is None else np.asarray(d0, dtype=float).copy()
-    out = {k: [] for k in ("Fx", "Fy", "Fx_ring", "Fy_ring", "d", "d_dot", "contact_inner", "power")}
+    keys = ("Fx", "Fy", "Fx_ring", "Fy_ring", "state", "d", "d_dot", "contact_inner", "power")
+    out = {k: [] for k in keys}
     for k in range(len(t)):
         if k:
             h = (t[k] - t[k - 1]) / substeps
             for j in range(substeps):
                 t0 = t[k - 1] + j * h
-                d = advance(model, d, h, lambda tau, t0=t0: orbit(t0 + tau)).d
+                d = advance(model, d, h, lambda tau, t0=t0: orbit(t0 + tau)).state
         x, y, vx, vy = orbit(float(t[k]))
         rr = model.rate(x, y, vx, vy, d)
         r = rr.result
@@ -206,8 +202,9 @@ def drive(
         out["Fy"].append(r.Fy)
         out["Fx_ring"].append(r.Fx_ring)
         out["Fy_ring"].append(r.Fy_ring)
-        out["d"].append(d.copy())
-        out["d_dot"].append(rr.d_dot)
+        out["state"].append(d.copy())
+        out["d"].append(model.displacements(d).copy())
+        out["d_dot"].append(rr.velocity)
         out["contact_inner"].append(rr.contact_inner)
         out["power"].append(-(fin_x * vx + fin_y * vy))
     res = {k: np.asarray(v) for k, v in out.items()}

@@ -8,7 +8,8 @@ P_j`` and the generalised film force on ring coordinate ``i`` is ``Q_i = s sum_n
 rule(P) dz`` (``s`` the film's force scale with its sign: + for a pressure that pushes the ring outward),
 ``rule`` the identity (the 2pi film, full everywhere). The balance ``Q_inner(ddot) + Q_outer(ddot) = b``
 (``b = K d - Q_contact``) is linear in ``ddot``: ``D ddot = b - Q_0`` with the films' damping matrix on
-the ring ``D = dQ/dddot`` (N s/m), never singular (every ring motion squeezes both films).
+the ring ``D = dQ/dddot`` (N s/m), never singular (every ring motion squeezes both films); with the
+ring's mass the same ``Q_0 + D ddot`` enters its equation of motion.
 
 Why not the pi film: with its clipped pressure the balance is piecewise linear and, measured, not
 monotone: at some states no rate balances the ring (the residual's least value over the rates stays
@@ -26,7 +27,7 @@ import numpy as np
 
 from .reynolds import film_operator
 
-__all__ = ["film_response_modes", "ring_rate"]
+__all__ = ["film_matrices", "film_response_modes", "modal_solutions"]
 
 
 @numba.njit(cache=True)
@@ -78,7 +79,7 @@ def film_response_modes(h_node, h_mid, G, c, inv_dth2, lam_k, src):  # pragma: n
     return out
 
 
-def ring_rate(
+def film_matrices(
     X1: np.ndarray,
     X2: np.ndarray,
     psi1: np.ndarray,
@@ -87,9 +88,8 @@ def ring_rate(
     wint2: np.ndarray,
     s1: float,
     s2: float,
-    b: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Ring rate ``ddot`` (m/s) with ``Q_1(ddot) + Q_2(ddot) = b`` for full (2pi) films.
+) -> tuple[np.ndarray, np.ndarray]:
+    """The films' generalised force on the ring, ``Q = q0 + D ddot`` (N), for full (2pi) films.
 
     Parameters
     ----------
@@ -104,20 +104,21 @@ def ring_rate(
         Axial integrals of the modes.
     s1, s2 : float
         Signed force scales (N per unit normalised pressure integral; + pushes the ring outward).
-    b : ndarray (n_d,)
-        ``K d - Q_contact``, N.
 
     Returns
     -------
-    ddot, x1, x2, D
-        The rate (m/s), the inner and outer modal solutions at that rate ((M, N) each), and
-        ``D = dQ/dddot`` (N s/m).
+    q0 : ndarray (n_d,)
+        The force of the journal's squeeze alone (ring at rest), N.
+    D : ndarray (n_d, n_d)
+        ``dQ/dddot``, N s/m (symmetric negative definite: every ring motion squeezes both films).
     """
     Z1 = np.einsum("rkn,k->rn", X1, wint1)  # axial integrals of the unit responses
     Z2 = np.einsum("rkn,k->rn", X2, wint2)
     D = s1 * (psi1.T @ Z1[1:].T) + s2 * (psi2.T @ Z2.T)
     q0 = s1 * (psi1.T @ Z1[0])
-    u = np.linalg.solve(D, b - q0)
-    x1 = X1[0] + np.tensordot(u, X1[1:], axes=1)
-    x2 = np.tensordot(u, X2, axes=1)
-    return u, x1, x2, D
+    return q0, D
+
+
+def modal_solutions(X1: np.ndarray, X2: np.ndarray, ddot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The inner and outer films' modal solutions ((M, N) each) at ring rate ``ddot`` (m/s)."""
+    return X1[0] + np.tensordot(ddot, X1[1:], axes=1), np.tensordot(ddot, X2, axes=1)

@@ -183,6 +183,24 @@ class RingStructure:
         Kd = S.T @ (self._fourier_K[:, None] * S)
         return 0.5 * (Kd + Kd.T)
 
+    def mass(self, mass_per_length: float) -> np.ndarray:
+        """Reduced (consistent) mass matrix ``M_d = S^T diag(m_n) S`` (kg) of the ring of ``rho A``
+        = ``mass_per_length`` (kg/m), radial and tangential inertia: ``m_0 = 2 pi R_m rho A``
+        (breathing, no tangential motion), ``m_n = pi R_m rho A (1 + 1/n^2)`` for ``n >= 1`` (the
+        inextensional tangential motion ``v' = -w`` adds ``1/n^2``; ``n = 1`` gives the ring's whole
+        mass for a translation)."""
+        if not (math.isfinite(mass_per_length) and mass_per_length > 0):
+            raise ValueError(f"mass per length must be a finite number > 0 (kg/m); got {mass_per_length!r}")
+        n = np.arange(1, self.n_fourier + 1, dtype=float)
+        mn = math.pi * self.R_m * mass_per_length * (1.0 + 1.0 / n**2)
+        m = np.empty(2 * self.n_fourier + 1)
+        m[0] = 2.0 * math.pi * self.R_m * mass_per_length
+        m[1::2] = mn
+        m[2::2] = mn
+        S = self.shape_coefficients
+        M = S.T @ (m[:, None] * S)
+        return 0.5 * (M + M.T)
+
     def shapes(self, theta: np.ndarray) -> np.ndarray:
         """Shape functions at ``theta`` (rad): ``w(theta) = shapes(theta) @ d``, shape
         ``theta.shape + (n_nodes,)`` (dimensionless)."""

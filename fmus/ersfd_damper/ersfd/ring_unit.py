@@ -63,6 +63,7 @@ class RingUnit:
 
     def __init__(self, model: ElasticERSFD) -> None:
         self.model = model
+        #: The ring's state (:meth:`ersfd.elastic_ring.ElasticERSFD.rate`).
         self.d = np.zeros(model.n_state)
 
     @property
@@ -104,9 +105,10 @@ class RingUnit:
             def journal(tau: float) -> tuple[float, float, float, float]:
                 return x0 + vx0 * tau, y0 + vy0 * tau, vx0, vy0
 
-        self.d = advance(self.model, self.d, h, journal).d
+        self.d = advance(self.model, self.d, h, journal).state
 
     def boss_deflections(self) -> tuple[np.ndarray, np.ndarray]:
         """Ring radial displacement (m, outward) at the inner and at the outer bosses."""
         r = self.model.ring
-        return self.d[r.inner_nodes].copy(), self.d[r.outer_nodes].copy()
+        d = self.model.displacements(self.d)
+        return d[r.inner_nodes].copy(), d[r.outer_nodes].copy()
