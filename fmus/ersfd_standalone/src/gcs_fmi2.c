@@ -4,7 +4,11 @@
  * it returns fmi2Error with a logged message and changes nothing. States: instantiated, initialization
  * mode, stepComplete, stepFailed (after doStep returned fmi2Discard: fmi2SetFMUstate returns to
  * stepComplete, as the standard's "redo the step"), terminated, error (exitInitializationMode refused the
- * parameters; fmi2Reset or fmi2FreeInstance leave it). Memory comes from the host's callbacks only.
+ * parameters, or fmi2SetFMUstate refused a state; fmi2Reset or fmi2FreeInstance leave it, and so does
+ * fmi2SetFMUstate with a state taken before the error: FMI 2.0 section 2.1.3, "it can be tried to restart the
+ * simulation from a formerly stored FMU state by calling fmi2SetFMUstate ... if fmi2GetFMUstate was called
+ * before in non-erroneous state"; the instance returns to the state machine state the FMU state was taken
+ * in). Memory comes from the host's callbacks only.
  */
 #include <math.h>
 #include <stdio.h>
@@ -30,6 +34,8 @@ typedef struct {
 typedef struct {
     unsigned magic;
     GcsValues values;
+    int mode;        /* the state machine state it was taken in (stepFailed as stepComplete); 0: deserialized */
+    int initialized; /* the instance's initialized flag then */
 } State;
 #define STATE_MAGIC 0x47435346u
 
@@ -181,7 +187,14 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               "fmi2Instantiate: " GCS_MODEL_IDENTIFIER " is a co-simulation FMU only");
         return NULL;
     }
-    if (fmuGUID && fmuGUID[0] && strcmp(fmuGUID, GCS_TOKEN) != 0) { /* an empty GUID is not checked */
+    if (!fmuGUID) {
+        if (functions->logger)
+            functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
+                              "fmi2Instantiate: fmuGUID is NULL: pass the guid of modelDescription.xml, "
+                              GCS_TOKEN);
+        return NULL;
+    }
+    if (fmuGUID[0] && strcmp(fmuGUID, GCS_TOKEN) != 0) { /* an empty GUID is not checked */
         if (functions->logger)
             functions->logger(functions->componentEnvironment, name, fmi2Error, "logStatusError",
                               "fmi2Instantiate: the GUID is not this binary's " GCS_TOKEN
@@ -431,20 +444,44 @@ fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
         if (!s) return fmi2Error;
     }
     gcs_damper_save(in->d, &s->values);
+    s->mode = in->state == S_FAILED ? S_STEP : in->state;
+    s->initialized = in->initialized;
     *FMUstate = s;
     return fmi2OK;
 }
 
+/* In state error, a state taken before the error restarts the simulation (FMI 2.0 section 2.1.3): the
+ * instance returns to the state machine state it was taken in. A deserialized state (no such record)
+ * returns to stepComplete when the instance was initialized, else to instantiated. */
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
     Instance* in = (Instance*)c;
-    if (!allowed(c, "fmi2SetFMUstate", S_INSTANTIATED | S_INIT | S_STEP | S_FAILED | S_TERMINATED))
-        return fmi2Error;
+    const State* s;
+    int mode, initialized;
+    if (!allowed(c, "fmi2SetFMUstate", STATE_MASK)) return fmi2Error;
     if (!valid_state(in, "fmi2SetFMUstate", FMUstate)) return fmi2Error;
-    if (gcs_damper_restore(in->d, &((State*)FMUstate)->values, in->initialized) != GCS_OK) {
+    s = (const State*)FMUstate;
+    mode = in->state == S_FAILED ? S_STEP : in->state; /* stepFailed: redo the step */
+    initialized = in->initialized;
+    if (in->state == S_ERROR) {
+        if (s->mode == S_ERROR) {
+            fail(in, "fmi2SetFMUstate",
+                 "in state error only an FMU state taken before the error restarts the simulation (FMI 2.0 "
+                 "section 2.1.3); this one was taken in state error: restore an earlier one, or call fmi2Reset");
+            return fmi2Error;
+        }
+        if (s->mode) {
+            mode = s->mode;
+            initialized = s->initialized;
+        } else {
+            mode = in->initialized ? S_STEP : S_INSTANTIATED;
+        }
+    }
+    if (gcs_damper_restore(in->d, &s->values, initialized) != GCS_OK) {
         in->state = S_ERROR;
         return fmi2Error;
     }
-    if (in->state == S_FAILED) in->state = S_STEP; /* redo the step */
+    in->state = mode;
+    in->initialized = initialized;
     return fmi2OK;
 }
 
@@ -508,6 +545,8 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
         if (!s) return fmi2Error;
     }
     s->values = v;
+    s->mode = 0; /* not recorded in the serialized form */
+    s->initialized = in->initialized;
     *FMUstate = s;
     return fmi2OK;
 }

@@ -6,8 +6,9 @@
  * called in a state where the standard does not allow it returns fmi3Error with a logged message and
  * changes nothing. After fmi3DoStep returned fmi3Discard the instance accepts no fmi3DoStep until an
  * FMU state is restored (fmi3SetFMUState: "redo the step"), as in FMI 2.0. A refused parameter set at
- * fmi3ExitInitializationMode puts the instance into an error state (fmi3Reset or fmi3FreeInstance
- * leave it). Memory: calloc/free at instantiation, initialisation and for FMU states; none in fmi3DoStep.
+ * fmi3ExitInitializationMode (or a state fmi3SetFMUState refuses) puts the instance into an error state
+ * (fmi3Reset or fmi3FreeInstance leave it, and so does fmi3SetFMUState with a state taken before the error:
+ * "If a function returns fmi3Error, it is possible to restore a previously retrieved FMU state"). Memory: calloc/free at instantiation, initialisation and for FMU states; none in fmi3DoStep.
  * The functions of what this FMU does not have (other variable types, model exchange, clocks, ...) are in
  * gcs_fmi3_unsupported.c.
  */
@@ -25,6 +26,8 @@
 typedef struct {
     unsigned magic;
     GcsValues values;
+    int mode;        /* the state machine state it was taken in (discarded as step mode); 0: deserialized */
+    int initialized; /* the instance's initialized flag then */
 } State;
 #define STATE_MAGIC 0x47435333u
 
@@ -133,7 +136,14 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
     int k;
     (void)visible, (void)eventModeUsed, (void)earlyReturnAllowed, (void)requiredIntermediateVariables;
     (void)intermediateUpdate;
-    if (instantiationToken && instantiationToken[0] && strcmp(instantiationToken, GCS_TOKEN) != 0) {
+    if (!instantiationToken) {
+        if (logMessage)
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                       "fmi3InstantiateCoSimulation: instantiationToken is NULL: pass the instantiationToken of "
+                       "modelDescription.xml, " GCS_TOKEN);
+        return NULL;
+    }
+    if (instantiationToken[0] && strcmp(instantiationToken, GCS_TOKEN) != 0) {
         if (logMessage)
             logMessage(instanceEnvironment, fmi3Error, "logStatusError",
                        "fmi3InstantiateCoSimulation: the instantiationToken is not this binary's " GCS_TOKEN
@@ -421,20 +431,43 @@ fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState* FMUState) {
         if (!s) return fmi3Error;
     }
     gcs_damper_save(in->d, &s->values);
+    s->mode = in->state == S_DISCARDED ? S_STEP : in->state;
+    s->initialized = in->initialized;
     *FMUState = s;
     return fmi3OK;
 }
 
+/* In the error state, a state taken before the error restores the instance to the state machine state it
+ * was taken in (a deserialized state: step mode when the instance was initialized, else instantiated). */
 fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUState) {
     Instance* in = (Instance*)c;
-    if (!gcs3_allowed(c, "fmi3SetFMUState", S_INSTANTIATED | S_INIT | S_STEP | S_DISCARDED | S_TERMINATED))
-        return fmi3Error;
+    const State* s;
+    int mode, initialized;
+    if (!gcs3_allowed(c, "fmi3SetFMUState", STATE_MASK)) return fmi3Error;
     if (!valid_state(in, "fmi3SetFMUState", FMUState)) return fmi3Error;
-    if (gcs_damper_restore(in->d, &((State*)FMUState)->values, in->initialized) != GCS_OK) {
+    s = (const State*)FMUState;
+    mode = in->state == S_DISCARDED ? S_STEP : in->state; /* discarded: redo the step */
+    initialized = in->initialized;
+    if (in->state == S_ERROR) {
+        if (s->mode == S_ERROR) {
+            gcs3_fail(in, "fmi3SetFMUState",
+                      "in the error state only an FMU state taken before the error restores the instance; this "
+                      "one was taken in the error state: restore an earlier one, or call fmi3Reset");
+            return fmi3Error;
+        }
+        if (s->mode) {
+            mode = s->mode;
+            initialized = s->initialized;
+        } else {
+            mode = in->initialized ? S_STEP : S_INSTANTIATED;
+        }
+    }
+    if (gcs_damper_restore(in->d, &s->values, initialized) != GCS_OK) {
         in->state = S_ERROR;
         return fmi3Error;
     }
-    if (in->state == S_DISCARDED) in->state = S_STEP;
+    in->state = mode;
+    in->initialized = initialized;
     return fmi3OK;
 }
 
@@ -498,6 +531,8 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte serializedStat
         if (!s) return fmi3Error;
     }
     s->values = v;
+    s->mode = 0; /* not recorded in the serialized form */
+    s->initialized = in->initialized;
     *FMUState = s;
     return fmi3OK;
 }
