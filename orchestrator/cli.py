@@ -53,10 +53,15 @@ def main(argv: list[str] | None = None) -> int:
 
     A file the command cannot read or write (``OSError``: a path under a file, no permission, a full
     disk) and Ctrl-C outside a run are reported in one line (exit codes 1 and 130), not as a
-    traceback; each command reports its own refusals (exit code 2).
+    traceback, also during start-up (the commands' imports take about a second); each command
+    reports its own refusals (exit code 2).
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("gearcosim: interrupted (during start-up)", file=sys.stderr)
+        return 130
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -40,9 +40,25 @@ class Claim:
 
 
 def _load(sweep_dir: Path):
+    """The sweep folder's ``sweep.nc`` as an xarray dataset.
+
+    Raises
+    ------
+    ValueError
+        The file is not a readable NetCDF file (damaged, cut short, or another file), naming it.
+    """
     import xarray as xr
 
-    return xr.load_dataset(sweep_dir / "sweep.nc", engine="h5netcdf")
+    path = Path(sweep_dir) / "sweep.nc"
+    try:
+        return xr.load_dataset(path, engine="h5netcdf")
+    except FileNotFoundError:
+        raise
+    except Exception as exc:  # h5py/h5netcdf raise OSError, ValueError or their own errors
+        raise ValueError(
+            f"{path}: not a readable sweep file ({type(exc).__name__}: {exc}); it is rebuilt from the "
+            "point files by running the sweep again with --resume"
+        ) from exc
 
 
 def _case_index(ds, h_mm: float) -> int | None:

@@ -86,3 +86,55 @@ def test_ctrl_c_outside_a_run_is_one_line(capsys, monkeypatch):
     monkeypatch.setattr(validate, "load_for_command", interrupted)
     code, _, err = cli(["validate", "x.toml"], capsys)
     assert code == 130 and one_line(err) == "gearcosim validate: interrupted"
+
+
+def test_ctrl_c_during_start_up_is_one_line(capsys, monkeypatch):
+    """The commands' imports (about a second) run before main's handler: Ctrl-C there printed a
+    traceback."""
+    import importlib
+
+    import gearcosim.cli as cli_module
+
+    real = importlib.import_module
+
+    def interrupted(name, *args, **kw):
+        if name == "gearcosim.commands.plot":
+            raise KeyboardInterrupt
+        return real(name, *args, **kw)
+
+    monkeypatch.setattr(cli_module.importlib, "import_module", interrupted)
+    try:
+        code, _, err = cli(["validate", "x.toml"], capsys)
+    except KeyboardInterrupt:
+        pytest.fail("Ctrl-C during start-up escaped main (a traceback)")
+    assert code == 130 and one_line(err) == "gearcosim: interrupted (during start-up)"
+
+
+def test_ctrl_c_during_start_up_in_a_process_is_one_line():
+    """SIGINT 0.3 s after the start of a process (its imports): no traceback, exit 130 (or the
+    signal itself, if it came before Python installed its handler)."""
+    import signal
+    import time
+
+    from faultkit import cli_process
+
+    proc = cli_process(["validate", "x.toml"])
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert "Traceback" not in err, err
+    assert proc.returncode in (130, -signal.SIGINT, 2), (proc.returncode, err)
+    assert len([line for line in err.splitlines() if line.strip()]) <= 1, err
+
+
+def test_compare_support_on_a_garbage_sweep_file_names_it(capsys, tmp_path):
+    from faultkit import REPO
+
+    sweep = tmp_path / "series"
+    sweep.mkdir()
+    (sweep / "sweep.nc").write_bytes(b"this is not a NetCDF file\n" * 20)
+    report = REPO / "docs" / "study" / "report.md"
+    code, _, err = cli(["compare-support", sweep, "--parallel-report", report], capsys)
+    line = one_line(err)
+    assert code == 2, err
+    assert f"{sweep / 'sweep.nc'}: not a readable sweep file" in line and "--resume" in line, line
