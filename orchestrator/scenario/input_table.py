@@ -27,14 +27,14 @@ import bisect
 import csv
 import difflib
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from gearcosim.cosim.interface import Interface, Variable
 from gearcosim.files import file_problem
-from gearcosim.scenario.values import causality_problem, cell_value, type_problem
+from gearcosim.scenario.values import causality_problem, cell_value, number_text, type_problem
 
 __all__ = [
     "INTERPOLATIONS",
@@ -49,6 +49,10 @@ INTERPOLATIONS = ("linear", "hold")
 TABLE_KEYS = {"file": str, "interpolation": str}
 #: Problems listed per file before the rest are counted.
 MAX_PROBLEMS = 8
+#: Largest input table read (bytes): its rows are held in memory, several times the file's size.
+MAX_TABLE_BYTES = 512 * 2**20
+#: Longest line of an input table (characters): a file without line breaks is refused after this much.
+MAX_LINE_CHARS = 2**20
 
 
 @dataclass(frozen=True)
@@ -217,8 +221,17 @@ def read_input_table(
     """
     problems: list[str] = []
     try:
+        size = path.stat().st_size
+        if size > MAX_TABLE_BYTES:
+            return None, [
+                f"{path}: {size / 2**20:.0f} MiB, larger than the {MAX_TABLE_BYTES // 2**20} MiB an input "
+                "table may have (its rows are held in memory): thin it out, or split the run"
+            ]
         with path.open(newline="", encoding="utf-8") as f:
-            rows = [(i, r) for i, r in enumerate(csv.reader(f), start=1) if r and any(c.strip() for c in r)]
+            reader = csv.reader(_bounded_lines(f, path))
+            rows = [(i, r) for i, r in enumerate(reader, start=1) if r and any(c.strip() for c in r)]
+    except _LongLine as exc:
+        return None, [str(exc)]
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
         return None, [f"cannot read {path}: {exc}"]
     if len(rows) < 2:
@@ -232,7 +245,8 @@ def read_input_table(
             continue
         t = _time(row[0])
         if t is None:
-            problems.append(f"{path} line {line}: time {row[0]!r} is not a finite number (s)")
+            hint = " (an underscore is not allowed in a number)" if "_" in row[0] else ""
+            problems.append(f"{path} line {line}: time {row[0]!r} is not a finite number (s){hint}")
         elif times and t < times[-1]:
             problems.append(
                 f"{path} line {line}: time {t!r} s is before the previous row's {times[-1]!r} s (times must "
@@ -265,6 +279,27 @@ def read_input_table(
         interpolation=interpolation,
     )
     return table, []
+
+
+class _LongLine(ValueError):
+    """A line of an input table longer than :data:`MAX_LINE_CHARS`."""
+
+
+def _bounded_lines(f: Any, path: Path) -> Iterator[str]:
+    """The lines of ``f``, none read beyond :data:`MAX_LINE_CHARS` (a file without line breaks would
+    otherwise be read whole into memory before the CSV reader sees it)."""
+    number = 0
+    while True:
+        line = f.readline(MAX_LINE_CHARS + 1)
+        if not line:
+            return
+        number += 1
+        if len(line) > MAX_LINE_CHARS:
+            raise _LongLine(
+                f"{path} line {number}: longer than {MAX_LINE_CHARS} characters (no line break): not a CSV "
+                "table of one row per time"
+            )
+        yield line
 
 
 def _header(
@@ -303,7 +338,7 @@ def _header(
 
 def _time(text: str) -> float | None:
     try:
-        t = float(text)
+        t = number_text(text)
     except ValueError:
         return None
     return t if math.isfinite(t) else None

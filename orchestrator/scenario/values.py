@@ -16,6 +16,7 @@ input table:
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -28,6 +29,7 @@ __all__ = [
     "checked_value",
     "describe",
     "kind_name",
+    "number_text",
     "type_problem",
 ]
 
@@ -35,6 +37,27 @@ __all__ = [
 INT32 = (-(2**31), 2**31 - 1)
 _KIND = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
 _ARTICLE = {"input": "an input", "output": "an output", "independent": "the independent variable"}
+
+
+#: A number as CSV files write it: decimal digits, an optional point and exponent (or inf / nan).
+#: Python's ``float`` also reads ``8_0e-6`` (as 8e-5), other scripts' digits and inner spaces.
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:inf|infinity|nan)", re.I)
+
+
+def number_text(text: str) -> float:
+    """The number a CSV cell holds (surrounding spaces ignored), read as CSV files write numbers.
+
+    Raises
+    ------
+    ValueError
+        Not a decimal number: the message says what is allowed (``float`` alone would read
+        ``8_0e-6`` as 8e-5).
+    """
+    t = text.strip()
+    if not _NUMBER.fullmatch(t):
+        hint = " (an underscore is not allowed in a number)" if "_" in t else ""
+        raise ValueError(f"{text!r} is not a decimal number{hint}")
+    return float(t)
 
 
 def kind_name(kind: type) -> str:
@@ -143,9 +166,10 @@ def cell_value(var: Variable, text: str) -> Any:
             raise ValueError(f"{text!r} is not a Boolean (true/false or 1/0) for {describe(var)}")
         return value
     try:
-        number = float(t)
+        number = number_text(t)
     except ValueError:
-        raise ValueError(f"{text!r} is not a number, for {describe(var)}") from None
+        hint = " (an underscore is not allowed in a number)" if "_" in t else ""
+        raise ValueError(f"{text!r} is not a number{hint}, for {describe(var)}") from None
     if vtype == "Integer":
         if not (math.isfinite(number) and number == int(number)):
             raise ValueError(f"{text!r} is not an integer, for {describe(var)}")
