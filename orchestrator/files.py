@@ -18,13 +18,28 @@ import datetime as _dt
 import os
 import stat
 import tempfile
+import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["file_mode", "file_problem", "json_default", "netcdf_bytes", "write_atomic", "write_atomic_group"]
+__all__ = [
+    "MAX_UNPACKED_BYTES",
+    "file_mode",
+    "file_problem",
+    "fmu_archive_problem",
+    "json_default",
+    "netcdf_bytes",
+    "unpacked_size_problem",
+    "write_atomic",
+    "write_atomic_group",
+]
+
+#: Largest total an FMU may unpack to (bytes, the sum of its entries' sizes); the built-in FMUs
+#: unpack to about 4 MB. A larger archive (a zip bomb) is refused before anything is written.
+MAX_UNPACKED_BYTES = 2**30
 
 
 def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
@@ -133,3 +148,45 @@ def json_default(obj: Any) -> Any:
     if isinstance(obj, (_dt.date, _dt.datetime)):
         return obj.isoformat()
     return str(obj)
+
+
+def fmu_archive_problem(path: str | Path) -> str | None:
+    """Why the FMU file ``path`` is damaged (not a zip archive, cut short, an entry whose CRC does not
+    match, no ``modelDescription.xml``), or None when it is whole.
+
+    Every entry is read and checked against its CRC (about 25 ms for the built-in damper FMU).
+    """
+    try:
+        with zipfile.ZipFile(path) as z:
+            names = set(z.namelist())
+            bad = z.testzip()
+    except (OSError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile, ValueError, RuntimeError) as exc:
+        return f"{type(exc).__name__}: {exc}"
+    if bad is not None:
+        return f"its entry {bad} is damaged (CRC mismatch)"
+    if "modelDescription.xml" not in names:
+        return "it has no modelDescription.xml"
+    return None
+
+
+def unpacked_size_problem(path: str | Path, limit: int = MAX_UNPACKED_BYTES) -> str | None:
+    """Why the FMU (zip) at ``path`` must not be unpacked: its entries add up to more than ``limit``
+    bytes; None when it may (or when it is no readable zip: the caller reports that).
+
+    The sizes are the archive's own; :mod:`zipfile` never writes more than an entry declares, so the
+    check bounds what unpacking writes.
+    """
+    try:
+        with zipfile.ZipFile(path) as z:
+            infos = z.infolist()
+    except (OSError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile, ValueError):
+        return None
+    total = sum(i.file_size for i in infos)
+    if total <= limit:
+        return None
+    biggest = max(infos, key=lambda i: i.file_size)
+    return (
+        f"{Path(path).name} would unpack to {total / 2**20:.0f} MiB ({len(infos)} entries, the largest "
+        f"{biggest.filename} {biggest.file_size / 2**20:.0f} MiB from {biggest.compress_size} bytes), more "
+        f"than the {limit / 2**20:.0f} MiB an FMU may unpack to: refused (a damaged or hostile archive?)"
+    )

@@ -30,6 +30,10 @@ Decisions (also in docs/fmus.md):
   rename, so a concurrent reader (another test session) never sees a half-written zip.
 - pythonfmu's builder imports the slave module and puts its folder on ``sys.path``; both are undone
   after the build so the caller's import state is as before.
+- A damaged FMU (cut short, a bad CRC, not a zip: :func:`gearcosim.files.fmu_archive_problem`, checked
+  once per process and file) counts as missing: it is rebuilt, in the cache and in an output folder,
+  with a warning on the ``gearcosim`` logger naming the file and the damage; ``build-fmus`` therefore
+  repairs it. Were it reused, every run would fail with "not a readable FMU" and nothing would remove it.
 - Every failure (missing sources, an output folder that cannot be written, pythonfmu failing) raises
   :class:`~gearcosim.builtin.catalog.BuiltinError` naming the FMU, the file or folder and the cause.
 """
@@ -37,6 +41,7 @@ Decisions (also in docs/fmus.md):
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 import sys
 from importlib.metadata import PackageNotFoundError, version
@@ -54,6 +59,7 @@ from gearcosim.builtin.catalog import (
 )
 from gearcosim.builtin.model_description import finish_fmu, requirements_text
 from gearcosim.builtin.standalone import STANDALONE_FMUS, build_standalone
+from gearcosim.files import fmu_archive_problem
 
 __all__ = [
     "CACHE_ENV",
@@ -85,6 +91,28 @@ FMU_OPTIONS = {
     "needsExecutionTool": True,
     "canInterpolateInputs": False,
 }
+
+
+_LOG = logging.getLogger("gearcosim")
+
+#: FMU files found whole in this process: (path, size, mtime_ns, inode), so a run checks each once.
+_WHOLE: set[tuple[str, int, int, int]] = set()
+
+
+def damage(fmu: Path) -> str | None:
+    """Why an existing FMU file is damaged (:func:`gearcosim.files.fmu_archive_problem`), or None;
+    a file found whole is not read again in this process while it is unchanged."""
+    try:
+        st = fmu.stat()
+    except OSError as exc:
+        return f"cannot be read: {exc.strerror or exc}"
+    key = (str(fmu), st.st_size, st.st_mtime_ns, st.st_ino)
+    if key in _WHOLE:
+        return None
+    problem = fmu_archive_problem(fmu)
+    if problem is None:
+        _WHOLE.add(key)
+    return problem
 
 
 def is_stale(fmu: Path, source: FmuSource) -> bool:
@@ -186,7 +214,10 @@ def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool =
     out = fmu_cache_dir(name) if cached else Path(out_dir).expanduser()
     fmu = out / f"{name}.fmu"
     if not force and (fmu.is_file() if cached else not is_stale(fmu, source)):
-        return fmu
+        damaged = damage(fmu)
+        if damaged is None:
+            return fmu
+        _LOG.warning(f"gearcosim: warning: {fmu} is damaged ({damaged}); rebuilding it")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -37,6 +37,7 @@ from xml.sax.saxutils import escape, quoteattr
 import numpy as np
 from gearcosim.builtin.c_fmu import build_c_fmu
 from gearcosim.builtin.catalog import FMU_SOURCES, REPO_ROOT, SOURCES_ROOT, load_slave_class
+from gearcosim.files import fmu_archive_problem
 
 __all__ = [
     "C_SOURCE_DIR",
@@ -487,7 +488,7 @@ def _is_stale(fmu: Path, inputs: Sequence[Path], names: Sequence[str]) -> bool:
     built = fmu.stat().st_mtime
     if any(p.stat().st_mtime > built for p in inputs):
         return True
-    return _shipped_index(fmu) != list(names)
+    return _shipped_index(fmu) != list(names) or fmu_archive_problem(fmu) is not None  # damaged: rebuilt
 
 
 def build_standalone(
