@@ -169,9 +169,10 @@ def fmu_archive_problem(path: str | Path) -> str | None:
     return None
 
 
-def unpacked_size_problem(path: str | Path, limit: int = MAX_UNPACKED_BYTES) -> str | None:
+def unpacked_size_problem(path: str | Path, limit: int | None = None) -> str | None:
     """Why the FMU (zip) at ``path`` must not be unpacked: its entries add up to more than ``limit``
-    bytes; None when it may (or when it is no readable zip: the caller reports that).
+    bytes (default :data:`MAX_UNPACKED_BYTES`); None when it may (or when it is no readable zip: the
+    caller reports that).
 
     The sizes are the archive's own; :mod:`zipfile` never writes more than an entry declares, so the
     check bounds what unpacking writes.
@@ -181,6 +182,7 @@ def unpacked_size_problem(path: str | Path, limit: int = MAX_UNPACKED_BYTES) -> 
             infos = z.infolist()
     except (OSError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile, ValueError):
         return None
+    limit = MAX_UNPACKED_BYTES if limit is None else limit
     total = sum(i.file_size for i in infos)
     if total <= limit:
         return None

@@ -38,8 +38,6 @@ from __future__ import annotations
 
 import ctypes
 import math
-import shutil
-import tempfile
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
@@ -54,6 +52,7 @@ from gearcosim.cosim.interface import (
     describe_fmu,
     describe_slave,
 )
+from gearcosim.cosim.tempdirs import OwnedDir, unpack_fmu
 
 #: FMI 2.0 values (fmi2Status, fmi2StatusKind) used without importing fmpy at module load.
 _FMI2_DISCARD, _FMI2_TERMINATED = 2, 3
@@ -324,13 +323,15 @@ class FmuUnit(Unit):
         super().__init__(name, interface or describe_fmu(self.path), memoryless)
         self._fmu: Any = None
         self._unzipdir: str | None = None
+        self._unpacked: OwnedDir | None = None
 
     def _instantiate(self) -> None:
-        from fmpy import extract, read_model_description
+        from fmpy import read_model_description
         from fmpy.fmi2 import FMU2Slave
 
         md = read_model_description(str(self.path), validate=False)
-        self._unzipdir = extract(str(self.path), unzipdir=tempfile.mkdtemp(prefix=f"gcs_{self.name}_"))
+        self._unpacked = unpack_fmu(self.path, self.name)  # removed by terminate, or by a later process
+        self._unzipdir = str(self._unpacked.path)
         self._fmu = FMU2Slave(
             guid=md.guid,
             unzipDirectory=self._unzipdir,
@@ -503,8 +504,9 @@ class FmuUnit(Unit):
                     call()
                 except Exception:
                     pass
-        if self._unzipdir is not None:
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+        if self._unpacked is not None:
+            self._unpacked.remove()
+            self._unpacked = None
             self._unzipdir = None
 
 

@@ -42,8 +42,9 @@ from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_
 from gearcosim.cosim.interface import UnitError, describe_fmu, describe_slave
 from gearcosim.cosim.master import Connection, MasterSettings
 from gearcosim.cosim.signals import connection_problem
+from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
 from gearcosim.cosim.units import FmuUnit, InProcessUnit
-from gearcosim.files import file_problem
+from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.dependents import root_causes_once
 from gearcosim.scenario.fmufile import binary_problem
 from gearcosim.scenario.input_table import input_table_problems, span_problem
@@ -258,6 +259,9 @@ class Validator:
                             f"{'FMU ' if problem.startswith('file not found') else ''}{problem} (paths "
                             f"are relative to the scenario file; built-ins: {', '.join(BUILTIN_UNITS)})",
                         )
+                        continue
+                    if problem := unpacked_size_problem(p):  # a zip bomb: not even its XML is read
+                        self.fail(f"{key}.fmu", problem)
                         continue
                     spec.path = p
                     spec.interface = describe_fmu(p)
@@ -599,7 +603,13 @@ class Validator:
                     return
 
     def dry_initialize(self, units: dict[str, UnitSpec]) -> None:
-        """Initialise each unit alone with its parameters; report what it refuses."""
+        """Initialise each unit alone with its parameters; report what it refuses.
+
+        The FMUs unpacked here are removed when each unit terminates; those of a validation killed
+        before (``gcs-fmu-<pid>-*`` of a process that is gone) are removed first. An FMU that cannot be
+        unpacked (a full disk, too large) is reported under the unit's ``fmu`` key.
+        """
+        remove_stale()
         for uname, spec in units.items():
             try:
                 unit = (
@@ -617,6 +627,8 @@ class Validator:
                     spec.fmi_parameters,
                     in_initialization=lambda u, s=spec: [u.set_value(k, v) for k, v in s.inputs.items()],
                 )
+            except FmuUnpackError as exc:  # not the parameters: the FMU file or the disk
+                self.fail(f"units.{uname}.fmu", str(exc))
             except Exception as exc:  # UnitError, or whatever else an FMU's library raises
                 message = _root_message(exc)
                 # point at the parameter the unit names, when it names one of ours

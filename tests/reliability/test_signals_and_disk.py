@@ -104,7 +104,7 @@ def test_the_next_run_removes_what_a_killed_run_unpacked(tmp_path, monkeypatch):
     try:
         wait_for(checkpointed(tmp_path / "fmu.partial", 1), proc=proc, timeout=120)
         left = [p for p in tmp.iterdir() if p.name.startswith(f"gcs-run-{proc.pid}-")]
-        assert len(left) == 1 and len(list(left[0].iterdir())) == 3  # the three units' unpacked FMUs
+        assert len(left) == 1 and len([p for p in left[0].iterdir() if p.is_dir()]) == 3  # 3 units' FMUs
     finally:
         stop(proc, signal.SIGKILL)
     assert left[0].exists()
