@@ -9,6 +9,7 @@ the master use.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ __all__ = [
     "Variable",
     "describe_fmu",
     "describe_slave",
+    "description_problems",
     "physical_unit",
 ]
 
@@ -149,6 +151,9 @@ def describe_fmu(path: str | Path) -> Interface:
         raise UnitError(f"{path}: FMI version {md.fmiVersion}, only FMI 2.0 is supported")
     if md.coSimulation is None:
         raise UnitError(f"{path}: not a co-simulation FMU (model exchange only)")
+    lies = description_problems(md.modelVariables)
+    if lies:
+        raise UnitError(f"{path}: its modelDescription.xml contradicts itself: {'; '.join(lies)}")
     variables = {}
     for v in md.modelVariables:
         declared = getattr(v, "declaredType", None)
@@ -171,6 +176,57 @@ def describe_fmu(path: str | Path) -> Interface:
         fmi_version=str(md.fmiVersion),
         generation_tool=str(getattr(md, "generationTool", None) or ""),
     )
+
+
+#: FMI 2.0 value-reference namespaces: one per group of types read by one fmi2Get function.
+_VR_SPACE = {
+    "Real": "Real",
+    "Integer": "Integer",
+    "Enumeration": "Integer",
+    "Boolean": "Boolean",
+    "String": "String",
+}
+
+
+def description_problems(model_variables: Sequence[Any]) -> list[str]:
+    """What in a model description would make a master record the wrong variable, one line each.
+
+    - a variable name declared twice (FMI 2.0 section 2.2.7: names are unique; fmpy's validator flags it
+      too): a scenario key or a recorded name would mean one of them, undefined which;
+    - an output sharing the value reference of an input or a parameter of its type (an FMI 2.0 alias:
+      ``fmi2GetReal`` of the output returns the input, so recording the output records the input).
+      Aliases among outputs and locals are allowed.
+
+    Parameters
+    ----------
+    model_variables : sequence
+        fmpy's ``ModelDescription.modelVariables``.
+    """
+    problems = []
+    first: dict[str, Any] = {}
+    for v in model_variables:
+        if v.name in first:
+            problems.append(
+                f"the variable name {v.name!r} is declared twice (lines {first[v.name].sourceline} and "
+                f"{v.sourceline}): names must be unique (FMI 2.0 section 2.2.7)"
+            )
+        else:
+            first[v.name] = v
+    settable: dict[tuple[str, int], Any] = {}
+    for v in model_variables:
+        if v.causality in ("input", "parameter"):
+            settable.setdefault((_VR_SPACE.get(v.type, v.type), int(v.valueReference)), v)
+    for v in model_variables:
+        if v.causality != "output":
+            continue
+        other = settable.get((_VR_SPACE.get(v.type, v.type), int(v.valueReference)))
+        if other is not None:
+            problems.append(
+                f"output {v.name!r} has the value reference {v.valueReference} of {other.causality} "
+                f"{other.name!r} (lines {v.sourceline} and {other.sourceline}): it would be recorded as "
+                f"the {other.causality}'s value, not a result; give the output its own value reference"
+            )
+    return problems
 
 
 def _variability(vtype: str, variability: str | None) -> str:
