@@ -11,6 +11,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 
 import pytest
 import xarray as xr
@@ -167,3 +168,82 @@ def test_the_data_files_of_a_checkpoint_are_written_all_or_none(tmp_path):
     assert exc.value.filename == str(b)  # named, not its temporary file
     assert a.read_text() == "old a" and b.read_text() == "old b"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.nc", "b.csv"]  # no temporary left
+
+
+def _has_checkpoint(folder) -> bool:
+    """The first checkpoint (written right after set-up, before the native engine compiles)."""
+    try:
+        return "checkpoint" in manifest(folder)
+    except (OSError, ValueError):
+        return False
+
+
+def _native_during_compilation(tmp_path, name: str, **kw):
+    """A native run stopped in its compilation (seconds, no step taken yet): the stop flag is not
+    checked there, so only a second signal can stop it before the first step."""
+    out = tmp_path / name
+    args = ["run", QUICKSTART, "--backend", "native", "--out", out, "--no-progress", "--no-figures"]
+    proc = cli_process([*args, *sets(["time.n_mesh_periods=20"])], **kw)
+    return out, proc
+
+
+@pytest.mark.slow
+def test_a_second_signal_stops_at_once(tmp_path):
+    out, proc = _native_during_compilation(tmp_path, "twice")
+    try:
+        wait_for(lambda: _has_checkpoint(tmp_path / "twice.partial"), proc=proc, poll=0.02)  # compiling
+        proc.send_signal(signal.SIGTERM)
+        time.sleep(0.3)
+        assert proc.poll() is None  # the first signal is a flag: the compilation goes on
+        second = time.perf_counter()
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+        waited = time.perf_counter() - second
+    finally:
+        stop(proc)
+    assert proc.returncode == 130, err
+    assert "interrupted (signal SIGINT (second)) at t = 0 s" in one_line(err)
+    assert waited < 5, f"{waited:.1f} s after the second signal"
+    m = manifest(out)
+    assert m["status"] == "interrupted" and m["completed"]["steps"] == 0
+
+
+def test_a_signal_the_process_ignores_stays_ignored(tmp_path):
+    """``nohup gearcosim run ...``: SIGHUP ignored before the run starts stays ignored (the run
+    completes); SIGTERM still stops it."""
+    out = tmp_path / "nohup"
+    args = ["run", QUICKSTART, "--backend", "inprocess", "--out", out, "--no-progress"]
+    args += ["--checkpoint-seconds", "0.3", *sets(["time.n_mesh_periods=5000"])]
+    proc = cli_process(args, preexec_fn=lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN))
+    try:
+        wait_for(checkpointed(tmp_path / "nohup.partial", 1), proc=proc)
+        proc.send_signal(signal.SIGHUP)
+        steps = manifest(tmp_path / "nohup.partial")["checkpoint"]["steps"]
+        wait_for(checkpointed(tmp_path / "nohup.partial", steps + 1), proc=proc)  # still running
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        stop(proc)
+    assert proc.returncode == 130 and "interrupted (signal SIGTERM)" in one_line(err), err
+    assert manifest(out)["status"] == "interrupted"
+
+
+@pytest.mark.fmu
+@pytest.mark.parametrize("backend", ["fmu", "inprocess"])
+def test_a_sigkilled_cosimulation_keeps_its_last_checkpoint(tmp_path, backend):
+    """'SIGKILL, any backend': the co-simulation backends' folders, as the native one's above."""
+    out = tmp_path / backend
+    args = ["run", QUICKSTART, "--backend", backend, "--out", out, "--no-progress"]
+    args += ["--checkpoint-seconds", "0.3", *sets(["time.n_mesh_periods=5000", "outputs.figures=false"])]
+    proc = cli_process(args)
+    partial = tmp_path / f"{backend}.partial"
+    try:
+        wait_for(checkpointed(partial, 50), proc=proc, timeout=180)
+    finally:
+        stop(proc, signal.SIGKILL)
+    m = manifest(partial)
+    assert m["status"] == "running" and m["checkpoint"]["steps"] >= 50
+    with xr.open_dataset(partial / "timeseries.nc", engine="h5netcdf") as ds:
+        assert ds.sizes["time"] == m["checkpoint"]["steps"] + 1
+        assert float(ds["time"][-1]) == pytest.approx(m["checkpoint"]["t"], rel=1e-12)
+    assert not out.exists()

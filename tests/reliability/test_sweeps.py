@@ -173,18 +173,21 @@ def test_workers_die_with_a_killed_parent_and_the_resume_loses_and_duplicates_no
 
 
 @pytest.mark.slow
-def test_sigterm_stops_a_parallel_sweep_and_its_workers(tmp_path, capsys):
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT, signal.SIGHUP])
+def test_a_signal_stops_a_parallel_sweep_and_its_workers(tmp_path, capsys, sig):
     scen = _scenario(tmp_path, point="fault_points:sleepy", values=[1.0, 1.1, 1.2, 1.3], workers=2)
     out = tmp_path / "sw"
     proc = cli_process(_run(scen, out))
     try:
         wait_for(lambda: (out / "points").exists() and len(_points(out)) >= 2, proc=proc)
         workers = _children(proc.pid)
-        proc.send_signal(signal.SIGTERM)
+        proc.send_signal(sig)
         _, err = proc.communicate(timeout=60)
     finally:
         stop(proc)
-    assert proc.returncode == 130 and "run again with --resume" in one_line(err)
+    line = one_line(err)
+    assert proc.returncode == 130 and f"sweep interrupted (signal {sig.name})" in line, line
+    assert "run again with --resume" in line
     assert all(_gone(w) for w in workers)
     stored = len(_points(out))
     assert 2 <= stored < 8

@@ -108,18 +108,25 @@ def test_files_that_are_not_utf8_toml_are_one_line(tmp_path, capsys, content, fr
     assert code == 2 and fragment in one_line(err)
 
 
-def test_a_directory_a_missing_file_and_an_unreadable_file_are_one_line(tmp_path, capsys):
-    cases = [(tmp_path, "is a directory"), (tmp_path / "nowhere.toml", "file not found")]
-    locked = tmp_path / "locked.toml"
-    locked.write_text(QUICKSTART.read_text())
-    locked.chmod(0)
-    if os.geteuid() != 0:  # root reads it anyway
-        cases.append((locked, "cannot read the file: Permission denied"))
-    for path, fragment in cases:
+def test_a_directory_and_a_missing_file_are_one_line(tmp_path, capsys):
+    for path, fragment in ((tmp_path, "is a directory"), (tmp_path / "nowhere.toml", "file not found")):
         code, _, err = cli(["validate", path], capsys)
         line = one_line(err)
         assert code == 2 and line.startswith(f"{path}: ") and fragment in line, line
-    locked.chmod(0o644)
+
+
+def test_an_unreadable_file_is_one_line(tmp_path, capsys):
+    if os.geteuid() == 0:
+        pytest.skip("runs as root, which reads a file of mode 000 anyway: no unreadable file to give")
+    locked = tmp_path / "locked.toml"
+    locked.write_text(QUICKSTART.read_text())
+    locked.chmod(0)
+    try:
+        code, _, err = cli(["validate", locked], capsys)
+    finally:
+        locked.chmod(0o644)
+    line = one_line(err)
+    assert code == 2 and line.startswith(f"{locked}: ") and "cannot read the file: Permission denied" in line
 
 
 @pytest.mark.parametrize(
