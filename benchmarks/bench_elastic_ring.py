@@ -1,11 +1,12 @@
 """The elastic ring's cost against the kinematic ring's, in one run.
 
 Run: ``.venv/bin/python -m benchmarks elastic_ring``. Per call: one evaluation of the kinematic ERSFD
-(pi and 2pi films: the baseline) beside one ring-rate evaluation of the elastic ring
-(:meth:`ersfd.elastic_ring.ElasticERSFD.rate`, ``n_per`` = 1, 2, 4: ``2 n_boss n_per + 1`` Reynolds
-solves per film and one small linear solve), medians of repeated timings and their ratios to the
-kinematic 2pi call. Per driven sample: a quarter turn of a centred circular orbit (eps 0.5, 5000 rpm,
-400 samples a turn) through :func:`ersfd.ring_dynamics.drive`, the ring's SDIRK2 steps included.
+(pi and 2pi films: the baseline) beside one state-rate evaluation of the elastic ring
+(:meth:`ersfd.elastic_ring.ElasticERSFD.rate`, massless ``n_per`` = 1, 2, 4 and with the mass at 4:
+``2 n_boss n_per + 1`` Reynolds solves per film and one small linear solve), medians of repeated
+timings and their ratios to the kinematic 2pi call. Per driven sample: a quarter turn of a centred
+circular orbit (eps 0.5, 5000 rpm, 400 samples a turn) through :func:`ersfd.ring_dynamics.drive`
+(the default ring, with its mass), the ring's SDIRK2 steps included.
 Writes ``benchmarks/results/elastic_ring.json``.
 """
 
@@ -46,22 +47,22 @@ def main() -> dict:
     rows.append({"model": "kinematic 2pi", "per_call_s": base, "ratio_to_kinematic_2pi": 1.0})
     t_pi = _median(lambda: kin["pi"].evaluate(*STATE))
     rows.append({"model": "kinematic pi", "per_call_s": t_pi, "ratio_to_kinematic_2pi": t_pi / base})
-    for n_per in (1, 2, 4):
-        m = ElasticERSFD(ring=ElasticRingParams(n_per=n_per))
+    for n_per, inertia in ((1, False), (2, False), (4, False), (4, True)):
+        m = ElasticERSFD(ring=ElasticRingParams(n_per=n_per, inertia=inertia))
         d = m.static_ring(*STATE[:2])
         m.rate(*STATE, d)
         t = _median(lambda m=m, d=d: m.rate(*STATE, d))
         rows.append(
             {
-                "model": f"elastic n_per={n_per}",
+                "model": f"elastic n_per={n_per}{' mass' if inertia else ''}",
                 "n_state": m.n_state,
                 "per_call_s": t,
                 "ratio_to_kinematic_2pi": t / base,
             }
         )
-    print(f"{'model':18} {'per call [ms]':>14} {'x kinematic 2pi':>16}")
+    print(f"{'model':23} {'per call [ms]':>14} {'x kinematic 2pi':>16}")
     for r in rows:
-        print(f"{r['model']:18} {1e3 * r['per_call_s']:14.3f} {r['ratio_to_kinematic_2pi']:16.1f}")
+        print(f"{r['model']:23} {1e3 * r['per_call_s']:14.3f} {r['ratio_to_kinematic_2pi']:16.1f}")
     # driven orbit: cost per sample (ring steps and evaluations)
     omega = 5000 * 2 * math.pi / 60
     c1 = kin["2pi"].params.c1
