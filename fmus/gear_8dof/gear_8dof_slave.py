@@ -80,8 +80,9 @@ gcs_fmu_env.prepare_host(__file__, "Gear8Dof", ("gearpair",))
 import gcs_fmi_slave  # noqa: E402
 import gearpair.modal  # noqa: E402, F401  (eager: a later lazy import would look in a deleted extraction)
 import numpy as np  # noqa: E402
+from gearpair.layout import JOURNAL_NAMES, STATE_NAMES  # noqa: E402
 from gearpair.mesh import mesh_state  # noqa: E402
-from gearpair.pair import JOURNAL_NAMES, STATE_NAMES, GearPair  # noqa: E402
+from gearpair.pair import GearPair  # noqa: E402
 from gearpair.params import MAX_HARMONICS, GearParams  # noqa: E402
 
 #: Inputs: name -> description (SI).

@@ -81,18 +81,20 @@ def rigid_projector(system: CoupledSystem) -> np.ndarray:
     every negative exponent; its complement is invariant under the tangent flow, so P commutes with it.
     The rigid rotation has no journal component (series support): P is the identity on the journals.
     """
+    from gearpair.layout import N_DOF, N_PARALLEL, P_M
     from gearpair.linear import rigid_mode
 
     packed = system.pair.packed
     n = system.n_state
     phi = rigid_mode(packed)
-    m = packed[:8]
+    m = packed[P_M : P_M + N_DOF]
+    q, qdot = slice(0, N_DOF), slice(N_DOF, N_PARALLEL)  # body coordinates and velocities (state layout)
     R = np.zeros((n, 2))
-    R[:8, 0] = phi
-    R[8:16, 1] = phi
+    R[q, 0] = phi
+    R[qdot, 1] = phi
     L = np.zeros((2, n))
-    L[0, :8] = m * phi
-    L[1, 8:16] = m * phi
+    L[0, q] = m * phi
+    L[1, qdot] = m * phi
     return np.eye(n) - R @ np.linalg.solve(L @ R, L)
 
 

@@ -15,13 +15,15 @@ from typing import Any
 import numpy as np
 from gearcosim.builtin import load_slave_class
 from gearcosim.cosim.units import InProcessUnit
+from gearpair.layout import JOURNAL_INDEX
 
 __all__ = ["GEAR", "PINION", "CoupledSystem"]
 
 #: Indices of the journal states in the parallel 16-vector: x, y, vx, vy of pinion and gear (the body
-#: centres); a system's own are ``CoupledSystem.journal_p`` / ``journal_g`` (the journal DOFs in series).
-PINION = (0, 1, 8, 9)
-GEAR = (4, 5, 12, 13)
+#: centres), from the one state layout (``gearpair.layout.JOURNAL_INDEX``); a system's own are
+#: ``CoupledSystem.journal_p`` / ``journal_g`` (the journal DOFs in series).
+PINION = JOURNAL_INDEX["parallel"]["p"]
+GEAR = JOURNAL_INDEX["parallel"]["g"]
 
 
 class CoupledSystem:

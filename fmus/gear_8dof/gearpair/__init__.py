@@ -8,11 +8,20 @@ Public API (see ``docs/gearpair.md``): :class:`GearParams`, :class:`GearPair`, t
 from .dynamics import FORCE_DOF, jac, rhs, rk4_step, simulate, step_interpolated
 from .geometry import BevelGeometry
 from .integrate import integrate
-from .layout import GEAR_SPIN_SENSE, P_LEN
+from .layout import (
+    GEAR_SPIN_SENSE,
+    JOURNAL_INDEX,
+    JOURNAL_NAMES,
+    N_PARALLEL,
+    N_SERIES,
+    P_LEN,
+    SERIES_STATE_NAMES,
+    STATE_NAMES,
+)
 from .mesh import backlash, excitation, mesh_state
 from .modal import CriticalSpeed, ModalResult, campbell, critical_speeds, modal_analysis
 from .normalised import from_normalised, normalised_parameters, rhs_normalised, to_normalised
-from .pair import JOURNAL_INDEX, JOURNAL_NAMES, SERIES_STATE_NAMES, STATE_NAMES, GearPair
+from .pair import GearPair
 from .params import MAX_HARMONICS, SUPPORTS, GearParams
 from .series import jac_series, rhs_series, step_interpolated_series
 
@@ -22,6 +31,8 @@ __all__ = [
     "JOURNAL_INDEX",
     "JOURNAL_NAMES",
     "MAX_HARMONICS",
+    "N_PARALLEL",
+    "N_SERIES",
     "P_LEN",
     "SERIES_STATE_NAMES",
     "STATE_NAMES",

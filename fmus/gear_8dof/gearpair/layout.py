@@ -10,6 +10,10 @@ With ``support = "series"`` (``p[P_SER] = 1``) four journal coordinates follow
 constant loads (gravity, or gravity plus the static-load offset) are the ``P_MJ``, ``P_KC`` and ``P_FJ``
 entries; the bearing joining each journal to its body centre is that body's support entry of ``P_K``
 and ``P_C``. The parallel kernels never read these entries.
+
+The state layout (which entry of the state vector is which DOF) is described once, below the
+parameter layout (``N_PARALLEL``, ``N_SERIES``, ``STATE_NAMES``, ``JOURNAL_INDEX``): the kernels,
+:class:`gearpair.GearPair` and gearcosim's native engine read it from here.
 """
 
 from __future__ import annotations
@@ -48,6 +52,58 @@ P_LEN = P_FJ + 4
 
 #: Body coordinate (index into q) that each journal coordinate [xj_p, yj_p, xj_g, yj_g] is joined to.
 JOURNAL_BODY_DOF = (0, 1, 4, 5)
+
+# ----------------------------------------------------------------------------------- state layout
+# The state is ``[q (8), q' (8)]`` with the parallel support, and ``[q (8), q' (8), journal
+# coordinates (4), their velocities (4)]`` with the series support (gearpair.series): the first 16
+# entries mean the same in both, so every index into them (Poincare coordinates, observables, the
+# rigid rotation) is shared.
+N_DOF = 8  # body coordinates q = [x_p, y_p, z_p, theta_p, x_g, y_g, z_g, theta_g]
+N_PARALLEL = 2 * N_DOF  # states with support = "parallel": q, then q'
+N_JOURNAL = 4  # journal coordinates [xj_p, yj_p, xj_g, yj_g] with support = "series"
+SERIES_Q = N_PARALLEL  # index of the first journal coordinate in the series state (16)
+SERIES_QDOT = SERIES_Q + N_JOURNAL  # index of the first journal velocity (20)
+N_SERIES = SERIES_QDOT + N_JOURNAL  # states with support = "series" (24)
+
+#: Names of the 16 state entries (the FMU/contract names), SI.
+STATE_NAMES = (
+    "x_p",
+    "y_p",
+    "z_p",
+    "theta_p",
+    "x_g",
+    "y_g",
+    "z_g",
+    "theta_g",
+    "vx_p",
+    "vy_p",
+    "vz_p",
+    "dtheta_p",
+    "vx_g",
+    "vy_g",
+    "vz_g",
+    "dtheta_g",
+)
+#: Names of the journal states that follow the 16 body states with ``support = "series"`` (m, m/s).
+SERIES_STATE_NAMES = ("xj_p", "yj_p", "xj_g", "yj_g", "vxj_p", "vyj_p", "vxj_g", "vyj_g")
+#: The motion each damper sees, by journal: the FMU output names, in (x, y, vx, vy) order.
+JOURNAL_NAMES = {"p": ("xj_p", "yj_p", "vxj_p", "vyj_p"), "g": ("xj_g", "yj_g", "vxj_g", "vyj_g")}
+#: The body centre's motion, by body, in (x, y, vx, vy) order: the journal in parallel.
+BODY_NAMES = {"p": ("x_p", "y_p", "vx_p", "vy_p"), "g": ("x_g", "y_g", "vx_g", "vy_g")}
+
+
+def _indices(names: tuple[str, ...], state: tuple[str, ...]) -> tuple[int, int, int, int]:
+    x, y, vx, vy = (state.index(n) for n in names)
+    return x, y, vx, vy
+
+
+#: Indices of each journal's (x, y, vx, vy) in the state, by topology: in parallel the journal is the
+#: body centre ((0, 1, 8, 9) and (4, 5, 12, 13)), in series the journal DOFs ((16, 17, 20, 21) and
+#: (18, 19, 22, 23)).
+JOURNAL_INDEX = {
+    "parallel": {b: _indices(BODY_NAMES[b], STATE_NAMES) for b in ("p", "g")},
+    "series": {b: _indices(JOURNAL_NAMES[b], STATE_NAMES + SERIES_STATE_NAMES) for b in ("p", "g")},
+}
 
 #: Sense of the gear's nominal spin about its +z axis (it turns opposite to the pinion's sense).
 GEAR_SPIN_SENSE = -1.0

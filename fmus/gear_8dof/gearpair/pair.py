@@ -9,46 +9,32 @@ import numpy as np
 
 from .dynamics import jac, rhs, step_interpolated
 from .geometry import BevelGeometry
-from .layout import JOURNAL_BODY_DOF, P_BC, P_FJ, P_K, P_KM, P_SER, P_WM, journal_gravity, pack, torque_gear
+from .layout import (
+    JOURNAL_BODY_DOF,
+    JOURNAL_INDEX,
+    N_PARALLEL,
+    N_SERIES,
+    P_BC,
+    P_FJ,
+    P_K,
+    P_KM,
+    P_SER,
+    P_WM,
+    SERIES_STATE_NAMES,
+    STATE_NAMES,
+    journal_gravity,
+    pack,
+    torque_gear,
+)
 from .linear import matrices, rigid_mode
 from .mesh import mesh_state
 from .params import GearParams
-from .series import SERIES_GEAR, SERIES_PINION, jac_series, rhs_series, step_interpolated_series
+from .series import jac_series, rhs_series, step_interpolated_series
 
-#: Names of the 16 state entries (the FMU/contract names), SI.
-STATE_NAMES = (
-    "x_p",
-    "y_p",
-    "z_p",
-    "theta_p",
-    "x_g",
-    "y_g",
-    "z_g",
-    "theta_g",
-    "vx_p",
-    "vy_p",
-    "vz_p",
-    "dtheta_p",
-    "vx_g",
-    "vy_g",
-    "vz_g",
-    "dtheta_g",
-)
 #: RK4 steps longer than ``STABLE_OMEGA_H / omega_max`` are refused (RK4's stability limit on the
 #: imaginary axis is 2 sqrt(2) = 2.83; the margin covers the stiffness ripple above k_m). The one
 #: definition of the limit: the gear FMU and the native engine both ask :meth:`GearPair.substep_refusal`.
 STABLE_OMEGA_H = 2.5
-
-#: Names of the journal states that follow the 16 body states with ``support = "series"`` (m, m/s).
-SERIES_STATE_NAMES = ("xj_p", "yj_p", "xj_g", "yj_g", "vxj_p", "vyj_p", "vxj_g", "vyj_g")
-#: The motion each damper sees, by journal: the FMU output names, in (x, y, vx, vy) order.
-JOURNAL_NAMES = {"p": ("xj_p", "yj_p", "vxj_p", "vyj_p"), "g": ("xj_g", "yj_g", "vxj_g", "vyj_g")}
-#: Indices of each journal's (x, y, vx, vy) in the state, by topology: in parallel the journal is the
-#: body centre.
-JOURNAL_INDEX = {
-    "parallel": {"p": (0, 1, 8, 9), "g": (4, 5, 12, 13)},
-    "series": {"p": SERIES_PINION, "g": SERIES_GEAR},
-}
 
 
 class GearPair:
@@ -87,7 +73,7 @@ class GearPair:
         self.geometry = BevelGeometry.from_params(self.params)
         self.packed = pack(self.params, self.geometry)
         self.series = self.packed[P_SER] == 1.0
-        self.n_state = 24 if self.series else 16
+        self.n_state = N_SERIES if self.series else N_PARALLEL
         self.state_names = STATE_NAMES + SERIES_STATE_NAMES if self.series else STATE_NAMES
         self.journal_index = JOURNAL_INDEX["series" if self.series else "parallel"]
         self.static_offset_force = np.zeros(4)

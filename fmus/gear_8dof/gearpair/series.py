@@ -29,13 +29,26 @@ import numpy as np
 from numba import njit
 
 from .dynamics import forcing, jac, jvp_forced, rhs_forced
-from .layout import P_C, P_FJ, P_K, P_KC, P_M, P_MJINV
+from .layout import (
+    JOURNAL_INDEX,
+    N_PARALLEL,
+    N_SERIES,
+    P_C,
+    P_FJ,
+    P_K,
+    P_KC,
+    P_M,
+    P_MJINV,
+    SERIES_Q,
+    SERIES_QDOT,
+)
 
-#: Size of the series state vector.
-N_SERIES = 24
-#: Indices of each journal's (x, y, vx, vy) in the series state (pinion, gear).
-SERIES_PINION = (16, 17, 20, 21)
-SERIES_GEAR = (18, 19, 22, 23)
+__all__ = ["N_SERIES", "SERIES_GEAR", "SERIES_PINION", "jac_series", "rhs_series", "step_interpolated_series"]
+
+#: Indices of each journal's (x, y, vx, vy) in the series state (pinion, gear): the state layout of
+#: :mod:`gearpair.layout`.
+SERIES_PINION = JOURNAL_INDEX["series"]["p"]
+SERIES_GEAR = JOURNAL_INDEX["series"]["g"]
 
 
 @njit(cache=True, inline="always")
@@ -56,19 +69,19 @@ def rhs_series_forced(
     out: np.ndarray,
 ) -> None:
     """dy/dt into out (24,) given the damper forces on the journals (N) and the terms of ``forcing``."""
-    b0 = p[P_K + 0] * y[16] + p[P_C + 0] * y[20]
-    b1 = p[P_K + 1] * y[17] + p[P_C + 1] * y[21]
-    b2 = p[P_K + 4] * y[18] + p[P_C + 4] * y[22]
-    b3 = p[P_K + 5] * y[19] + p[P_C + 5] * y[23]
+    b0 = p[P_K + 0] * y[SERIES_Q] + p[P_C + 0] * y[SERIES_QDOT]
+    b1 = p[P_K + 1] * y[SERIES_Q + 1] + p[P_C + 1] * y[SERIES_QDOT + 1]
+    b2 = p[P_K + 4] * y[SERIES_Q + 2] + p[P_C + 4] * y[SERIES_QDOT + 2]
+    b3 = p[P_K + 5] * y[SERIES_Q + 3] + p[P_C + 5] * y[SERIES_QDOT + 3]
     rhs_forced(y, b0, b1, b2, b3, p, kh, en, den, cp, sp, cg, sg, out)
     fj0, fj1, fj2, fj3 = fpx, fpy, fgx, fgy
     for j in range(4):
         d = j if j < 2 else j + 2  # body coordinate of journal coordinate j (JOURNAL_BODY_DOF)
         fd = fj0 if j == 0 else (fj1 if j == 1 else (fj2 if j == 2 else fj3))
-        xj, vj = y[16 + j], y[20 + j]
+        xj, vj = y[SERIES_Q + j], y[SERIES_QDOT + j]
         fb = p[P_K + d] * (y[d] - xj) + p[P_C + d] * (y[8 + d] - vj)
-        out[16 + j] = vj
-        out[20 + j] = (fb - p[P_KC + j] * xj + p[P_FJ + j] + fd) * p[P_MJINV + j]
+        out[SERIES_Q + j] = vj
+        out[SERIES_QDOT + j] = (fb - p[P_KC + j] * xj + p[P_FJ + j] + fd) * p[P_MJINV + j]
 
 
 @njit(cache=True, inline="always")
@@ -86,24 +99,24 @@ def jvp_series_forced(
 ) -> None:
     """Tangent ``J(y) v + M^-1 dF`` into out (24,) of :func:`rhs_series_forced` (``dF``: the damper
     force increments along ``v``, N; ``kh``, ``en`` as in ``gearpair.dynamics.jvp_forced``)."""
-    b0 = p[P_K + 0] * v[16] + p[P_C + 0] * v[20]
-    b1 = p[P_K + 1] * v[17] + p[P_C + 1] * v[21]
-    b2 = p[P_K + 4] * v[18] + p[P_C + 4] * v[22]
-    b3 = p[P_K + 5] * v[19] + p[P_C + 5] * v[23]
+    b0 = p[P_K + 0] * v[SERIES_Q] + p[P_C + 0] * v[SERIES_QDOT]
+    b1 = p[P_K + 1] * v[SERIES_Q + 1] + p[P_C + 1] * v[SERIES_QDOT + 1]
+    b2 = p[P_K + 4] * v[SERIES_Q + 2] + p[P_C + 4] * v[SERIES_QDOT + 2]
+    b3 = p[P_K + 5] * v[SERIES_Q + 3] + p[P_C + 5] * v[SERIES_QDOT + 3]
     jvp_forced(y, v, b0, b1, b2, b3, p, kh, en, out)
     for j in range(4):
         d = j if j < 2 else j + 2
         fd = dfpx if j == 0 else (dfpy if j == 1 else (dfgx if j == 2 else dfgy))
-        xj, vj = v[16 + j], v[20 + j]
+        xj, vj = v[SERIES_Q + j], v[SERIES_QDOT + j]
         fb = p[P_K + d] * (v[d] - xj) + p[P_C + d] * (v[8 + d] - vj)
-        out[16 + j] = vj
-        out[20 + j] = (fb - p[P_KC + j] * xj + fd) * p[P_MJINV + j]
+        out[SERIES_Q + j] = vj
+        out[SERIES_QDOT + j] = (fb - p[P_KC + j] * xj + fd) * p[P_MJINV + j]
 
 
 @njit(cache=True)
 def rhs_series(t: float, y: np.ndarray, F: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Right-hand side dy/dt (24,) of the series topology at time t (s), damper forces F (4,) (N)."""
-    out = np.empty(24)
+    out = np.empty(N_SERIES)
     kh, en, den, cp, sp, cg, sg = forcing(t, p)
     rhs_series_forced(y, F[0], F[1], F[2], F[3], p, kh, en, den, cp, sp, cg, sg, out)
     return out
@@ -112,20 +125,20 @@ def rhs_series(t: float, y: np.ndarray, F: np.ndarray, p: np.ndarray) -> np.ndar
 @njit(cache=True)
 def jac_series(t: float, y: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Analytic Jacobian d(dy/dt)/dy (24, 24) of the series topology, damper forces held fixed."""
-    J = np.zeros((24, 24))
-    J[:16, :16] = jac(t, y, p)
+    J = np.zeros((N_SERIES, N_SERIES))
+    J[:N_PARALLEL, :N_PARALLEL] = jac(t, y, p)
     for j in range(4):
         d = j if j < 2 else j + 2
         kb, cb = p[P_K + d], p[P_C + d]
         mi = 1.0 / p[P_M + d]
         mj = p[P_MJINV + j]
-        J[8 + d, 16 + j] = kb * mi
-        J[8 + d, 20 + j] = cb * mi
-        J[16 + j, 20 + j] = 1.0
-        J[20 + j, d] = kb * mj
-        J[20 + j, 8 + d] = cb * mj
-        J[20 + j, 16 + j] = -(kb + p[P_KC + j]) * mj
-        J[20 + j, 20 + j] = -cb * mj
+        J[8 + d, SERIES_Q + j] = kb * mi
+        J[8 + d, SERIES_QDOT + j] = cb * mi
+        J[SERIES_Q + j, SERIES_QDOT + j] = 1.0
+        J[SERIES_QDOT + j, d] = kb * mj
+        J[SERIES_QDOT + j, 8 + d] = cb * mj
+        J[SERIES_QDOT + j, SERIES_Q + j] = -(kb + p[P_KC + j]) * mj
+        J[SERIES_QDOT + j, SERIES_QDOT + j] = -cb * mj
     return J
 
 
@@ -138,7 +151,8 @@ def step_interpolated_series(
     ``gearpair.dynamics.step_interpolated``; the phases are evaluated exactly at each stage)."""
     h = dt / n_sub
     cur = y.copy()
-    k1, k2, k3, k4, yt = np.empty(24), np.empty(24), np.empty(24), np.empty(24), np.empty(24)
+    n = N_SERIES
+    k1, k2, k3, k4, yt = np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     F = np.empty(4)
     for k in range(n_sub):
         ts = t + k * h
@@ -150,18 +164,18 @@ def step_interpolated_series(
             kh, en, den, cp, sp, cg, sg = forcing(ts + c * h, p)
             if stage == 0:
                 rhs_series_forced(cur, F[0], F[1], F[2], F[3], p, kh, en, den, cp, sp, cg, sg, k1)
-                for i in range(24):
+                for i in range(N_SERIES):
                     yt[i] = cur[i] + 0.5 * h * k1[i]
             elif stage == 1:
                 rhs_series_forced(yt, F[0], F[1], F[2], F[3], p, kh, en, den, cp, sp, cg, sg, k2)
-                for i in range(24):
+                for i in range(N_SERIES):
                     yt[i] = cur[i] + 0.5 * h * k2[i]
             elif stage == 2:
                 rhs_series_forced(yt, F[0], F[1], F[2], F[3], p, kh, en, den, cp, sp, cg, sg, k3)
-                for i in range(24):
+                for i in range(N_SERIES):
                     yt[i] = cur[i] + h * k3[i]
             else:
                 rhs_series_forced(yt, F[0], F[1], F[2], F[3], p, kh, en, den, cp, sp, cg, sg, k4)
-        for i in range(24):
+        for i in range(N_SERIES):
             cur[i] = cur[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     return cur
