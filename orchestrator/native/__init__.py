@@ -1,7 +1,8 @@
 """The native engine: the gear pair and its dampers as one ODE, compiled RK4, no file output.
 
 The reference the co-simulation converges to, and the sweep's point engine. Modules: ``system``
-(:class:`CoupledSystem`), ``loops`` (the compiled RK4 and Benettin loops), ``engine``
+(:class:`CoupledSystem`), ``kernels`` (the compiled RK4, Benettin and monodromy loops, cached on
+disk), ``kernel_cache`` (the cache keyed by their sources), ``loops`` (their Python side), ``engine``
 (:func:`simulate`, :func:`coupled_lyapunov`, :class:`NativeEngine`), ``outputs`` (recorded
 variables from states).
 """
