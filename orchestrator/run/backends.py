@@ -212,11 +212,11 @@ class NativeBackend(Backend):
     #: Chunks per run (progress, checkpoints and interruption are checked between chunks).
     CHUNKS = 50
     failures = (ContactLimit, IntegrationFailure)
-    #: Whether a communication step is ``gear.n_substeps`` RK4 steps, as the gear FMU takes it. Not
-    #: yet: it would change the pinned native quickstart (``n_substeps = 4``: by 3.8e-4 of a column's
-    #: largest value, tests/pinned), which is for the maintainers to re-pin; until then the native
-    #: engine takes one RK4 step per communication step, checked against the same stability limit.
-    HONOURS_SUBSTEPS = False
+    #: Whether a communication step is ``gear.n_substeps`` RK4 steps, as the gear FMU takes it (on
+    #: since the native quickstart was re-pinned with it, tests/pinned: 3.8e-4 of a column's largest
+    #: value from the one-step-per-communication-step reference). False: one RK4 step per
+    #: communication step, checked against the same stability limit.
+    HONOURS_SUBSTEPS = True
 
     def __init__(self, scenario: Scenario) -> None:
         super().__init__(scenario)

@@ -83,9 +83,8 @@ def test_one_stability_limit_for_the_fmu_and_the_native_engine():
 
 
 def test_native_backend_with_substeps_on_differs_from_one_step(tmp_path, monkeypatch):
-    """Switched on (``NativeBackend.HONOURS_SUBSTEPS``, off until the pinned native results are
-    re-pinned), the native backend takes ``gear.n_substeps``: n = 1 and n = 4 differ, and n = 4 on
-    16 steps per mesh period is n = 1 on 64."""
+    """The native backend takes ``gear.n_substeps`` (``NativeBackend.HONOURS_SUBSTEPS``): n = 1 and
+    n = 4 differ, and n = 4 on 16 steps per mesh period is n = 1 on 64."""
     monkeypatch.setattr(NativeBackend, "HONOURS_SUBSTEPS", True)
     runs = {}
     for name, spp, n in (("n1", 16, 1), ("n4", 16, 4), ("fine", 64, 1)):

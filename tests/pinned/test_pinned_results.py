@@ -9,6 +9,12 @@ Compiled kernels (numba, LLVM) may round differently on another CPU model (fused
 vector widths): where the CPU or the numba version differs from the one recorded with the references,
 the comparison is to 1e-12 relative of each column's largest magnitude instead of bit for bit, and the
 test says so.
+
+One deliberate change since: ``quickstart_native.csv`` was re-pinned when the native backend began to
+integrate a communication step with the gear's ``n_substeps`` RK4 sub-steps, as the gear FMU does
+(``NativeBackend.HONOURS_SUBSTEPS``; the quickstart has ``n_substeps = 4``): 3.78e-4 of a column's
+largest value from the one-step reference, nothing else changed (docs/orchestrator.md, "Native
+engine"). It was written on a znver4 CPU, where the other references reproduce byte for byte.
 """
 
 from __future__ import annotations

@@ -72,8 +72,14 @@ def test_a_gear_step_beyond_the_rk4_stability_limit_fails_with_the_substeps_need
     assert m["completed"]["steps"] == 0 and _data(out).sizes["time"] == 1
 
 
-#: The issue's run: one step per mesh period, contact clamped (native: complete, |x_p| ~ 1e17 m).
-SATURATED_COARSE = ["time.n_mesh_periods=20", "time.steps_per_mesh_period=1", "ersfd_damper.contact=saturate"]
+#: The issue's run: one step per mesh period, one RK4 sub-step, contact clamped (native: complete,
+#: |x_p| ~ 1e17 m). With the gear's default 4 sub-steps the sub-step (64 us) is within the limit.
+SATURATED_COARSE = [
+    "time.n_mesh_periods=20",
+    "time.steps_per_mesh_period=1",
+    "gear.n_substeps=1",
+    "ersfd_damper.contact=saturate",
+]
 
 
 def test_a_native_step_beyond_the_stability_limit_is_refused_not_integrated(tmp_path, capsys):
