@@ -154,7 +154,7 @@ def coupled_lyapunov(
         )
     if n_mesh_periods < 2:
         raise ValueError(f"coupled_lyapunov: need at least 2 mesh periods (blocks), got {n_mesh_periods}")
-    y, logs = benettin(system, hooks, t0, y0, v0, dt, n_mesh_periods, steps_per_mesh_period, P)
+    y, logs = benettin(system, hooks, t0, y0, v0, dt, n_mesh_periods, steps_per_mesh_period, projector=P)
     return lyapunov_result(logs, T, y)
 
 

@@ -453,16 +453,16 @@ def mode_of(lam, bc):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=False)
-def switch_fraction(seg, mc, bracket, yc, scratch, work, model, fp, fg):  # pragma: no cover - compiled
+def switch_fraction(seg, mc, bracket, scratch, work, model, fp, fg):  # pragma: no cover - compiled
     """The fraction of the sub-step ``seg = (tc, hrem)`` at which the DTE crosses ``b`` (Illinois).
 
-    ``bracket = (b, glo, ghi)``: the level and the DTE minus it at both ends; ``scratch = (ye, none,
-    n0)``: the state-only sub-step's output and two empty tangent arrays. State-only sub-steps in mode
-    ``mc``, to ``1e-13 b_c`` or 60 iterations.
+    ``bracket = (b, glo, ghi)``: the level and the DTE minus it at both ends; ``scratch = (yc, ye, none,
+    n0)``: the sub-step's start state, the state-only sub-step's output and two empty tangent arrays.
+    State-only sub-steps in mode ``mc``, to ``1e-13 b_c`` or 60 iterations.
     """
     tc, hrem = seg
     b, glo, ghi = bracket
-    ye, none, n0 = scratch
+    yc, ye, none, n0 = scratch
     p = model[0]
     bc = p[P_BC]
     lo, hi = 0.0, 1.0
@@ -516,7 +516,7 @@ def located_step(span, src, dst, scratch, work, model, fp, fg):  # pragma: no co
         b = bc if (mc == 1 or (mc == 0 and m1 == 1)) else -bc
         glo = mesh_lam(tc, yc, p) - b
         ghi = mesh_lam(tc + hrem, ya, p) - b
-        th = switch_fraction((tc, hrem), mc, (b, glo, ghi), yc, (ye, none, n0), work, model, fp, fg)
+        th = switch_fraction((tc, hrem), mc, (b, glo, ghi), (yc, ye, none, n0), work, model, fp, fg)
         rk4((tc, th * hrem), mc, (yc, Vc), (ye, Ve), work, model, fp, fg)
         n_events += 1
         if b > 0.0:

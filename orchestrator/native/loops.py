@@ -225,6 +225,7 @@ def benettin(
     dt: float,
     n_blocks: int,
     renorm_every: int,
+    *,
     projector: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Compiled Benettin run: state and tangent by RK4, renormalised every ``renorm_every`` steps.
