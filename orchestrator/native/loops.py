@@ -65,10 +65,12 @@ def kernel_arguments(system: Any, hooks: tuple[Any, Any, Any, Any]) -> tuple[tup
 
 
 def _clock(t0: float, dt: float) -> np.ndarray:
+    """The kernels' clock ``[t0, dt]`` (s)."""
     return np.array([t0, dt], dtype=np.float64)
 
 
 def _counts(a: int, b: int) -> np.ndarray:
+    """The kernels' counts ``[steps or blocks, every]`` (int64)."""
     return np.array([a, b], dtype=np.int64)
 
 
@@ -126,7 +128,8 @@ def tangent_flow(
     Raises
     ------
     ValueError
-        When a damper offers no numba evaluator (use finite differences of the map instead).
+        When a damper offers no numba evaluator (use finite differences of the map instead), or for
+        a system with the series support (the monodromy loop has the parallel stage only).
     """
     from gearcosim.native import kernels
 
