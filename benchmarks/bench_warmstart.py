@@ -21,6 +21,7 @@ Before the native kernels were cached (issue 23) every process compiled them: 16
 from __future__ import annotations
 
 import json
+import os
 import platform
 import shutil
 import statistics
@@ -110,6 +111,7 @@ def main() -> dict:
         "first_point_process_s": med["point"],
         "first_point_goal_s": 3.0,
         "samples_s": {**walls, "first_point": point_s},
+        "load_average_1_5_15_min": list(os.getloadavg()),  # a shared machine: the ratio is the figure
         "machine": platform.platform(),
         "python": platform.python_version(),
     }
