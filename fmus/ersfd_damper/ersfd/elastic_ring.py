@@ -42,7 +42,7 @@ from .ersfd_model import ERSFD
 from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult
 from .reynolds import modes_to_field
-from .ring_films import film_matrices, film_response_modes, modal_solutions
+from .ring_films import film_matrices, film_response_modes, matmul, modal_solutions, solve_dense
 from .ring_structure import RingStructure
 
 __all__ = ["ElasticERSFD", "ElasticRingParams", "RingRate"]
@@ -310,14 +310,21 @@ class ElasticERSFD:
         b = self.K @ d - q_c
         q0, D = film_matrices(X1, X2, ps["in_node"], ps["out_node"], mi.wint, mo.wint, self._s1, self._s2)
         Kt = self.K + np.diag(self._contact_stiffness(fin, fout))
+        # small dense algebra in compiled loops (ring_films.film_matrices' note on threaded BLAS)
         if self.M_inv is None:  # massless: the films balance the ring, D u = K d - Q_contact - q0
-            u = np.linalg.solve(D, b - q0)
+            sol = solve_dense(D, np.column_stack([b - q0, Kt]))
+            u = sol[:, 0].copy()
             rate = u
-            jac = np.linalg.solve(D, Kt)
+            jac = sol[:, 1:]
         else:  # M w' = Q_contact + q0 + D w - K d
             u = state[n:]
-            rate = np.r_[u, self.M_inv @ (q0 + D @ u - b)]
-            jac = np.block([[np.zeros((n, n)), np.eye(n)], [-self.M_inv @ Kt, self.M_inv @ D]])
+            force = (q0 - b + matmul(D, u[:, None])[:, 0])[:, None]
+            MK = matmul(self.M_inv, np.column_stack([force, Kt, D]))
+            rate = np.r_[u, MK[:, 0]]
+            jac = np.zeros((2 * n, 2 * n))
+            jac[:n, n:] = np.eye(n)
+            jac[n:, :n] = -MK[:, 1 : n + 1]
+            jac[n:, n:] = MK[:, n + 1 :]
         x1, x2 = modal_solutions(X1, X2, u)
         zi = mi.wint @ x1
         zo = mo.wint @ x2

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .result import ContactError
+from .ring_films import solve_dense
 
 __all__ = ["RingStep", "advance", "drive", "ring_step"]
 
@@ -101,7 +102,7 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
             # line search on the stage residual: a contact that opens or closes makes the rate
             # piecewise smooth, and full steps can cycle across the kink
             A = np.eye(model.n_state) - GAMMA * h * rr.jacobian
-            dz = np.linalg.solve(A, g)
+            dz = solve_dense(A, g[:, None])[:, 0]
             alpha = 1.0
             for _ in range(20):
                 zt = z - alpha * dz

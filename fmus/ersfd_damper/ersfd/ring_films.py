@@ -27,7 +27,7 @@ import numpy as np
 
 from .reynolds import film_operator
 
-__all__ = ["film_matrices", "film_response_modes", "modal_solutions"]
+__all__ = ["film_matrices", "film_response_modes", "matmul", "modal_solutions", "solve_dense"]
 
 
 @numba.njit(cache=True)
@@ -79,6 +79,42 @@ def film_response_modes(h_node, h_mid, G, c, inv_dth2, lam_k, src):  # pragma: n
     return out
 
 
+@numba.njit(cache=True)
+def _film_matrices_nb(X1, X2, psi1, psi2, wint1, wint2, s1, s2):  # pragma: no cover - compiled
+    nd = psi1.shape[1]
+    n1, n2 = psi1.shape[0], psi2.shape[0]
+    Z1 = np.zeros((nd + 1, n1))
+    Z2 = np.zeros((nd, n2))
+    for r in range(nd + 1):
+        for k in range(wint1.shape[0]):
+            wk = wint1[k]
+            for i in range(n1):
+                Z1[r, i] += X1[r, k, i] * wk
+    for r in range(nd):
+        for k in range(wint2.shape[0]):
+            wk = wint2[k]
+            for i in range(n2):
+                Z2[r, i] += X2[r, k, i] * wk
+    # D[:, b] = s1 psi1^T Z1[b + 1] + s2 psi2^T Z2[b]: rows of psi (contiguous) scaled and summed
+    Dt = np.zeros((nd, nd))  # transposed: Dt[b] is column b
+    q0 = np.zeros(nd)
+    for i in range(n1):
+        z0 = s1 * Z1[0, i]
+        for a in range(nd):
+            q0[a] += psi1[i, a] * z0
+    for b in range(nd):
+        col = Dt[b]
+        for i in range(n1):
+            z = s1 * Z1[b + 1, i]
+            for a in range(nd):
+                col[a] += psi1[i, a] * z
+        for i in range(n2):
+            z = s2 * Z2[b, i]
+            for a in range(nd):
+                col[a] += psi2[i, a] * z
+    return q0, Dt.T.copy()
+
+
 def film_matrices(
     X1: np.ndarray,
     X2: np.ndarray,
@@ -111,12 +147,69 @@ def film_matrices(
         The force of the journal's squeeze alone (ring at rest), N.
     D : ndarray (n_d, n_d)
         ``dQ/dddot``, N s/m (symmetric negative definite: every ring motion squeezes both films).
+
+    Notes
+    -----
+    Compiled loops, as :func:`ersfd.reynolds.modes_to_field`: the products are small, and a threaded
+    BLAS call costs more than it saves on a shared machine (measured 12 ms against 0.5 ms under load).
     """
-    Z1 = np.einsum("rkn,k->rn", X1, wint1)  # axial integrals of the unit responses
-    Z2 = np.einsum("rkn,k->rn", X2, wint2)
-    D = s1 * (psi1.T @ Z1[1:].T) + s2 * (psi2.T @ Z2.T)
-    q0 = s1 * (psi1.T @ Z1[0])
-    return q0, D
+    return _film_matrices_nb(X1, X2, psi1, psi2, wint1, wint2, float(s1), float(s2))
+
+
+@numba.njit(cache=True)
+def solve_dense(A, B):  # pragma: no cover - compiled
+    """``A^-1 B`` for a square ``A`` (n, n) and ``B`` (n, m), Gaussian elimination with partial
+    pivoting (compiled, single-threaded: the ring's systems are 16-128 unknowns). Raises
+    ``ZeroDivisionError`` for a singular ``A``."""
+    n = A.shape[0]
+    m = B.shape[1]
+    a = A.copy()
+    x = B.copy()
+    for k in range(n):
+        p = k
+        big = abs(a[k, k])
+        for i in range(k + 1, n):
+            if abs(a[i, k]) > big:
+                big = abs(a[i, k])
+                p = i
+        if big == 0.0:
+            raise ZeroDivisionError("singular matrix")
+        if p != k:
+            for j in range(n):
+                a[k, j], a[p, j] = a[p, j], a[k, j]
+            for j in range(m):
+                x[k, j], x[p, j] = x[p, j], x[k, j]
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            f = a[i, k] * inv
+            if f != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= f * a[k, j]
+                for j in range(m):
+                    x[i, j] -= f * x[k, j]
+    for k in range(n - 1, -1, -1):
+        inv = 1.0 / a[k, k]
+        for j in range(m):
+            acc = x[k, j]
+            for i in range(k + 1, n):
+                acc -= a[k, i] * x[i, j]
+            x[k, j] = acc * inv
+    return x
+
+
+@numba.njit(cache=True)
+def matmul(A, B):  # pragma: no cover - compiled
+    """``A @ B`` (compiled loops; see :func:`film_matrices`' note)."""
+    n, k = A.shape
+    m = B.shape[1]
+    out = np.zeros((n, m))
+    for i in range(n):
+        for q in range(k):
+            aiq = A[i, q]
+            if aiq != 0.0:
+                for j in range(m):
+                    out[i, j] += aiq * B[q, j]
+    return out
 
 
 def modal_solutions(X1: np.ndarray, X2: np.ndarray, ddot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
