@@ -8,7 +8,11 @@ the public command line (``gearcosim run``), so the test does not depend on modu
 Compiled kernels (numba, LLVM) may round differently on another CPU model (fused multiply-adds,
 vector widths): where the CPU or the numba version differs from the one recorded with the references,
 the comparison is to 1e-12 relative of each column's largest magnitude instead of bit for bit, and the
-test says so.
+test says so. The stored study points are compared on every CPU: their classes, periods and other
+labels exactly, their numbers (Lyapunov exponents, residuals, amplitudes) to :data:`SCALAR_RTOL`
+relative: a tolerance that rounding differences between CPUs stay far inside (on an AMD znver4 the
+references, recorded on an Intel rocketlake, are reproduced bit for bit) and that a changed model, step
+or analysis cannot meet.
 """
 
 from __future__ import annotations
@@ -42,6 +46,8 @@ STUDY_SET = [
 ]
 #: Scalars of a stored point that are wall times or process ids, not results.
 VOLATILE = {"seconds_simulation", "seconds_total", "seconds_point", "pid"}
+#: Relative tolerance of a stored point's numbers on another CPU or numba (exact on the recording one).
+SCALAR_RTOL = 1e-9
 
 
 def _platform() -> dict[str, str]:
@@ -99,6 +105,32 @@ def _table(text: str) -> tuple[list[str], np.ndarray]:
     return rows[0], np.array(rows[1:], dtype=float)
 
 
+def _scalar_mismatches(got: dict, want: dict, exact: bool) -> list[str]:
+    """The pinned scalars of one point that differ: every key of ``want``; strings, booleans and
+    integers (labels, classes, periods, indices) exactly, floats (alone or in lists) bit for bit when
+    ``exact``, else to :data:`SCALAR_RTOL` relative."""
+    bad = []
+    for key, w in want.items():
+        g = got.get(key)
+        if exact or not _is_float(w):
+            if g != w or type(g) is not type(w):
+                bad.append(f"{key} = {g!r}, pinned {w!r}")
+            continue
+        if not _is_float(g) or np.shape(g) != np.shape(w):
+            bad.append(f"{key} = {g!r}, pinned {w!r}")
+        elif not np.allclose(g, w, rtol=SCALAR_RTOL, atol=0.0):
+            bad.append(f"{key} = {g!r}, pinned {w!r} (rtol {SCALAR_RTOL:g})")
+    return bad
+
+
+def _is_float(value) -> bool:
+    """A float or a non-empty list of numbers with a float in it (JSON's numbers)."""
+    if isinstance(value, list):
+        numbers = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        return bool(value) and numbers and any(isinstance(v, float) for v in value)
+    return isinstance(value, float)
+
+
 def _compare_csv(got: str, want: str, what: str) -> None:
     if _exact():
         assert got == want, f"{what}: the time series changed (bit-for-bit comparison, same CPU and numba)"
@@ -125,8 +157,8 @@ def test_study_points_unchanged(tmp_path):
     exact = _exact()
     for name, point in got.items():
         # every pinned scalar unchanged; scalars added since (e.g. the contact check) are not pinned
-        pinned = {k: point["scalars"].get(k) for k in want_scalars[name]}
-        assert pinned == want_scalars[name] or not exact, f"{name}: scalars changed"
+        bad = _scalar_mismatches(point["scalars"], want_scalars[name], exact)
+        assert not bad, f"{name}: pinned scalars changed ({'exact' if exact else 'another CPU'}): {bad}"
         assert {"eps_max_p", "eps_max_g", "contact_samples"} <= set(point["scalars"]), name
         for k, v in point["arrays"].items():
             w = want_arrays[f"{name}/{k}"]
@@ -134,6 +166,32 @@ def test_study_points_unchanged(tmp_path):
                 np.testing.assert_array_equal(v, w, err_msg=f"{name}: {k}")
             else:
                 np.testing.assert_allclose(v, w, rtol=1e-9, atol=1e-12 * np.max(np.abs(w), initial=0))
+
+
+def test_the_scalar_comparison_catches_a_wrong_class_period_or_value():
+    """The comparison of stored points, checked on the stored references themselves: a changed class,
+    period or flag fails on any CPU, and so does a Lyapunov value or amplitude off by 1e-6 relative;
+    a rounding difference (1e-13) passes on another CPU only."""
+    want = json.loads((DATA / "study_points.json").read_text())
+    point = want["000_up/00000"]
+    assert not _scalar_mismatches(dict(point), point, exact=True)
+    assert not _scalar_mismatches(dict(point), point, exact=False)
+    for key, wrong in [("label", "period-4"), ("period", 1), ("family", "chaos"), ("settled", False)]:
+        for exact in (True, False):
+            assert _scalar_mismatches({**point, key: wrong}, point, exact) == [
+                f"{key} = {wrong!r}, pinned {point[key]!r}"
+            ], (key, exact)
+    for key in ("lam_T", "K", "period_residual_min", "drift_mean"):
+        for rel, fails_elsewhere in [(1e-6, True), (1e-13, False)]:
+            got = {**point, key: point[key] * (1 + rel)}
+            assert _scalar_mismatches(got, point, exact=True), (key, rel)
+            assert bool(_scalar_mismatches(got, point, exact=False)) == fails_elsewhere, (key, rel)
+    ptp = list(point["ptp"])
+    ptp[2] *= 1 + 1e-6
+    assert _scalar_mismatches({**point, "ptp": ptp}, point, exact=False)
+    assert _scalar_mismatches({**point, "ptp": ptp[:3]}, point, exact=False)
+    missing = {k: v for k, v in point.items() if k != "lam_T"}
+    assert _scalar_mismatches(missing, point, exact=False)
 
 
 def _write_references(tmp: Path) -> None:  # pragma: no cover - run by hand on the reference code
