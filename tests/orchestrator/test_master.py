@@ -251,3 +251,17 @@ def test_linear_predictor_and_iqn_reuse_save_iterations():
         "iterations"
     ].sum()
     assert reuse <= iqn
+
+
+def test_the_displacement_residual_alone_keeps_a_step_iterating():
+    """With a force tolerance every iterate meets (1 kN), only the displacement check keeps a step
+    iterating: every accepted step has its displacement residual within tolerance, took more sweeps
+    than the two a residual needs, and lands on the solution of tight force tolerances (a master that
+    skipped the check would accept the second iterate of every step)."""
+    loose = MasterSettings(rtol=1e-10, atol_force=1e3, atol_displacement=1e-14, max_iterations=50)
+    arr, _ = run_bearing(1e-3, loose, t_end=0.05)
+    tight = MasterSettings(rtol=1e-10, atol_force=1e-12, atol_displacement=1e-14, max_iterations=50)
+    ref, _ = run_bearing(1e-3, tight, t_end=0.05)
+    assert np.all(arr["converged"]) and np.all(arr["iterations"] > 2), arr["iterations"]
+    assert np.all(arr["residual_displacement"] <= 1e-14 + 1e-10 * 0.06)
+    np.testing.assert_allclose(arr["values"], ref["values"], rtol=1e-7, atol=1e-13)
