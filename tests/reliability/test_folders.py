@@ -169,6 +169,8 @@ def test_the_lock_is_released_by_a_killed_holder_and_nests_in_one_process(tmp_pa
     import subprocess
     import sys
 
+    from gearcosim.run.outdir import folder_lock
+
     out = tmp_path / "run"
     code = (
         "import sys, time; from gearcosim.run import claim_run_folder; "
@@ -185,6 +187,11 @@ def test_the_lock_is_released_by_a_killed_holder_and_nests_in_one_process(tmp_pa
     (tmp_path / "run.partial").rmdir()
     target = claim_run_folder(out)
     assert json.loads((tmp_path / ".run.lock").read_text())["pid"] > 0
+    with folder_lock(out, "study folder"):  # taken again in this process (a study, then its sweep)
+        assert json.loads((tmp_path / ".run.lock").read_text())["pid"] == os.getpid()
+    probe = "from gearcosim.run.outdir import folder_lock\nwith folder_lock({!r}, 'x'): pass"
+    other = subprocess.run([sys.executable, "-c", probe.format(str(out))], capture_output=True, text=True)
+    assert other.returncode != 0 and "in use by another process" in other.stderr  # still held
     target.release()
     assert not (tmp_path / ".run.lock").exists()
 
