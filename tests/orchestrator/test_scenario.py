@@ -218,3 +218,13 @@ def test_shipped_scenarios_validate():
         if path.name in ("user_bearing.toml", "rigid_rotor.toml"):
             continue  # need the user's FMU built first (tests/orchestrator/test_run.py, tests/rigid_rotor)
         load_scenario(path, backend="inprocess")
+
+
+@pytest.mark.parametrize("step", ["0.0", "-0.0", "-1e-05", "-inf"])
+def test_a_step_that_is_not_positive_is_refused(tmp_path, step):
+    """time.step <= 0 (no step count or an endless run) is refused with the key; a positive one runs."""
+    text = BASE.replace("steps_per_mesh_period = 16", f"step = {step}")
+    issues = dict(refused(write(tmp_path, text)))
+    assert issues == {"time.step": f"{step} out of range: allowed > 0 s"}
+    s = load_scenario(write(tmp_path, BASE.replace("steps_per_mesh_period = 16", "step = 1e-05")))
+    assert s.step == 1e-05 and s.n_steps >= 1
