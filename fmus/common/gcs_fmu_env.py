@@ -7,7 +7,7 @@ before it imports its physics package (docs/fmus.md, "Using the FMUs in your sim
 docs/fmu_hosts.md). Bundled into both FMUs next to the slave modules, like ``gcs_fmi_slave``; a
 unique name for the same reason (every Python FMU in a process shares ``sys.modules``).
 
-Three things, each found by a test in ``tests/fmu``:
+Four things, each found by a test (in ``tests/fmu``, the last in ``tests/packaging``):
 
 - **The host's Python** (:func:`check_host_python`). Inside an FMU the slave's folder holds
   ``requirements.txt`` (written by ``gearcosim.builtin`` from ``pyproject.toml``'s ranges). A missing or
@@ -23,6 +23,15 @@ Three things, each found by a test in ``tests/fmu``:
   FMU of other code never reads these kernels (numba itself also checks each file's content hash,
   the bytecode and the CPU). The locator also keeps working after the extraction folder is deleted (a
   host that loads the FMU again from a new folder still compiles and saves).
+- **Stale kernels beside the sources** (:func:`drop_stale_kernels`). Outside an FMU (a checkout, an
+  installed package) numba caches the kernels in ``__pycache__`` beside the sources and checks each
+  one against its own file only: a kernel that calls a function of another file compiles that
+  function into itself, and kept the old one after that file changed (after an edit of
+  ``ersfd/ring.py``, ``ersfd/geometry.py``'s cached film thickness still used the old ring). The hash
+  of all the package's sources (the key of the FMUs' cache folders above) is stored beside the cache
+  files; when it differs, every cached kernel of the package is removed before the package is
+  imported, so the next call compiles from the current sources. ``gearcosim`` does this for ``ersfd``
+  and ``gearpair`` when it is imported, and :func:`prepare_host` for a slave run from the sources.
 - **The abort at exit** (:func:`guard_pythonfmu_teardown`). pythonfmu 0.7's binary keeps its
   interpreter guard in a static ``std::shared_ptr<PyState> pyState``. At process exit the C++ runtime
   destroys that object (freeing its 128-byte control block), and afterwards the library's
@@ -52,9 +61,11 @@ from pathlib import Path
 __all__ = [
     "check_host_python",
     "compile_cache_root",
+    "drop_stale_kernels",
     "enable_compile_cache",
     "guard_pythonfmu_teardown",
     "install_command",
+    "package_hash",
     "prepare_host",
     "read_requirements",
 ]
@@ -63,6 +74,8 @@ __all__ = [
 REQUIREMENTS_FILE = "requirements.txt"
 #: Written by pythonfmu into ``resources/``: marks a slave module that runs from inside an FMU.
 SLAVE_MARKER = "slavemodule.txt"
+#: Beside numba's cache files in a package's ``__pycache__``: the hash of the sources they come from.
+KERNEL_STAMP = "gcs_kernel_sources.txt"
 #: Oldest Python the FMUs run on (``requires-python`` of the project).
 MIN_PYTHON = (3, 11)
 
@@ -208,7 +221,7 @@ def compile_cache_root() -> Path | None:
     return Path(base) / "numba"
 
 
-def _package_hash(package: Path) -> str:
+def package_hash(package: Path) -> str:
     """sha256 over the relative path and bytes of every ``.py`` file of a package (sorted)."""
     h = hashlib.sha256()
     for f in sorted(package.rglob("*.py")):
@@ -288,12 +301,60 @@ def enable_compile_cache(package: str | os.PathLike) -> Path | None:
         return None  # check_host_python says what is missing
     package = Path(package).resolve()
     py = f"py{sys.version_info[0]}{sys.version_info[1]}"
-    cache = root / f"numba-{numba.__version__}-{py}" / f"{package.name}-{_package_hash(package)}"
+    cache = root / f"numba-{numba.__version__}-{py}" / f"{package.name}-{package_hash(package)}"
     _CACHE_ROOTS[str(package) + os.sep] = str(cache)
     impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
     if PackageCacheLocator not in impl._locator_classes:
         impl._locator_classes.insert(0, PackageCacheLocator)
     return cache
+
+
+def _numba_cache_folders(package: Path) -> set[Path]:
+    """Where numba's own locators cache the kernels of a package's files (numba 0.59-0.69): the
+    ``__pycache__`` beside each file, and with ``NUMBA_CACHE_DIR`` the folder numba names after the
+    file's folder there (``<name>_<sha1 of its path>``)."""
+    folders = {f.parent for f in package.rglob("*.py") if "__pycache__" not in f.parts}
+    out = {d / "__pycache__" for d in folders}
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user:
+        for d in folders:
+            out.add(Path(user) / f"{d.name}_{hashlib.sha1(str(d).encode()).hexdigest()}")
+    return out
+
+
+def drop_stale_kernels(package: str | os.PathLike) -> bool:
+    """Remove numba's cached kernels of ``package`` (a folder) when its sources changed since.
+
+    numba checks a cached kernel against its own file only, so a kernel that compiled in a function of
+    another file of the package kept the old code after that file changed (module docstring). The
+    :func:`package_hash` of the sources is kept in ``__pycache__/gcs_kernel_sources.txt``; when it
+    differs (or is missing), every ``.nbi``/``.nbc`` file of the package's cache folders is removed and
+    the new hash stored. Call it before the package is imported. Standard library only, a few ms; a
+    folder that cannot be read or written is left as it is.
+
+    Returns
+    -------
+    bool
+        True when cached kernels were removed.
+    """
+    package = Path(package).resolve()
+    stamp = package / "__pycache__" / KERNEL_STAMP
+    try:
+        digest = package_hash(package)
+        if stamp.is_file() and stamp.read_text(encoding="utf-8").strip() == digest:
+            return False
+        removed = False
+        for folder in _numba_cache_folders(package):
+            for f in (*folder.glob("*.nbi"), *folder.glob("*.nbc")):
+                f.unlink(missing_ok=True)
+                removed = True
+        stamp.parent.mkdir(exist_ok=True)
+        tmp = stamp.with_name(f"{KERNEL_STAMP}.{os.getpid()}")
+        tmp.write_text(digest + "\n", encoding="utf-8")
+        os.replace(tmp, stamp)
+    except OSError:
+        return False
+    return removed
 
 
 # ------------------------------------------------------------------------------ pythonfmu teardown
@@ -347,7 +408,8 @@ def prepare_host(slave_file: str, model: str, packages: tuple[str, ...]) -> None
 
     Inside an FMU (a ``slavemodule.txt`` beside ``slave_file``): check the host's Python against the
     FMU's ``requirements.txt`` (:func:`check_host_python`) and enable the compile cache for each
-    bundled package. From a source tree: nothing (numba's default cache next to the sources).
+    bundled package. From a source tree: numba's default cache next to the sources, its kernels of
+    changed sources removed (:func:`drop_stale_kernels`).
 
     Parameters
     ----------
@@ -365,7 +427,13 @@ def prepare_host(slave_file: str, model: str, packages: tuple[str, ...]) -> None
     """
     here = Path(slave_file).resolve().parent
     key = f"{here}:{model}"
-    if key in _CHECKED or not (here / SLAVE_MARKER).is_file():
+    if key in _CHECKED:
+        return
+    if not (here / SLAVE_MARKER).is_file():
+        for name in packages:
+            if (here / name).is_dir():
+                drop_stale_kernels(here / name)
+        _CHECKED.add(key)
         return
     requirements = here / REQUIREMENTS_FILE
     if requirements.is_file():
