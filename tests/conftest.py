@@ -1,17 +1,17 @@
 """Test-wide set-up: ``tests/support`` (stand-in models such as the Duffing point function) on the
-import path of the tests and of the processes they start, and a per-session gearcosim cache."""
+import path of the processes the tests start (the tests' own path: ``pythonpath`` in pyproject.toml),
+compiled kernels checked against their sources before any test imports them, and a per-session
+gearcosim cache."""
 
 from __future__ import annotations
 
 import os
-import sys
 from pathlib import Path
 
+import gearcosim  # noqa: F401  (first: removes numba's cached kernels of changed sources)
 import pytest
 
 SUPPORT = Path(__file__).resolve().parent / "support"
-if str(SUPPORT) not in sys.path:
-    sys.path.insert(0, str(SUPPORT))
 os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(SUPPORT), os.environ.get("PYTHONPATH")) if p)
 
 

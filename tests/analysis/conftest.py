@@ -1,10 +1,2 @@
-"""analysis tests: puts the helper module ``analysis_testkit`` on the path (import mode importlib)."""
-
-from __future__ import annotations
-
-import sys
-from pathlib import Path
-
-HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
+"""analysis tests: the helper module ``analysis_testkit`` is on the path (``pythonpath`` in
+pyproject.toml)."""

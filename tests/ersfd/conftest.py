@@ -1,16 +1,12 @@
-"""ersfd tests: puts the helper module ``ersfd_testkit`` on the path; the spsolve reference fixture."""
+"""ersfd tests: the spsolve reference fixture (the helper module ``ersfd_testkit`` is on the path:
+``pythonpath`` in pyproject.toml)."""
 
 from __future__ import annotations
 
 import importlib.util
-import sys
 from pathlib import Path
 
 import pytest
-
-HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
 
 
 @pytest.fixture(scope="session")

@@ -6,25 +6,11 @@ recompile them (docs/fmus.md).
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
+from fmu_helpers import FmpySlave  # the slave modules and these helpers: pythonpath in pyproject.toml
 from gearcosim.builtin import build_all
-from gearcosim.builtin.catalog import REPO_ROOT
-
-# The slave modules and the modules they share, importable in-process (the same files the FMUs bundle),
-# and the test helpers.
-for path in (
-    REPO_ROOT / "fmus" / "ersfd_damper",
-    REPO_ROOT / "fmus" / "gear_8dof",
-    REPO_ROOT / "fmus" / "common",
-    Path(__file__).parent,
-):
-    if str(path) not in sys.path:
-        sys.path.append(str(path))
-
-from fmu_helpers import FmpySlave  # noqa: E402
 
 
 @pytest.fixture(scope="session")

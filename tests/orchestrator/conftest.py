@@ -1,15 +1,11 @@
-"""Fixtures for the orchestrator tests (helpers in orch_toys.py and types_testkit.py, put on sys.path
-here)."""
+"""Fixtures for the orchestrator tests (helpers in orch_toys.py and types_testkit.py, on the path:
+``pythonpath`` in pyproject.toml)."""
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
-
 from orch_toys import SOURCES, build_fmu
 from types_testkit import build_types_fmu
 

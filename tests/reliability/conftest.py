@@ -1,16 +1,12 @@
-"""Fixtures of the fault-injection suite (helpers in faultkit.py, put on sys.path here): a full disk,
-a read-only folder."""
+"""Fixtures of the fault-injection suite (helpers in faultkit.py, on the path: ``pythonpath`` in
+pyproject.toml): a full disk, a read-only folder."""
 
 from __future__ import annotations
 
 import os
 import subprocess
-import sys
-from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).parent))
 
 
 @pytest.fixture

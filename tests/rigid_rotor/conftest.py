@@ -3,15 +3,10 @@
 
 from __future__ import annotations
 
-import sys
 from pathlib import Path
 
 import pytest
-
-if str(Path(__file__).parent) not in sys.path:
-    sys.path.append(str(Path(__file__).parent))
-
-from rr_helpers import build_script
+from rr_helpers import build_script  # on the path: pythonpath in pyproject.toml
 
 
 @pytest.fixture(scope="session")

@@ -4,18 +4,12 @@ per session from the current sources and extracted once; the C kernel compiled w
 from __future__ import annotations
 
 import ctypes
-import sys
 from pathlib import Path
 
 import pytest
 from gearcosim.builtin import build_fmu, build_standalone
 from gearcosim.builtin.c_fmu import compile_shared_library
-from gearcosim.builtin.catalog import REPO_ROOT
 from gearcosim.builtin.standalone import C_SOURCE_DIR
-
-for path in (REPO_ROOT / "fmus" / "ersfd_damper", Path(__file__).parent):
-    if str(path) not in sys.path:
-        sys.path.append(str(path))
 
 
 @pytest.fixture(autouse=True)
