@@ -4,7 +4,6 @@ the ersfd surrogate's Python evaluation."""
 
 from __future__ import annotations
 
-import ctypes
 import importlib.util
 import math
 from pathlib import Path
@@ -13,20 +12,7 @@ from typing import Any
 
 import numpy as np
 from ersfd.surrogate import shipped
-from fmpy import read_model_description
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    calloc,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2Integer,
-    fmi2Real,
-    fmi2ValueReference,
-    free,
-)
+from fmpy_driver import STATUS, FmuDriver, call_status
 from gearcosim.builtin.catalog import REPO_ROOT
 from scipy.integrate import solve_ivp
 
@@ -35,7 +21,6 @@ BUILD_SCRIPT = REPO_ROOT / "scenarios" / "user_fmus" / "build_rigid_rotor.py"
 #: The coupling variables of Gear8Dof that the rotor has too (docs/contracts.md), in the rotor's order.
 INPUTS = ("Fpx", "Fpy", "Fgx", "Fgy")
 STATE = ("x_p", "y_p", "vx_p", "vy_p", "x_g", "y_g", "vx_g", "vy_g")
-STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal"}
 #: The scenario's rotor (scenarios/rigid_rotor.toml), SI.
 ROTOR = dict(
     m_p=0.8,
@@ -64,14 +49,12 @@ def build_script() -> ModuleType:
 
 def call(function, *args) -> str:
     """Call one of fmpy's FMI functions; its status as a word (fmpy raises on discard and worse)."""
-    try:
-        return STATUS[int(function(*args) or 0)]
-    except FMICallException as exc:
-        return STATUS[exc.status]
+    return STATUS[call_status(function, *args, raise_from=99)]
 
 
-class Rotor:
-    """The C FMU through fmpy, by variable names, with the logged messages kept."""
+class Rotor(FmuDriver):
+    """The C FMU through the tests' one fmpy driver (:mod:`fmpy_driver`), by variable names, the logged
+    messages kept; every call's status as a word, nothing raised."""
 
     def __init__(
         self,
@@ -81,52 +64,16 @@ class Rotor:
         guid: str | None = None,
         messages: list | None = None,
     ):
-        self.md = read_model_description(str(unzipdir))
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.messages: list[tuple[str, str, str]] = (
-            [] if messages is None else messages
-        )  # (status, category, text)
-        self.fmu = FMU2Slave(
-            guid=self.md.guid if guid is None else guid,
-            unzipDirectory=str(unzipdir),
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=name,
-        )
-
-        def logger(env: Any, instance: Any, status: int, category: bytes, message: bytes) -> None:
-            self.messages.append((STATUS[status], category.decode(), message.decode()))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._cb = cb
-        self.fmu.instantiate(callbacks=cb, loggingOn=logging_on)
-        self.time = 0.0
-
-    def vr(self, *names: str) -> list[int]:
-        return [self.vars[n].valueReference for n in names]
+        super().__init__(unzipdir, name, logging=logging_on, guid=guid, messages=messages, raise_from=99)
 
     def set(self, **values: float) -> str:
-        reals = {k: v for k, v in values.items() if self.vars[k].type == "Real"}
-        ints = {k: v for k, v in values.items() if self.vars[k].type == "Integer"}
-        status = "ok"
-        if reals:
-            status = call(self.fmu.fmi2SetReal, self.fmu.component, *self._arrays(reals, "Real"))
-        if ints and status == "ok":
-            status = call(self.fmu.fmi2SetInteger, self.fmu.component, *self._arrays(ints, "Integer"))
-        return status
-
-    def _arrays(self, values: dict, kind: str) -> tuple:
-        n = len(values)
-        vr = (fmi2ValueReference * n)(*self.vr(*values))
-        ctype = fmi2Real if kind == "Real" else fmi2Integer
-        return vr, ctypes.c_size_t(n), (ctype * n)(*values.values())
+        return STATUS[super().set(**values)]
 
     def get(self, *names: str) -> np.ndarray:
-        return np.array(self.fmu.getReal(self.vr(*names)))
+        return np.array(super().get(*names))
 
     def initialize(self, start_time: float = 0.0, **start: float) -> None:
+        """Start values set before initialization mode (the rotor's parameters are fixed)."""
         self.fmu.setupExperiment(startTime=start_time)
         assert self.set(**start) == "ok", self.messages
         self.fmu.enterInitializationMode()
@@ -134,15 +81,10 @@ class Rotor:
         self.time = start_time
 
     def step(self, h: float) -> str:
-        status = call(self.fmu.fmi2DoStep, self.fmu.component, self.time, h, 1)
-        if status == "ok":
-            self.time += h
-        return status
-
-    def texts(self, status: str | None = None) -> list[str]:
-        return [m for s, _, m in self.messages if status is None or s == status]
+        return STATUS[super().step(h)]
 
     def free(self) -> None:
+        """Free the instance and unload the library (fmpy's ``freeInstance``)."""
         self.fmu.freeInstance()
 
 

@@ -1,67 +1,26 @@
-"""Thin fmpy drivers of the standalone damper FMUs for the tests: names instead of value references, the log
-messages captured, and (FMI 2.0) the host's memory callbacks counted."""
+"""The standalone damper FMUs in the tests: the tests' one fmpy driver (:mod:`fmpy_driver`) with the log
+messages captured and (FMI 2.0) the host's memory callbacks counted; the Python damper as reference."""
 
 from __future__ import annotations
 
-import ctypes
 from pathlib import Path
-from typing import Any
 
 from fmpy import read_model_description
-from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
-from fmpy.fmi3 import FMU3Slave
+from fmpy_driver import STATUS, FmuDriver, call_status
 
-STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 INPUTS = ("x", "y", "vx", "vy")
 OUTPUTS = ("Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer")
 
-_libc = ctypes.CDLL(None)
-_libc.calloc.restype = ctypes.c_void_p
-_libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
-_libc.free.argtypes = [ctypes.c_void_p]
 
+class Driver(FmuDriver):
+    """A standalone damper FMU through the tests' one fmpy driver (:mod:`fmpy_driver`): a status of
+    error or worse raises ``FMICallException``, the memory callbacks of FMI 2.0 counted in ``n_alloc``,
+    ``n_free``."""
 
-def call_status(function, *args) -> int:
-    """Call one of fmpy's FMI functions; its status (0 ok, 1 warning, 2 discard), raising on error/fatal."""
-    try:
-        return int(function(*args) or 0)
-    except FMICallException as exc:
-        if exc.status == 2:
-            return 2
-        raise
+    NO_SET_PRIOR = False
 
-
-class Driver:
-    """Shared parts of the FMI 2.0 and 3.0 drivers."""
-
-    fmu: Any
-    vars: dict
-
-    def __init__(self, unzipdir: Path) -> None:
-        self.md = read_model_description(str(unzipdir))
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.messages: list[tuple[str, str, str]] = []  # (status, category, message)
-        self.time = 0.0
-
-    def vr(self, *names: str) -> list[int]:
-        return [self.vars[n].valueReference for n in names]
-
-    def texts(self, status: str | None = None) -> list[str]:
-        """The logged messages (of one status)."""
-        return [m for s, _, m in self.messages if status is None or s == status]
-
-    def initialize(self, start_time: float = 0.0, **start: Any) -> None:
-        self.enter_init(start_time)
-        self.set(**start)
-        self.fmu.exitInitializationMode()
-        self.time = start_time
+    def __init__(self, unzipdir: Path, instance_name: str = "inst", logging: bool = True) -> None:
+        super().__init__(unzipdir, instance_name, logging=logging, count_memory=True)
 
     def set_inputs(self, state) -> None:
         self.set(**dict(zip(INPUTS, state, strict=True)))
@@ -69,126 +28,23 @@ class Driver:
     def outputs(self) -> list[float]:
         return self.get(*OUTPUTS)
 
-
-class Fmi2(Driver):
-    """One instance of an FMI 2.0 FMU through fmpy's ``FMU2Slave``; ``n_alloc``/``n_free`` count the
-    calls of the memory callbacks."""
-
-    def __init__(self, unzipdir: Path, instance_name: str = "inst", logging: bool = True) -> None:
-        super().__init__(unzipdir)
-        self.fmu = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=str(unzipdir),
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=instance_name,
-        )
-        self.n_alloc = self.n_free = 0
-
-        def logger(env, name, status, category, message):
-            self.messages.append((STATUS.get(status, str(status)), category.decode(), message.decode()))
-
-        def alloc(n, size):
-            self.n_alloc += 1
-            return _libc.calloc(n, size)
-
-        def free(p):
-            self.n_free += 1
-            _libc.free(p)
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(alloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        self._callbacks = cb  # keep the ctypes callbacks alive
-        self.fmu.instantiate(callbacks=cb, loggingOn=logging)
-
-    def enter_init(self, start_time: float = 0.0) -> None:
-        self.fmu.setupExperiment(startTime=start_time)
-        self.fmu.enterInitializationMode()
-
-    def set(self, **values: Any) -> None:
-        for name, value in values.items():
-            v = self.vars[name]
-            if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
-            elif v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
-            elif v.type == "Boolean":
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
-            else:
-                self.fmu.setString([v.valueReference], [str(value)])
-
-    def get(self, *names: str) -> list[float]:
-        return self.fmu.getReal(self.vr(*names))
-
     def saturated(self) -> bool:
         return bool(self.fmu.getBoolean(self.vr("saturated"))[0])
 
     def step(self, h: float = 1e-4) -> int:
         """doStep; returns the status (0 ok, 2 discard), raises FMICallException on error."""
-        status = call_status(self.fmu.fmi2DoStep, self.fmu.component, self.time, h, 0)
-        if status == 0:
-            self.time += h
-        return status
+        return super().step(h)
 
     def free(self) -> None:
-        if self.fmu is not None:
-            self.fmu.fmi2FreeInstance(self.fmu.component)
-            self.fmu = None
+        super().free()
+
+
+class Fmi2(Driver):
+    """An FMI 2.0 FMU (through fmpy's ``FMU2Slave``)."""
 
 
 class Fmi3(Driver):
-    """One instance of an FMI 3.0 FMU through fmpy's ``FMU3Slave``."""
-
-    def __init__(self, unzipdir: Path, instance_name: str = "inst", logging: bool = True) -> None:
-        super().__init__(unzipdir)
-        self.fmu = FMU3Slave(
-            guid=self.md.guid,
-            unzipDirectory=str(unzipdir),
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName=instance_name,
-        )
-
-        def log(env, status, category, message):
-            self.messages.append((STATUS.get(status, str(status)), category.decode(), message.decode()))
-
-        self.fmu.instantiate(loggingOn=logging, logMessage=log)
-
-    def enter_init(self, start_time: float = 0.0) -> None:
-        self.fmu.enterInitializationMode(startTime=start_time)
-
-    def set(self, **values: Any) -> None:
-        for name, value in values.items():
-            v = self.vars[name]
-            if v.type == "Float64":
-                self.fmu.setFloat64([v.valueReference], [float(value)])
-            elif v.type == "Int32":
-                self.fmu.setInt32([v.valueReference], [int(value)])
-            elif v.type == "Boolean":
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
-            else:
-                self.fmu.setString([v.valueReference], [str(value)])
-
-    def get(self, *names: str) -> list[float]:
-        return self.fmu.getFloat64(self.vr(*names))
-
-    def saturated(self) -> bool:
-        return bool(self.fmu.getBoolean(self.vr("saturated"))[0])
-
-    def step(self, h: float = 1e-4) -> int:
-        ev, term, early, last = (ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double())
-        refs = (ctypes.byref(ev), ctypes.byref(term), ctypes.byref(early), ctypes.byref(last))
-        status = call_status(self.fmu.fmi3DoStep, self.fmu.component, self.time, h, False, *refs)
-        assert not (ev.value or term.value or early.value)
-        if status == 0:
-            self.time += h
-        assert last.value == self.time
-        return status
-
-    def free(self) -> None:
-        if self.fmu is not None:
-            self.fmu.fmi3FreeInstance(self.fmu.component)
-            self.fmu = None
+    """An FMI 3.0 FMU (through fmpy's ``FMU3Slave``)."""
 
 
 def reference(state, **params) -> list[float]:
