@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test lint fmus bench dist clean
+.PHONY: install run test test-fast lint fmus bench dist clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -23,6 +23,10 @@ run: install
 
 test: install
 	$(PY) -m pytest
+
+# The developer's inner loop: no test marked slow (over ~5 s) or fmu (builds or loads an FMU).
+test-fast: install
+	$(PY) -m pytest -q -m "not slow and not fmu"
 
 lint: install
 	$(VENV)/bin/ruff check .

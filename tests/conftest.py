@@ -1,7 +1,13 @@
 """Test-wide set-up: ``tests/support`` (stand-in models such as the Duffing point function) on the
 import path of the processes the tests start (the tests' own path: ``pythonpath`` in pyproject.toml),
-compiled kernels checked against their sources before any test imports them, and a per-session
-gearcosim cache."""
+compiled kernels checked against their sources before any test imports them, the ``fmu`` marker on
+every test that takes an FMU fixture or runs the ``fmu`` backend, and a per-session gearcosim cache.
+
+Tiers (``make test-fast`` runs ``-m "not slow and not fmu"``): ``slow`` marks a test over ~5 s on the
+2-core machine, ``fmu`` one that builds or loads an FMU. The fixtures and parameters below mark
+themselves; a test that builds or loads one otherwise (a scenario validated through the built-in FMUs,
+a build command) carries ``@pytest.mark.fmu``.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +18,11 @@ import gearcosim  # noqa: F401  (first: removes numba's cached kernels of change
 import pytest
 
 SUPPORT = Path(__file__).resolve().parent / "support"
+#: Fixtures that build or load an FMU (tests/fmu, tests/orchestrator, tests/rigid_rotor, tests/standalone).
+FMU_FIXTURES = frozenset(
+    {"fmus", "unzipped", "make_fmu", "numba_cache", "toy_fmus", "types_fmu", "sa_fmus", "sa_unzipped"}
+    | {"rotor_fmu", "rotor_dir"}
+)
 os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(SUPPORT), os.environ.get("PYTHONPATH")) if p)
 
 
@@ -27,3 +38,11 @@ def _session_cache(tmp_path_factory):
         os.environ.pop("GEARCOSIM_CACHE", None)
     else:
         os.environ["GEARCOSIM_CACHE"] = old
+
+
+def pytest_collection_modifyitems(items) -> None:
+    """``fmu`` on every test that takes an FMU fixture or the parameter ``backend = "fmu"``."""
+    for item in items:
+        params = getattr(getattr(item, "callspec", None), "params", {})
+        if FMU_FIXTURES.intersection(getattr(item, "fixturenames", ())) or params.get("backend") == "fmu":
+            item.add_marker(pytest.mark.fmu)

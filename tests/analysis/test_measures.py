@@ -47,6 +47,7 @@ def _osc_poincare(p, n_transient, n_record, spp=128):
 # --- period-k ---------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_linear_forced_oscillator_is_period_1_with_exponent_minus_zeta_omega():
     p = np.array([0.05, 3.0, 1.0, 1.7])
     t, orbit, P, T = _osc_poincare(p, 300, 200)
@@ -98,6 +99,7 @@ def test_two_tone_signal_is_regular_for_0_1_and_not_periodic():
     assert period_k_test(phi, scale=np.ptp(phi)).k is None
 
 
+@pytest.mark.slow
 def test_undamped_oscillator_forced_off_resonance_is_quasi_periodic():
     # torus flow: free mode at w, forcing at W incommensurate; lambda = 0 exactly
     p = np.array([0.0, 1.0, 1.0, np.sqrt(2.0)])
@@ -114,6 +116,7 @@ def test_undamped_oscillator_forced_off_resonance_is_quasi_periodic():
 # --- chaos ------------------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_lorenz_largest_exponent_matches_published_value():
     # Sprott, Chaos and Time-Series Analysis (2003): lambda_1 = 0.9056 for (10, 28, 8/3)
     warm = largest_lyapunov(lorenz_rhs, lorenz_jac, np.array([1.0, 1.0, 1.0]), 0.0, 0.01, 2000, 10)
@@ -184,6 +187,7 @@ def free_rotor_jac(t, y, p):
     )
 
 
+@pytest.mark.slow
 def test_projector_removes_a_neutral_rigid_mode_that_masks_the_negative_exponent():
     y0 = np.zeros(4)
     T = 2 * np.pi
@@ -201,6 +205,7 @@ def two_tone_rhs(t, y, p):  # damped oscillator forced at W and at an incommensu
     )
 
 
+@pytest.mark.slow
 def test_stable_motion_forced_at_two_incommensurate_frequencies_is_a_forced_torus():
     p = np.array([0.05, 3.0, 1.0, 1.7, 1.7 * (np.sqrt(5) - 1) / 2])
     T = 2 * np.pi / p[3]

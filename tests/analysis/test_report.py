@@ -7,6 +7,8 @@ from analysis_testkit import FAST
 from gearcosim.report import run_study, study_claims, write_report
 from gearcosim.study import load_sweep
 
+pytestmark = pytest.mark.slow  # one study (module fixture) for every test: ~14 s
+
 
 @pytest.fixture(scope="module")
 def study(tmp_path_factory):

@@ -123,6 +123,7 @@ def test_execution_and_report_settings_do_not_block_a_resume(tmp_path):
 # --- kill and resume -----------------------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_killed_sweep_resumes_losing_nothing_and_recomputing_nothing(tmp_path):
     block = _block(cases={"delay_s": [0.25]})
     out = tmp_path / "killed"

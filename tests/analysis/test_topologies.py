@@ -74,6 +74,7 @@ def test_compare_support_writes_both_topologies_side_by_side(series_sweep, tmp_p
     assert "What the series support changes, and why" in text
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("extra", "fragment"),
     [

@@ -49,6 +49,7 @@ def _orbit(model, mu, transient=1000):
     return sh, ev
 
 
+@pytest.mark.slow
 def test_plain_tangent_flow_integrates_the_state_bit_for_bit_as_the_state_loop(h020):
     model, _ = h020
     s = model.system(3000.0)
@@ -65,6 +66,7 @@ def test_plain_tangent_flow_integrates_the_state_bit_for_bit_as_the_state_loop(h
     np.testing.assert_array_equal(V2, V)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("case", "mu", "switches"), [("h020", 5000.0, 0), ("light", 2100.0, 2)])
 def test_monodromy_matches_finite_differences_of_the_return_map(h020, light, case, mu, switches):
     model, _ = h020 if case == "h020" else light

@@ -22,6 +22,9 @@ from gearcosim.analysis.measures import rk4_orbit
 from gearcosim.study import load_sweep, run_sweep
 from gearcosim.study.continuation import continue_orbits, load_continuation
 
+#: Every test continues an orbit: the first in a process compiles the loops (~6 s).
+pytestmark = pytest.mark.slow
+
 
 def _spec(**kw):
     base = {"parameter": "x.w", "directions": ["up"], "max_period": 1, "transient_periods": 300}
@@ -71,6 +74,7 @@ def test_test_functions_change_sign_only_at_their_crossing():
     assert crossing_multiplier(ns, "neimark-sacker") == 0.6 + 0.9j
 
 
+@pytest.mark.slow
 def test_rk4_monodromy_is_the_derivative_of_the_rk4_map():
     model = OscillatorOrbitModel("w", d=0.1, b=0.3, g=0.4)
     p = model.params(1.2)
@@ -93,6 +97,7 @@ def test_rk4_monodromy_is_the_derivative_of_the_rk4_map():
     np.testing.assert_allclose(Phi, fd, rtol=0, atol=1e-8)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("g", [0.02, 0.01])
 def test_duffing_folds_match_the_harmonic_balance(tmp_path, g):
     d, a, b = 0.01, 1.0, 0.1
@@ -115,6 +120,7 @@ def test_duffing_folds_match_the_harmonic_balance(tmp_path, g):
     assert out["points"][0]["stable"] and out["points"][-1]["stable"]
 
 
+@pytest.mark.slow
 def test_duffing_folds_sit_at_the_jumps_of_a_brute_force_sweep(tmp_path):
     """Up and down sweeps of the stand-in point function jump where the continuation finds the folds."""
     d, b, g = 0.1, 0.3, 0.4  # the stand-in's defaults: hysteresis for w in about (1.25, 1.6)

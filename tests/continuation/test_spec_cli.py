@@ -153,6 +153,7 @@ def short_run(tmp_path_factory):
     return root, out, sweep, args
 
 
+@pytest.mark.slow
 def test_continue_writes_branch_json_netcdf_and_figure(short_run):
     import xarray as xr
 
@@ -174,6 +175,7 @@ def test_continue_writes_branch_json_netcdf_and_figure(short_run):
     assert (out / "branch.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_a_rerun_resumes_and_recomputes_nothing(short_run, capsys):
     _, out, _, args = short_run
     before = json.loads((out / "branch.json").read_text())
@@ -184,6 +186,7 @@ def test_a_rerun_resumes_and_recomputes_nothing(short_run, capsys):
     assert after["runs"][-1]["points_computed"] == 0 and len(after["runs"]) == len(before["runs"]) + 1
 
 
+@pytest.mark.slow
 def test_a_folder_of_another_continuation_is_refused(short_run, capsys):
     args = short_run[3]
     rc, _, err = _cli(
@@ -193,6 +196,7 @@ def test_a_folder_of_another_continuation_is_refused(short_run, capsys):
     assert "holds a different continuation" in err and "continuation.max_step" in err
 
 
+@pytest.mark.slow
 def test_over_a_sweep_of_another_parameter_is_refused(short_run, tmp_path, capsys):
     _, out, sweep, _ = short_run
     other = tmp_path / "sweep"
@@ -218,6 +222,7 @@ def test_over_a_sweep_of_another_parameter_is_refused(short_run, tmp_path, capsy
     assert rc == 2 and "the sweep varies 'gear.T_p', the continuation 'gear.speed_rpm'" in err
 
 
+@pytest.mark.slow
 def test_report_section_sets_the_bifurcations_beside_the_brute_force_changes(short_run):
     _, out, sweep, _ = short_run
     lines = continuation_section([out], sweep)
@@ -261,6 +266,7 @@ def _comparable(folder: Path) -> list:
     return [br["points"], br["bifurcations"]]
 
 
+@pytest.mark.slow
 def test_a_killed_continuation_resumes_to_the_uninterrupted_branch(tmp_path):
     model = OscillatorOrbitModel("w", d=0.01, a=1.0, b=0.1, g=0.02)
     continue_orbits(model, load_continuation(DUFFING), tmp_path / "whole", progress=False)

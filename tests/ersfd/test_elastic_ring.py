@@ -207,6 +207,7 @@ def test_force_is_continuous_through_the_centre(model1):
     assert kin[80] > 5 * steps[80]
 
 
+@pytest.mark.slow
 def test_work_per_cycle_is_positive_on_a_closed_orbit(model1):
     """The damper dissipates: over a settled turn of a circular orbit the journal does positive work."""
     eps = 0.4
@@ -229,6 +230,7 @@ def test_work_per_cycle_is_positive_on_a_closed_orbit(model1):
     assert np.min(pw) > -1e-9 * np.max(np.abs(pw))  # on a centred circle it never gives energy back
 
 
+@pytest.mark.slow
 def test_convergence_in_the_ring_discretisation():
     """The Ritz projection of the films onto the ring's shapes converges with n_per (the differences of
     successive refinements fall by > 5 between n_per = 2, 4, 8)."""

@@ -73,6 +73,7 @@ def cached_surrogate(tmp_path):
     return surrogate.for_params(ersfd.ERSFDParams(), film="pi", grid=grid)
 
 
+@pytest.mark.slow
 def test_surrogate_backend_uses_a_trained_surrogate_for_exactly_these_settings(cached_surrogate, make_fmu):
     n_theta, n_z = TINY_GRID
     d = _slave(n_theta=n_theta, n_z=n_z)

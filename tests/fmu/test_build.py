@@ -73,12 +73,14 @@ def test_fmus_bundle_their_slave_and_package_under_unique_names(fmus):
         assert b"numpy>=" in res["resources/requirements.txt"]
 
 
+@pytest.mark.fmu
 def test_build_command_line(tmp_path, capsys):
     assert build_main(["--out", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "ErsfdDamper" in out and (tmp_path / "Gear8Dof.fmu").is_file()
 
 
+@pytest.mark.fmu
 def test_unknown_fmu_is_refused():
     from gearcosim.builtin import build_fmu
 
@@ -86,6 +88,7 @@ def test_unknown_fmu_is_refused():
         build_fmu("Nope")
 
 
+@pytest.mark.fmu
 def test_build_fmus_script_works_without_the_project_installed(tmp_path):
     """``python build_fmus.py`` from a clean clone: dependencies installed, gearcosim not (``-S``)."""
     import site

@@ -78,6 +78,7 @@ def test_fact_c_host_without_libpython_cannot_load(c_host, unzipped):
     assert r.returncode == 3 and re.search(r"undefined symbol: _?Py", r.stderr), (r.returncode, r.stderr)
 
 
+@pytest.mark.slow
 def test_c_host_with_preloaded_libpython_gives_the_inprocess_forces_and_exits_cleanly(
     c_host, unzipped, numba_cache
 ):

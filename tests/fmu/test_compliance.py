@@ -200,6 +200,7 @@ def build_tiny(tmp_path, cls: str, module: str, pvar: bool = True, init: bool = 
         sys.modules.pop(module, None)
 
 
+@pytest.mark.fmu
 def test_fact_output_without_initial_exact_fails_validation(tmp_path):
     fmu = build_tiny(tmp_path, "NoInitial", "no_initial_slave", init=False)
     problems = validate_fmu(str(fmu))
@@ -208,12 +209,14 @@ def test_fact_output_without_initial_exact_fails_validation(tmp_path):
     assert validate_fmu(str(ok)) == []
 
 
+@pytest.mark.fmu
 def test_fact_parameter_without_variability_is_refused(tmp_path):
     fmu = build_tiny(tmp_path, "NoVariability", "no_variability_slave", pvar=False)
     with pytest.raises(Exception, match='illegal combination of causality="parameter"'):
         read_model_description(str(fmu))
 
 
+@pytest.mark.slow
 def test_fmus_run_in_a_python_host_without_the_project(fmus, numba_cache, tmp_path):
     """A fresh interpreter that has numpy/fmpy but not gearcosim/ersfd/gearpair: the FMUs run on their
     bundled packages (and the damper on its bundled shipped surrogate), and the process exits normally."""

@@ -12,6 +12,7 @@ import sys
 
 import ersfd
 import numpy as np
+import pytest
 from ersfd_damper_slave import OUTPUTS, ErsfdDamper
 from fmpy import extract
 from fmu_helpers import FmpySlave, start
@@ -25,6 +26,7 @@ STATES = [  # (x, y, vx, vy): m, m/s
 ]
 
 
+@pytest.mark.fmu
 def test_fact_same_module_name_runs_the_first_fmus_code(tmp_path):
     fmus = []
     for sub, value in (("a", 1.0), ("b", 2.0)):

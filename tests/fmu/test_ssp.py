@@ -41,6 +41,7 @@ def _quickstart(tmp: Path, step: float, stop: float) -> Path:
     return path
 
 
+@pytest.mark.fmu
 def test_the_exported_file_is_ssp_and_carries_the_scenario(tmp_path):
     from fmpy.ssp.ssd import read_ssd
 
@@ -76,6 +77,7 @@ def test_the_exported_file_is_ssp_and_carries_the_scenario(tmp_path):
     }
 
 
+@pytest.mark.fmu
 def test_export_command_refuses_a_bad_target_with_one_line(tmp_path, capsys):
     assert cli_main(["export-ssp", str(QUICKSTART), "--out", str(tmp_path / "missing" / "q.ssp")]) == 2
     assert cli_main(["export-ssp", str(QUICKSTART), "--out", str(tmp_path / "q.zip")]) == 2
@@ -105,6 +107,7 @@ def _difference(tmp: Path, step: float, stop: float) -> np.ndarray:
     return np.max(np.abs(theirs - ref), axis=0) / np.max(np.abs(ref), axis=0)
 
 
+@pytest.mark.fmu
 @pytest.mark.slow
 def test_libcosim_runs_the_exported_quickstart_and_agrees_with_our_master(tmp_path):
     d8 = _difference(tmp_path, 8e-6, 5e-3)

@@ -73,6 +73,7 @@ def test_jvp_equals_the_jacobian_times_a_vector_plus_the_force_increment():
         np.testing.assert_allclose(out, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
 
 
+@pytest.mark.slow
 def test_rk4_is_fourth_order():
     pair = GearPair(GearParams(speed_rpm=3000.0))
     p = pair.packed
@@ -90,6 +91,7 @@ def test_rk4_is_fourth_order():
     assert all(3.7 < o < 4.4 for o in orders), orders
 
 
+@pytest.mark.slow
 def test_rk4_step_and_simulate_agree_with_python_integrate():
     pair = GearPair()
     p = pair.packed

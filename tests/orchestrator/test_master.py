@@ -191,6 +191,7 @@ def run_coupled(h, memoryless=False, t_end=0.2):
     )
 
 
+@pytest.mark.slow
 def test_follower_with_state_is_rolled_back_and_converges_second_order():
     hs = np.array([4e-3, 2e-3, 1e-3])
     errs = np.array([run_coupled(h) for h in hs])

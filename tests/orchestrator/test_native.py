@@ -177,6 +177,7 @@ class _NoHook:
         self.forces = d.forces
 
 
+@pytest.mark.slow
 def test_compiled_path_equals_callback_path(system):
     from gearcosim.native import integrate_system
 

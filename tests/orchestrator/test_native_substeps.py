@@ -53,6 +53,7 @@ def _gear_fmu_run(n_substeps: int, dt: float, n_steps: int):
     return g, y0, g._y.copy()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "callback"])
 @pytest.mark.parametrize("n_substeps", [1, 4])
 def test_native_sub_steps_are_the_gear_fmus(n_substeps, compiled):

@@ -65,6 +65,7 @@ def test_a_gear_that_cannot_be_built_or_loaded_is_one_problem(monkeypatch, backe
     assert "(coupling.connections, " in reason and "outputs.variables" in reason
 
 
+@pytest.mark.fmu
 def test_units_failing_alike_are_one_problem_and_each_keeps_its_own_dependents(monkeypatch):
     _break(monkeypatch, "Gear8Dof", "ErsfdDamper")
     unfolded = _unfolded(monkeypatch, QUICKSTART)
@@ -77,6 +78,7 @@ def test_units_failing_alike_are_one_problem_and_each_keeps_its_own_dependents(m
     assert _count(gear) + _count(damper) + 3 == len(unfolded)  # + the three units' own problems
 
 
+@pytest.mark.fmu
 def test_a_user_fmu_file_that_is_not_there_is_one_problem(tmp_path):
     scenario = tmp_path / "scenarios" / "user_bearing.toml"  # its ../build/user_fmus is not there
     scenario.parent.mkdir()
@@ -90,6 +92,7 @@ def test_a_user_fmu_file_that_is_not_there_is_one_problem(tmp_path):
     assert "(the same for units.damper_g)" in reason and _count(reason) == 12 + 4 + 4
 
 
+@pytest.mark.fmu
 def test_a_unit_without_fmu_counts_its_dependents(tmp_path):
     text = QUICKSTART.read_text().replace('[units.damper_g]\nfmu = "ersfd_damper"\n', "[units.damper_g]\n")
     assert text != QUICKSTART.read_text()
@@ -101,12 +104,14 @@ def test_a_unit_without_fmu_counts_its_dependents(tmp_path):
     assert issues[0][1].startswith("missing: a built-in") and _count(issues[0][1]) == 6 + 2 + 3
 
 
+@pytest.mark.fmu
 def test_a_sweep_over_a_broken_unit_is_counted_on_it(monkeypatch):
     _break(monkeypatch, "Gear8Dof")
     issues = _issues(STUDY)
     assert len(issues) == 1 and "sweep.parameter" in issues[0][1]
 
 
+@pytest.mark.fmu
 def test_problems_with_a_cause_of_their_own_stay_listed(monkeypatch, tmp_path):
     _break(monkeypatch, "Gear8Dof")
     text = QUICKSTART.read_text()
@@ -143,6 +148,7 @@ def test_native_with_a_user_fmu_keeps_its_topology_problem(monkeypatch, tmp_path
     assert set(issues) == {"units.gear.fmu", "units.damper_g.fmu", "scenario.backend"}
 
 
+@pytest.mark.fmu
 def test_a_scenario_without_broken_units_is_reported_as_before(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(QUICKSTART.read_text().replace("rtol = 1e-6", "rtol = -1"))

@@ -142,6 +142,7 @@ def test_warn_policy_completes_and_counts(tmp_path):
     assert read_manifest(out.folder)["convergence"]["nonconverged_steps"] == 48
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_interrupted_run_leaves_complete_files_and_says_so(tmp_path, sig):
     out = tmp_path / "run"
@@ -181,6 +182,7 @@ def test_interrupted_run_leaves_complete_files_and_says_so(tmp_path, sig):
     assert str(out) in stdout
 
 
+@pytest.mark.slow
 def test_cli_run_validate_plot(tmp_path, capsys):
     out = tmp_path / "cli"
     code = cli_main(
@@ -227,6 +229,7 @@ def test_user_bearing_fmu_replaces_the_dampers(tmp_path, toy_fmus):
     assert json.dumps(m)  # serialisable
 
 
+@pytest.mark.slow
 def test_killed_run_keeps_complete_checkpoint_files(tmp_path):
     """SIGKILL cannot be caught: the last checkpoint is what survives, complete and readable, in the
     run's temporary sibling OUT.partial (OUT itself is only ever written whole)."""
@@ -267,6 +270,7 @@ def test_killed_run_keeps_complete_checkpoint_files(tmp_path):
     assert not target.exists()
 
 
+@pytest.mark.fmu
 def test_cli_dispatches_sweep_blocks_to_the_sweep_module(tmp_path, capsys):
     text = QUICKSTART.read_text() + (
         '\n[sweep]\nparameter = "w"\nvalues = [1.0, 1.1]\ndirections = ["up"]\n'

@@ -60,6 +60,7 @@ def keys(issues):
     return [k for k, _ in issues]
 
 
+@pytest.mark.fmu
 def test_shipped_quickstart_validates_through_the_fmus():
     s = load_scenario(QUICKSTART)
     assert s.backend == "fmu" and s.units["gear"].path.suffix == ".fmu"
@@ -213,6 +214,7 @@ def test_overrides_shorthand_and_dotted():
         apply_overrides(data, ["gear.speed_rpm"])
 
 
+@pytest.mark.slow
 def test_shipped_scenarios_validate():
     for path in sorted((REPO / "scenarios").glob("*.toml")):
         if path.name in ("user_bearing.toml", "rigid_rotor.toml"):

@@ -36,6 +36,7 @@ def runs(tmp_path_factory) -> dict[str, xr.Dataset]:
     return got
 
 
+@pytest.mark.fmu
 @pytest.mark.slow
 def test_cosimulation_of_the_series_scenario_agrees_with_the_native_engine(runs) -> None:
     nat, inp, fmu = runs["native"], runs["inprocess"], runs["fmu"]
@@ -58,6 +59,7 @@ def test_cosimulation_of_the_series_scenario_agrees_with_the_native_engine(runs)
     assert np.abs(fmu["gear.y_p"].values).mean() > 2e-5
 
 
+@pytest.mark.slow
 def test_native_series_journal_is_centred_and_dampers_see_it() -> None:
     s = load_scenario(SERIES, backend="native")
     system, _ = CoupledSystem.from_scenario(s)

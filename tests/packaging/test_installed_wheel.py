@@ -212,6 +212,7 @@ def _same_series(got: str, want: str, what: str) -> None:
     assert np.max(np.abs(g - w) / scale) < 1e-12, what
 
 
+@pytest.mark.fmu
 def test_examples_then_the_quickstart_on_every_backend(installed):
     work = installed["work"]
     _gearcosim(installed, "examples", "--out", "ex")
@@ -246,6 +247,7 @@ def test_examples_then_the_quickstart_on_every_backend(installed):
     assert out.count(": OK") == len(examples) == n_toml - 2, out
 
 
+@pytest.mark.fmu
 def test_the_user_fmu_example_builds_and_runs(installed):
     work = installed["work"]
     _gearcosim(installed, "examples", "--out", "ex")
@@ -279,6 +281,7 @@ def test_the_user_fmu_example_builds_and_runs(installed):
     assert json.loads((work / "r_rotor" / "manifest.json").read_text())["status"] == "complete"
 
 
+@pytest.mark.fmu
 def test_build_fmus_out_writes_valid_fmus(installed):
     out = _gearcosim(installed, "build-fmus", "--out", "fm")
     for name in ("ErsfdDamper", "Gear8Dof"):

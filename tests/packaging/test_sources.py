@@ -133,6 +133,7 @@ def test_source_hash_covers_every_bundled_file_and_not_its_location(tmp_path):
     assert len(seen) == 5  # every change gives another folder
 
 
+@pytest.mark.fmu
 def test_builtin_fmus_are_built_once_into_the_cache_and_reused(monkeypatch, tmp_path):
     monkeypatch.setenv("GEARCOSIM_CACHE", str(tmp_path))
     path = builtin_fmu_path("gear_8dof")
@@ -143,6 +144,7 @@ def test_builtin_fmus_are_built_once_into_the_cache_and_reused(monkeypatch, tmp_
     assert builtin_fmu_path("gear_8dof").stat().st_mtime_ns == before
 
 
+@pytest.mark.fmu
 def test_an_edited_source_gives_a_new_cache_folder(monkeypatch, tmp_path):
     monkeypatch.setenv("GEARCOSIM_CACHE", str(tmp_path / "cache"))
     copy = _copy_source(tmp_path, "Gear8Dof")
@@ -164,6 +166,7 @@ def _without_script(monkeypatch, name: str) -> Path:
     return missing
 
 
+@pytest.mark.fmu
 def test_missing_sources_are_named_not_a_traceback(monkeypatch, tmp_path, capsys):
     missing = _without_script(monkeypatch, "Gear8Dof")
     with pytest.raises(BuiltinError, match=f"cannot build Gear8Dof: missing {missing} \\(reinstall"):
@@ -175,6 +178,7 @@ def test_missing_sources_are_named_not_a_traceback(monkeypatch, tmp_path, capsys
     assert err.startswith("gearcosim build-fmus: cannot build") and "Traceback" not in err
 
 
+@pytest.mark.fmu
 def test_a_slave_that_fails_to_import_is_a_builtin_error(monkeypatch, tmp_path):
     src = FMU_SOURCES["Gear8Dof"]
     bad = tmp_path / src.script.name
@@ -189,6 +193,7 @@ def test_a_slave_that_fails_to_import_is_a_builtin_error(monkeypatch, tmp_path):
     assert not list((tmp_path / "fm").glob("*"))  # nothing half-written
 
 
+@pytest.mark.fmu
 def test_an_output_folder_that_cannot_be_created_is_named(tmp_path, capsys, monkeypatch):
     blocker = tmp_path / "file"
     blocker.write_text("")
@@ -200,6 +205,8 @@ def test_an_output_folder_that_cannot_be_created_is_named(tmp_path, capsys, monk
         builtin_fmu_path("gear_8dof")
 
 
+@pytest.mark.fmu
+@pytest.mark.slow
 def test_build_fmus_without_out_builds_into_the_cache(monkeypatch, tmp_path, capsys):
     monkeypatch.setenv("GEARCOSIM_CACHE", str(tmp_path))
     assert cli_main(["build-fmus"]) == 0

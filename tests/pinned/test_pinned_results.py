@@ -148,6 +148,7 @@ def test_quickstart_time_series_unchanged(tmp_path, backend):
     _compare_csv(got, (DATA / f"quickstart_{backend}.csv").read_text(), f"quickstart ({backend})")
 
 
+@pytest.mark.fmu
 def test_study_points_unchanged(tmp_path):
     got = _study_points(tmp_path)
     with np.load(DATA / "study_points.npz") as z:

@@ -53,6 +53,7 @@ def test_bad_options_are_one_line(capsys, args, code, fragment):
     assert len(lines) == 1 and fragment in lines[0], err
 
 
+@pytest.mark.fmu
 def test_outputs_under_a_file_are_one_line(capsys, a_file):
     for args in (
         ["damper", "curve", "--eps", "0.5", "--plot", a_file / "c.png"],

@@ -59,6 +59,7 @@ def test_over_case_without_over_is_refused_with_the_reason(tmp_path, capsys):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_folder_holding_a_run_a_sweep_or_other_files_is_refused(tmp_path, capsys):
     run = tmp_path / "run"
     assert (
@@ -91,6 +92,7 @@ def test_a_folder_holding_a_run_a_sweep_or_other_files_is_refused(tmp_path, caps
     assert digests(run) == run_files
 
 
+@pytest.mark.slow
 def test_a_second_continuation_on_a_folder_is_refused_at_once_naming_the_pid(tmp_path, capsys):
     out = tmp_path / "cont"
     script = tmp_path / "holder.py"

@@ -51,6 +51,7 @@ def test_the_atomic_write_helper_follows_the_umask(tmp_path, umask, mode):
     assert stat.S_IMODE(path.stat().st_mode) == mode
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("umask", "mode"), UMASKS[:2], indirect=["umask"])
 def test_run_files_ssp_and_continuation_files_follow_the_umask(tmp_path, capsys, umask, mode):
     out = tmp_path / "run"

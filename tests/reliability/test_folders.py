@@ -30,6 +30,7 @@ RUN = ["run", QUICKSTART, "--backend", "inprocess", *sets(SHORT), "--no-progress
 LONG = ["time.n_mesh_periods=5000", "outputs.figures=false"]
 
 
+@pytest.mark.slow
 def test_a_second_run_is_refused_and_the_first_run_is_unchanged(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli([*RUN, "--out", out], capsys)[0] == 0
@@ -42,6 +43,7 @@ def test_a_second_run_is_refused_and_the_first_run_is_unchanged(tmp_path, capsys
     assert not (tmp_path / "run.partial").exists()
 
 
+@pytest.mark.slow
 def test_overwrite_replaces_the_whole_folder(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli([*RUN, "--out", out], capsys)[0] == 0
@@ -61,6 +63,7 @@ def test_overwrite_replaces_the_whole_folder(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir() if p.name != "run"] == []  # no partial, no lock, no old copy
 
 
+@pytest.mark.slow
 def test_a_folder_that_holds_no_run_is_never_replaced(tmp_path, capsys):
     out = tmp_path / "mine"
     out.mkdir()
@@ -74,6 +77,7 @@ def test_a_folder_that_holds_no_run_is_never_replaced(tmp_path, capsys):
     assert cli([*RUN, "--out", empty], capsys)[0] == 0  # an empty folder is used
 
 
+@pytest.mark.slow
 def test_an_interrupted_rerun_leaves_the_earlier_run_intact_until_it_ends(tmp_path, capsys):
     out = tmp_path / "run"
     assert cli([*RUN, "--out", out], capsys)[0] == 0
@@ -93,6 +97,7 @@ def test_an_interrupted_rerun_leaves_the_earlier_run_intact_until_it_ends(tmp_pa
     assert not (tmp_path / "run.partial").exists()
 
 
+@pytest.mark.slow
 def test_two_runs_on_one_folder_at_once_the_second_is_refused_at_once(tmp_path, capsys):
     out = tmp_path / "run"
     proc = cli_process([*RUN, "--out", out, *sets(LONG), "--checkpoint-seconds", "0.3"])
@@ -114,6 +119,7 @@ def test_two_runs_on_one_folder_at_once_the_second_is_refused_at_once(tmp_path, 
     assert proc.returncode == 130 and manifest(out)["status"] == "interrupted"
 
 
+@pytest.mark.slow
 def test_a_killed_run_leaves_its_checkpoint_in_the_partial_folder_and_blocks_the_next_run(tmp_path, capsys):
     out = tmp_path / "run"
     proc = cli_process([*RUN, "--out", out, *sets(LONG), "--checkpoint-seconds", "0.3"])
@@ -196,6 +202,7 @@ def test_the_lock_is_released_by_a_killed_holder_and_nests_in_one_process(tmp_pa
     assert not (tmp_path / ".run.lock").exists()
 
 
+@pytest.mark.slow
 def test_two_runs_of_one_name_in_the_same_second_get_two_folders(tmp_path, capsys, monkeypatch):
     import datetime as dt
 

@@ -43,6 +43,7 @@ def test_a_lock_path_that_is_a_fifo_or_a_hard_link_is_refused(tmp_path):
     assert victim.read_text() == "precious"
 
 
+@pytest.mark.fmu
 def test_a_sweep_refuses_a_symlinked_lock_too(tmp_path, capsys):
     victim = tmp_path / "precious.txt"
     victim.write_text("precious")

@@ -41,6 +41,7 @@ def test_a_run_reaching_the_contact_limit_fails_keeps_its_data_and_says_so(tmp_p
     assert (out / "timeseries.csv").is_file() and not (tmp_path / "contact.partial").exists()
 
 
+@pytest.mark.fmu
 def test_native_and_fmu_path_stop_at_the_same_step(tmp_path):
     """The native engine stops where the damper FMU refuses (in-process and as an FMU file): the same
     accepted steps, every backend ``failed``."""

@@ -59,6 +59,7 @@ def test_a_sigkilled_native_run_keeps_its_last_checkpoint(tmp_path):
         assert float(ds["time"][-1]) == pytest.approx(m["checkpoint"]["t"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_sighup_stops_a_run_cleanly(tmp_path):
     out = tmp_path / "hup"
     args = [
@@ -84,6 +85,7 @@ def test_sighup_stops_a_run_cleanly(tmp_path):
     assert m["status"] == "interrupted" and m["completed"]["steps"] > 0
 
 
+@pytest.mark.slow
 @pytest.mark.fmu
 def test_the_next_run_removes_what_a_killed_run_unpacked(tmp_path, monkeypatch):
     tmp = tmp_path / "tmp"
@@ -115,6 +117,7 @@ def test_the_next_run_removes_what_a_killed_run_unpacked(tmp_path, monkeypatch):
     assert remove_stale_scratch(tmp) == []
 
 
+@pytest.mark.slow
 def test_a_full_disk_fails_the_run_in_one_line_and_keeps_the_last_checkpoint(tiny_disk, capsys):
     out = tiny_disk / "run"
     args = ["run", QUICKSTART, "--backend", "inprocess", "--out", out, "--no-progress"]
@@ -133,6 +136,7 @@ def _limit_file_size() -> None:  # in the child: files larger than 300 kB cannot
     resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
 
 
+@pytest.mark.slow
 def test_a_size_limited_file_fails_the_run_in_one_line(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "gearcosim.cli", "run", str(QUICKSTART), "--backend", "inprocess"]

@@ -101,6 +101,7 @@ def test_a_sweep_folder_needs_resume_or_overwrite(tmp_path, capsys):
     assert code == 2 and "exclude each other" in one_line(err)
 
 
+@pytest.mark.slow
 def test_a_second_sweep_on_the_same_folder_is_refused_at_once(tmp_path, capsys):
     values = [1.0 + 0.1 * i for i in range(20)]  # 0.5 s each: the first sweep is still running
     scen = _scenario(tmp_path, point="fault_points:sleepy", directions=["up"], workers=1, values=values)

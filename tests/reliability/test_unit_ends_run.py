@@ -72,6 +72,7 @@ transient_fraction = 0.0
     return path
 
 
+@pytest.mark.slow
 def test_a_unit_that_ends_the_simulation_completes_the_run_there(tmp_path, capsys, terminating_fmu):
     scenario = _scenario(tmp_path, terminating_fmu, 1.0)
     code, out, err = cli(["run", scenario, "--out", tmp_path / "run"], capsys)
@@ -85,6 +86,7 @@ def test_a_unit_that_ends_the_simulation_completes_the_run_there(tmp_path, capsy
     assert "ended the simulation at t = 0.3 s" in out + err
 
 
+@pytest.mark.fmu
 def test_a_plain_discard_is_a_failure_naming_the_unit(tmp_path, capsys, terminating_fmu):
     scenario = _scenario(tmp_path, terminating_fmu, 0.0)
     code, _, err = cli(["run", scenario, "--out", tmp_path / "run"], capsys)
@@ -93,6 +95,7 @@ def test_a_plain_discard_is_a_failure_naming_the_unit(tmp_path, capsys, terminat
     assert m["status"] == "failed" and "unit 'u': doStep(t=0.3 s" in m["error"] and "ended_by" not in m
 
 
+@pytest.mark.fmu
 def test_a_refused_step_of_a_pythonfmu_fmu_is_a_failure_though_it_reports_terminated():
     """pythonfmu's C wrapper reports fmi2Terminated = true after every discard (its fmi2DoStep sets
     wantsToTerminate whenever do_step returns False): for such an FMU the flag says nothing, and the

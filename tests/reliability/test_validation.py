@@ -79,6 +79,7 @@ def test_numbers_out_of_range_are_refused_with_the_key(stop_file, capsys, file, 
     assert any(fragment in h for h in hit), err
 
 
+@pytest.mark.fmu
 def test_every_problem_is_listed_and_one_problem_is_one_line(capsys):
     code, _, err = cli(["validate", QUICKSTART, "--set", "gear.n_teeth_p=0"], capsys)
     assert code == 2 and one_line(err).startswith(f"{QUICKSTART}: units.gear.parameters.n_teeth_p: ")
@@ -122,6 +123,7 @@ def test_a_directory_a_missing_file_and_an_unreadable_file_are_one_line(tmp_path
     locked.chmod(0o644)
 
 
+@pytest.mark.fmu
 @pytest.mark.parametrize(
     ("kind", "fragment"),
     [
@@ -171,6 +173,7 @@ def test_an_fmu_without_a_binary_for_this_platform_is_refused_at_validation(tmp_
     assert not list(tmp_path.glob("gcs*"))
 
 
+@pytest.mark.fmu
 def test_the_ranges_hold_the_shipped_defaults_and_scenarios():
     from gearcosim.builtin import load_slave_class
     from gearcosim.cosim.interface import describe_slave

@@ -317,6 +317,7 @@ def test_libcosim_runs_the_rotor_as_fmpy_does(rotor_fmu, rotor_dir):
     own.free()
 
 
+@pytest.mark.fmu
 def test_the_build_script_says_why_it_cannot_build(tmp_path, monkeypatch, capsys):
     monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
     assert build_script().main(["--out", str(tmp_path / "out")]) == 2

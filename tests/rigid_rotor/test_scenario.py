@@ -222,6 +222,7 @@ def test_validation_names_a_parameter_outside_the_declared_range(rotor_fmu, caps
     assert "units.gear.parameters.m_p" in text and "0.001" in text, text
 
 
+@pytest.mark.fmu
 def test_an_unbuilt_rotor_fmu_is_reported_with_the_build_command(tmp_path, capsys):
     copy = tmp_path / "scenarios" / "rigid_rotor.toml"
     copy.parent.mkdir()

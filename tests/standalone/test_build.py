@@ -93,6 +93,7 @@ def test_a_surrogate_shipped_twice_is_packed_once(trained, tmp_path):
     assert len(packed) == 7
 
 
+@pytest.mark.fmu
 def test_build_fmus_command_ships_surrogates_and_refuses_a_missing_file(trained, tmp_path, capsys):
     _, path = trained
     assert cli_main(["build-fmus", "--out", str(tmp_path / "cli"), "--surrogate", str(path)]) == 0
@@ -142,6 +143,7 @@ def test_compile_errors_and_missing_compilers_are_reported(tmp_path, monkeypatch
         binary_dir("1.0")
 
 
+@pytest.mark.fmu
 def test_a_binary_needing_a_library_it_may_not_is_refused(tmp_path):
     src = tmp_path / "m.c"
     src.write_text(HELLO)

@@ -56,12 +56,14 @@ def test_quickstart_through_the_standalone_fmu_matches_the_python_damper(tmp_pat
         np.testing.assert_array_equal(inproc[v].values, got[v].values)
 
 
+@pytest.mark.fmu
 def test_native_backend_refuses_the_standalone_damper():
     with pytest.raises(ScenarioError) as exc:
         load_scenario(SWAPPED, backend="native")
     assert "ersfd_damper_standalone run with backend" in str(exc.value)
 
 
+@pytest.mark.fmu
 def test_validation_reports_the_refused_parameters_per_unit(capsys):
     code = cli_main(["validate", str(SWAPPED), "--set", "damper_g.h_boss_mm=0.3"])
     err = capsys.readouterr()
