@@ -88,6 +88,7 @@ def test_unknown_fmu_is_refused():
         build_fmu("Nope")
 
 
+@pytest.mark.slow
 @pytest.mark.fmu
 def test_build_fmus_script_works_without_the_project_installed(tmp_path):
     """``python build_fmus.py`` from a clean clone: dependencies installed, gearcosim not (``-S``)."""
