@@ -60,6 +60,7 @@ def keys(issues):
     return [k for k, _ in issues]
 
 
+@pytest.mark.fmu
 def test_shipped_quickstart_validates_through_the_fmus():
     s = load_scenario(QUICKSTART)
     assert s.backend == "fmu" and s.units["gear"].path.suffix == ".fmu"
@@ -220,8 +221,19 @@ def test_overrides_shorthand_and_dotted():
         apply_overrides(data, ["gear.speed_rpm"])
 
 
+@pytest.mark.slow
 def test_shipped_scenarios_validate():
     for path in sorted((REPO / "scenarios").glob("*.toml")):
         if path.name in ("user_bearing.toml", "rigid_rotor.toml"):
             continue  # need the user's FMU built first (tests/orchestrator/test_run.py, tests/rigid_rotor)
         load_scenario(path, backend="inprocess")
+
+
+@pytest.mark.parametrize("step", ["0.0", "-0.0", "-1e-05", "-inf"])
+def test_a_step_that_is_not_positive_is_refused(tmp_path, step):
+    """time.step <= 0 (no step count or an endless run) is refused with the key; a positive one runs."""
+    text = BASE.replace("steps_per_mesh_period = 16", f"step = {step}")
+    issues = dict(refused(write(tmp_path, text)))
+    assert issues == {"time.step": f"{step} out of range: allowed > 0 s"}
+    s = load_scenario(write(tmp_path, BASE.replace("steps_per_mesh_period = 16", "step = 1e-05")))
+    assert s.step == 1e-05 and s.n_steps >= 1
