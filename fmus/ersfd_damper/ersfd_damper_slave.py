@@ -182,11 +182,12 @@ RING_PARAMS: dict[str, tuple[Any, tuple[str, ...] | None, str]] = {
     ),
 }
 
-#: Description of the input-timing parameter (the gear FMU's, for the elastic ring's state).
+#: Description of the elastic ring's input-timing parameter (not the gear's ``inputs_at_step_end``: the
+#: gearcosim master sets that on every unit declaring it and then feeds input tables at the step's end).
 STEP_END_DESCRIPTION = (
     "input timing of the elastic ring: false (FMI 2.0) = the inputs set before doStep(t, h) are the "
     "journal's state at t, moving on with its velocity over the step; true = they are the state at t + h "
-    "and the journal follows the cubic through both ends (set by the gearcosim master); the kinematic "
+    "and the journal follows the cubic through both ends; the kinematic "
     "ring is memoryless and ignores it [true | false]"
 )
 
@@ -228,7 +229,9 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         for name, (default, allowed, desc) in RING_PARAMS.items():
             text = f"{desc} [{' | '.join(allowed)}]" if allowed else desc
             self._register_parameter(name, default, Fmi2Variability.fixed, text)
-        self._register_parameter("inputs_at_step_end", False, Fmi2Variability.fixed, STEP_END_DESCRIPTION)
+        self._register_parameter(
+            "ring_inputs_at_step_end", False, Fmi2Variability.fixed, STEP_END_DESCRIPTION
+        )
         for name, desc in RING_OUTPUTS.items():
             self._register_output(name, desc)
         self._index_reals()
@@ -247,7 +250,7 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             setattr(self, f"ring_out_{k}", 0.0)
 
     def _param_key(self) -> tuple:
-        names = (*REAL_PARAMS, *INT_PARAMS, *STRING_PARAMS, *RING_PARAMS, "inputs_at_step_end")
+        names = (*REAL_PARAMS, *INT_PARAMS, *STRING_PARAMS, *RING_PARAMS, "ring_inputs_at_step_end")
         return tuple(getattr(self, n) for n in names)
 
     def _data_dirs(self) -> list[Path]:
@@ -364,7 +367,7 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             return Fmi2Status.error, "the elastic ring has no state (restored from before initialisation)"
         unit = self._model
         unit.d = self._ring_d.copy()
-        motion = "ends" if self.inputs_at_step_end else "hold"
+        motion = "ends" if self.ring_inputs_at_step_end else "hold"
         try:
             unit.step(self._u_prev, u, h, motion)
         except ersfd.ContactError as exc:

@@ -70,7 +70,7 @@ def test_follows_the_kernel_on_a_driven_orbit_inputs_at_step_end():
     n, turns = 100, 0.25
     period = 2 * math.pi / OMEGA
     t = np.linspace(0.0, turns * period, int(n * turns) + 1)
-    sl = Slave(**ELASTIC, inputs_at_step_end=True)
+    sl = Slave(**ELASTIC, ring_inputs_at_step_end=True)
     sl.start(circle(0.0))
     F = [sl.get("Fx", "Fy")]
     for k in range(1, t.size):

@@ -184,10 +184,12 @@ def _has_checkpoint(folder) -> bool:
 
 def _native_during_compilation(tmp_path, name: str, **kw):
     """A native run stopped in its compilation (seconds, no step taken yet): the stop flag is not
-    checked there, so only a second signal can stop it before the first step."""
+    checked there, so only a second signal can stop it before the first step. The native kernels are
+    cached on disk: an empty numba cache of its own makes the run compile them (cold start)."""
     out = tmp_path / name
     args = ["run", QUICKSTART, "--backend", "native", "--out", out, "--no-progress", "--no-figures"]
-    proc = cli_process([*args, *sets(["time.n_mesh_periods=20"])], **kw)
+    env = {"NUMBA_CACHE_DIR": str(tmp_path / f"numba-cold-{name}"), **kw.pop("env", {})}
+    proc = cli_process([*args, *sets(["time.n_mesh_periods=20"])], env=env, **kw)
     return out, proc
 
 

@@ -9,6 +9,7 @@ import sys
 import threading
 import zipfile
 
+import ersfd_damper_slave as slave
 import pytest
 from fmpy import read_model_description
 from fmpy.validation import validate_fmu
@@ -37,7 +38,10 @@ def test_variables_are_the_python_damper_fmus(sa_fmus, name):
     md = read_model_description(str(sa_fmus[name]))
     sa = {v.name: v for v in md.modelVariables}
     assert set(sa) - set(py) == {"saturated"} | ({"time"} if name.endswith("3") else set())
-    assert set(py) <= set(sa)
+    # the elastic ring's variables are the Python FMU's alone (the C FMU has no ring state)
+    ring = {*slave.RING_PARAMS, *slave.RING_OUTPUTS, "ring_inputs_at_step_end"}
+    assert set(py) - set(sa) == ring
+    py = {n: v for n, v in py.items() if n not in ring}
     types = {"Float64": "Real", "Int32": "Integer"}
     for n, v in py.items():
         w = sa[n]
