@@ -255,11 +255,15 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
 
     def _data_dirs(self) -> list[Path]:
         """Where the shipped surrogates are: this instance's resources (the FMU it was loaded from)
-        first, then the imported package's own folder (which, in a host that loaded the FMU before,
-        may be an extraction folder that is gone)."""
+        first, then the built-in's source folder where gearcosim runs it in-process
+        (``builtin_source_dir``), then the imported package's own folder (which, in a host that
+        loaded the FMU before, may be an extraction folder that is gone)."""
         dirs = []
         if self.resources:
             dirs.append(Path(self.resources) / "ersfd" / "data")
+        source = getattr(type(self), "builtin_source_dir", None)  # set by gearcosim for its built-ins
+        if source:
+            dirs.append(Path(source) / "ersfd" / "data")
         dirs.append(ersfd.surrogate.DATA_DIR)
         return dirs
 

@@ -216,4 +216,8 @@ def load_slave_class(builtin: str) -> type:
             raise BuiltinError(
                 f"cannot load the built-in unit {builtin!r} from {script}: {type(exc).__name__}: {exc}"
             ) from exc
-    return getattr(module, model)
+    cls = getattr(module, model)
+    # where the built-in's own files are (its shipped surrogates): the module registered under the
+    # stem may be an FMU's, loaded from an extraction folder that is deleted when that unit ends
+    cls.builtin_source_dir = str(script.parent)
+    return cls
