@@ -24,17 +24,11 @@ from ersfd import ERSFD
 from ersfd.elastic_ring import ElasticERSFD, ElasticRingParams
 from ersfd.ring_dynamics import drive
 
-STATE = (1.2e-4, 5e-5, 0.012, -0.031)  # the state of bench_ersfd: eps = 0.65, 3 bosses pushed
+from .bench_ersfd import STATE, median_time  # eps = 0.65, 3 bosses pushed
 
 
-def _median(fn, repeats: int = 7, inner: int = 10) -> float:
-    times = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        for _ in range(inner):
-            fn()
-        times.append((time.perf_counter() - t) / inner)
-    return statistics.median(times)
+def _median(fn) -> float:
+    return median_time(fn, repeats=7, inner=10)
 
 
 def main() -> dict:

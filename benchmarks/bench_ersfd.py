@@ -24,7 +24,8 @@ from .ersfd_reference import ersfd_reference, flsfd_reference
 STATE = (1.2e-4, 5e-5, 0.012, -0.031)  # eps = 0.65, both films loaded, ring in contact at 3 bosses
 
 
-def _median_time(fn, repeats: int, inner: int = 1) -> float:
+def median_time(fn, repeats: int, inner: int = 1) -> float:
+    """Median over ``repeats`` timings of ``inner`` calls of ``fn``, per call (s)."""
     times = []
     for _ in range(repeats):
         t = time.perf_counter()
@@ -47,8 +48,8 @@ def compare(kind: str, grid: Grid, repeats: int) -> dict:
     else:
         model, ref_fn = FLSFD(grid=grid), flsfd_reference
     model.evaluate(*STATE)  # compile / warm up
-    ours = _median_time(lambda: model.evaluate(*STATE), repeats, inner=20)
-    base = _median_time(lambda: ref_fn(model, *STATE), max(3, repeats // 3))
+    ours = median_time(lambda: model.evaluate(*STATE), repeats, inner=20)
+    base = median_time(lambda: ref_fn(model, *STATE), max(3, repeats // 3))
     diff = _rel_diff(model.evaluate(*STATE), ref_fn(model, *STATE))
     return {
         "model": kind,
@@ -80,7 +81,7 @@ def main() -> dict:
     e = 0.95 * m.params.c1 * np.sqrt(rng.random(500))
     b = rng.uniform(-math.pi, math.pi, 500)
     X = np.column_stack([e * np.cos(b), e * np.sin(b), rng.normal(0, 0.05, 500), rng.normal(0, 0.05, 500)])
-    t_many = _median_time(lambda: m.evaluate_many(X), 3) / len(X)
+    t_many = median_time(lambda: m.evaluate_many(X), 3) / len(X)
     print(f"evaluate_many, default ERSFD grid: {1e6 * t_many:.0f} us per state")
     default = rows[0]
     ok = default["ratio"] >= 20 and all(r["max_rel_force_diff"] < 1e-9 for r in rows)

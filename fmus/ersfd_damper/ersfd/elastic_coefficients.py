@@ -48,8 +48,12 @@ SWITCH_MARGIN = 4.0
 def _parts(model: ElasticERSFD, rr: RingRate) -> np.ndarray:
     """``(3, 2)``: inner film, ring contacts, total force on the journal (N)."""
     r = rr.result
-    ring = np.array([r.Fx_ring, r.Fy_ring])
-    journal = np.array([r.Fx, r.Fy])
+    return _split(model, np.array([r.Fx, r.Fy]), np.array([r.Fx_ring, r.Fy_ring]))
+
+
+def _split(model: ElasticERSFD, journal: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """:data:`ELASTIC_PARTS` stacked on a new first axis, from the model's journal force and the ring
+    contacts' force (arrays of the same shape, ``(..., 2)``, N)."""
     inner = journal - ring if model.journal_force == "total" else journal
     return np.stack([inner, ring, inner + ring])
 
@@ -74,10 +78,7 @@ def _jacobian(model: ElasticERSFD, z0: np.ndarray, h: float, u: float) -> np.nda
 
 
 def _check_contacts(model: ElasticERSFD, x0: float, y0: float, d0: np.ndarray, h: float) -> None:
-    rp = model.ring_params
-    d0 = model.displacements(d0)
-    s_in = x0 * model._boss_cos + y0 * model._boss_sin - d0[model.ring.inner_nodes] + rp.interference
-    s_out = d0[model.ring.outer_nodes] + rp.interference
+    s_in, s_out = model.penetrations(x0, y0, d0)
     s = np.abs(np.r_[s_in, s_out])
     k = int(np.argmin(s))
     if s[k] <= SWITCH_MARGIN * h:
@@ -181,10 +182,9 @@ def _period_parts(model: ElasticERSFD, orbit, t: np.ndarray, d: np.ndarray) -> t
     """Drive one period from ring state ``d``: the parts' forces at its samples (part, n, 2) without
     the closing sample, and the ring state at its end."""
     out = drive(model, orbit, t, d)
-    ring = np.stack([out["Fx_ring"], out["Fy_ring"]], axis=-1)
     journal = np.stack([out["Fx"], out["Fy"]], axis=-1)
-    inner = journal - ring if model.journal_force == "total" else journal
-    return np.stack([inner, ring, inner + ring])[:, :-1], out["state"][-1]
+    ring = np.stack([out["Fx_ring"], out["Fy_ring"]], axis=-1)
+    return _split(model, journal, ring)[:, :-1], out["state"][-1]
 
 
 #: A period is settled when it repeats the previous one to this fraction of the force's swing.

@@ -211,13 +211,18 @@ class ElasticERSFD:
         """The node displacements (m) of a ring state (the first ``n_nodes`` entries)."""
         return np.asarray(state, dtype=float)[: self.n_nodes]
 
+    def penetrations(self, x: float, y: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Inner and outer boss penetrations (m; > 0 in contact) at journal ``(x, y)`` (m), ring ``state``."""
+        d = self.displacements(state)
+        i = self.ring_params.interference
+        s_in = x * self._boss_cos + y * self._boss_sin - d[self.ring.inner_nodes] + i
+        return s_in, d[self.ring.outer_nodes] + i
+
     def contact_forces(self, x: float, y: float, state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Inner and outer boss contact forces (N, >= 0) at journal ``(x, y)`` (m), ring ``state``."""
-        d = self.displacements(state)
-        rp = self.ring_params
-        s_in = x * self._boss_cos + y * self._boss_sin - d[self.ring.inner_nodes] + rp.interference
-        s_out = d[self.ring.outer_nodes] + rp.interference
-        return rp.k_contact * np.maximum(s_in, 0.0), rp.k_contact * np.maximum(s_out, 0.0)
+        s_in, s_out = self.penetrations(x, y, state)
+        k = self.ring_params.k_contact
+        return k * np.maximum(s_in, 0.0), k * np.maximum(s_out, 0.0)
 
     def _contact_q(self, x: float, y: float, d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         fin, fout = self.contact_forces(x, y, d)

@@ -199,6 +199,17 @@ def film_operator(h3_mid, inv_dth2, periodic):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def cubed_ratio(h, inv_c):  # pragma: no cover - compiled
+    """``(h / c)^3`` elementwise of a 2-D thickness array ``h`` (m), ``inv_c = 1 / c``."""
+    out = np.empty(h.shape)
+    for a in range(h.shape[0]):
+        for b in range(h.shape[1]):
+            t = h[a, b] * inv_c
+            out[a, b] = t * t * t
+    return out
+
+
+@numba.njit(cache=True)
 def film_core(h_node, h_mid, g, c, inv_dth2, lam_k, src, phi, wz, wint, clip, periodic, cosv, sinv):
     """One film, linear solve + optional clip, in one compiled call (the hot path).
 
@@ -210,12 +221,7 @@ def film_core(h_node, h_mid, g, c, inv_dth2, lam_k, src, phi, wz, wint, clip, pe
     n_cav, n_i = g.shape
     n = n_cav * n_i
     inv_c = 1.0 / c
-    h3m = np.empty(h_mid.shape)
-    for a in range(h_mid.shape[0]):
-        for b in range(h_mid.shape[1]):
-            t = h_mid[a, b] * inv_c
-            h3m[a, b] = t * t * t
-    lo, up, dg0 = film_operator(h3m, inv_dth2, periodic)
+    lo, up, dg0 = film_operator(cubed_ratio(h_mid, inv_c), inv_dth2, periodic)
     m = src.shape[0]
     h3 = np.empty(n)
     rhs = np.empty((m, n))

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .reynolds import film_operator
+from .reynolds import cubed_ratio, film_operator
 
 __all__ = ["film_matrices", "film_response_modes", "matmul", "modal_solutions", "solve_dense"]
 
@@ -36,20 +36,10 @@ def film_response_modes(h_node, h_mid, G, c, inv_dth2, lam_k, src):  # pragma: n
     ``G`` (n_rhs, N) in a film of thickness ``h_node`` (n_cav, n_i) / ``h_mid`` (m): ``(n_rhs, M, N)``,
     ``N = n_cav n_i``, ``M`` the axial modes (the field is ``modes_to_field(X[r], phi)``, its axial
     integral ``wint @ X[r]``). The film operator is built once for all patterns."""
-    n_cav, n_i = h_node.shape
-    n = n_cav * n_i
+    n = h_node.shape[0] * h_node.shape[1]
     inv_c = 1.0 / c
-    h3m = np.empty(h_mid.shape)
-    for a in range(h_mid.shape[0]):
-        for b in range(h_mid.shape[1]):
-            t = h_mid[a, b] * inv_c
-            h3m[a, b] = t * t * t
-    lo, up, dg0 = film_operator(h3m, inv_dth2, False)
-    h3 = np.empty(n)
-    for a in range(n_cav):
-        for b in range(n_i):
-            t = h_node[a, b] * inv_c
-            h3[a * n_i + b] = t * t * t
+    lo, up, dg0 = film_operator(cubed_ratio(h_mid, inv_c), inv_dth2, False)
+    h3 = cubed_ratio(h_node, inv_c).reshape(n)
     # per axial mode: factor the tridiagonal system once (the film is not periodic: cavities have
     # edges), then a forward and a back sweep per pattern
     m = src.shape[0]
