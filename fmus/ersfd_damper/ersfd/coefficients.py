@@ -53,7 +53,15 @@ from .damper_protocol import DamperModel
 from .params import FLSFDParams
 from .result import ContactError, check_state
 
-__all__ = ["ERSFD_PARTS", "FLSFD_PARTS", "ORBITS", "DamperCoefficients", "linearise", "orbit_coefficients"]
+__all__ = [
+    "ERSFD_PARTS",
+    "FLSFD_PARTS",
+    "ORBITS",
+    "DamperCoefficients",
+    "coefficients_of_parts",
+    "linearise",
+    "orbit_coefficients",
+]
 
 #: Force parts of an ERSFD (inner film on the journal, outer film on the ring, ring elastic force, sum).
 ERSFD_PARTS = ("inner_film", "outer_film", "ring", "total")
@@ -280,7 +288,21 @@ def _coefficients(
 ) -> DamperCoefficients:
     """The result from per-part matrices ``K``, ``C`` (part, 2, 2) and forces at rest ``static``
     (part, 2), the total last, with ``extra`` fields."""
-    parts = {name: (K[i], C[i]) for i, name in enumerate(_part_names(damper))}
+    return coefficients_of_parts(_part_names(damper), x0, y0, static, K, C, **extra)
+
+
+def coefficients_of_parts(
+    names: tuple[str, ...],
+    x0: float,
+    y0: float,
+    static: np.ndarray,
+    K: np.ndarray,
+    C: np.ndarray,
+    **extra: Any,
+) -> DamperCoefficients:
+    """A :class:`DamperCoefficients` from per-part matrices ``K``, ``C`` (part, 2, 2) and forces at
+    rest ``static`` (part, 2) of the parts ``names``, the total last, with ``extra`` fields."""
+    parts = {name: (K[i], C[i]) for i, name in enumerate(names)}
     return DamperCoefficients(
         x0=x0,
         y0=y0,

@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .coefficients import STEP_FRACTION, VELOCITY_PER_STEP, DamperCoefficients
+from .coefficients import STEP_FRACTION, VELOCITY_PER_STEP, DamperCoefficients, coefficients_of_parts
 from .elastic_ring import ElasticERSFD, RingRate
 from .result import check_state
 from .ring_dynamics import drive
@@ -166,16 +166,7 @@ def _positive(name: str, v: float) -> float:
 
 
 def _result(x0, y0, static, K, C, **extra) -> DamperCoefficients:
-    parts = {name: (K[i], C[i]) for i, name in enumerate(ELASTIC_PARTS)}
-    return DamperCoefficients(
-        x0=x0,
-        y0=y0,
-        static_force=static[-1].copy(),
-        stiffness=K[-1].copy(),
-        damping=C[-1].copy(),
-        parts=parts,
-        **extra,
-    )
+    return coefficients_of_parts(ELASTIC_PARTS, x0, y0, static, K, C, **extra)
 
 
 def _period_parts(model: ElasticERSFD, orbit, t: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
