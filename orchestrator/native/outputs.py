@@ -74,7 +74,7 @@ def _damper_outputs(damper: Any, y: np.ndarray, idx: list[int], ring: slice | No
     if ring is None:
         res = damper.evaluate(*y[idx])
         return _Fields(res)
-    res = damper.rate(*y[idx], y[ring]).result
+    res = damper.rate(*y[idx], y[ring], linearise=False).result
     out = _Fields(res)
     inner, outer = damper.boss_deflections(y[ring])
     for k, (a, b) in enumerate(zip(inner, outer, strict=True)):

@@ -100,7 +100,7 @@ class CoupledSystem:
                 F[2 * k : 2 * k + 2] = damper.forces(*u)[:2]
                 rates.append(None)
             else:
-                r = damper.rate(*u, y[ring])
+                r = damper.rate(*u, y[ring], linearise=False)
                 F[2 * k], F[2 * k + 1] = r.result.Fx, r.result.Fy
                 rates.append(r)
         return F, rates

@@ -45,6 +45,42 @@ def test_the_rate_bound_bounds_the_spectral_radius_tightly(ring, eps) -> None:
     assert bound <= 1.5 * exact
 
 
+@pytest.mark.parametrize("eps", [0.0, 0.3, 0.6, 0.85])
+def test_the_rate_without_linearisation_is_the_rate(ring, eps) -> None:
+    """One film solve per film with the state's own ring rate gives the rate and every output of the
+    linearised evaluation (the pressure is linear in the squeeze velocity) to rounding."""
+    rng = np.random.default_rng(int(eps * 100))
+    x, y = eps * C1 * math.cos(1.1), eps * C1 * math.sin(1.1)
+    z = ring.static_ring(x, y)
+    z[: ring.n_nodes] += 1e-7 * rng.standard_normal(ring.n_nodes)
+    z[ring.n_nodes :] = 0.02 * rng.standard_normal(ring.n_nodes)
+    full = ring.rate(x, y, 0.03, -0.01, z)
+    fast = ring.rate(x, y, 0.03, -0.01, z, linearise=False)
+    assert fast.D is None and fast.jacobian is None and full.D is not None
+    scale = np.abs(full.state_rate[ring.n_nodes :]).max()
+    n = ring.n_nodes
+    np.testing.assert_allclose(fast.state_rate[n:], full.state_rate[n:], atol=1e-12 * scale)
+    f = max(abs(full.result.Fx), abs(full.result.Fy))
+    for name in ("Fx", "Fy", "Fx_outer", "Fy_outer", "Fx_ring", "Fy_ring", "h_min"):
+        a, b = getattr(full.result, name), getattr(fast.result, name)
+        assert abs(a - b) <= 1e-12 * (f if name != "h_min" else C1), name
+    for name in ("p_max_inner", "p_max_outer"):
+        assert getattr(fast.result, name) == pytest.approx(getattr(full.result, name), rel=1e-12)
+
+
+@pytest.mark.parametrize(("eps", "loose"), [(0.0, 1.1), (0.3, 1.5), (0.6, 3.6), (0.8, 11.0), (0.9, 20.0)])
+def test_the_bound_without_the_films_damping_is_rigorous(ring, eps, loose) -> None:
+    """The bound from each cavity's thinnest point (no ``D``) is never below the bound with ``D`` nor
+    the exact radius, and as tight as the docstring says."""
+    x, y = eps * C1 * math.cos(0.3), eps * C1 * math.sin(0.3)
+    z = ring.static_ring(x, y)
+    tight = ring.rate_bound(ring.rate(x, y, 0.0, 0.0, z))
+    cheap = ring.rate_bound(ring.rate(x, y, 0.0, 0.0, z, linearise=False))
+    assert _radius(ring, x, y) <= tight * (1 + 1e-9)
+    assert tight <= cheap * (1 + 1e-12)
+    assert cheap <= loose * tight
+
+
 def test_the_massless_bound_is_the_exact_radius() -> None:
     m = ElasticERSFD(ring=ElasticRingParams(n_per=2, inertia=False), film="2pi")
     np.testing.assert_allclose(m.fastest_rate(2e-5, 1e-5), _radius(m, 2e-5, 1e-5), rtol=1e-8)

@@ -55,8 +55,8 @@ def test_rhs_is_the_pair_with_the_ring_forces_and_the_rings_own_rates(system) ->
     for body in ("p", "g"):
         idx = getattr(system, f"journal_{body}")
         y[list(idx)] = [3e-5, -2e-5, 0.04, -0.03] * rng.uniform(0.5, 1.5, 4)
-    rp = system.damper_p.rate(*y[list(system.journal_p)], y[system.ring_p])
-    rg = system.damper_g.rate(*y[list(system.journal_g)], y[system.ring_g])
+    rp = system.damper_p.rate(*y[list(system.journal_p)], y[system.ring_p], linearise=False)
+    rg = system.damper_g.rate(*y[list(system.journal_g)], y[system.ring_g], linearise=False)
     F = np.array([rp.result.Fx, rp.result.Fy, rg.result.Fx, rg.result.Fy])
     assert np.abs(F).max() > 1.0  # the films and the contacts carry something here
     out = system.rhs(0.0, y)

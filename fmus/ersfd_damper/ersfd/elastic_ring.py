@@ -43,7 +43,7 @@ from .ersfd_model import ERSFD
 from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult
 from .reynolds import modes_to_field
-from .ring_films import film_matrices, film_response_modes, matmul, modal_solutions, solve_dense
+from .ring_films import film_matrices, film_response_modes, matmul, matvec, modal_solutions, solve_dense
 from .ring_structure import RingStructure
 
 __all__ = ["ElasticERSFD", "ElasticRingParams", "RingRate"]
@@ -117,11 +117,17 @@ class RingRate:
         Ring node velocities, m/s.
     contact_inner, contact_outer : ndarray (n_boss,)
         Boss contact forces, N (>= 0).
-    D : ndarray (n_nodes, n_nodes)
-        The films' damping on the ring, ``dQ_film / dddot``, N s/m.
-    jacobian : ndarray (n_state, n_state)
+    D : ndarray (n_nodes, n_nodes) or None
+        The films' damping on the ring, ``dQ_film / dddot``, N s/m (None: not formed, the rate
+        was evaluated with ``linearise = False``).
+    jacobian : ndarray (n_state, n_state) or None
         ``d state_rate / d state`` with the films' geometry held (the films' damping, the ring's and
-        the active contacts' stiffness, the mass): the Newton matrix of the implicit ring step.
+        the active contacts' stiffness, the mass): the Newton matrix of the implicit ring step (None
+        as ``D``).
+    cavity_h_min : tuple of ndarray
+        Smallest thickness in each cavity of the inner and of the outer film over the nodes and half
+        nodes their Reynolds operators use, over the film's clearance (dimensionless):
+        :meth:`ElasticERSFD.rate_bound` without ``D``.
     """
 
     result: DamperResult
@@ -129,8 +135,9 @@ class RingRate:
     velocity: np.ndarray
     contact_inner: np.ndarray
     contact_outer: np.ndarray
-    D: np.ndarray
-    jacobian: np.ndarray
+    D: np.ndarray | None
+    jacobian: np.ndarray | None
+    cavity_h_min: tuple[np.ndarray, np.ndarray] | None = None
 
 
 class ElasticERSFD:
@@ -210,6 +217,8 @@ class ElasticERSFD:
         # signed scales of the generalised film forces: + outward on the ring
         self._s1 = -fi.f_scale  # inner film pressure pushes the ring outward
         self._s2 = fo.f_scale  # outer film pressure pushes it inward
+        if rp.inertia:
+            self._cavity_unit = self._cavity_unit_damping()  # rate_bound without the films' damping
 
     # -- identity ----------------------------------------------------------------------------
     def describe(self) -> dict:
@@ -290,12 +299,57 @@ class ElasticERSFD:
         ``(beta + sqrt(beta^2 + 4 omega^2)) / 2``, within 1.0-1.3x of the spectral radius (measured at
         eps 0-0.9) at the cost of one 64 x 64 symmetric eigenvalue problem. Massless, the exact radius of
         ``D^-1 K_t`` (a symmetric-definite pencil).
+
+        Without ``rr.D`` (a rate evaluated with ``linearise = False``), ``beta`` is bounded from each
+        cavity's thinnest point instead: a film's normalised Reynolds operator per axial mode is a sum,
+        over its cavities (which do not couple across the bosses), of positive semi-definite terms
+        weighted by ``H^3`` at nodes and half nodes, so a cavity's operator dominates ``H_min,c^3`` times
+        that of the cavity at its clearance (Loewner order), its inverse is dominated by ``H_min,c^-3``
+        times that one's, and ``beta <= || sum_c S_c / H_min,c^3 ||_inf`` with ``S_c`` the mass-weighted
+        damping of cavity ``c`` (of both films) at its clearance, computed once (the largest absolute
+        row sum bounds the 2-norm of a symmetric matrix). Rigorous, and cheap (~1/50 of forming ``D``),
+        but loose where a cavity is thin in part only, the film's V under an inner boss pushed by the
+        journal: the bound is 1.06x the one with ``D`` at the centre, 1.3x at eps 0.3, 3.2x at eps 0.6,
+        9-17x at eps 0.8-0.9 (tests/ersfd/test_ring_stepping.py); :func:`ersfd.ring_dynamics.advance`
+        forms ``D`` where this bound asks for more than a few RK4 steps.
         """
         if self.M_inv is None:
             return float(np.max(np.abs(scipy.linalg.eigh(self._Kt_closed, -rr.D, eigvals_only=True))))
-        S = matmul(self._M_isqrt, matmul(rr.D, self._M_isqrt.T))
-        beta = float(np.max(np.abs(np.linalg.eigvalsh(0.5 * (S + S.T)))))
+        if rr.D is None:
+            w = 1.0 / np.concatenate(rr.cavity_h_min) ** 3
+            S = np.tensordot(w, self._cavity_unit, axes=1)
+            beta = float(np.abs(S).sum(axis=1).max())  # ||S||_2 <= ||S||_inf (S symmetric)
+        else:
+            beta = self._mass_norm(rr.D)
         return 0.5 * (beta + math.sqrt(beta * beta + 4.0 * self._omega2_closed))
+
+    def _mass_norm(self, D: np.ndarray) -> float:
+        """``||M^-1/2 D M^-1/2||_2`` of a symmetric ``D`` (N s/m): 1/s."""
+        S = matmul(self._M_isqrt, matmul(D, self._M_isqrt.T))
+        return float(np.max(np.abs(np.linalg.eigvalsh(0.5 * (S + S.T)))))
+
+    def _cavity_unit_damping(self) -> np.ndarray:
+        """``S_c`` (:meth:`rate_bound`): per cavity of the inner, then of the outer film, the
+        mass-weighted damping ``M^-1/2 D_c M^-1/2`` (1/s) on the ring with the cavity at its clearance:
+        ``(n_cav_inner + n_cav_outer, n_nodes, n_nodes)``, symmetric negative semi-definite."""
+        out = []
+        for film, psi, sign, s in (
+            (self._films.inner, self._psi["in_node"], 1.0, self._s1),
+            (self._films.outer, self._psi["out_node"], -1.0, self._s2),
+        ):
+            n_cav, n_i = film.layout.interior.shape
+            h = np.full((n_cav, n_i), film.c)
+            hm = np.full(film.layout.theta_mid.shape, film.c)
+            G = np.ascontiguousarray(sign * psi.T)
+            modes = film.modes
+            X = film_response_modes(h, hm, G, film.c, film.inv_dth2, film.lam * modes.eig, modes.src)
+            Z = np.einsum("rkn,k->rn", X, modes.wint)
+            for c in range(n_cav):
+                rows = slice(c * n_i, (c + 1) * n_i)
+                Dc = s * (psi[rows].T @ Z[:, rows].T)
+                S = self._M_isqrt @ Dc @ self._M_isqrt.T
+                out.append(0.5 * (S + S.T))
+        return np.array(out)
 
     def _contact_stiffness(self, fin: np.ndarray, fout: np.ndarray) -> np.ndarray:
         """Diagonal stiffness (N/m) of the active boss contacts on the ring coordinates."""
@@ -321,9 +375,17 @@ class ElasticERSFD:
         no2, nm2 = fo.layout.interior.shape, fo.layout.theta_mid.shape
         return (h1.reshape(no), h1m.reshape(nm)), (h2.reshape(no2), h2m.reshape(nm2)), h_min
 
-    def rate(self, x: float, y: float, vx: float, vy: float, state: np.ndarray) -> RingRate:
+    def rate(
+        self, x: float, y: float, vx: float, vy: float, state: np.ndarray, linearise: bool = True
+    ) -> RingRate:
         """The ring's state rate and the forces at journal ``(x, y, vx, vy)`` (m, m/s) and ring
         ``state`` (node displacements, m; with inertia followed by the node velocities, m/s).
+
+        ``linearise = False`` (the ring with its mass): the films are solved once each, for the
+        squeeze velocity of the state's own ring rate (the pressure is linear in it), without the
+        films' damping matrix ``D`` and the Jacobian (``None`` in the result): the same rate and forces
+        to rounding at ~1/20 of the cost, what explicit steps and outputs need. The massless ring's
+        rate is the balance's solution and always forms ``D``.
 
         Raises
         ------
@@ -346,10 +408,27 @@ class ElasticERSFD:
                     f"(limit (1 - eps_limit) min(c1, c2) = {(1 - p.eps_limit) * min(p.c1, p.c2):.6g} m)"
                 )
             saturated = True
+        cavity_h_min = (
+            np.minimum(h1.min(axis=1), h1m.min(axis=1)) / p.c1,
+            np.minimum(h2.min(axis=1), h2m.min(axis=1)) / p.c2,
+        )
         fi, fo = self._films.inner, self._films.outer
         mi, mo = fi.modes, fo.modes
         ps = self._psi
         g0 = -(vx * self._cos_in + vy * self._sin_in)
+        q_c, fin, fout = self._contact_q(x, y, d)
+        b = self.K @ d - q_c
+        if self.M_inv is not None and not linearise:
+            # one squeeze pattern per film: the journal's and the ring's own rate together
+            u = state[n:]
+            G1 = (g0 + matvec(ps["in_node"], u))[None, :]
+            G2 = (-matvec(ps["out_node"], u))[None, :]
+            x1 = film_response_modes(h1, h1m, G1, fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src)[0]
+            x2 = film_response_modes(h2, h2m, G2, fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src)[0]
+            q = self._s1 * (mi.wint @ x1) @ ps["in_node"] + self._s2 * (mo.wint @ x2) @ ps["out_node"]
+            rate = np.r_[u, matvec(self.M_inv, q - b)]
+            res = self._film_result(x, y, h_min, saturated, x1, x2, fin)
+            return RingRate(res, rate, u, fin, fout, None, None, cavity_h_min)
         G1 = np.vstack([g0[None, :], ps["in_node"].T])
         G2 = -ps["out_node"].T
         X1 = film_response_modes(
@@ -358,8 +437,6 @@ class ElasticERSFD:
         X2 = film_response_modes(
             h2, h2m, np.ascontiguousarray(G2), fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src
         )
-        q_c, fin, fout = self._contact_q(x, y, d)
-        b = self.K @ d - q_c
         q0, D = film_matrices(X1, X2, ps["in_node"], ps["out_node"], mi.wint, mo.wint, self._s1, self._s2)
         Kt = self.K + np.diag(self._contact_stiffness(fin, fout))
         # small dense algebra in compiled loops (ring_films.film_matrices' note on threaded BLAS)
@@ -378,6 +455,15 @@ class ElasticERSFD:
             jac[n:, :n] = -MK[:, 1 : n + 1]
             jac[n:, n:] = MK[:, n + 1 :]
         x1, x2 = modal_solutions(X1, X2, u)
+        res = self._film_result(x, y, h_min, saturated, x1, x2, fin)
+        return RingRate(res, rate, u, fin, fout, D, jac, cavity_h_min)
+
+    def _film_result(self, x, y, h_min, saturated, x1, x2, fin) -> DamperResult:
+        """Forces and film measures of the films' modal solutions ``x1``, ``x2`` ((M, N) each) and the
+        inner boss contact forces ``fin`` (N), the journal at ``(x, y)`` (m)."""
+        p = self.params
+        fi, fo = self._films.inner, self._films.outer
+        mi, mo = fi.modes, fo.modes
         zi = mi.wint @ x1
         zo = mo.wint @ x2
         Pi = modes_to_field(x1, mi.phi)
@@ -391,7 +477,7 @@ class ElasticERSFD:
         fx, fy = fx_in, fy_in
         if self.journal_force == "total":
             fx, fy = fx + frx, fy + fry
-        res = DamperResult(
+        return DamperResult(
             Fx=fx,
             Fy=fy,
             eps=math.hypot(x, y) / p.c1,
@@ -405,4 +491,3 @@ class ElasticERSFD:
             Fy_ring=fry,
             saturated=bool(saturated),
         )
-        return RingRate(res, rate, u, fin, fout, D, jac)

@@ -147,6 +147,9 @@ RK4_LIMIT = 2.0
 #: Explicit steps per sub-step of ``max_step`` beyond which the implicit step is taken instead (where
 #: the films' damping makes the ring stiff: near contact).
 EXPLICIT_FACTOR = 4
+#: RK4 steps a sub-step takes on the bound without the films' damping before the tight bound (which
+#: forms the damping, ~9 film evaluations, the cost of ~2 RK4 steps) is asked for a smaller number.
+CHEAP_STEPS = 3
 
 
 def rk4_step(model, d: np.ndarray, h: float, journal: Journal, k1: np.ndarray | None = None) -> RingStep:
@@ -161,10 +164,10 @@ def rk4_step(model, d: np.ndarray, h: float, journal: Journal, k1: np.ndarray | 
         A stage closes a film.
     """
     if k1 is None:
-        k1 = model.rate(*journal(0.0), d).state_rate
-    k2 = model.rate(*journal(0.5 * h), d + 0.5 * h * k1).state_rate
-    k3 = model.rate(*journal(0.5 * h), d + 0.5 * h * k2).state_rate
-    k4 = model.rate(*journal(h), d + h * k3).state_rate
+        k1 = model.rate(*journal(0.0), d, linearise=False).state_rate
+    k2 = model.rate(*journal(0.5 * h), d + 0.5 * h * k1, linearise=False).state_rate
+    k3 = model.rate(*journal(0.5 * h), d + 0.5 * h * k2, linearise=False).state_rate
+    k4 = model.rate(*journal(h), d + h * k3, linearise=False).state_rate
     return RingStep(d + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), k4, 0)
 
 
@@ -179,7 +182,9 @@ def advance(model, d: np.ndarray, h: float, journal: Journal, max_step: float | 
     With ``max_step`` (s): ``h`` in ``n = ceil(h / max_step)`` equal sub-steps. A ring with its mass takes
     each sub-step in explicit RK4 steps, as many as its fastest rate there needs
     (``h_rk4 * rate_bound <=`` :data:`RK4_LIMIT`, the bound with every contact closed, at the sub-step's
-    start), fourth order and resolving the ring's boss-contact modes (~30 kHz at the defaults) that
+    start: the cheap bound of a rate without the films' damping, the tight one with it where the cheap
+    one asks for more than :data:`CHEAP_STEPS`),
+    fourth order and resolving the ring's boss-contact modes (~30 kHz at the defaults) that
     the L-stable implicit step damps; where that takes more than :data:`EXPLICIT_FACTOR` of them (the
     films near contact make the ring stiff), or a stage closes a film, the sub-step is the implicit
     one. The massless ring is stiff by nature: implicit sub-steps.
@@ -215,8 +220,10 @@ def advance(model, d: np.ndarray, h: float, journal: Journal, max_step: float | 
 
 def _explicit(model, d: np.ndarray, t0: float, h: float, journal: Journal) -> RingStep | None:
     """The sub-step ``[t0, t0 + h]`` in RK4 steps (:func:`advance`), or None where it must be implicit."""
-    rr = model.rate(*journal(t0), d)
+    rr = model.rate(*journal(t0), d, linearise=False)
     m = max(1, math.ceil(h * model.rate_bound(rr) / RK4_LIMIT))
+    if m > CHEAP_STEPS:  # the bound without the films' damping is loose near contact: the tight one
+        m = max(1, math.ceil(h * model.rate_bound(model.rate(*journal(t0), d)) / RK4_LIMIT))
     if m > EXPLICIT_FACTOR:
         return None
     he = h / m
@@ -225,7 +232,7 @@ def _explicit(model, d: np.ndarray, t0: float, h: float, journal: Journal) -> Ri
         for j in range(m):
             tj = t0 + j * he
             if j:
-                k1 = model.rate(*journal(tj), d).state_rate
+                k1 = model.rate(*journal(tj), d, linearise=False).state_rate
             step = rk4_step(model, d, he, lambda tau, tj=tj: journal(tj + tau), k1)
             d = step.state
     except ContactError:
@@ -274,7 +281,7 @@ def drive(
                 t0 = t[k - 1] + j * h
                 d = advance(model, d, h, lambda tau, t0=t0: orbit(t0 + tau)).state
         x, y, vx, vy = orbit(float(t[k]))
-        rr = model.rate(x, y, vx, vy, d)
+        rr = model.rate(x, y, vx, vy, d, linearise=False)
         r = rr.result
         fin_x = r.Fx if model.journal_force == "total" else r.Fx + r.Fx_ring
         fin_y = r.Fy if model.journal_force == "total" else r.Fy + r.Fy_ring

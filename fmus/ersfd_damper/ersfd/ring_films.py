@@ -27,7 +27,7 @@ import numpy as np
 
 from .reynolds import cubed_ratio, film_operator
 
-__all__ = ["film_matrices", "film_response_modes", "matmul", "modal_solutions", "solve_dense"]
+__all__ = ["film_matrices", "film_response_modes", "matmul", "matvec", "modal_solutions", "solve_dense"]
 
 
 @numba.njit(cache=True)
@@ -199,6 +199,20 @@ def matmul(A, B):  # pragma: no cover - compiled
             if aiq != 0.0:
                 for j in range(m):
                     out[i, j] += aiq * B[q, j]
+    return out
+
+
+@numba.njit(cache=True)
+def matvec(A, x):  # pragma: no cover - compiled
+    """``A @ x`` for ``A`` (n, k) and ``x`` (k,) (compiled row dot products; see :func:`film_matrices`'
+    note)."""
+    n, k = A.shape
+    out = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for q in range(k):
+            acc += A[i, q] * x[q]
+        out[i] = acc
     return out
 
 

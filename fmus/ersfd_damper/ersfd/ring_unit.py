@@ -77,7 +77,7 @@ class RingUnit:
 
     def evaluate(self, x: float, y: float, vx: float, vy: float) -> DamperResult:
         """Forces at the journal state ``(x, y, vx, vy)`` (m, m/s) and the current ring state."""
-        return self.model.rate(x, y, vx, vy, self.d).result
+        return self.model.rate(x, y, vx, vy, self.d, linearise=False).result
 
     def step(self, u_prev, u_now, h: float, motion: str = "hold", max_step: float | None = None) -> None:
         """Advance the ring state over ``h`` (s); ``u = (x, y, vx, vy)`` (m, m/s).
