@@ -52,6 +52,7 @@ import ersfd
 import gearpair
 import numba
 import numpy as np
+from ersfd.ring_nb import RING_N, ring_rate_nb
 from ersfd.surrogate_nb import eval_forces_nb
 from gearcosim.native.kernel_cache import watch_sources
 from gearpair.dynamics import forcing, jvp_forced, rhs_forced
@@ -72,6 +73,8 @@ __all__ = [
     "L_LEN",
     "L_N",
     "L_P",
+    "L_RING_G",
+    "L_RING_P",
     "L_SERIES",
     "MONODROMY_LOOP_ANY",
     "STATE_LOOP_ANY",
@@ -79,6 +82,7 @@ __all__ = [
     "damper_force",
     "evaluator",
     "monodromy_loop",
+    "ring_state_loop",
     "state_layout",
     "state_loop",
 ]
@@ -92,7 +96,9 @@ L_N = 0  # number of states: 16 (parallel), 24 (series)
 L_SERIES = 1  # 1 with the series support (its right-hand side and tangent), else 0
 L_P = 2  # 4 entries: the state indices of x, y, vx, vy of the pinion damper's journal
 L_G = 6  # 4 entries: the same for the gear damper's journal
-L_LEN = 10
+L_RING_P = 10  # start of the pinion damper's own state (its elastic ring) in the state, -1: none
+L_RING_G = 11  # the same for the gear damper
+L_LEN = 12
 
 # The clock (float64 array).
 CLOCK_T0 = 0  # start time (s)
@@ -106,7 +112,12 @@ COUNT_EVERY = 1  # record every k-th step (state) / steps per block (Benettin) /
 watch_sources(__file__, [gearpair.__path__[0], ersfd.__path__[0]])
 
 
-def state_layout(n_state: int, journal_p: tuple[int, ...], journal_g: tuple[int, ...]) -> np.ndarray:
+def state_layout(
+    n_state: int,
+    journal_p: tuple[int, ...],
+    journal_g: tuple[int, ...],
+    rings: tuple[int, int] = (-1, -1),
+) -> np.ndarray:
     """The state layout array of the kernels (int64, the ``L_*`` indices).
 
     Parameters
@@ -115,6 +126,9 @@ def state_layout(n_state: int, journal_p: tuple[int, ...], journal_g: tuple[int,
         16 (parallel support) or 24 (series), ``gearpair.layout.N_PARALLEL`` / ``N_SERIES``.
     journal_p, journal_g : tuple of 4 int
         The state indices of each damper's journal motion (x, y, vx, vy), ``gearpair.JOURNAL_INDEX``.
+    rings : tuple of 2 int
+        Where each damper's own state starts in the state (an elastic ring's, after the gear pair's
+        16 or 24 states: ``CoupledSystem.ring_p`` / ``ring_g``), -1 for a damper without state.
 
     Returns
     -------
@@ -122,9 +136,11 @@ def state_layout(n_state: int, journal_p: tuple[int, ...], journal_g: tuple[int,
     """
     lay = np.zeros(L_LEN, dtype=np.int64)
     lay[L_N] = n_state
-    lay[L_SERIES] = int(n_state != N_PARALLEL)
+    n_gear = min(n_state, *(r for r in rings if r >= 0)) if any(r >= 0 for r in rings) else n_state
+    lay[L_SERIES] = int(n_gear != N_PARALLEL)
     lay[L_P : L_P + 4] = journal_p
     lay[L_G : L_G + 4] = journal_g
+    lay[L_RING_P], lay[L_RING_G] = rings
     return lay
 
 
@@ -560,6 +576,76 @@ def monodromy_loop(y0, V0, clock, counts, model, fp, fg):  # pragma: no cover - 
         V[:, :] = Va
         ys[k + 1] = y
     return ys, V, n_events
+
+
+# --------------------------------------------------------------------------- elastic-ring state loop
+@numba.njit(cache=False, inline="always")
+def ring_stage(ys, tf, model, k):  # pragma: no cover - compiled
+    """One RK4 stage of a state with both dampers' elastic rings (``model``'s damper data are
+    :func:`ersfd.ring_nb.pack` arrays): each ring's rate into its part of ``k``, its force on the
+    journal, then the gear pair's ``k``; returns the forces."""
+    p, lay, dp, dg = model
+    kh, en, den, cp, sp, cg, sg = tf
+    a, b = lay[L_RING_P], lay[L_RING_G]
+    na, nb = 2 * int(dp[RING_N]), 2 * int(dg[RING_N])
+    x, y, vx, vy = journal_of(ys, lay, L_P)
+    f0, f1 = ring_rate_nb(x, y, vx, vy, ys[a : a + na], dp, k[a : a + na])
+    x, y, vx, vy = journal_of(ys, lay, L_G)
+    f2, f3 = ring_rate_nb(x, y, vx, vy, ys[b : b + nb], dg, k[b : b + nb])
+    if lay[L_SERIES]:
+        rhs_series_forced(ys, f0, f1, f2, f3, p, kh, en, den, cp, sp, cg, sg, k)
+    else:
+        rhs_forced(ys, f0, f1, f2, f3, p, kh, en, den, cp, sp, cg, sg, k)
+    return f0, f1, f2, f3
+
+
+@numba.njit(cache=True)
+def ring_state_loop(y0, clock, counts, model):  # pragma: no cover - compiled
+    """:func:`state_loop` for a state with both dampers' elastic rings (:func:`ring_stage`): RK4 of the
+    gear pair and the rings as one ODE; returns ``(t, y, F)`` records (``F`` the first-stage forces of
+    the next step, as :func:`state_loop`'s)."""
+    p, lay = model[0], model[1]
+    N = lay[L_N]
+    t0, dt = clock[CLOCK_T0], clock[CLOCK_DT]
+    n_steps, record_every = counts[COUNT_STEPS], counts[COUNT_EVERY]
+    n_rec = n_steps // record_every + 1
+    ts = np.empty(n_rec)
+    ys = np.empty((n_rec, N))
+    Fs = np.empty((n_rec, 4))
+    y = y0.copy()
+    k1, k2, k3, k4, tmp = np.empty(N), np.empty(N), np.empty(N), np.empty(N), np.empty(N)
+    h2 = 0.5 * dt
+    h6 = dt / 6.0
+    ts[0] = t0
+    ys[0] = y
+    r = 1
+    for k in range(n_steps):
+        t = t0 + k * dt
+        f0, f1, f2, f3 = ring_stage(y, forcing(t, p), model, k1)
+        if k % record_every == 0:
+            j = k // record_every
+            Fs[j, 0], Fs[j, 1], Fs[j, 2], Fs[j, 3] = f0, f1, f2, f3
+        for i in range(N):
+            tmp[i] = y[i] + h2 * k1[i]
+        tf = forcing(t + h2, p)
+        ring_stage(tmp, tf, model, k2)
+        for i in range(N):
+            tmp[i] = y[i] + h2 * k2[i]
+        ring_stage(tmp, tf, model, k3)
+        for i in range(N):
+            tmp[i] = y[i] + dt * k3[i]
+        ring_stage(tmp, forcing(t + dt, p), model, k4)
+        for i in range(N):
+            y[i] = y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        if (k + 1) % record_every == 0 and r < n_rec:
+            ts[r] = t0 + (k + 1) * dt
+            ys[r] = y
+            r += 1
+    if r == n_rec and (r - 1) * record_every == n_steps:  # the last record: after the last step
+        Fs[r - 1, 0], Fs[r - 1, 1], Fs[r - 1, 2], Fs[r - 1, 3] = ring_stage(
+            y, forcing(t0 + n_steps * dt, p), model, k1
+        )
+    return ts[:r], ys[:r], Fs[:r]
 
 
 #: The same loops compiled without the disk cache, for evaluators other than the surrogate's (numba

@@ -202,6 +202,23 @@ def integrate_with_forces(
         with first_call(loop, "the state kernel"):
             t, y, F = loop(y0, _clock(float(t0), float(dt)), _counts(n_steps, record_every), model, fp, fg)
         return t, y, F, "compiled"
+    rings = system.compiled_rings() if getattr(system, "has_state", False) else None
+    if rings is not None:  # both dampers elastic rings: the compiled loop of gear and rings
+        from ersfd import ContactError
+        from gearcosim.native import kernels
+
+        ring_at = (system.ring_p.start, system.ring_g.start)
+        lay = kernels.state_layout(system.n_state, system.journal_p, system.journal_g, ring_at)
+        model = (system.pair.packed, lay, rings[0], rings[1])
+        y0 = np.ascontiguousarray(y0, dtype=float)
+        try:
+            with first_call(kernels.ring_state_loop, "the elastic-ring state kernel"):
+                t, y, F = kernels.ring_state_loop(
+                    y0, _clock(float(t0), float(dt)), _counts(n_steps, record_every), model
+                )
+            return t, y, F, "compiled"
+        except ContactError:
+            pass  # the same steps in Python below raise the ring's error with its numbers
     if getattr(system, "has_state", False):  # a damper with state: RK4 on the whole state
         from gearpair.integrate import rk4
 

@@ -264,6 +264,24 @@ class CoupledSystem:
         self._hooks = (self.damper_p, self.damper_g, out)
         return out
 
+    def compiled_rings(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Each damper's packed ring (:func:`ersfd.ring_nb.pack`) when both are elastic rings with their
+        mass (the compiled ring loop, :func:`gearcosim.native.kernels.ring_state_loop`), else None
+        (the callback path: a massless ring, or a ring beside a damper without state)."""
+        if self.ring_p is None or self.ring_g is None:
+            return None
+        cached = getattr(self, "_rings", None)
+        if cached is not None and cached[0] is self.damper_p and cached[1] is self.damper_g:
+            return cached[2]
+        packs = [getattr(d, "packed", None) for d in (self.damper_p, self.damper_g)]
+        out = None
+        if all(callable(f) for f in packs) and all(
+            d.M_inv is not None for d in (self.damper_p, self.damper_g)
+        ):
+            out = (packs[0](), packs[1]())
+        self._rings = (self.damper_p, self.damper_g, out)
+        return out
+
     def with_gear(self, gear: Any) -> CoupledSystem:
         """The same damper objects on another gear pair, sharing their compiled hooks (no re-packing).
 

@@ -33,7 +33,43 @@ def test_the_native_state_carries_both_rings(system) -> None:
     assert n_ring == 2 * system.damper_p.n_nodes  # displacements and velocities (the ring's mass)
     assert system.ring_p == slice(24, 24 + n_ring) and system.ring_g == slice(24 + n_ring, 24 + 2 * n_ring)
     assert system.n_state == 24 + 2 * n_ring
-    assert system.compiled_dampers() is None  # the ring's rate runs on the callback path
+    assert system.compiled_dampers() is None  # no force-only evaluator: the rings' loop instead
+    packs = system.compiled_rings()
+    assert packs is not None and packs[0] is system.damper_p.packed()
+
+
+def test_the_compiled_ring_loop_is_the_callback_rk4(system) -> None:
+    """The compiled loop of gear and rings (ersfd.ring_nb) integrates what the Python rhs does: the same
+    RK4 to rounding, forces recorded at the states."""
+    from gearcosim.native.loops import integrate_with_forces
+    from gearpair.integrate import rk4
+
+    rng = np.random.default_rng(5)
+    y0 = system.equilibrium()
+    for idx in (system.journal_p, system.journal_g):
+        y0[list(idx)] += [2e-6, -1e-6, 0.01, 0.02] * rng.uniform(0.5, 1.5, 4)
+    h = system.mesh_period / 256
+    t, y, F, path = integrate_with_forces(system, 0.0, y0, h, 40, 4)
+    assert path == "compiled"
+    tc, yc = rk4(system.rhs, 0.0, y0, h, 40, 4)
+    np.testing.assert_allclose(t, tc, rtol=1e-14)
+    scale = np.abs(yc).max(axis=0) + 1e-300
+    assert (np.abs(y - yc) / scale).max() < 1e-11
+    np.testing.assert_allclose(
+        F, [system.forces(ti, yi) for ti, yi in zip(t, y, strict=True)], rtol=1e-10, atol=1e-9
+    )
+
+
+def test_a_contact_in_the_compiled_ring_loop_raises_the_rings_own_error(system) -> None:
+    """The compiled kernel stops at a closing film with a fixed message; the loop re-runs the steps in
+    Python, which raise the ring's ContactError with its numbers."""
+    from ersfd import ContactError
+    from gearcosim.native.loops import integrate_with_forces
+
+    y0 = system.equilibrium()
+    y0[system.journal_p[0]] = 0.995 * system.damper_p.params.c1
+    with pytest.raises(ContactError, match=r"eps = e/c1 = 0\.995"):
+        integrate_with_forces(system, 0.0, y0, system.mesh_period / 256, 2)
 
 
 def test_the_equilibrium_puts_each_ring_at_rest_where_its_journal_is(system) -> None:

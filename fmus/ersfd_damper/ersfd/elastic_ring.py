@@ -227,6 +227,15 @@ class ElasticERSFD:
         out.update({"model": "ersfd", "ring": "elastic", "ring_params": asdict(self.ring_params)})
         return out
 
+    def packed(self) -> np.ndarray:
+        """The model as one float64 array for compiled loops (:func:`ersfd.ring_nb.pack`; the ring with
+        its mass only), built once."""
+        if getattr(self, "_packed", None) is None:
+            from .ring_nb import pack
+
+            self._packed = pack(self)
+        return self._packed
+
     # -- statics -----------------------------------------------------------------------------
     def displacements(self, state: np.ndarray) -> np.ndarray:
         """The node displacements (m) of a ring state (the first ``n_nodes`` entries)."""
