@@ -181,6 +181,9 @@ def simulate(
         Keep every k-th step in ``t, y, F`` (must divide ``steps_per_mesh_period``).
     t0 : float
         Start time (s); the Poincaré sections are at ``t0 + k T_m``.
+
+    Dampers with state (elastic rings) take each step in the RK4 sub-steps their rings need
+    (:meth:`CoupledSystem.ring_substeps`); the records stay at the steps.
     """
     T = system.mesh_period
     if not math.isfinite(T):
@@ -198,7 +201,7 @@ def simulate(
     y0 = system.equilibrium() if y0 is None else np.asarray(y0, dtype=float)
     dt = T / steps_per_mesh_period
     t, y, F, path = integrate_with_forces(
-        system, t0, y0, dt, n_mesh_periods * steps_per_mesh_period, record_every
+        system, t0, y0, dt, n_mesh_periods * steps_per_mesh_period, record_every, system.ring_substeps(dt, y0)
     )
     per = steps_per_mesh_period // record_every
     if F is None:
@@ -223,16 +226,41 @@ class NativeEngine:
     the unbalance continue); ``lyapunov`` is :func:`coupled_lyapunov` (rigid rotation projected out).
     """
 
+    #: Doublings of the RK4 sub-steps of a system with elastic rings before a refused state is final.
+    MAX_RING_DOUBLINGS = 2
+
     def __init__(self, system: CoupledSystem) -> None:
         self.system = system
         self.period = system.mesh_period
+        #: RK4 sub-steps per step the last :meth:`advance` took (> 1 only for dampers with state).
+        self.substeps = 1
 
     def advance(
         self, y0: np.ndarray, n_periods: int, steps_per_period: int, record_every: int, t0: float = 0.0
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Integrate ``n_periods`` mesh periods; returns (t, recorded states, Poincaré states)."""
+        """Integrate ``n_periods`` mesh periods; returns (t, recorded states, Poincaré states).
+
+        A system with elastic rings takes each step in the RK4 sub-steps its rings need
+        (:meth:`CoupledSystem.ring_substeps` at ``y0``: the step is a mesh period's share whatever
+        the speed, the rings' fastest rate is not); where a ring refuses a state (a film closing, as an
+        unstable ring step does first), the span is taken again with twice the sub-steps, up to
+        :attr:`MAX_RING_DOUBLINGS` times, before the refusal stands. The records are at the steps.
+        """
+        from ersfd import ContactError
+
         dt = self.period / steps_per_period
-        t, Y, _ = integrate_system(self.system, t0, y0, dt, n_periods * steps_per_period, record_every)
+        n_sub = self.system.ring_substeps(dt, y0)
+        for attempt in range(self.MAX_RING_DOUBLINGS + 1):
+            try:
+                t, Y, _ = integrate_system(
+                    self.system, t0, y0, dt, n_periods * steps_per_period, record_every, n_sub
+                )
+                break
+            except ContactError:
+                if not self.system.has_state or attempt == self.MAX_RING_DOUBLINGS:
+                    raise
+                n_sub *= 2
+        self.substeps = n_sub
         return t, Y, Y[:: steps_per_period // record_every]
 
     def lyapunov(

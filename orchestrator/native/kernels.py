@@ -602,8 +602,10 @@ def ring_stage(ys, tf, model, k):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def ring_state_loop(y0, clock, counts, model):  # pragma: no cover - compiled
     """:func:`state_loop` for a state with both dampers' elastic rings (:func:`ring_stage`): RK4 of the
-    gear pair and the rings as one ODE; returns ``(t, y, F)`` records (``F`` the first-stage forces of
-    the next step, as :func:`state_loop`'s)."""
+    gear pair and the rings as one ODE; returns ``(t, y, F, failed, y_failed)``: the records (``F`` the
+    first-stage forces of the next step, as :func:`state_loop`'s), then -1, or the step at which a
+    ring's rate refused its state (:class:`ersfd.ContactError`: the records end before it) and the
+    state at that step's start (for the caller to redo it with the ring's own message)."""
     p, lay = model[0], model[1]
     N = lay[L_N]
     t0, dt = clock[CLOCK_T0], clock[CLOCK_DT]
@@ -619,33 +621,42 @@ def ring_state_loop(y0, clock, counts, model):  # pragma: no cover - compiled
     ts[0] = t0
     ys[0] = y
     r = 1
+    failed = -1
     for k in range(n_steps):
         t = t0 + k * dt
-        f0, f1, f2, f3 = ring_stage(y, forcing(t, p), model, k1)
+        try:
+            f0, f1, f2, f3 = ring_stage(y, forcing(t, p), model, k1)
+            for i in range(N):
+                tmp[i] = y[i] + h2 * k1[i]
+            tf = forcing(t + h2, p)
+            ring_stage(tmp, tf, model, k2)
+            for i in range(N):
+                tmp[i] = y[i] + h2 * k2[i]
+            ring_stage(tmp, tf, model, k3)
+            for i in range(N):
+                tmp[i] = y[i] + dt * k3[i]
+            ring_stage(tmp, forcing(t + dt, p), model, k4)
+        except Exception:  # a ring refused a stage state: stop before this step
+            failed = k
+            break
         if k % record_every == 0:
             j = k // record_every
             Fs[j, 0], Fs[j, 1], Fs[j, 2], Fs[j, 3] = f0, f1, f2, f3
-        for i in range(N):
-            tmp[i] = y[i] + h2 * k1[i]
-        tf = forcing(t + h2, p)
-        ring_stage(tmp, tf, model, k2)
-        for i in range(N):
-            tmp[i] = y[i] + h2 * k2[i]
-        ring_stage(tmp, tf, model, k3)
-        for i in range(N):
-            tmp[i] = y[i] + dt * k3[i]
-        ring_stage(tmp, forcing(t + dt, p), model, k4)
         for i in range(N):
             y[i] = y[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         if (k + 1) % record_every == 0 and r < n_rec:
             ts[r] = t0 + (k + 1) * dt
             ys[r] = y
             r += 1
-    if r == n_rec and (r - 1) * record_every == n_steps:  # the last record: after the last step
-        Fs[r - 1, 0], Fs[r - 1, 1], Fs[r - 1, 2], Fs[r - 1, 3] = ring_stage(
-            y, forcing(t0 + n_steps * dt, p), model, k1
-        )
-    return ts[:r], ys[:r], Fs[:r]
+    if failed < 0 and r == n_rec and (r - 1) * record_every == n_steps:  # the last record's forces
+        try:
+            Fs[r - 1, 0], Fs[r - 1, 1], Fs[r - 1, 2], Fs[r - 1, 3] = ring_stage(
+                y, forcing(t0 + n_steps * dt, p), model, k1
+            )
+        except Exception:
+            for i in range(4):
+                Fs[r - 1, i] = np.nan
+    return ts[:r], ys[:r], Fs[:r], failed, y
 
 
 #: The same loops compiled without the disk cache, for evaluators other than the surrogate's (numba

@@ -204,21 +204,7 @@ def integrate_with_forces(
         return t, y, F, "compiled"
     rings = system.compiled_rings() if getattr(system, "has_state", False) else None
     if rings is not None:  # both dampers elastic rings: the compiled loop of gear and rings
-        from ersfd import ContactError
-        from gearcosim.native import kernels
-
-        ring_at = (system.ring_p.start, system.ring_g.start)
-        lay = kernels.state_layout(system.n_state, system.journal_p, system.journal_g, ring_at)
-        model = (system.pair.packed, lay, rings[0], rings[1])
-        y0 = np.ascontiguousarray(y0, dtype=float)
-        try:
-            with first_call(kernels.ring_state_loop, "the elastic-ring state kernel"):
-                t, y, F = kernels.ring_state_loop(
-                    y0, _clock(float(t0), float(dt)), _counts(n_steps, record_every), model
-                )
-            return t, y, F, "compiled"
-        except ContactError:
-            pass  # the same steps in Python below raise the ring's error with its numbers
+        return _ring_loop(system, rings, (t0, dt), y0, n_steps, record_every)
     if getattr(system, "has_state", False):  # a damper with state: RK4 on the whole state
         from gearpair.integrate import rk4
 
@@ -228,6 +214,38 @@ def integrate_with_forces(
 
     t, y = integrate(system.pair, t0, y0, dt, n_steps, force_fn=system.forces, record_every=record_every)
     return t, y, None, "callback"
+
+
+def _ring_loop(
+    system: Any,
+    rings: tuple[np.ndarray, np.ndarray],
+    clock: tuple[float, float],
+    y0: np.ndarray,
+    n_steps: int,
+    every: int,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """The compiled loop of the gear pair and both elastic rings; where a ring refuses a state in it,
+    that step again in Python, which raises the ring's own :class:`ersfd.ContactError` (its numbers)."""
+    from gearcosim.native import kernels
+    from gearpair.integrate import rk4
+
+    ring_at = (system.ring_p.start, system.ring_g.start)
+    lay = kernels.state_layout(system.n_state, system.journal_p, system.journal_g, ring_at)
+    model = (system.pair.packed, lay, rings[0], rings[1])
+    t0, dt = clock
+    y0 = np.ascontiguousarray(y0, dtype=float)
+    with first_call(kernels.ring_state_loop, "the elastic-ring state kernel"):
+        t, y, F, failed, y_fail = kernels.ring_state_loop(
+            y0, _clock(float(t0), float(dt)), _counts(n_steps, every), model
+        )
+    if failed >= 0:
+        rk4(system.rhs, t0 + failed * dt, y_fail, dt, 1, 1)  # raises the ring's error
+        from ersfd import ContactError
+
+        raise ContactError(
+            f"t = {t0 + failed * dt:.9g} s: a damper's elastic ring refused a state (compiled)"
+        )
+    return t, y, F, "compiled"
 
 
 def integrate_system(

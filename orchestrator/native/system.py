@@ -225,6 +225,22 @@ class CoupledSystem:
                 )
         return None
 
+    def ring_substeps(self, h: float, y: np.ndarray | None = None, margin: float = 1.5) -> int:
+        """RK4 sub-steps per step of ``h`` (s) that keep each damper's own state within
+        :attr:`RING_RK4_LIMIT` at ``margin`` times its fastest rate at rest with its journal where ``y``
+        (default: the static equilibrium) puts it (:meth:`ring_step_refusal`'s bound); 1 without state.
+        The margin covers the rate's growth as the journal moves off that position (1.3x at eps 0.6 from
+        the centre, docs/ersfd.md "Elastic ring")."""
+        if not self.has_state:
+            return 1
+        y = self.equilibrium() if y is None else np.asarray(y, dtype=float)
+        rate = max(
+            damper.fastest_rate(y[idx[0]], y[idx[1]])
+            for damper, idx, ring in self._dampers()
+            if ring is not None
+        )
+        return max(1, math.ceil(margin * h * rate / self.RING_RK4_LIMIT))
+
     def _with_rest_rings(self, y_gear: np.ndarray) -> np.ndarray:
         """The pair's state ``y_gear`` followed by each damper's state at rest with its journal there."""
         if not self.has_state:

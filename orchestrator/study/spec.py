@@ -593,13 +593,14 @@ def sweep_problems(
         for k, v in case.items()
         if k.endswith(".ring") and v == "elastic"
     ]
-    if elastic:
+    if elastic and spec.analysis.lyapunov_periods:
         problems.append(
             (
-                "sweep",
-                f"ring = 'elastic' ({', '.join(sorted(set(elastic)))}): the study's points do not take "
-                "the elastic ring yet (it runs the full Reynolds model at every evaluation, 0.1-0.6 s a "
-                "step; the study needs its surrogate, not built yet); run single points with gearcosim run",
+                "sweep.analysis.lyapunov_periods",
+                f"must be 0 with ring = 'elastic' ({', '.join(sorted(set(elastic)))}), got "
+                f"{spec.analysis.lyapunov_periods}: the Lyapunov run's variational equations do not carry "
+                "the ring's state yet; the points are classified by their Poincare measures (period test, "
+                "0-1 test) without the exponent",
             )
         )
     if spec.point == "native":  # the coupled system has 16 states (24 with the series support)

@@ -61,3 +61,19 @@ def test_the_pack_is_built_once() -> None:
     m = ElasticERSFD(film="2pi")
     a = m.packed()
     assert m.packed() is a and a.dtype == np.float64 and np.isfinite(a).all()
+
+
+def test_the_one_pattern_solve_is_the_batched_one_bit_for_bit() -> None:
+    from ersfd.ring_films import film_response_modes
+    from ersfd.ring_nb import film_response_one
+
+    m = ElasticERSFD(film="2pi")
+    rng = np.random.default_rng(0)
+    for film in (m._films.inner, m._films.outer):
+        h = film.c * (0.2 + rng.random(film.layout.interior.shape))
+        hm = film.c * (0.2 + rng.random(film.layout.theta_mid.shape))
+        g = rng.standard_normal(h.size)
+        lam = film.lam * film.modes.eig
+        want = film_response_modes(h, hm, g[None, :].copy(), film.c, film.inv_dth2, lam, film.modes.src)[0]
+        got = film_response_one(h, hm, g, film.c, film.inv_dth2, lam, film.modes.src)
+        np.testing.assert_array_equal(got, want)

@@ -181,3 +181,31 @@ def test_a_native_blow_up_near_contact_names_the_rings_stiffness() -> None:
     t_c, _, message = backend._check_blow_up(t, y)
     assert len(t_c) == 1 and message is not None
     assert "blew up" in message and "too stiff for explicit RK4 steps" in message
+
+
+def test_the_native_engine_divides_each_step_for_the_rings() -> None:
+    """At 1000 rpm a 64th of a mesh period (20 us) is 6x what the rings' RK4 allows: the sweep's engine
+    takes each step in the sub-steps :meth:`CoupledSystem.ring_substeps` gives, and stays finite."""
+    from gearcosim.native import NativeEngine
+
+    s = load_scenario(ELASTIC, ["gear.speed_rpm=1000.0"], backend="native")
+    system = CoupledSystem.from_scenario(s)[0]
+    engine = NativeEngine(system)
+    y0 = system.equilibrium()
+    h = system.mesh_period / 64
+    n_sub = system.ring_substeps(h, y0)
+    rate = max(system.damper_p.fastest_rate(0.0, 0.0), system.damper_g.fastest_rate(0.0, 0.0))
+    assert n_sub >= 1.5 * h * rate / system.RING_RK4_LIMIT >= 5
+    assert system.ring_step_refusal(h / n_sub, y0) is None
+    t, Y, P = engine.advance(y0, 1, 64, 8)
+    assert engine.substeps == n_sub and len(t) == 9 and len(P) == 2
+    assert np.isfinite(Y).all()
+
+
+def test_a_sweep_with_the_elastic_ring_runs_without_the_lyapunov_run() -> None:
+    import gearcosim
+
+    study = REPO / "scenarios" / "paper_boss_thickness_elastic.toml"
+    assert gearcosim.load_scenario(study).sweep is not None  # with the [sweep] table's checks
+    with pytest.raises(ScenarioError, match=r"sweep\.analysis\.lyapunov_periods.*ring = 'elastic'"):
+        gearcosim.load_scenario(study, set={"sweep.analysis.lyapunov_periods": 256})

@@ -236,6 +236,28 @@ class ElasticERSFD:
             self._packed = pack(self)
         return self._packed
 
+    def state_rate(self, x: float, y: float, vx: float, vy: float, state: np.ndarray) -> np.ndarray:
+        """The ring's state rate alone (:meth:`rate`'s ``state_rate``) at journal ``(x, y, vx, vy)``
+        (m, m/s): for the ring with its mass the compiled :func:`ersfd.ring_nb.ring_rate_nb` (the same
+        arithmetic to ~1e-13, ~1/6 of the cost of ``rate(..., linearise=False)``), what explicit stages
+        need; massless, :meth:`rate`'s.
+
+        Raises
+        ------
+        ContactError
+            As :meth:`rate` (the compiled function's message is a fixed one, without the numbers).
+        """
+        if self.M_inv is None:
+            return self.rate(x, y, vx, vy, state).state_rate
+        from .ring_nb import ring_rate_nb
+
+        z = np.ascontiguousarray(state, dtype=float)
+        if z.shape != (self.n_state,):
+            raise ValueError(f"ring state must have shape ({self.n_state},); got {z.shape}")
+        out = np.empty(self.n_state)
+        ring_rate_nb(float(x), float(y), float(vx), float(vy), z, self.packed(), out)
+        return out
+
     # -- statics -----------------------------------------------------------------------------
     def displacements(self, state: np.ndarray) -> np.ndarray:
         """The node displacements (m) of a ring state (the first ``n_nodes`` entries)."""

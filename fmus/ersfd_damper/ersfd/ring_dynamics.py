@@ -164,10 +164,10 @@ def rk4_step(model, d: np.ndarray, h: float, journal: Journal, k1: np.ndarray | 
         A stage closes a film.
     """
     if k1 is None:
-        k1 = model.rate(*journal(0.0), d, linearise=False).state_rate
-    k2 = model.rate(*journal(0.5 * h), d + 0.5 * h * k1, linearise=False).state_rate
-    k3 = model.rate(*journal(0.5 * h), d + 0.5 * h * k2, linearise=False).state_rate
-    k4 = model.rate(*journal(h), d + h * k3, linearise=False).state_rate
+        k1 = model.state_rate(*journal(0.0), d)
+    k2 = model.state_rate(*journal(0.5 * h), d + 0.5 * h * k1)
+    k3 = model.state_rate(*journal(0.5 * h), d + 0.5 * h * k2)
+    k4 = model.state_rate(*journal(h), d + h * k3)
     return RingStep(d + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4), k4, 0)
 
 
@@ -232,7 +232,7 @@ def _explicit(model, d: np.ndarray, t0: float, h: float, journal: Journal) -> Ri
         for j in range(m):
             tj = t0 + j * he
             if j:
-                k1 = model.rate(*journal(tj), d, linearise=False).state_rate
+                k1 = model.state_rate(*journal(tj), d)
             step = rk4_step(model, d, he, lambda tau, tj=tj: journal(tj + tau), k1)
             d = step.state
     except ContactError:

@@ -23,9 +23,9 @@ import numba
 import numpy as np
 
 from .result import ContactError
-from .ring_films import film_response_modes
+from .reynolds import cubed_ratio, film_operator
 
-__all__ = ["RING_FORMAT", "RING_N", "pack", "ring_rate_nb"]
+__all__ = ["RING_FORMAT", "RING_N", "film_response_one", "pack", "ring_rate_nb"]
 
 #: Version of the packed layout below.
 RING_FORMAT = 1
@@ -146,7 +146,12 @@ def _arr(data, k, size):  # pragma: no cover - compiled
     return data[o : o + size]
 
 
-@numba.njit(cache=True)
+#: Reassociation lets the compiler vectorise the dot products below (they sum 64 terms: the order changes
+#: the result in the last bits only; no other fast-math assumption is made, NaN stays NaN).
+_FAST = {"reassoc", "contract"}
+
+
+@numba.njit(cache=True, fastmath=_FAST)
 def _thickness(base, sign, xc, yc, cosv, sinv, psi, d, n):  # pragma: no cover - compiled
     """``base - xc cos - yc sin + sign psi d`` at the rows of ``psi`` (flattened, (m, n))."""
     m = cosv.size
@@ -160,8 +165,9 @@ def _thickness(base, sign, xc, yc, cosv, sinv, psi, d, n):  # pragma: no cover -
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, fastmath=_FAST)
 def _surface_rate(psi, u, n, m):  # pragma: no cover - compiled
+    """``psi @ u`` for ``psi`` flattened (m, n)."""
     out = np.empty(m)
     for i in range(m):
         acc = 0.0
@@ -229,19 +235,19 @@ def ring_rate_nb(x, y, vx, vy, z, data, zdot):  # pragma: no cover - compiled
     for i in range(N1):
         G1[i] -= vx * cos_in[i] + vy * sin_in[i]
     G2 = -_surface_rate(_arr(data, 3, N2 * n), u, n, N2)
-    X1 = film_response_modes(
+    X1 = film_response_one(
         h1.reshape((nc1, ni1)),
         h1m.reshape((nc1, ni1 + 1)),
-        G1.reshape((1, N1)),
+        G1,
         c1,
         data[_IDTH1],
         _arr(data, 12, m1),
         _arr(data, 13, m1),
     )
-    X2 = film_response_modes(
+    X2 = film_response_one(
         h2.reshape((nc2, ni2)),
         h2m.reshape((nc2, ni2 + 1)),
-        G2.reshape((1, N2)),
+        G2,
         c2,
         data[_IDTH2],
         _arr(data, 15, m2),
@@ -252,10 +258,10 @@ def ring_rate_nb(x, y, vx, vy, z, data, zdot):  # pragma: no cover - compiled
     zo = np.zeros(N2)
     for k in range(m1):
         for i in range(N1):
-            zi[i] += wint1[k] * X1[0, k, i]
+            zi[i] += wint1[k] * X1[k, i]
     for k in range(m2):
         for i in range(N2):
-            zo[i] += wint2[k] * X2[0, k, i]
+            zo[i] += wint2[k] * X2[k, i]
     # generalised forces on the ring: films, then contacts, minus the ring's stiffness
     s1, s2 = data[_S1], data[_S2]
     psi1, psi2 = _arr(data, 0, N1 * n), _arr(data, 3, N2 * n)
@@ -283,20 +289,13 @@ def ring_rate_nb(x, y, vx, vy, z, data, zdot):  # pragma: no cover - compiled
         fry -= fin * boss_sin[k]
         b = int(outer[k])
         q[b] -= kc * max(d[b] + interf, 0.0)
-    K, Minv = _arr(data, 20, n * n), _arr(data, 21, n * n)
+    Kd = _surface_rate(_arr(data, 20, n * n), d, n, n)
     for i in range(n):
-        acc = 0.0
-        row = i * n
-        for j in range(n):
-            acc += K[row + j] * d[j]
-        q[i] -= acc
+        q[i] -= Kd[i]
+    acc = _surface_rate(_arr(data, 21, n * n), q, n, n)
     for i in range(n):
         zdot[i] = u[i]
-        acc = 0.0
-        row = i * n
-        for j in range(n):
-            acc += Minv[row + j] * q[j]
-        zdot[n + i] = acc
+        zdot[n + i] = acc[i]
     fcos, fsin = _arr(data, 18, N1), _arr(data, 19, N1)
     fx = 0.0
     fy = 0.0
@@ -309,3 +308,35 @@ def ring_rate_nb(x, y, vx, vy, z, data, zdot):  # pragma: no cover - compiled
         fx += frx
         fy += fry
     return fx, fy
+
+
+@numba.njit(cache=True)
+def film_response_one(h_node, h_mid, g, c, inv_dth2, lam_k, src):  # pragma: no cover - compiled
+    """:func:`ersfd.ring_films.film_response_modes` for one squeeze pattern ``g`` (N,): the axial-mode
+    coefficients ``(M, N)`` of the unclipped normalised pressure, the same arithmetic per mode and node
+    (equal bit for bit), with the modes in the inner loop (the tridiagonal sweeps run along the nodes,
+    so the modes are what a vector unit can take together)."""
+    n = h_node.shape[0] * h_node.shape[1]
+    inv_c = 1.0 / c
+    lo, up, dg0 = film_operator(cubed_ratio(h_mid, inv_c), inv_dth2, False)
+    h3 = cubed_ratio(h_node, inv_c).reshape(n)
+    m = src.shape[0]
+    cp = np.empty((n, m))
+    dp = np.empty((n, m))
+    for k in range(m):
+        iv = 1.0 / (dg0[0] - lam_k[k] * h3[0])
+        cp[0, k] = up[0] * iv
+        dp[0, k] = src[k] * g[0] * iv
+    for i in range(1, n):
+        a, b, u, gi, hi = lo[i], dg0[i], up[i], g[i], h3[i]
+        for k in range(m):
+            iv = 1.0 / (b - lam_k[k] * hi - a * cp[i - 1, k])
+            cp[i, k] = u * iv
+            dp[i, k] = (src[k] * gi - a * dp[i - 1, k]) * iv
+    out = np.empty((m, n))
+    for k in range(m):
+        out[k, n - 1] = dp[n - 1, k]
+    for i in range(n - 2, -1, -1):
+        for k in range(m):
+            out[k, i] = dp[i, k] - cp[i, k] * out[k, i + 1]
+    return out
