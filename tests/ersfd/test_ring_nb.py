@@ -77,3 +77,15 @@ def test_the_one_pattern_solve_is_the_batched_one_bit_for_bit() -> None:
         want = film_response_modes(h, hm, g[None, :].copy(), film.c, film.inv_dth2, lam, film.modes.src)[0]
         got = film_response_one(h, hm, g, film.c, film.inv_dth2, lam, film.modes.src)
         np.testing.assert_array_equal(got, want)
+
+
+def test_the_cavities_thinnest_points_are_the_methods() -> None:
+    m = ElasticERSFD(film="2pi")
+    c1 = m.params.c1
+    x, y = 0.7 * c1, -0.2 * c1
+    z = m.static_ring(x, y)
+    rate, hmin = m.state_rate_hmin(x, y, 0.01, 0.0, z)
+    rr = m.rate(x, y, 0.01, 0.0, z, linearise=False)
+    np.testing.assert_allclose(hmin, np.concatenate(rr.cavity_h_min), rtol=1e-13)
+    assert m.cheap_rate_bound(hmin) == pytest.approx(m.rate_bound(rr), rel=1e-12)
+    np.testing.assert_allclose(rate, m.state_rate(x, y, 0.01, 0.0, z), rtol=0, atol=0)

@@ -347,12 +347,32 @@ class ElasticERSFD:
         if self.M_inv is None:
             return float(np.max(np.abs(scipy.linalg.eigh(self._Kt_closed, -rr.D, eigvals_only=True))))
         if rr.D is None:
-            w = 1.0 / np.concatenate(rr.cavity_h_min) ** 3
-            S = np.tensordot(w, self._cavity_unit, axes=1)
-            beta = float(np.abs(S).sum(axis=1).max())  # ||S||_2 <= ||S||_inf (S symmetric)
-        else:
-            beta = self._mass_norm(rr.D)
+            return self.cheap_rate_bound(np.concatenate(rr.cavity_h_min))
+        beta = self._mass_norm(rr.D)
         return 0.5 * (beta + math.sqrt(beta * beta + 4.0 * self._omega2_closed))
+
+    def cheap_rate_bound(self, cavity_h_min: np.ndarray) -> float:
+        """:meth:`rate_bound` without the films' damping, from each cavity's smallest normalised film
+        thickness (inner cavities, then outer; :meth:`state_rate_hmin`), 1/s (the ring with its mass)."""
+        w = 1.0 / np.asarray(cavity_h_min, dtype=float) ** 3
+        S = np.tensordot(w, self._cavity_unit, axes=1)
+        beta = float(np.abs(S).sum(axis=1).max())  # ||S||_2 <= ||S||_inf (S symmetric)
+        return 0.5 * (beta + math.sqrt(beta * beta + 4.0 * self._omega2_closed))
+
+    def state_rate_hmin(
+        self, x: float, y: float, vx: float, vy: float, state: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`state_rate` (the ring with its mass) and each cavity's smallest normalised film
+        thickness (for :meth:`cheap_rate_bound`), compiled."""
+        from .ring_nb import ring_rate_hmin_nb
+
+        z = np.ascontiguousarray(state, dtype=float)
+        if z.shape != (self.n_state,):
+            raise ValueError(f"ring state must have shape ({self.n_state},); got {z.shape}")
+        out = np.empty(self.n_state)
+        hmin = np.empty(self._cavity_unit.shape[0])
+        ring_rate_hmin_nb(float(x), float(y), float(vx), float(vy), z, self.packed(), out, hmin)
+        return out, hmin
 
     def _mass_norm(self, D: np.ndarray) -> float:
         """``||M^-1/2 D M^-1/2||_2`` of a symmetric ``D`` (N s/m): 1/s."""

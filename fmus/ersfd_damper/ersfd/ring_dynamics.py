@@ -220,14 +220,16 @@ def advance(model, d: np.ndarray, h: float, journal: Journal, max_step: float | 
 
 def _explicit(model, d: np.ndarray, t0: float, h: float, journal: Journal) -> RingStep | None:
     """The sub-step ``[t0, t0 + h]`` in RK4 steps (:func:`advance`), or None where it must be implicit."""
-    rr = model.rate(*journal(t0), d, linearise=False)
-    m = max(1, math.ceil(h * model.rate_bound(rr) / RK4_LIMIT))
+    try:
+        k1, hmin = model.state_rate_hmin(*journal(t0), d)
+    except ContactError:
+        return None
+    m = max(1, math.ceil(h * model.cheap_rate_bound(hmin) / RK4_LIMIT))
     if m > CHEAP_STEPS:  # the bound without the films' damping is loose near contact: the tight one
         m = max(1, math.ceil(h * model.rate_bound(model.rate(*journal(t0), d)) / RK4_LIMIT))
     if m > EXPLICIT_FACTOR:
         return None
     he = h / m
-    k1 = rr.state_rate
     try:
         for j in range(m):
             tj = t0 + j * he

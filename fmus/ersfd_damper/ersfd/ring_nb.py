@@ -25,7 +25,7 @@ import numpy as np
 from .result import ContactError
 from .reynolds import cubed_ratio, film_operator
 
-__all__ = ["RING_FORMAT", "RING_N", "film_response_one", "pack", "ring_rate_nb"]
+__all__ = ["RING_FORMAT", "RING_N", "film_response_one", "pack", "ring_rate_hmin_nb", "ring_rate_nb"]
 
 #: Version of the packed layout below.
 RING_FORMAT = 1
@@ -189,6 +189,19 @@ def ring_rate_nb(x, y, vx, vy, z, data, zdot):  # pragma: no cover - compiled
     ContactError
         ``contact = "error"`` and the journal at the contact limit or a film closing.
     """
+    return _rate(x, y, vx, vy, z, data, zdot, np.empty(0))
+
+
+@numba.njit(cache=True)
+def ring_rate_hmin_nb(x, y, vx, vy, z, data, zdot, hmin):  # pragma: no cover - compiled
+    """:func:`ring_rate_nb`, and each cavity's smallest normalised film thickness into ``hmin``
+    (inner cavities, then outer: the :class:`ersfd.elastic_ring.RingRate` ``cavity_h_min`` of
+    :meth:`ersfd.elastic_ring.ElasticERSFD.rate`), what the ring's cheap stability bound needs."""
+    return _rate(x, y, vx, vy, z, data, zdot, hmin)
+
+
+@numba.njit(cache=True, inline="always")
+def _rate(x, y, vx, vy, z, data, zdot, hmin):  # pragma: no cover - compiled
     n = int(data[_N])
     nb = int(data[_NB])
     nc1, ni1, nc2, ni2 = int(data[_NCAV1]), int(data[_NI1]), int(data[_NCAV2]), int(data[_NI2])
@@ -226,6 +239,13 @@ def ring_rate_nb(x, y, vx, vy, z, data, zdot):  # pragma: no cover - compiled
     h2m = _thickness(c2, -1.0, 0.0, 0.0, zero2m, zero2m, _arr(data, 4, N2m * n), d, n)
     h2e = _thickness(c2, -1.0, 0.0, 0.0, zero2e, zero2e, _arr(data, 5, N2e * n), d, n)
     h_min = min(min(h1.min(), h1e.min()), h1m.min(), min(h2.min(), h2e.min()), h2m.min())
+    if hmin.size:  # per cavity, over the nodes and half nodes the film operators use
+        for c in range(nc1):
+            v = min(h1[c * ni1 : (c + 1) * ni1].min(), h1m[c * (ni1 + 1) : (c + 1) * (ni1 + 1)].min())
+            hmin[c] = v / c1
+        for c in range(nc2):
+            v = min(h2[c * ni2 : (c + 1) * ni2].min(), h2m[c * (ni2 + 1) : (c + 1) * (ni2 + 1)].min())
+            hmin[nc1 + c] = v / c2
     if not h_min > (1.0 - eps_lim) * min(c1, c2):
         if not saturated or not h_min > 0:
             raise ContactError("a film closes with the elastic ring (compiled ring rate)")
