@@ -10,7 +10,7 @@ from typing import Literal
 
 from gearcosim.intervals import Interval
 
-__all__ = ["SETTING_CHOICES", "SETTING_RANGES", "MasterSettings"]
+__all__ = ["SETTING_CHOICES", "SETTING_RANGES", "MasterSettings", "SettingError"]
 
 
 @dataclass(frozen=True)
@@ -52,16 +52,26 @@ class MasterSettings:
     def __post_init__(self) -> None:
         for key, choices in SETTING_CHOICES.items():
             if getattr(self, key) not in choices:
-                raise ValueError(
-                    f"master.{key} = {getattr(self, key)!r} out of range: allowed {_either(choices)}"
+                raise SettingError(
+                    f"master.{key}", f"{getattr(self, key)!r} out of range: allowed {_either(choices)}"
                 )
         for key, interval in SETTING_RANGES.items():
             if key == "max_iterations" and self.mode == "explicit":
                 continue  # one pass per step: the count does not apply
             if not interval.contains(getattr(self, key)):
-                raise ValueError(
-                    f"master.{key} = {getattr(self, key)!r} out of range: allowed {interval.text()}"
+                raise SettingError(
+                    f"master.{key}", f"{getattr(self, key)!r} out of range: allowed {interval.text()}"
                 )
+
+
+class SettingError(ValueError):
+    """A master setting out of its allowed values, with the key (``master.rtol``) and the reason as
+    data (``str()`` is ``"KEY = REASON"``)."""
+
+    def __init__(self, key: str, reason: str) -> None:
+        super().__init__(f"{key} = {reason}")
+        self.key = key
+        self.reason = reason
 
 
 #: The allowed values of the string settings (``[master]`` keys; also the scenario JSON Schema's enums).

@@ -41,6 +41,7 @@ from typing import Any
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_fmu_only, load_slave_class
 from gearcosim.cosim.interface import UnitError, describe_fmu, describe_slave
 from gearcosim.cosim.master import Connection, MasterSettings
+from gearcosim.cosim.settings import SettingError
 from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
 from gearcosim.cosim.units import FmuUnit, InProcessUnit
@@ -502,14 +503,11 @@ class Validator:
         kwargs = {k: v for k, v in master_t.items() if k != "order" and k in SCHEMA["master"]}
         try:
             return MasterSettings(**kwargs)
+        except SettingError as exc:  # the key as data
+            self.fail(exc.key, exc.reason)
         except (ValueError, TypeError) as exc:
-            msg = str(exc)
-            if msg.startswith("master.") and " = " in msg:
-                key, reason = msg.split(" = ", 1)
-                self.fail(key, reason)
-            else:
-                self.fail("master", msg)
-            return _MASTER_DEFAULTS
+            self.fail("master", str(exc))
+        return _MASTER_DEFAULTS
 
     def state_capability(self, units: dict[str, UnitSpec], settings: MasterSettings) -> None:
         if settings.mode != "iterative":

@@ -135,3 +135,21 @@ def test_surrogate_takes_the_scenario_names():
     assert (film, grid) == ("2pi", None)
     with pytest.raises(ValueError, match="disagree"):
         _params(argparse.Namespace(set=["film=2pi"], film="pi"))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "key"),
+    [
+        ({"rtol": 2.0}, "master.rtol"),
+        ({"relaxation": "newton"}, "master.relaxation"),
+        ({"omega0": 0.0}, "master.omega0"),
+    ],
+)
+def test_a_master_setting_out_of_range_carries_its_key_as_data(kwargs, key):
+    """The validator names the key from the error's data (SettingError.key), not by parsing its text."""
+    from gearcosim.cosim.settings import MasterSettings, SettingError
+
+    with pytest.raises(SettingError) as info:
+        MasterSettings(**kwargs)
+    assert info.value.key == key and "allowed" in info.value.reason
+    assert str(info.value) == f"{key} = {info.value.reason}"

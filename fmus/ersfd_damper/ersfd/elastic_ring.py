@@ -435,8 +435,8 @@ class ElasticERSFD:
         ``linearise = False`` (the ring with its mass): the films are solved once each, for the
         squeeze velocity of the state's own ring rate (the pressure is linear in it), without the
         films' damping matrix ``D`` and the Jacobian (``None`` in the result): the same rate and forces
-        to rounding at ~1/20 of the cost, what explicit steps and outputs need. The massless ring's
-        rate is the balance's solution and always forms ``D``.
+        to rounding at ~1/9 of the cost (181 against 1680 us), what explicit steps and outputs need.
+        The massless ring's rate is the balance's solution and always forms ``D``.
 
         Raises
         ------
