@@ -209,7 +209,7 @@ def pack_surrogate(path: str | os.PathLike) -> PackedSurrogate:
     sur = ersfd_surrogate.load(path)
     p = sur.params
     packed = np.ascontiguousarray(sur.packed(), dtype="<f8")
-    geo = np.ascontiguousarray(sur._geometry(), dtype="<f8")  # the h_min geometry (the h_min_nb layout)
+    geo = np.ascontiguousarray(sur.geometry_array(), dtype="<f8")  # the h_min geometry (the h_min_nb layout)
     meta = [float(getattr(p, n)) for n in _META]
     meta += [float(p.n_boss), float(sur.grid.n_theta), float(sur.grid.n_z), float(sur.eps_max)]
     for label, text in (("film", sur.film), ("feed_holes", p.feed_holes)):

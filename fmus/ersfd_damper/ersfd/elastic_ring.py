@@ -227,6 +227,75 @@ class ElasticERSFD:
         out.update({"model": "ersfd", "ring": "elastic", "ring_params": asdict(self.ring_params)})
         return out
 
+    def kernel_parts(self) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+        """The arrays and scalars the compiled rate (:mod:`ersfd.ring_nb`) evaluates: the shape functions
+        at the films' interior nodes, half nodes and cavity edges, the node angles' cosines and sines,
+        the axial modes, the force weights, ``K_d``, ``M_d^-1`` and the bosses; the films' sizes, scales
+        and clearances, the contacts and the options (SI)."""
+        p = self.params
+        fi, fo = self._films.inner, self._films.outer
+        if fi.c != p.c1 or fo.c != p.c2:
+            raise ValueError("the films' reference clearances must be c1 and c2")
+        ps = self._psi
+        n_cav1, n_i1 = fi.layout.interior.shape
+        n_cav2, n_i2 = fo.layout.interior.shape
+        # the cavities' edge nodes: with the interior nodes, the film's full nodes (for h_min only)
+        e1 = np.zeros((n_cav1, n_i1 + 2), dtype=bool)
+        e1[:, [0, -1]] = True
+        e2 = np.zeros((n_cav2, n_i2 + 2), dtype=bool)
+        e2[:, [0, -1]] = True
+        e1, e2 = e1.ravel(), e2.ravel()
+        arrays = {
+            "psi_in_node": ps["in_node"],
+            "psi_in_mid": ps["in_mid"],
+            "psi_in_edge": ps["in_full"][e1],
+            "psi_out_node": ps["out_node"],
+            "psi_out_mid": ps["out_mid"],
+            "psi_out_edge": ps["out_full"][e2],
+            "cos_in": self._cos_in,
+            "sin_in": self._sin_in,
+            "cos_in_mid": self._cos_in_mid,
+            "sin_in_mid": self._sin_in_mid,
+            "cos_in_edge": self._cos_in_full[e1],
+            "sin_in_edge": self._sin_in_full[e1],
+            "lam_in": fi.lam * fi.modes.eig,
+            "src_in": fi.modes.src,
+            "wint_in": fi.modes.wint,
+            "lam_out": fo.lam * fo.modes.eig,
+            "src_out": fo.modes.src,
+            "wint_out": fo.modes.wint,
+            "fcos_in": fi.cos,
+            "fsin_in": fi.sin,
+            "K": self.K,
+            "M_inv": self.M_inv if self.M_inv is not None else np.zeros_like(self.K),
+            "boss_cos": self._boss_cos,
+            "boss_sin": self._boss_sin,
+            "inner_nodes": self.ring.inner_nodes.astype(float),
+            "outer_nodes": self.ring.outer_nodes.astype(float),
+        }
+        scalars = {
+            "n_nodes": self.n_nodes,
+            "n_boss": p.n_boss,
+            "n_cav_inner": n_cav1,
+            "n_i_inner": n_i1,
+            "n_cav_outer": n_cav2,
+            "n_i_outer": n_i2,
+            "saturate": float(self.contact == "saturate"),
+            "total": float(self.journal_force == "total"),
+            "c1": p.c1,
+            "c2": p.c2,
+            "eps_limit": p.eps_limit,
+            "k_contact": self.ring_params.k_contact,
+            "interference": self.ring_params.interference,
+            "s_inner": self._s1,
+            "s_outer": self._s2,
+            "inv_dth2_inner": fi.inv_dth2,
+            "inv_dth2_outer": fo.inv_dth2,
+            "f_scale_inner": fi.f_scale,
+            "f_scale_outer": fo.f_scale,
+        }
+        return arrays, scalars
+
     def packed(self) -> np.ndarray:
         """The model as one float64 array for compiled loops (:func:`ersfd.ring_nb.pack`; the ring with
         its mass only), built once."""

@@ -68,7 +68,8 @@ _HEADER = _OFF + len(_ARRAYS)
 
 
 def pack(model) -> np.ndarray:
-    """The packed array of an :class:`ersfd.elastic_ring.ElasticERSFD` with its mass (float64).
+    """The packed array of an :class:`ersfd.elastic_ring.ElasticERSFD` with its mass (float64), from
+    its :meth:`~ersfd.elastic_ring.ElasticERSFD.kernel_parts`.
 
     Raises
     ------
@@ -77,63 +78,35 @@ def pack(model) -> np.ndarray:
     """
     if model.M_inv is None:
         raise ValueError("the compiled ring rate is for the ring with its mass (inertia = True)")
-    p = model.params
-    fi, fo = model._films.inner, model._films.outer
-    ps = model._psi
-    n_cav1, n_i1 = fi.layout.interior.shape
-    n_cav2, n_i2 = fo.layout.interior.shape
-    # the cavities' edge nodes: with the interior nodes, the film's full nodes (for h_min only)
-    e1 = np.zeros((n_cav1, n_i1 + 2), dtype=bool)
-    e1[:, [0, -1]] = True
-    e2 = np.zeros((n_cav2, n_i2 + 2), dtype=bool)
-    e2[:, [0, -1]] = True
-    e1, e2 = e1.ravel(), e2.ravel()
-    parts = {
-        "psi_in_node": ps["in_node"],
-        "psi_in_mid": ps["in_mid"],
-        "psi_in_edge": ps["in_full"][e1],
-        "psi_out_node": ps["out_node"],
-        "psi_out_mid": ps["out_mid"],
-        "psi_out_edge": ps["out_full"][e2],
-        "cos_in": model._cos_in,
-        "sin_in": model._sin_in,
-        "cos_in_mid": model._cos_in_mid,
-        "sin_in_mid": model._sin_in_mid,
-        "cos_in_edge": model._cos_in_full[e1],
-        "sin_in_edge": model._sin_in_full[e1],
-        "lam_in": fi.lam * fi.modes.eig,
-        "src_in": fi.modes.src,
-        "wint_in": fi.modes.wint,
-        "lam_out": fo.lam * fo.modes.eig,
-        "src_out": fo.modes.src,
-        "wint_out": fo.modes.wint,
-        "fcos_in": fi.cos,
-        "fsin_in": fi.sin,
-        "K": model.K,
-        "M_inv": model.M_inv,
-        "boss_cos": model._boss_cos,
-        "boss_sin": model._boss_sin,
-        "inner_nodes": model.ring.inner_nodes.astype(float),
-        "outer_nodes": model.ring.outer_nodes.astype(float),
-    }
+    arrays, sc = model.kernel_parts()
     head = np.zeros(_HEADER)
     head[_FORMAT] = RING_FORMAT
-    head[_N] = model.n_nodes
-    head[_NB] = p.n_boss
-    head[_NCAV1], head[_NI1], head[_NCAV2], head[_NI2] = n_cav1, n_i1, n_cav2, n_i2
-    head[_M1], head[_M2] = fi.modes.src.size, fo.modes.src.size
-    head[_SAT] = float(model.contact == "saturate")
-    head[_TOTAL] = float(model.journal_force == "total")
-    head[_C1], head[_C2], head[_EPSLIM] = p.c1, p.c2, p.eps_limit
-    head[_KC], head[_INTERF] = model.ring_params.k_contact, model.ring_params.interference
-    head[_S1], head[_S2] = model._s1, model._s2
-    head[_IDTH1], head[_IDTH2] = fi.inv_dth2, fo.inv_dth2
-    head[_FS1], head[_FS2] = fi.f_scale, fo.f_scale
-    if fi.c != p.c1 or fo.c != p.c2:
-        raise ValueError("the films' reference clearances must be c1 and c2")
+    for slot, name in (
+        (_N, "n_nodes"),
+        (_NB, "n_boss"),
+        (_NCAV1, "n_cav_inner"),
+        (_NI1, "n_i_inner"),
+        (_NCAV2, "n_cav_outer"),
+        (_NI2, "n_i_outer"),
+        (_SAT, "saturate"),
+        (_TOTAL, "total"),
+        (_C1, "c1"),
+        (_C2, "c2"),
+        (_EPSLIM, "eps_limit"),
+        (_KC, "k_contact"),
+        (_INTERF, "interference"),
+        (_S1, "s_inner"),
+        (_S2, "s_outer"),
+        (_IDTH1, "inv_dth2_inner"),
+        (_IDTH2, "inv_dth2_outer"),
+        (_FS1, "f_scale_inner"),
+        (_FS2, "f_scale_outer"),
+    ):
+        head[slot] = float(sc[name])
+    head[_M1], head[_M2] = arrays["src_in"].size, arrays["src_out"].size
     chunks, at = [], _HEADER
     for k, name in enumerate(_ARRAYS):
-        a = np.ascontiguousarray(parts[name], dtype=float).ravel()
+        a = np.ascontiguousarray(arrays[name], dtype=float).ravel()
         head[_OFF + k] = at
         chunks.append(a)
         at += a.size

@@ -648,6 +648,12 @@ class ERSFDSurrogate:
         return self._packed.copy()
 
     # -- evaluation --------------------------------------------------------------------------
+    def geometry_array(self) -> np.ndarray:
+        """The float64 array of the full model's film geometry that :func:`ersfd.surrogate_nb.h_min_nb`
+        evaluates (``h_min``, exactly: the nodes and half nodes of both films), built once (the same
+        object on every call: do not modify it)."""
+        return self._geometry()
+
     def _geometry(self):
         if self._geom is None:
             from .geometry import ERSFDGeometry
