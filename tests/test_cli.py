@@ -1,7 +1,9 @@
 """The command line is installed and lists every subcommand."""
 
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 from gearcosim.cli import COMMAND_MODULES, build_parser
 
@@ -43,3 +45,30 @@ def test_help_imports_no_heavy_package():
     assert "usage: gearcosim" in out.stdout
     imported = {line.split("|")[-1].strip() for line in out.stderr.splitlines() if "|" in line}
     assert not {m for m in imported if m.split(".")[0] in HEAVY}
+
+
+def test_compare_models_sets_the_studies_verdicts_side_by_side(tmp_path, capsys):
+    from gearcosim.cli import main
+    from gearcosim.report.topologies import read_report_claims
+
+    repo = Path(__file__).resolve().parents[1]
+    par, ser = repo / "docs/study/report.md", repo / "docs/study/series/report.md"
+    out = tmp_path / "models.md"
+    assert (
+        main(["compare-models", f"kinematic, parallel={par}", f"kinematic, series={ser}", "--out", str(out)])
+        == 0
+    )
+    text = out.read_text()
+    rows = [line for line in text.splitlines() if line.startswith("| ") and not line.startswith("| #")]
+    claims_p, claims_s = read_report_claims(par), read_report_claims(ser)
+    assert len(rows) == len(claims_p) == len(claims_s)
+    for row, p, s in zip(rows, claims_p, claims_s, strict=True):
+        assert re.findall(r"\(\*\*([^*]+)\*\*\)", row) == [p.verdict, s.verdict]
+    assert "\\|F\\|(0.9)" in text  # bars inside a cell are escaped
+    # refusals: one line, exit 2
+    assert main(["compare-models", f"only={par}", "--out", str(out)]) == 2
+    assert "at least two" in capsys.readouterr().err
+    assert main(["compare-models", "nolabel", f"x={ser}", "--out", str(out)]) == 2
+    assert "LABEL=REPORT" in capsys.readouterr().err
+    assert main(["compare-models", f"a={tmp_path / 'none.md'}", f"b={ser}", "--out", str(out)]) == 2
+    assert "no such file" in capsys.readouterr().err

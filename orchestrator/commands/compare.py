@@ -50,6 +50,53 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", type=Path, default=None, help="output file (default SERIES_SWEEP/topologies.md)")
     p.set_defaults(func=_compare)
+    m = sub.add_parser(
+        "compare-models",
+        help="several boss-thickness studies' verdicts on the source's claims, side by side",
+        description=MODELS_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    m.add_argument(
+        "reports",
+        nargs="+",
+        metavar="LABEL=REPORT",
+        help="a column heading and a study's report.md, e.g. 'elastic=results/elastic/report.md'",
+    )
+    m.add_argument("--out", type=Path, required=True, help="the markdown file to write")
+    m.set_defaults(func=_compare_models)
+
+
+MODELS_HELP = """\
+Set several boss-thickness studies' verdicts on the source's claims side by side (the same study with
+another damper model or support topology): each study's verdict table is read from its report.md.
+Writes the markdown table to --out. Exit code 0, or 2 with one line naming the argument at fault.
+
+  gearcosim compare-models "kinematic, parallel=docs/study/report.md" \\
+      "elastic, parallel=docs/study/elastic/report.md" --out docs/study/models.md
+"""
+
+
+def _compare_models(args: argparse.Namespace) -> int:
+    from gearcosim.report.models import write_model_report
+
+    def fail(message: str) -> int:
+        print(f"gearcosim compare-models: {message}", file=sys.stderr)
+        return 2
+
+    reports = []
+    for item in args.reports:
+        label, sep, path = item.rpartition("=")
+        if not sep or not label.strip() or not path.strip():
+            return fail(f"{item!r}: give LABEL=REPORT (a column heading, '=', a study's report.md)")
+        if not Path(path).is_file():
+            return fail(f"{item!r}: no such file {path!r}")
+        reports.append((label.strip(), Path(path)))
+    try:
+        out = write_model_report(reports, args.out)
+    except ValueError as exc:
+        return fail(str(exc))
+    print(out)
+    return 0
 
 
 def _compare(args: argparse.Namespace) -> int:
