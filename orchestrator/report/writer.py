@@ -10,6 +10,7 @@ The verdict rules are in :mod:`gearcosim.report.claims`.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -101,7 +102,12 @@ def write_report(
     out = Path(out) if out is not None else sweep_dir / "report.md"
     claims, caveats = study_claims(sweep_dir)
     if damper:
-        claims = damper_claims() + claims
+        measured = damper_claims()
+        if "elastic" in _rings(_base(sweep_dir)):  # claims 1-2 are measured on the kinematic ring's model
+            measured = [
+                dataclasses.replace(c, reason=f"{c.reason} {KINEMATIC_DAMPER_NOTE}".strip()) for c in measured
+            ]
+        claims = measured + claims
         if figures is not None:
             figures = {**damper_figures(out.parent / "figures"), **figures}
     info = json.loads((sweep_dir / "sweep.json").read_text()) if (sweep_dir / "sweep.json").exists() else {}
@@ -203,6 +209,23 @@ def _base(sweep_dir: Path) -> dict[str, Any]:
         return json.loads((sweep_dir / "sweep_spec.json").read_text()).get("base") or {}
     except (OSError, ValueError):
         return {}
+
+
+#: Said of the damper claims (1-2) in a study of the elastic ring: they are the kinematic ring's.
+KINEMATIC_DAMPER_NOTE = (
+    "(Measured on the kinematic ring's full model, pi film: the pressure-field and force claims are not "
+    'recomputed with the elastic ring; docs/ersfd.md "Elastic ring" has its forces on driven orbits.)'
+)
+
+
+def _rings(base: dict[str, Any]) -> set[str]:
+    """The ring models of the built-in ERSFD dampers of a resolved scenario (their defaults if unset)."""
+    units = base.get("units") if isinstance(base.get("units"), dict) else {}
+    return {
+        str((u.get("parameters") or {}).get("ring", _default("ersfd_damper", "ring")))
+        for u in units.values()
+        if isinstance(u, dict) and u.get("fmu") == "ersfd_damper"
+    }
 
 
 def study_identity(info: dict[str, Any], base: dict[str, Any]) -> list[str]:

@@ -120,3 +120,13 @@ def test_cross_check_records_a_refused_scenario(stub_check, monkeypatch, tmp_pat
     monkeypatch.setattr(fmu_check_module, "scenario_from_data", refuse)
     res = fmu_check_module.fmu_check(stub_check, Path(tmp_path), n_mesh_periods=4)
     assert all(p["status"] == "refused" and "support" in p["message"] for p in res["points"])
+
+
+def test_the_elastic_rings_report_says_whose_damper_claims_it_shows():
+    """Claims 1-2 (pressure field, force against eps) are measured on the kinematic ring's model: a
+    report of an elastic-ring study says so beside them (the rings' models of the scenario decide)."""
+    from gearcosim.report.writer import KINEMATIC_DAMPER_NOTE, _rings
+
+    assert _rings(SERIES) == {"elastic"}
+    assert _rings({"units": {"d": {"fmu": "ersfd_damper", "parameters": {}}}}) == {"kinematic"}
+    assert "kinematic ring's full model" in KINEMATIC_DAMPER_NOTE
