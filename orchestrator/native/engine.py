@@ -140,6 +140,8 @@ def coupled_lyapunov(
     P = rigid_projector(system)
     v0 = default_tangent(system.n_state) if v0 is None else np.ascontiguousarray(v0, dtype=float)
     hooks = system.compiled_dampers()
+    if hooks is None and system.compiled_rings() is not None:  # elastic rings: the compiled ring loop
+        return shadow_lyapunov(system, y0, n_mesh_periods, steps_per_mesh_period, t0, v0, P)
     if hooks is None:
         return largest_lyapunov(
             lambda t, y, p: system.rhs(t, y),
@@ -155,6 +157,73 @@ def coupled_lyapunov(
     if n_mesh_periods < 2:
         raise ValueError(f"coupled_lyapunov: need at least 2 mesh periods (blocks), got {n_mesh_periods}")
     y, logs = benettin(system, hooks, t0, y0, v0, dt, n_mesh_periods, steps_per_mesh_period, projector=P)
+    return lyapunov_result(logs, T, y)
+
+
+#: Size of the shadow trajectory's offset (Euclidean norm over the state, SI): well inside the linear
+#: range (1e-8 m against um orbits and a 50 um backlash) and far above the rounding of the states
+#: (1e-13 rad on shaft angles of ~1e3 rad, 1e-22 m on um displacements).
+SHADOW_OFFSET = 1e-8
+
+
+def shadow_lyapunov(
+    system: CoupledSystem,
+    y0: np.ndarray,
+    n_mesh_periods: int,
+    steps_per_mesh_period: int,
+    t0: float = 0.0,
+    v0: np.ndarray | None = None,
+    projector: np.ndarray | None = None,
+    offset: float = SHADOW_OFFSET,
+) -> LyapunovResult:
+    """Largest Lyapunov exponent by a shadow trajectory (Benettin's two-trajectory form), 1/s.
+
+    The state and a copy offset by ``offset`` along the tangent ``v`` are integrated over each mesh
+    period by the same RK4 (:func:`gearcosim.native.loops.integrate_with_forces`, with the rings'
+    sub-steps); their difference over ``offset`` is the tangent after the period, projected off the
+    rigid rotation, its log-growth recorded and the copy set again ``offset`` away along it. For systems
+    whose variational equations the compiled loops do not carry (dampers with state: the elastic
+    rings), at twice the cost of the run; against the variational Benettin loop on a system that has
+    both, the exponents agree to ~1 % (tests/orchestrator/test_native.py).
+
+    Parameters
+    ----------
+    system : CoupledSystem
+    y0 : ndarray (n_state,)
+        State on (or near) the attractor at ``t0``.
+    n_mesh_periods : int
+        Blocks (>= 2), one mesh period each.
+    steps_per_mesh_period : int
+        RK4 steps per mesh period.
+    t0 : float
+        Start time (s).
+    v0 : ndarray (n_state,), optional
+        Initial tangent (default :func:`gearcosim.analysis.measures.default_tangent`).
+    projector : ndarray (n_state, n_state), optional
+        Applied at every renormalisation (default :func:`rigid_projector`).
+    offset : float
+        The copy's distance from the state (SI, Euclidean).
+    """
+    if n_mesh_periods < 2:
+        raise ValueError(f"shadow_lyapunov: need at least 2 mesh periods (blocks), got {n_mesh_periods}")
+    T = system.mesh_period
+    spp = int(steps_per_mesh_period)
+    dt = T / spp
+    P = rigid_projector(system) if projector is None else np.asarray(projector, dtype=float)
+    y = np.ascontiguousarray(y0, dtype=float).copy()
+    v = P @ (default_tangent(system.n_state) if v0 is None else np.asarray(v0, dtype=float))
+    v /= np.linalg.norm(v)
+    n_sub = system.ring_substeps(dt, y)
+    logs = np.empty(n_mesh_periods)
+    for k in range(n_mesh_periods):
+        t = t0 + k * T
+        y1 = integrate_with_forces(system, t, y, dt, spp, spp, n_sub)[1][-1]
+        ys = integrate_with_forces(system, t, y + offset * v, dt, spp, spp, n_sub)[1][-1]
+        d = P @ ((ys - y1) / offset)
+        g = float(np.linalg.norm(d))
+        logs[k] = math.log(g)
+        v = d / g
+        y = y1
     return lyapunov_result(logs, T, y)
 
 

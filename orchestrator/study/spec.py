@@ -584,23 +584,20 @@ def sweep_problems(
         key, _, reason = msg.partition(": ")
         return [(key if key.startswith("sweep") else "sweep", reason or msg)]
     problems: list[tuple[str, str]] = []
-    elastic = [
-        n for n, u in units.items() if u.builtin == "ersfd_damper" and u.parameters.get("ring") == "elastic"
+    massless = [
+        n
+        for n, u in units.items()
+        if u.builtin == "ersfd_damper"
+        and u.parameters.get("ring") == "elastic"
+        and u.parameters.get("ring_inertia") is False
     ]
-    elastic += [
-        f"sweep.cases ({k})"
-        for case in spec.cases
-        for k, v in case.items()
-        if k.endswith(".ring") and v == "elastic"
-    ]
-    if elastic and spec.analysis.lyapunov_periods:
+    if massless and spec.point == "native":
         problems.append(
             (
-                "sweep.analysis.lyapunov_periods",
-                f"must be 0 with ring = 'elastic' ({', '.join(sorted(set(elastic)))}), got "
-                f"{spec.analysis.lyapunov_periods}: the Lyapunov run's variational equations do not carry "
-                "the ring's state yet; the points are classified by their Poincare measures (period test, "
-                "0-1 test) without the exponent",
+                "sweep",
+                f"ring_inertia = false ({', '.join(sorted(massless))}): the massless elastic ring is stiff "
+                "by nature and the native engine integrates it by explicit RK4 steps; a sweep takes the ring "
+                "with its mass (ring_inertia = true, the default)",
             )
         )
     if spec.point == "native":  # the coupled system has 16 states (24 with the series support)

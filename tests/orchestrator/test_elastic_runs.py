@@ -202,10 +202,23 @@ def test_the_native_engine_divides_each_step_for_the_rings() -> None:
     assert np.isfinite(Y).all()
 
 
-def test_a_sweep_with_the_elastic_ring_runs_without_the_lyapunov_run() -> None:
+def test_a_sweep_takes_the_ring_with_its_mass_only() -> None:
     import gearcosim
 
     study = REPO / "scenarios" / "paper_boss_thickness_elastic.toml"
     assert gearcosim.load_scenario(study).sweep is not None  # with the [sweep] table's checks
-    with pytest.raises(ScenarioError, match=r"sweep\.analysis\.lyapunov_periods.*ring = 'elastic'"):
-        gearcosim.load_scenario(study, set={"sweep.analysis.lyapunov_periods": 256})
+    with pytest.raises(ScenarioError, match=r"ring_inertia = false .*damper_p"):
+        gearcosim.load_scenario(study, set={"damper_p.ring_inertia": False})
+
+
+@pytest.mark.slow
+def test_the_lyapunov_exponent_of_the_rings_system_by_a_shadow_trajectory(system) -> None:
+    """The compiled loops have no variational equations with the ring's state: the exponent is the
+    shadow trajectory's (two RK4 runs a mesh period); on the series point's settled orbit at 5000 rpm
+    it is negative (measured lambda T = -0.08 at 7000 rpm over 32 periods)."""
+    from gearcosim.native import simulate
+    from gearcosim.native.engine import coupled_lyapunov
+
+    y0 = simulate(system, 60, 64).y_final
+    r = coupled_lyapunov(system, y0, 24, 64, 60 * system.mesh_period)
+    assert np.isfinite(r.lam) and r.lam < 0

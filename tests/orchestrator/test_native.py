@@ -191,3 +191,22 @@ def test_compiled_path_equals_callback_path(system):
     assert (p1, p2) == ("compiled", "callback")
     np.testing.assert_array_equal(t1, t2)
     np.testing.assert_allclose(y1, y2, rtol=1e-10, atol=1e-12 * np.abs(y2).max())
+
+
+@pytest.mark.parametrize(
+    "sets", [[], ["gear.T_p=20.0", "gear.speed_rpm=7000.0"]], ids=["period-1", "chaotic"]
+)
+def test_the_shadow_trajectory_exponent_is_the_variational_one(sets) -> None:
+    """Benettin's two-trajectory form (for systems whose loops have no variational equations: the
+    elastic rings) against the compiled variational loop on the quickstart: measured 3e-7 relative at
+    500 N m (period-1, lambda T < 0) and 7e-5 at 20 N m, 7000 rpm (chaotic, lambda T > 0)."""
+    from gearcosim.native import simulate
+    from gearcosim.native.engine import coupled_lyapunov, shadow_lyapunov
+
+    s = load_scenario(REPO / "scenarios" / "quickstart.toml", sets, backend="native")
+    system = CoupledSystem.from_scenario(s)[0]
+    y0 = simulate(system, 300, 64).y_final
+    t0 = 300 * system.mesh_period
+    a = coupled_lyapunov(system, y0, 64, 64, t0)
+    b = shadow_lyapunov(system, y0, 64, 64, t0)
+    assert abs(b.lam - a.lam) <= 1e-3 * abs(a.lam)
