@@ -60,8 +60,9 @@ def _surrogate_loop(n, x, y, vx, vy, data):  # pragma: no cover - compiled
     return acc
 
 
-def _compiled_rows(base: float) -> list[dict]:
-    """Per evaluation inside a compiled loop: the elastic ring's rate, the kinematic surrogate."""
+def _compiled_rows(base: float, t_full: float) -> list[dict]:
+    """Per evaluation inside a compiled loop: the elastic ring's rate, the kinematic surrogate;
+    ``t_full`` the linearised rate of the same ring (the row ``elastic n_per=4 mass``)."""
     el = ElasticERSFD()
     z = el.static_ring(*STATE[:2])
     out = np.empty(el.n_state)
@@ -74,12 +75,13 @@ def _compiled_rows(base: float) -> list[dict]:
     _surrogate_loop(2, *STATE, packed)
     m = 20000
     t_sur = _median(lambda: _surrogate_loop(m, *STATE, packed)) / m
-    t_full = _median(lambda: el.rate(*STATE, z))
+    t_fast = _median(lambda: el.rate(*STATE, z, linearise=False))
     return [
         {
-            "model": "elastic full (linearised rate)",
-            "per_call_s": t_full,
-            "ratio_to_kinematic_2pi": t_full / base,
+            "model": "elastic, one film solve (Python)",
+            "per_call_s": t_fast,
+            "ratio_to_kinematic_2pi": t_fast / base,
+            "ratio_full_to_this": t_full / t_fast,
         },
         {
             "model": "elastic compiled rate",
@@ -138,7 +140,7 @@ def main() -> dict:
                 "ratio_to_kinematic_2pi": t / base,
             }
         )
-    rows += _compiled_rows(base)
+    rows += _compiled_rows(base, rows[-1]["per_call_s"])
     print(f"{'model':32} {'per call [ms]':>14} {'x kinematic 2pi':>16}")
     for r in rows:
         print(f"{r['model']:32} {1e3 * r['per_call_s']:14.4f} {r['ratio_to_kinematic_2pi']:16.3f}")
