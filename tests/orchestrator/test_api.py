@@ -53,6 +53,7 @@ def test_a_failed_run_is_a_result_with_its_reason_not_an_exception(tmp_path) -> 
     assert "failed" in repr(r) and len(r.dataset["time"]) >= 1
 
 
+@pytest.mark.slow  # validates through the FMUs: builds them after a change of their sources (~14 s)
 def test_load_scenario_takes_python_values_and_refuses_with_every_problem() -> None:
     s = gearcosim.load_scenario(
         QUICKSTART,

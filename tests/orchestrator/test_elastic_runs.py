@@ -113,6 +113,7 @@ def test_the_default_ring_fits_the_native_rk4_step_and_the_massless_ring_is_refu
     assert msg is not None and "too stiff for explicit RK4" in msg and "ring_inertia = false" in msg
 
 
+@pytest.mark.fmu  # validation describes the damper FMU (built on first use after a change of its sources)
 @pytest.mark.parametrize(
     ("extra", "key", "words"),
     [
@@ -127,6 +128,7 @@ def test_the_scenario_refuses_what_the_elastic_ring_cannot_do(extra, key, words)
     assert key in str(err.value) and words in str(err.value)
 
 
+@pytest.mark.fmu  # validated through the built-in FMUs (built on first use in a session)
 def test_the_elastic_damper_takes_part_in_the_rollback() -> None:
     s = load_scenario(ELASTIC)
     assert not s.units["damper_p"].memoryless and not s.units["damper_g"].memoryless

@@ -110,6 +110,7 @@ def system() -> CoupledSystem:
     return CoupledSystem.from_scenario(s)[0]
 
 
+@pytest.mark.slow  # compiles the uncached copies of the loops (~13 s)
 def test_the_surrogate_runs_the_cached_kernels_and_other_evaluators_the_uncached_copies(system):
     from gearcosim.native import kernels
     from gearcosim.native.loops import kernel_arguments

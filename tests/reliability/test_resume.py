@@ -321,6 +321,7 @@ def test_a_unit_state_the_unit_refuses_is_refused_and_the_folder_left_as_it_was(
     assert (tmp_path / "run.partial" / "manifest.json").read_bytes() == before and f.exists()
 
 
+@pytest.mark.slow  # a run through the FMUs with checkpoints (~8 s)
 def test_a_unit_that_fails_to_serialize_its_state_does_not_fail_the_run(tmp_path, monkeypatch):
     """The run goes on, not resumable from then on, and its manifest says why."""
     from gearcosim.cosim.units import InProcessUnit, UnitError
