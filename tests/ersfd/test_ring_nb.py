@@ -64,8 +64,7 @@ def test_the_pack_is_built_once() -> None:
 
 
 def test_the_one_pattern_solve_is_the_batched_one_bit_for_bit() -> None:
-    from ersfd.ring_films import film_response_modes
-    from ersfd.ring_nb import film_response_one
+    from ersfd.ring_films import film_response_modes, film_response_one
 
     m = ElasticERSFD(film="2pi")
     rng = np.random.default_rng(0)

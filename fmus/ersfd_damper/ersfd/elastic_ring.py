@@ -43,7 +43,15 @@ from .ersfd_model import ERSFD
 from .params import ERSFDParams, Grid
 from .result import ContactError, DamperResult
 from .reynolds import modes_to_field
-from .ring_films import film_matrices, film_response_modes, matmul, matvec, modal_solutions, solve_dense
+from .ring_films import (
+    film_matrices,
+    film_response_modes,
+    film_response_one,
+    matmul,
+    matvec,
+    modal_solutions,
+    solve_dense,
+)
 from .ring_structure import RingStructure
 
 __all__ = ["ElasticERSFD", "ElasticRingParams", "RingRate"]
@@ -307,7 +315,7 @@ class ElasticERSFD:
 
     def state_rate(self, x: float, y: float, vx: float, vy: float, state: np.ndarray) -> np.ndarray:
         """The ring's state rate alone (:meth:`rate`'s ``state_rate``) at journal ``(x, y, vx, vy)``
-        (m, m/s): for the ring with its mass the compiled :func:`ersfd.ring_nb.ring_rate_nb` (the same
+        (m, m/s): for the ring with its mass the compiled rate (:mod:`ersfd.ring_nb`; the same
         arithmetic to ~1e-13, ~1/6 of the cost of ``rate(..., linearise=False)``), what explicit stages
         need; massless, :meth:`rate`'s.
 
@@ -318,14 +326,7 @@ class ElasticERSFD:
         """
         if self.M_inv is None:
             return self.rate(x, y, vx, vy, state).state_rate
-        from .ring_nb import ring_rate_nb
-
-        z = np.ascontiguousarray(state, dtype=float)
-        if z.shape != (self.n_state,):
-            raise ValueError(f"ring state must have shape ({self.n_state},); got {z.shape}")
-        out = np.empty(self.n_state)
-        ring_rate_nb(float(x), float(y), float(vx), float(vy), z, self.packed(), out)
-        return out
+        return self.state_rate_hmin(x, y, vx, vy, state)[0]
 
     # -- statics -----------------------------------------------------------------------------
     def displacements(self, state: np.ndarray) -> np.ndarray:
@@ -541,10 +542,10 @@ class ElasticERSFD:
         if self.M_inv is not None and not linearise:
             # one squeeze pattern per film: the journal's and the ring's own rate together
             u = state[n:]
-            G1 = (g0 + matvec(ps["in_node"], u))[None, :]
-            G2 = (-matvec(ps["out_node"], u))[None, :]
-            x1 = film_response_modes(h1, h1m, G1, fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src)[0]
-            x2 = film_response_modes(h2, h2m, G2, fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src)[0]
+            G1 = g0 + matvec(ps["in_node"], u)
+            G2 = -matvec(ps["out_node"], u)
+            x1 = film_response_one(h1, h1m, G1, fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src)
+            x2 = film_response_one(h2, h2m, G2, fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src)
             q = self._s1 * (mi.wint @ x1) @ ps["in_node"] + self._s2 * (mo.wint @ x2) @ ps["out_node"]
             rate = np.r_[u, matvec(self.M_inv, q - b)]
             res = self._film_result(x, y, h_min, saturated, x1, x2, fin)

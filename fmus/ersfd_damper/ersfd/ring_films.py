@@ -27,7 +27,15 @@ import numpy as np
 
 from .reynolds import cubed_ratio, film_operator
 
-__all__ = ["film_matrices", "film_response_modes", "matmul", "matvec", "modal_solutions", "solve_dense"]
+__all__ = [
+    "film_matrices",
+    "film_response_modes",
+    "film_response_one",
+    "matmul",
+    "matvec",
+    "modal_solutions",
+    "solve_dense",
+]
 
 
 @numba.njit(cache=True)
@@ -66,6 +74,38 @@ def film_response_modes(h_node, h_mid, G, c, inv_dth2, lam_k, src):  # pragma: n
             o[n - 1] = dp[n - 1]
             for i in range(n - 2, -1, -1):
                 o[i] = dp[i] - cp[i] * o[i + 1]
+    return out
+
+
+@numba.njit(cache=True)
+def film_response_one(h_node, h_mid, g, c, inv_dth2, lam_k, src):  # pragma: no cover - compiled
+    """:func:`film_response_modes` for one squeeze pattern ``g`` (N,): the axial-mode
+    coefficients ``(M, N)`` of the unclipped normalised pressure, the same arithmetic per mode and node
+    (equal bit for bit), with the modes in the inner loop (the tridiagonal sweeps run along the nodes,
+    so the modes are what a vector unit can take together)."""
+    n = h_node.shape[0] * h_node.shape[1]
+    inv_c = 1.0 / c
+    lo, up, dg0 = film_operator(cubed_ratio(h_mid, inv_c), inv_dth2, False)
+    h3 = cubed_ratio(h_node, inv_c).reshape(n)
+    m = src.shape[0]
+    cp = np.empty((n, m))
+    dp = np.empty((n, m))
+    for k in range(m):
+        iv = 1.0 / (dg0[0] - lam_k[k] * h3[0])
+        cp[0, k] = up[0] * iv
+        dp[0, k] = src[k] * g[0] * iv
+    for i in range(1, n):
+        a, b, u, gi, hi = lo[i], dg0[i], up[i], g[i], h3[i]
+        for k in range(m):
+            iv = 1.0 / (b - lam_k[k] * hi - a * cp[i - 1, k])
+            cp[i, k] = u * iv
+            dp[i, k] = (src[k] * gi - a * dp[i - 1, k]) * iv
+    out = np.empty((m, n))
+    for k in range(m):
+        out[k, n - 1] = dp[n - 1, k]
+    for i in range(n - 2, -1, -1):
+        for k in range(m):
+            out[k, i] = dp[i, k] - cp[i, k] * out[k, i + 1]
     return out
 
 

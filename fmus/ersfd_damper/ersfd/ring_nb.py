@@ -23,9 +23,9 @@ import numba
 import numpy as np
 
 from .result import ContactError
-from .reynolds import cubed_ratio, film_operator
+from .ring_films import film_response_one
 
-__all__ = ["RING_FORMAT", "RING_N", "film_response_one", "pack", "ring_rate_hmin_nb", "ring_rate_nb"]
+__all__ = ["RING_FORMAT", "RING_N", "pack", "ring_rate_hmin_nb", "ring_rate_nb"]
 
 #: Version of the packed layout below.
 RING_FORMAT = 1
@@ -301,35 +301,3 @@ def _rate(x, y, vx, vy, z, data, zdot, hmin):  # pragma: no cover - compiled
         fx += frx
         fy += fry
     return fx, fy
-
-
-@numba.njit(cache=True)
-def film_response_one(h_node, h_mid, g, c, inv_dth2, lam_k, src):  # pragma: no cover - compiled
-    """:func:`ersfd.ring_films.film_response_modes` for one squeeze pattern ``g`` (N,): the axial-mode
-    coefficients ``(M, N)`` of the unclipped normalised pressure, the same arithmetic per mode and node
-    (equal bit for bit), with the modes in the inner loop (the tridiagonal sweeps run along the nodes,
-    so the modes are what a vector unit can take together)."""
-    n = h_node.shape[0] * h_node.shape[1]
-    inv_c = 1.0 / c
-    lo, up, dg0 = film_operator(cubed_ratio(h_mid, inv_c), inv_dth2, False)
-    h3 = cubed_ratio(h_node, inv_c).reshape(n)
-    m = src.shape[0]
-    cp = np.empty((n, m))
-    dp = np.empty((n, m))
-    for k in range(m):
-        iv = 1.0 / (dg0[0] - lam_k[k] * h3[0])
-        cp[0, k] = up[0] * iv
-        dp[0, k] = src[k] * g[0] * iv
-    for i in range(1, n):
-        a, b, u, gi, hi = lo[i], dg0[i], up[i], g[i], h3[i]
-        for k in range(m):
-            iv = 1.0 / (b - lam_k[k] * hi - a * cp[i - 1, k])
-            cp[i, k] = u * iv
-            dp[i, k] = (src[k] * gi - a * dp[i - 1, k]) * iv
-    out = np.empty((m, n))
-    for k in range(m):
-        out[k, n - 1] = dp[n - 1, k]
-    for i in range(n - 2, -1, -1):
-        for k in range(m):
-            out[k, i] = dp[i, k] - cp[i, k] * out[k, i + 1]
-    return out
