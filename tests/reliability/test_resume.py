@@ -116,18 +116,25 @@ def test_an_inprocess_run_stopped_at_a_checkpoint_resumes_to_the_same_results(
     assert not (tmp_path / "cut" / RESUME_FILE).exists()  # a run that ended cannot resume
 
 
-@pytest.mark.slow
-def test_a_sigkilled_native_run_resumes_to_the_results_of_an_uninterrupted_one(tmp_path, capsys):
-    """The issue's case on the native backend: SIGKILL after a checkpoint, ``--resume OUT``."""
-    args = ["--backend", "native", "--no-progress", "--no-figures", *sets(["time.n_mesh_periods=600"])]
+def _whole_and_killed(tmp_path, capsys, args: list, after_steps: int):
+    """The quickstart run whole into ``whole/``, then again into ``cut/`` with checkpoints every 0.05 s,
+    SIGKILLed once a checkpoint holds ``after_steps`` steps; returns the cut folder and its process."""
     code, _, _ = cli(["run", QUICKSTART, "--out", tmp_path / "whole", *args], capsys)
     assert code == 0
     out = tmp_path / "cut"
     proc = cli_process(["run", QUICKSTART, "--out", out, "--checkpoint-seconds", "0.05", *args])
     try:
-        wait_for(checkpointed(tmp_path / "cut.partial", 3000), proc=proc, timeout=300)
+        wait_for(checkpointed(tmp_path / "cut.partial", after_steps), proc=proc, timeout=300)
     finally:
         stop(proc, signal.SIGKILL)
+    return out, proc
+
+
+@pytest.mark.slow
+def test_a_sigkilled_native_run_resumes_to_the_results_of_an_uninterrupted_one(tmp_path, capsys):
+    """The issue's case on the native backend: SIGKILL after a checkpoint, ``--resume OUT``."""
+    args = ["--backend", "native", "--no-progress", "--no-figures", *sets(["time.n_mesh_periods=600"])]
+    out, proc = _whole_and_killed(tmp_path, capsys, args, 3000)
     cp = manifest(tmp_path / "cut.partial")["checkpoint"]
     assert proc.returncode == -signal.SIGKILL and 3000 <= cp["steps"] < 19200
     code, _, err = cli(["run", QUICKSTART, "--out", out, *args], capsys)  # a new run says how to resume
@@ -146,14 +153,7 @@ def test_a_sigkilled_native_run_resumes_to_the_results_of_an_uninterrupted_one(t
 def test_a_sigkilled_fmu_run_resumes_to_the_results_of_an_uninterrupted_one(tmp_path, capsys):
     """The co-simulation through the FMUs: every unit's state serialized (fmi2SerializeFMUstate)."""
     args = ["--backend", "fmu", "--no-progress", "--no-figures", *sets(["time.n_mesh_periods=12"])]
-    code, _, _ = cli(["run", QUICKSTART, "--out", tmp_path / "whole", *args], capsys)
-    assert code == 0
-    out = tmp_path / "cut"
-    proc = cli_process(["run", QUICKSTART, "--out", out, "--checkpoint-seconds", "0.05", *args])
-    try:
-        wait_for(checkpointed(tmp_path / "cut.partial", 100), proc=proc, timeout=300)
-    finally:
-        stop(proc, signal.SIGKILL)
+    out, proc = _whole_and_killed(tmp_path, capsys, args, 100)
     assert (
         proc.returncode == -signal.SIGKILL and manifest(tmp_path / "cut.partial")["checkpoint"]["steps"] < 384
     )
