@@ -80,8 +80,7 @@ def _compare_models(args: argparse.Namespace) -> int:
     from gearcosim.report.models import write_model_report
 
     def fail(message: str) -> int:
-        print(f"gearcosim compare-models: {message}", file=sys.stderr)
-        return 2
+        return _refusal("compare-models", message)
 
     reports = []
     for item in args.reports:
@@ -103,8 +102,7 @@ def _compare(args: argparse.Namespace) -> int:
     from gearcosim.report.topologies import write_topology_report
 
     def fail(message: str) -> int:
-        print(f"gearcosim compare-support: {message}", file=sys.stderr)
-        return 2
+        return _refusal("compare-support", message)
 
     if not (args.series_sweep / "sweep.nc").is_file():
         return fail(f"{args.series_sweep}: no sweep.nc (run the series study into this folder first)")
@@ -130,3 +128,9 @@ def _compare(args: argparse.Namespace) -> int:
         return fail(str(exc))
     print(out)
     return 0
+
+
+def _refusal(command: str, message: str) -> int:
+    """Print a refusal of ``gearcosim COMMAND`` in one line on stderr; the exit code 2."""
+    print(f"gearcosim {command}: {message}", file=sys.stderr)
+    return 2
