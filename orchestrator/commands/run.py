@@ -25,11 +25,12 @@ Writes one folder: manifest.json (scenario copy, versions, git revision, timings
 statistics), timeseries.nc (NetCDF, xarray) + timeseries.csv + convergence.csv, and figures. The run
 writes into OUT.partial and moves it to OUT when it ends, so OUT never mixes two runs. A folder that
 holds an earlier run is refused unless --overwrite; a second run on the same folder at the same time
-is refused. Ctrl-C (SIGINT, SIGTERM, SIGHUP) stops cleanly: what finished is written and the manifest
-says "interrupted". A run that fails keeps its data up to the last accepted step (manifest "failed").
-A run killed outright (SIGKILL, power loss) leaves its last checkpoint in OUT.partial; --resume OUT
-continues it from there (the engine and unit states are stored with every checkpoint) to the same
-results as a run that was not killed.
+is refused. Ctrl-C (SIGINT, SIGTERM, SIGHUP) stops cleanly: what finished is written, with the state
+at that step, and the manifest says "interrupted". A run that fails keeps its data up to the last
+accepted step (manifest "failed"). A run killed outright (SIGKILL, power loss) leaves its last
+checkpoint in OUT.partial; --resume OUT continues it from there, or an interrupted run from where it
+stopped (the engine and unit states are stored with every checkpoint), to the same results as a run
+that was not stopped.
 
 A scenario with a [sweep] table runs the sweep instead (gearcosim.study), and its report when
 the table asks for one (gearcosim.report); a folder holding a sweep needs --resume (continue it) or
@@ -98,9 +99,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         const=True,
         default=False,
         metavar="OUT",
-        help="continue a run killed before it ended (--resume OUT: the run folder it was given; its "
-        "scenario is the one it started with) from its last checkpoint, to the results it would have "
-        "had; or, with a scenario and --out, the sweep (stored points are kept) or the run stored there",
+        help="continue a run killed or interrupted before it ended (--resume OUT: the run folder it was "
+        "given; its scenario is the one it started with) from its last checkpoint, to the results it "
+        "would have had; or, with a scenario and --out, the sweep (stored points are kept) or the run "
+        "stored there",
     )
     p.set_defaults(func=_run)
 
@@ -135,7 +137,7 @@ def _run(args: argparse.Namespace) -> int:
     if args.resume is not True and args.resume:  # --resume OUT: the run's own scenario
         return _resume(args, Path(args.resume), None)
     if args.scenario is None:
-        _say("give a scenario file, or --resume OUT to continue a run killed before it ended")
+        _say("give a scenario file, or --resume OUT to continue a run killed or interrupted before it ended")
         return 2
     scenario = load_for_command(args.scenario, args.overrides, args.backend)
     if scenario is None:
@@ -214,7 +216,8 @@ def _report(outcome: Any) -> int:
     if outcome.status == "failed":
         _say(f"failed: {outcome.message} (data and manifest in {outcome.folder})")
     elif outcome.status == "interrupted":
-        _say(f"{outcome.message}; the data up to it is in {outcome.folder}")
+        more = f"; continue it with gearcosim run --resume {outcome.folder}" if outcome.resumable else ""
+        _say(f"{outcome.message}; the data up to it is in {outcome.folder}{more}")
     print(outcome.folder)
     return {"complete": 0, "failed": 1, "interrupted": 130}[outcome.status]
 

@@ -408,9 +408,17 @@ def _check_existing(final: Path, shown: Path, overwrite: bool) -> None:
             taken=True,
         )
     if not overwrite:
+        from gearcosim.run.resume import RESUME_FILE  # (resume imports this module)
+
+        resumable = (
+            m.get("status") == "interrupted"
+            and (m.get("resume") or {}).get("resumable")
+            and (final / RESUME_FILE).is_file()
+        )
+        more = f"continue it with gearcosim run --resume {shown}, " if resumable else ""
         raise RunFolderError(
             f"run folder {shown} holds an earlier run (status {m.get('status')}, started "
-            f"{m.get('started')}); give --overwrite to replace it (it is kept until the new run ends), "
-            "or choose another --out",
+            f"{m.get('started')}); {more}give --overwrite to replace it (it is kept until the new run "
+            "ends), or choose another --out",
             taken=True,
         )

@@ -270,8 +270,19 @@ def scenario_of_run(manifest: Mapping[str, Any], folder: Path) -> Scenario:
 # ---------------------------------------------------------------------------------------------------
 # the folder
 # ---------------------------------------------------------------------------------------------------
+def _interrupted_resumable(m: Mapping[str, Any], folder: Path) -> bool:
+    """A run stopped by a signal (manifest ``interrupted``) that kept its resume file."""
+    return (
+        m.get("status") == "interrupted"
+        and bool((m.get("resume") or {}).get("resumable"))
+        and (folder / RESUME_FILE).is_file()
+        and not (folder / RESUME_FILE).is_symlink()
+    )
+
+
 def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
-    """Lock the run folder ``out`` and find the killed run to resume in ``OUT.partial``.
+    """Lock the run folder ``out`` and find the killed run to resume in ``OUT.partial``, or the
+    interrupted one in ``OUT`` (moved back to ``OUT.partial`` to run on there).
 
     The temporary files the killed process left half-written there (``.NAME.*.tmp``,
     :func:`gearcosim.files.write_atomic`) are removed.
@@ -288,7 +299,7 @@ def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
         gearcosim made.
     ResumeError
         Nothing to resume there: no run at all, a folder that is not a run, a run that ended
-        (complete, failed or interrupted: it was moved into place), ``OUT.partial`` not a folder.
+        (complete, failed, or interrupted without its state), ``OUT.partial`` not a folder.
     """
     import os
 
@@ -313,11 +324,23 @@ def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
             )
         if not partial.exists():
             m = read_run_manifest(final) if final.is_dir() else None
+            if m is not None and _interrupted_resumable(m, final):
+                # stopped by a signal at a step, its state stored there: it runs on in OUT.partial
+                # again and is moved into place when it ends, as any run
+                try:
+                    os.rename(final, partial)
+                except OSError as exc:
+                    raise ResumeError(
+                        f"cannot take up the interrupted run in {shown}: cannot move it to {partial.name} "
+                        f"({exc.strerror or exc})",
+                        taken=True,
+                    ) from None
+                return RunTarget(final, lock), m
             if m is not None:
                 raise ResumeError(
                     f"run folder {shown} holds a run that ended (status {m.get('status')}): there is nothing "
-                    "to resume (only a run killed before it ended, left in OUT.partial, resumes); give "
-                    "--overwrite to run it again",
+                    "to resume (only a run killed before it ended, left in OUT.partial, or one interrupted "
+                    "with its state stored, resumes); give --overwrite to run it again",
                     taken=True,
                 )
             if final.exists():

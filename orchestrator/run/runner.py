@@ -75,6 +75,9 @@ class RunOutcome:
         The recorded variables, ``"unit.variable"``.
     notes : list of str
         Warnings for the user (e.g. steps clamped at a damper's contact limit), one line each.
+    resumable : bool
+        An interrupted run that ``gearcosim run --resume`` (:func:`resume_run`) continues from the step
+        it was interrupted at (its resume file is kept).
     """
 
     folder: Path
@@ -83,6 +86,7 @@ class RunOutcome:
     arrays: dict[str, np.ndarray]
     names: list[str]
     notes: list[str] = field(default_factory=list)
+    resumable: bool = False
 
 
 def _variable_info(scenario: Scenario) -> dict[str, tuple[str, str]]:
@@ -237,14 +241,16 @@ def resume_run(
     if not (checkpoint_seconds > 0):
         raise ValueError(f"checkpoint_seconds must be > 0 s, got {checkpoint_seconds!r}")
     target, manifest = claim_resume_folder(out_dir)
+    interrupted = manifest.get("status") == "interrupted"  # taken up from OUT: put back if refused
+    original = dict(manifest)
+    folder = RunFolder(target.partial)
+    folder.manifest = manifest
     try:
         scenario, state = _resumable_state(target.partial, manifest, scenario)
-        folder = RunFolder(target.partial)
-        folder.manifest = manifest
-        original = dict(manifest)
         resumed = {"from_step": state[0]["steps"], "from_t": state[0]["t"], "at": now(), "pid": os.getpid()}
+        running = {"status": "running", "interrupted": False, "error": None} if interrupted else {}
         try:
-            folder.write_manifest(resumed=[*(manifest.get("resumed") or []), resumed])
+            folder.write_manifest(resumed=[*(manifest.get("resumed") or []), resumed], **running)
         except OSError as exc:
             raise RunFolderError(describe_os_error(exc, f"cannot write the run folder {out_dir}")) from None
         if figures is None:
@@ -253,11 +259,16 @@ def resume_run(
             with scratch_dir():
                 outcome = _execute(folder, scenario, progress, checkpoint_seconds, figures, resume=state[1])
         except _NotRestored as exc:  # nothing ran: the folder is left as the kill left it
-            folder.manifest = original
-            with contextlib.suppress(OSError):
-                folder.write_manifest()
             raise ResumeError(str(exc), taken=True) from None
         return _commit(target, outcome, Path(out_dir))
+    except (ResumeError, RunFolderError):
+        folder.manifest = original
+        with contextlib.suppress(OSError):
+            folder.write_manifest()
+        if interrupted:  # the interrupted run goes back where it was
+            with contextlib.suppress(OSError):
+                os.rename(target.partial, target.final)
+        raise
     finally:
         target.release()
 
@@ -398,7 +409,10 @@ def _execute(
                     if bar is not None:
                         bar.update(steps_done - bar.n)
                         bar.set_postfix_str(f"t = {t:.5g} s, {note}", refresh=False)
-                    if stop:
+                    if stop:  # at a step: a resumable run stores its state here (--resume goes on)
+                        if entry.get("resumable"):
+                            with contextlib.suppress(_CheckpointError):  # else the last checkpoint's
+                                checkpoint(t, steps_done)
                         raise RunInterrupted(f"signal {stop.signal}")
                     if _time.perf_counter() - last_checkpoint > checkpoint_seconds:
                         checkpoint(t, steps_done)
@@ -464,8 +478,14 @@ def _finish(
     tic = _time.perf_counter()
     files: list[str] = []
     problems: list[str] = []
-    with contextlib.suppress(OSError):  # a run that ended is moved into place: it cannot resume
-        (folder.path / RESUME_FILE).unlink()
+    resumable = (
+        status == "interrupted"
+        and bool((folder.manifest.get("resume") or {}).get("resumable"))
+        and (folder.path / RESUME_FILE).is_file()
+    )
+    if not resumable:  # a run that ended otherwise cannot resume: its resume file goes
+        with contextlib.suppress(OSError):
+            (folder.path / RESUME_FILE).unlink()
     names, t, values, steps = list(scenario.outputs), np.zeros(0), np.zeros((0, 0)), {}
     if backend is not None:
         try:
@@ -521,4 +541,4 @@ def _finish(
         extra_msg = describe_os_error(exc, "cannot write manifest.json (it still says 'running')")
         message = f"{message}; {extra_msg}" if message else extra_msg
     arrays = {**steps, "t": t, "values": values}
-    return RunOutcome(folder.path, status, message, arrays, names, notes)
+    return RunOutcome(folder.path, status, message, arrays, names, notes, resumable=resumable)

@@ -361,3 +361,108 @@ def test_a_resume_removes_the_temporaries_the_kill_left_and_completes_bit_for_bi
     )
     assert whole.status == "complete"
     _same_results(tmp_path / "whole", out)
+
+
+# --- a run stopped by a signal (Ctrl-C, SIGTERM, SIGHUP) ------------------------------------------
+def _signal_at_checkpoint(monkeypatch: pytest.MonkeyPatch, steps: int, sig=signal.SIGINT) -> None:
+    """Send ``sig`` to this process once a checkpoint of at least ``steps`` steps is written."""
+    import os
+
+    write = RunFolder.write_manifest
+    sent = []
+
+    def write_then_signal(self, **updates):
+        path = write(self, **updates)
+        cp = updates.get("checkpoint")
+        if cp is not None and cp["steps"] >= steps and not sent:
+            sent.append(cp["steps"])
+            os.kill(os.getpid(), sig)
+        return path
+
+    monkeypatch.setattr(RunFolder, "write_manifest", write_then_signal)
+
+
+def _interrupted_run(monkeypatch, scenario, out, steps: int, sig=signal.SIGINT):
+    _signal_at_checkpoint(monkeypatch, steps, sig)
+    o = run_scenario(scenario, out, progress=False, checkpoint_seconds=1e-9, figures=False)
+    monkeypatch.undo()
+    return o
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_run_keeps_its_state_and_resumes_to_the_same_results(tmp_path, monkeypatch, sig):
+    """Stopped by a signal at a step, the run stores its state there (the folder is moved into place,
+    status interrupted): ``--resume`` takes it up from that step, not from an earlier checkpoint."""
+    scenario = load_scenario(QUICKSTART, SHORT, backend="inprocess")
+    whole = run_scenario(scenario, tmp_path / "whole", progress=False, figures=False)
+    o = _interrupted_run(monkeypatch, scenario, tmp_path / "cut", 10, sig)
+    m = manifest(tmp_path / "cut")
+    assert o.status == "interrupted" and o.resumable and m["status"] == "interrupted"
+    assert (tmp_path / "cut" / RESUME_FILE).is_file() and m["checkpoint"]["steps"] == 11
+    outcome = resume_run(tmp_path / "cut", progress=False)
+    assert outcome.status == "complete" and not (tmp_path / "cut.partial").exists()
+    for key, value in whole.arrays.items():
+        assert np.array_equal(value, outcome.arrays[key]), key
+    _same_results(tmp_path / "whole", tmp_path / "cut")
+    m = manifest(tmp_path / "cut")
+    assert [r["from_step"] for r in m["resumed"]] == [11] and m["status"] == "complete"
+    assert m["interrupted"] is False and m["error"] is None
+    assert not (tmp_path / "cut" / RESUME_FILE).exists()
+
+
+def test_the_command_line_says_how_to_continue_an_interrupted_run(tmp_path, monkeypatch, capsys):
+    scenario = load_scenario(QUICKSTART, SHORT, backend="inprocess")
+    o = _interrupted_run(monkeypatch, scenario, tmp_path / "cut", 10)
+    from gearcosim.commands.run import _report
+
+    assert _report(o) == 130
+    err = capsys.readouterr().err
+    assert f"continue it with gearcosim run --resume {tmp_path / 'cut'}" in one_line(err)
+    code, _, err = cli(
+        ["run", QUICKSTART, "--out", tmp_path / "cut", "--backend", "inprocess", *sets(SHORT)], capsys
+    )  # a new run on the folder says how to resume it
+    assert code == 2 and f"continue it with gearcosim run --resume {tmp_path / 'cut'}, give" in one_line(err)
+
+
+def test_a_refused_resume_of_an_interrupted_run_leaves_it_where_it_was(tmp_path, monkeypatch, capsys):
+    scenario = load_scenario(QUICKSTART, SHORT, backend="inprocess")
+    _interrupted_run(monkeypatch, scenario, tmp_path / "cut", 10)
+    before = (tmp_path / "cut" / "manifest.json").read_bytes()
+    monkeypatch.setattr("gearcosim.run.resume.code_digest", lambda: "0123456789abcdef")
+    line = _refused([tmp_path / "cut"], capsys)
+    assert "the code, packages or scenario differ" in line
+    assert not (tmp_path / "cut.partial").exists()
+    assert (tmp_path / "cut" / "manifest.json").read_bytes() == before
+
+
+def test_an_interrupted_run_without_its_state_is_not_resumed(tmp_path, monkeypatch, capsys):
+    scenario = load_scenario(QUICKSTART, SHORT, backend="inprocess")
+    _interrupted_run(monkeypatch, scenario, tmp_path / "cut", 10)
+    (tmp_path / "cut" / RESUME_FILE).unlink()
+    line = _refused([tmp_path / "cut"], capsys)
+    assert "holds a run that ended (status interrupted): there is nothing to resume" in line
+
+
+@pytest.mark.slow
+def test_a_native_run_stopped_with_ctrl_c_resumes_from_the_command_line(tmp_path, capsys):
+    """SIGINT to a command-line run on the native backend: exit 130, the line says how to go on,
+    ``--resume`` ends with the results of an uninterrupted run."""
+    args = ["--backend", "native", "--no-progress", "--no-figures", *sets(["time.n_mesh_periods=600"])]
+    code, _, _ = cli(["run", QUICKSTART, "--out", tmp_path / "whole", *args], capsys)
+    assert code == 0
+    out = tmp_path / "cut"
+    proc = cli_process(["run", QUICKSTART, "--out", out, "--checkpoint-seconds", "0.05", *args])
+    try:
+        wait_for(checkpointed(tmp_path / "cut.partial", 3000), proc=proc, timeout=300)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            stop(proc, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert f"continue it with gearcosim run --resume {out}" in " ".join(err.split())
+    steps = manifest(out)["checkpoint"]["steps"]
+    code, stdout, err = cli(["run", "--resume", out, "--no-progress"], capsys)
+    assert code == 0 and stdout.strip() == str(out), err
+    _same_results(tmp_path / "whole", out)
+    assert manifest(out)["resumed"][0]["from_step"] == steps
