@@ -40,6 +40,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+#: The resume file of a resumable run's folder (gearcosim.run.resume writes and reads it).
+RESUME_FILE = "resume_state.npz"
+
 __all__ = [
     "FolderLock",
     "RunFolderError",
@@ -408,8 +411,6 @@ def _check_existing(final: Path, shown: Path, overwrite: bool) -> None:
             taken=True,
         )
     if not overwrite:
-        from gearcosim.run.resume import RESUME_FILE  # (resume imports this module)
-
         resumable = (
             m.get("status") == "interrupted"
             and (m.get("resume") or {}).get("resumable")

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.run.outdir import RunFolderError
+from gearcosim.run.outdir import RESUME_FILE, RunFolderError
 from gearcosim.scenario import Scenario
 
 __all__ = [
@@ -49,8 +49,6 @@ __all__ = [
     "scenario_of_run",
 ]
 
-#: The resume file of a run folder.
-RESUME_FILE = "resume_state.npz"
 #: Version of the resume file's layout.
 FORMAT = 1
 
