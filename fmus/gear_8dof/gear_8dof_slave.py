@@ -55,6 +55,7 @@ Decisions where the design is silent (also in docs/fmus.md):
 from __future__ import annotations
 
 import math
+import operator
 import sys
 from dataclasses import fields
 from pathlib import Path
@@ -264,6 +265,8 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         self._model_param_names = tuple(
             v.name for v in self.vars.values() if v.causality == Fmi2Causality.parameter
         )
+        # one C call for the key (a master restores the state, and so checks the key, every iteration)
+        self._param_getter = operator.attrgetter(*self._model_param_names, "_model_param_names")
         self._register_parameter(
             "n_substeps", 8, Fmi2Variability.tunable, "RK4 sub-steps per communication step, >= 1 [1]"
         )
@@ -309,7 +312,7 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
 
     def _param_key(self) -> tuple:
         """The values of every model parameter (n_substeps excluded: it is not part of the model)."""
-        return tuple(getattr(self, n) for n in self._model_param_names)
+        return self._param_getter(self)[:-1]
 
     def _make_pair(self) -> GearPair:
         pair = GearPair(self._gear_params())

@@ -66,6 +66,7 @@ each step with one relaxed step of ``omega0`` and may reuse the difference colum
 
 from __future__ import annotations
 
+import math
 import time as _time
 import warnings
 from collections.abc import Callable, Mapping, Sequence
@@ -165,6 +166,20 @@ class NonConvergenceError(RuntimeError):
         )
 
 
+#: Vectors up to this size are reduced in Python floats (numpy's call overhead dominates there).
+_SMALL = 64
+
+
+def _amax(x: np.ndarray) -> float:
+    """``max |x|`` (0 for an empty ``x``), NaN where ``x`` holds a NaN (so a residual never passes
+    a tolerance by a NaN): the tear vectors are a few forces, where a Python reduction is 3x cheaper
+    than numpy's."""
+    if x.size > _SMALL:
+        return float(np.max(np.abs(x), initial=0.0))
+    v = x.tolist()
+    return math.nan if math.isnan(sum(v)) else max(map(abs, v), default=0.0)
+
+
 class _Relaxation:
     """Relaxation of the tear variables within one step."""
 
@@ -200,11 +215,10 @@ class _Relaxation:
                 self.W.insert(0, ut - self.ut_prev)
             cols_V = self.V + self._old_V
             cols_W = self.W + self._old_W
-            if cols_V:
-                V = np.column_stack(cols_V)
-                W = np.column_stack(cols_W)
+            if cols_V:  # rows stacked and transposed: no copy before LAPACK's (column-major)
+                V = np.array(cols_V).T
                 c, *_ = np.linalg.lstsq(V, -r, rcond=1e-10)
-                nxt = ut + W @ c
+                nxt = ut + c @ np.array(cols_W)
             else:
                 nxt = u + self.s.omega0 * r
         self.r_prev, self.ut_prev = r, ut
@@ -291,7 +305,8 @@ class Master:
             self._set_inputs = self._set_inputs_typed  # type: ignore[method-assign]
             self._record = self._record_typed  # type: ignore[method-assign]
         self._relax = _Relaxation(self.settings)
-        self._u_prev: np.ndarray | None = None
+        self._u_prev: np.ndarray | None = None  # the tear values one and two steps back (predictor)
+        self._u_prev2: np.ndarray | None = None
         self._warned = False
         self._segment: tuple[float, int] | None = None  # (t0, steps done) of the run() going on
         self._step_end: set[str] = set()  # units reading inputs at the step's end (initialize)
@@ -421,7 +436,7 @@ class Master:
             self._read_outputs(u)
         self.t = start_time
         self._u = self._tear()
-        self._u_prev = None
+        self._u_prev = self._u_prev2 = None
         self._record(start_time)
 
     def _read_outputs(self, unit: Unit) -> None:
@@ -499,8 +514,11 @@ class Master:
         s = self.settings
         t = self.t
         u = self._u.copy()
-        if s.predictor == "linear" and self._u_prev is not None:
-            u = 2.0 * self._u - self._u_prev
+        if s.predictor != "constant" and self._u_prev is not None:
+            if s.predictor == "quadratic" and self._u_prev2 is not None:
+                u = 3.0 * (self._u - self._u_prev) + self._u_prev2
+            else:  # linear (and quadratic's second step)
+                u = 2.0 * self._u - self._u_prev
         for entry in self._tables:  # before the states are saved: a restore keeps these inputs
             if entry[0].name in self._step_end:  # the value the unit ramps to (module docstring)
                 self._apply_table(entry, t + h, after_event=False)
@@ -508,10 +526,10 @@ class Master:
                 self._apply_table(entry, t, after_event=True)
         if s.mode == "explicit":
             ut, _ = self._gauss_seidel_pass(t, h, u, rollback=False)
-            stats = StepStats(1, float(np.max(np.abs(ut - u), initial=0.0)), 0.0, True)
+            stats = StepStats(1, _amax(ut - u), 0.0, True)
         else:
             stats = self._iterate(t, h, u)
-        self._u_prev, self._u = self._u, self._tear()
+        self._u_prev2, self._u_prev, self._u = self._u_prev, self._u, self._tear()
         self.t = t + h
         rec = self.recording
         rec.step_t.append(self.t)
@@ -532,6 +550,8 @@ class Master:
         tol_f = tol_y = 0.0
         disc = self._disc_idx if self._disc_idx.size else None
         changed: list[str] = []
+        estimate = s.displacement_residual == "estimate"
+        du = 0.0  # size of the last tear update
         try:
             for k in range(1, s.max_iterations + 1):
                 if k > 1:
@@ -543,18 +563,22 @@ class Master:
                 if disc is not None:
                     moved = np.flatnonzero(self._signal[disc] != before)
                     changed = [self._disc_names[i] for i in moved]
-                res_f = float(np.max(np.abs(ut - u), initial=0.0))
-                tol_f = s.atol_force + s.rtol * float(np.max(np.abs(ut), initial=0.0))
+                res_f = _amax(ut - u)
+                tol_f = s.atol_force + s.rtol * _amax(ut)
                 if y_prev is not None:
-                    res_y = float(np.max(np.abs(y - y_prev), initial=0.0))
-                    tol_y = s.atol_displacement + s.rtol * float(np.max(np.abs(y), initial=0.0))
+                    res_y = _amax(y - y_prev)
+                    if estimate and res_f < du:  # contracting: the change times the contraction
+                        res_y *= res_f / du
+                    tol_y = s.atol_displacement + s.rtol * _amax(y)
                 if res_f <= tol_f and y_prev is not None and res_y <= tol_y and not changed:
                     relax.accept()
                     return StepStats(k, res_f, res_y, True)
                 if k == s.max_iterations:
                     break
                 y_prev = y
-                u = relax.update(u, ut)
+                u_next = relax.update(u, ut)
+                du = _amax(u_next - u)
+                u = u_next
         finally:
             for x, st in zip(stateful, saved, strict=True):
                 x.free_state(st)

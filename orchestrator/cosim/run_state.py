@@ -56,6 +56,8 @@ def master_run_state(master: Any) -> dict[str, np.ndarray]:
         "u": master._u.copy(),
         "u_prev": master._u_prev.copy() if master._u_prev is not None else np.zeros(0),
         "has_u_prev": np.bool_(master._u_prev is not None),
+        "u_prev2": master._u_prev2.copy() if master._u_prev2 is not None else np.zeros(0),
+        "has_u_prev2": np.bool_(master._u_prev2 is not None),
         "signal": master._signal.copy(),
         "iqn_V": np.array(relax._old_V).reshape(len(relax._old_V), n_tear),
         "iqn_W": np.array(relax._old_W).reshape(len(relax._old_W), n_tear),
@@ -103,6 +105,7 @@ def restore_master_run_state(master: Any, state: Mapping[str, np.ndarray]) -> No
     master._segment = (float(seg[0]), int(seg[1])) if seg.size else None
     master._u = np.array(state["u"], dtype=np.float64)
     master._u_prev = np.array(state["u_prev"], dtype=np.float64) if bool(state["has_u_prev"]) else None
+    master._u_prev2 = np.array(state["u_prev2"], dtype=np.float64) if bool(state["has_u_prev2"]) else None
     master._signal[:] = state["signal"]
     master._relax._old_V = [np.array(c) for c in state["iqn_V"]]
     master._relax._old_W = [np.array(c) for c in state["iqn_W"]]

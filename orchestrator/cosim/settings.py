@@ -33,9 +33,16 @@ class MasterSettings:
         First (Aitken, IQN-ILS) or constant relaxation factor, in (0, 1].
     iqn_reuse : int
         Number of previous steps whose IQN-ILS columns are reused (0: none).
-    predictor : {"constant", "linear"}
-        Tear guess at the start of a step.
+    predictor : {"constant", "linear", "quadratic"}
+        Tear guess at the start of a step: the last step's values, or extrapolated through the last
+        two or three steps' values.
     on_nonconvergence : {"error", "warn"}
+    displacement_residual : {"change", "estimate"}
+        What the displacement check of an iteration compares with its tolerance: ``"change"`` the
+        change of the leader's coupled outputs since the last iteration; ``"estimate"`` that change
+        scaled by the contraction of the force residual over the last update (``res_f / |du|``, where
+        below 1): an estimate of their distance to the converged values, which lets a step end at its
+        second iteration after a large first correction (a poor predictor).
     """
 
     mode: Literal["iterative", "explicit"] = "iterative"
@@ -46,8 +53,9 @@ class MasterSettings:
     relaxation: Literal["aitken", "iqn-ils", "constant"] = "aitken"
     omega0: float = 0.5
     iqn_reuse: int = 0
-    predictor: Literal["constant", "linear"] = "constant"
+    predictor: Literal["constant", "linear", "quadratic"] = "constant"
     on_nonconvergence: Literal["error", "warn"] = "error"
+    displacement_residual: Literal["change", "estimate"] = "change"
 
     def __post_init__(self) -> None:
         for key, choices in SETTING_CHOICES.items():
@@ -78,8 +86,9 @@ class SettingError(ValueError):
 SETTING_CHOICES: dict[str, tuple[str, ...]] = {
     "mode": ("iterative", "explicit"),
     "relaxation": ("aitken", "iqn-ils", "constant"),
-    "predictor": ("constant", "linear"),
+    "predictor": ("constant", "linear", "quadratic"),
     "on_nonconvergence": ("error", "warn"),
+    "displacement_residual": ("change", "estimate"),
 }
 #: The allowed ranges of the numeric settings (``max_iterations``: iterative mode only).
 SETTING_RANGES: dict[str, Interval] = {

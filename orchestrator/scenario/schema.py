@@ -64,6 +64,7 @@ SCHEMA: dict[str, Any] = {
         "iqn_reuse": int,
         "predictor": str,
         "on_nonconvergence": str,
+        "displacement_residual": str,
     },
     "units": dict,
     "coupling": {"connections": list},

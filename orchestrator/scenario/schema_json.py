@@ -66,6 +66,8 @@ KEY_TEXT: dict[str, str] = {
     "master.iqn_reuse": "IQN-ILS: steps whose columns are reused [1]",
     "master.predictor": "tear guess at the start of a step",
     "master.on_nonconvergence": "stop and say where, or accept, warn and count",
+    "master.displacement_residual": "the displacement check: the change since the last iteration, or "
+    "that change scaled by the force residual's contraction (an estimate of the distance to convergence)",
     "units": "the units of the co-simulation by name (names without '.')",
     "unit.fmu": "a built-in (built on demand into the per-user cache) or the path of an FMI 2.0 "
     "co-simulation FMU, relative to the scenario file",

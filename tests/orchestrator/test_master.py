@@ -96,7 +96,7 @@ def test_records_iterations_and_residuals_within_tolerance():
     assert stats["steps"] == 50 and stats["nonconverged_steps"] == 0
 
 
-def strong_coupling(relaxation, max_iterations=60):
+def strong_coupling(relaxation, max_iterations=60, **extra):
     # c h / (2 m) = 3: the plain Gauss-Seidel fixed point map has gain ~3 and diverges.
     s = MasterSettings(
         relaxation=relaxation,
@@ -106,6 +106,7 @@ def strong_coupling(relaxation, max_iterations=60):
         atol_displacement=1e-15,
         max_iterations=max_iterations,
         on_nonconvergence="error",
+        **extra,
     )
     a = InProcessUnit("a", load_slave_class("GcsToyMass"))
     b = InProcessUnit("b", load_slave_class("LinearBearing"), memoryless=True)
@@ -247,6 +248,23 @@ def test_linear_predictor_and_iqn_reuse_save_iterations():
     base = run_bearing(2e-3, MasterSettings(**tight), t_end=0.1)[0]["iterations"].sum()
     lin = run_bearing(2e-3, MasterSettings(**tight, predictor="linear"), t_end=0.1)[0]["iterations"].sum()
     assert lin < base
+    # the quadratic predictor: closer first iterates, so fewer steps need a third iteration where
+    # the tolerance allows ending at the second (rtol 1e-6, the displacement estimate)
+    ending = {
+        "rtol": 1e-6,
+        "atol_force": 1e-8,
+        "atol_displacement": 1e-11,
+        "omega0": 1.0,
+        "displacement_residual": "estimate",
+    }
+    by = {
+        p: run_bearing(2e-3, MasterSettings(**ending, predictor=p), t_end=0.1)[0]
+        for p in ("linear", "quadratic")
+    }
+    assert by["quadratic"]["iterations"].sum() < 0.9 * by["linear"]["iterations"].sum()
+    ref, _ = run_bearing(2e-3, MasterSettings(**tight), t_end=0.1)
+    scale = np.max(np.abs(ref["values"]), axis=0)
+    assert np.all(np.max(np.abs(by["quadratic"]["values"] - ref["values"]), axis=0) <= 1e-5 * scale)
     iqn = run_bearing(2e-3, MasterSettings(**tight, relaxation="iqn-ils"), t_end=0.1)[0]["iterations"].sum()
     reuse = run_bearing(2e-3, MasterSettings(**tight, relaxation="iqn-ils", iqn_reuse=3), t_end=0.1)[0][
         "iterations"
@@ -266,3 +284,33 @@ def test_the_displacement_residual_alone_keeps_a_step_iterating():
     assert np.all(arr["converged"]) and np.all(arr["iterations"] > 2), arr["iterations"]
     assert np.all(arr["residual_displacement"] <= 1e-14 + 1e-10 * 0.06)
     np.testing.assert_allclose(arr["values"], ref["values"], rtol=1e-7, atol=1e-13)
+
+
+def test_the_displacement_estimate_ends_steps_sooner_at_the_same_solution():
+    """``displacement_residual = "estimate"`` scales the change of the leader's outputs by the force
+    residual's contraction: after the predictor's large first correction a step can end at its second
+    iteration, on the solution the change criterion reaches (tight tolerances on both)."""
+    tight = {"rtol": 1e-10, "atol_force": 1e-12, "atol_displacement": 1e-14, "max_iterations": 60}
+    common = {**tight, "predictor": "linear", "omega0": 1.0}
+    ref, _ = run_bearing(1e-3, MasterSettings(**tight), t_end=0.1)
+    change, _ = run_bearing(1e-3, MasterSettings(**common), t_end=0.1)
+    est, rec = run_bearing(1e-3, MasterSettings(**common, displacement_residual="estimate"), t_end=0.1)
+    assert rec.statistics()["nonconverged_steps"] == 0
+    assert est["iterations"].sum() < change["iterations"].sum(), (est["iterations"], change["iterations"])
+    np.testing.assert_allclose(est["values"], ref["values"], rtol=1e-8, atol=1e-13)
+    np.testing.assert_allclose(change["values"], ref["values"], rtol=1e-8, atol=1e-13)
+    # the estimate is what the step was accepted on: within tolerance, and below the plain change
+    assert np.all(est["residual_displacement"] <= 1e-14 + 1e-10 * 0.06)
+
+
+def test_the_displacement_estimate_keeps_a_strongly_coupled_step_iterating_to_the_same_solution():
+    """The case plain Gauss-Seidel diverges on (gain ~3): the relaxation has to tame the iteration, so
+    the force residual does not contract steadily; the estimate accepts no step sooner than the
+    change criterion would allow to a wrong answer: the same solution, every step converged."""
+    for relaxation in ("aitken", "iqn-ils"):
+        change = strong_coupling(relaxation)
+        est = strong_coupling(relaxation, displacement_residual="estimate")
+        assert all(est.converged)
+        np.testing.assert_allclose(
+            est.as_arrays()["values"], change.as_arrays()["values"], rtol=1e-7, atol=1e-12
+        )

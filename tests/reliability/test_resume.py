@@ -88,16 +88,17 @@ def _same_results(a, b) -> None:
 @pytest.mark.parametrize(
     "path, sets_, at",
     [
-        # every master state that persists across steps: IQN-ILS columns reused, the linear predictor
+        # every master state that persists across steps: IQN-ILS columns reused, the quadratic
+        # predictor's two earlier steps
         (
             QUICKSTART,
-            [*SHORT, "master.relaxation=iqn-ils", "master.iqn_reuse=2", "master.predictor=linear"],
+            [*SHORT, "master.relaxation=iqn-ils", "master.iqn_reuse=2", "master.predictor=quadratic"],
             20,
         ),
         # the elastic ring: a damper with its own state (not memoryless), restored from its FMU state
         (ELASTIC, ["time.n_mesh_periods=1", "time.steps_per_mesh_period=16"], 6),
     ],
-    ids=["iqn-ils-linear", "elastic-ring"],
+    ids=["iqn-ils-quadratic", "elastic-ring"],
 )
 def test_an_inprocess_run_stopped_at_a_checkpoint_resumes_to_the_same_results(
     tmp_path, monkeypatch, path, sets_, at
