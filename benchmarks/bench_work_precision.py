@@ -13,8 +13,8 @@ The work is the simulation time alone (the manifest's ``simulate_s``; libcosim: 
 - ``explicit``: our explicit pass (one Gauss-Seidel pass a step);
 - ``iterative``: our block iteration with the scenario's settings (Aitken, rtol 1e-6);
 - ``fast``: the iteration tuned for fewer iterations (:data:`benchmarks.bench_iteration.FAST`: the
-  linear predictor, a full first correction, rtol 1e-4, the displacement estimate) with IQN-ILS
-  reusing two steps' columns;
+  quadratic predictor, a full first correction, rtol 1e-4, the displacement estimate), Aitken;
+  ``fast-iqn`` the same with IQN-ILS reusing two steps' columns;
 - ``libcosim``: libcosimpy's fixed-step Jacobi-like execution of ``gearcosim export-ssp``'s file, in a
   subprocess (a host that knows nothing of ours).
 
@@ -43,13 +43,14 @@ SCENARIO = REPO / "scenarios" / "standalone_damper.toml"
 QUICKSTART = REPO / "scenarios" / "quickstart.toml"
 STOP = 0.00512
 REF_STEP = 5e-7
-STEPS = (1.6e-5, 8e-6, 4e-6, 2e-6)
+STEPS = (1.6e-5, 1e-5, 8e-6, 4e-6, 2e-6)
 REPEATS = 3
 VELOCITIES = ("gear.vx_p", "gear.vy_p", "gear.vx_g", "gear.vy_g")
 MASTERS = {
     "explicit": ["master.mode=explicit"],
     "iterative": [],
-    "fast": [*FAST, "master.relaxation=iqn-ils", "master.iqn_reuse=2"],
+    "fast": [*FAST, "master.relaxation=aitken"],
+    "fast-iqn": [*FAST, "master.relaxation=iqn-ils", "master.iqn_reuse=2"],
 }
 #: libcosim in its own process: times the step loop, saves the velocities after every step.
 LIBCOSIM = """

@@ -13,6 +13,7 @@ from typing import Any
 
 from gearcosim.run.backends import Backend, CosimBackend, NativeBackend, build_units, make_backend
 from gearcosim.run.contact import ContactLimit, ContactWatch
+from gearcosim.run.data import MasterSteps, RunData
 from gearcosim.run.folder import RunFolder, read_manifest
 from gearcosim.run.outdir import (
     FolderLock,
@@ -34,8 +35,10 @@ __all__ = [
     "ContactWatch",
     "CosimBackend",
     "FolderLock",
+    "MasterSteps",
     "NativeBackend",
     "ResumeError",
+    "RunData",
     "RunFolder",
     "RunFolderError",
     "RunInterrupted",

@@ -28,6 +28,7 @@ from gearcosim.cosim.master import Master, NonConvergenceError, StepStats
 from gearcosim.cosim.units import FmuUnit, InProcessUnit, Unit
 from gearcosim.native import CoupledSystem, integrate_system, recorded_values
 from gearcosim.run.contact import ContactLimit, ContactWatch, damper_kernel
+from gearcosim.run.data import RunData
 from gearcosim.scenario import Scenario
 from gearcosim.status import step
 
@@ -82,8 +83,8 @@ class Backend:
         """Advance to ``scenario.stop`` (timed as ``t_sim``)."""
         raise NotImplementedError
 
-    def data(self) -> tuple[list[str], np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        """``(names, t, values, per-step arrays)`` recorded so far."""
+    def data(self) -> RunData:
+        """What the run recorded so far."""
         raise NotImplementedError
 
     def attrs(self) -> dict[str, Any]:
@@ -184,9 +185,8 @@ class CosimBackend(Backend):
             self.t_sim = _time.perf_counter() - t0
             self.t = self.master.t
 
-    def data(self) -> tuple[list[str], np.ndarray, np.ndarray, dict[str, np.ndarray]]:
-        arr = self.master.recording.as_arrays()
-        return self.master.recording.names, arr["t"], arr["values"], arr
+    def data(self) -> RunData:
+        return RunData.from_recording(self.master.recording)
 
     def attrs(self) -> dict[str, Any]:
         s = self.scenario
@@ -407,13 +407,13 @@ class NativeBackend(Backend):
             self.watch.count(unit, t_c[1:], y_c[1:, idx])
         return t_c, y_c, message
 
-    def data(self) -> tuple[list[str], np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    def data(self) -> RunData:
         names = list(self.scenario.outputs)
         if self.system is None:
-            return names, np.zeros(0), np.zeros((0, len(names))), {}
+            return RunData(names, np.zeros(0), np.zeros((0, len(names))))
         for i in range(len(self._values), len(self._ys)):  # each chunk once (row by row: same numbers)
             self._values.append(recorded_values(self.system, self.wiring, names, self._ts[i], self._ys[i]))
-        return names, np.concatenate(self._ts), np.concatenate(self._values), {}
+        return RunData(names, np.concatenate(self._ts), np.concatenate(self._values))
 
     def attrs(self) -> dict[str, Any]:
         s = self.scenario

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 from gearcosim.files import json_default, netcdf_bytes, write_atomic, write_atomic_group
+from gearcosim.run.data import RunData
 
 __all__ = ["RunFolder", "read_manifest"]
 
@@ -64,10 +65,7 @@ class RunFolder:
 
     def write_timeseries(
         self,
-        names: list[str],
-        t: np.ndarray,
-        values: np.ndarray,
-        steps: Mapping[str, np.ndarray],
+        data: RunData,
         var_info: Mapping[str, tuple[str, str]],
         attrs: Mapping[str, Any],
         csv: bool = True,
@@ -77,52 +75,47 @@ class RunFolder:
 
         Parameters
         ----------
-        names : list of str
-            Recorded variables ("unit.variable").
-        t : ndarray (n,)
-            Recorded times (s).
-        values : ndarray (n, len(names))
-            Reals, Integers and Booleans (0, 1) as float64; String columns are in ``steps["text"]``.
-        steps : mapping
-            Per-step arrays: ``step_t``, ``iterations``, ``residual_force``, ``residual_displacement``,
-            ``converged``; and, from a typed recording (:meth:`gearcosim.cosim.Recording.as_arrays`),
-            ``types`` (value type per name; absent: all Real) and ``text`` (the String columns).
+        data : RunData
+            What the run recorded (the master's statistics of each step, where a master ran, go into
+            ``timeseries.nc`` and ``convergence.csv`` too).
         var_info : mapping
             ``name -> (units, description)``.
         attrs : mapping
             Global attributes (scalars or strings).
+        csv : bool
+            Also write ``timeseries.csv``, its units sidecar and ``convergence.csv``.
         extra : sequence of (name, write)
             Further files of the folder written in the same group (a checkpoint's resume file,
             :mod:`gearcosim.run.resume`): ``write(path)`` writes one to ``path``.
         """
         import xarray as xr
 
-        types = [str(x) for x in steps.get("types", ())] or ["Real"] * len(names)
-        columns = [_column(types[j], values[:, j], steps.get("text"), j) for j in range(len(names))]
+        names, t, values, types, steps = data.names, data.t, data.values, data.types, data.steps
+        columns = [_column(types[j], values[:, j], data.text, j) for j in range(len(names))]
         data_vars: dict[str, Any] = {}
         for j, n in enumerate(names):
             units, desc = var_info.get(n, ("", ""))
             data_vars[n] = ("time", columns[j], {"units": units, "long_name": desc})
-        step_t = np.asarray(steps.get("step_t", np.zeros(0)))
-        if step_t.size:
+        step_t = steps.t if steps is not None else np.zeros(0)
+        if steps is not None and step_t.size:
             data_vars["iterations"] = (
                 "step",
-                np.asarray(steps["iterations"], dtype=np.int64),
+                np.asarray(steps.iterations, dtype=np.int64),
                 {"long_name": "master iterations of the step"},
             )
             data_vars["residual_force"] = (
                 "step",
-                np.asarray(steps["residual_force"]),
+                np.asarray(steps.residual_force),
                 {"units": "N", "long_name": "final force residual max|F~ - F|"},
             )
             data_vars["residual_displacement"] = (
                 "step",
-                np.asarray(steps["residual_displacement"]),
+                np.asarray(steps.residual_displacement),
                 {"long_name": "final residual of the leader's coupled outputs (SI units of each)"},
             )
             data_vars["converged"] = (
                 "step",
-                np.asarray(steps["converged"], dtype=np.int8),
+                np.asarray(steps.converged, dtype=np.int8),
                 {"long_name": "1 if the step met the tolerances"},
             )
         coords = {"time": ("time", np.asarray(t), {"units": "s", "long_name": "time"})}
@@ -157,13 +150,13 @@ class RunFolder:
                 np.column_stack(
                     [
                         step_t,
-                        steps.get("iterations", []),
-                        steps.get("residual_force", []),
-                        steps.get("residual_displacement", []),
-                        steps.get("converged", []),
+                        steps.iterations,
+                        steps.residual_force,
+                        steps.residual_displacement,
+                        steps.converged,
                     ]
                 )
-                if step_t.size
+                if steps is not None and step_t.size
                 else np.zeros((0, 5))
             )
             group.append(

@@ -29,6 +29,7 @@ import contextlib
 import os
 import time as _time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,7 @@ import numpy as np
 from gearcosim.cosim.interface import UnitTerminated, physical_unit
 from gearcosim.plots.run import plot_run
 from gearcosim.run.backends import Backend, make_backend
+from gearcosim.run.data import RunData
 from gearcosim.run.folder import RunFolder
 from gearcosim.run.outdir import RunFolderError, RunTarget, claim_run_folder, describe_os_error
 from gearcosim.run.provenance import environment, now
@@ -69,12 +71,10 @@ class RunOutcome:
         ``complete``, ``failed`` or ``interrupted``.
     message : str or None
         Why it failed or stopped.
-    arrays : dict
-        ``t`` (s) and ``values`` (recorded variables, SI), and per-step arrays of the master.
-    names : list of str
-        The recorded variables, ``"unit.variable"``.
     notes : list of str
         Warnings for the user (e.g. steps clamped at a damper's contact limit), one line each.
+    data : RunData
+        What the run recorded (``arrays`` and ``names`` are views of it).
     resumable : bool
         An interrupted run that ``gearcosim run --resume`` (:func:`resume_run`) continues from the step
         it was interrupted at (its resume file is kept).
@@ -83,10 +83,20 @@ class RunOutcome:
     folder: Path
     status: str
     message: str | None
-    arrays: dict[str, np.ndarray]
-    names: list[str]
+    data: RunData
     notes: list[str] = field(default_factory=list)
     resumable: bool = False
+
+    @property
+    def arrays(self) -> dict[str, np.ndarray]:
+        """``t`` (s) and ``values`` (recorded variables, SI), and the master's per-step arrays
+        (:meth:`RunData.as_arrays`)."""
+        return self.data.as_arrays()
+
+    @property
+    def names(self) -> list[str]:
+        """The recorded variables, ``"unit.variable"``."""
+        return self.data.names
 
 
 def _variable_info(scenario: Scenario) -> dict[str, tuple[str, str]]:
@@ -344,9 +354,8 @@ def _execute(
     last_checkpoint = _time.perf_counter()
 
     def write(extra: list[tuple[str, Any]] | None = None) -> list[str]:
-        names, t, values, steps = backend.data()
         return folder.write_timeseries(
-            names, t, values, steps, info, backend.attrs(), csv=scenario.csv, extra=extra or []
+            backend.data(), info, backend.attrs(), csv=scenario.csv, extra=extra or []
         )
 
     entry = folder.manifest.get("resume") or {}
@@ -440,7 +449,7 @@ def _execute(
             except Exception as exc:  # a unit that fails to terminate does not hide the run's outcome
                 message = (message + "; " if message else "") + f"closing the units: {exc}"
     with interruptible():  # the data is written whole even if a signal arrives now (a second one stops)
-        return _finish(folder, scenario, backend, status, message, detail, write, figures, ended)
+        return _finish(folder, scenario, backend, _Ending(status, message, detail, ended), write, figures)
 
 
 class _NotRestored(Exception):
@@ -459,22 +468,40 @@ def _at(backend: Backend | None, text: str) -> str:
     return f"t = {_t(backend):.9g} s: {text}"
 
 
+@dataclass
+class _Ending:
+    """How a run's stepping ended, before its files are written (:func:`_finish`).
+
+    Attributes
+    ----------
+    status : str
+        ``complete``, ``failed`` or ``interrupted``.
+    message : str or None
+        Why it failed or stopped.
+    detail : str or None
+        The traceback of a program error.
+    ended : dict or None
+        A unit ended the simulation before ``time.stop`` (unit, time, reason): recorded as
+        ``ended_by`` in the manifest and said in the notes.
+    """
+
+    status: str
+    message: str | None = None
+    detail: str | None = None
+    ended: dict[str, Any] | None = None
+
+
 def _finish(
     folder: RunFolder,
     scenario: Scenario,
     backend: Backend | None,
-    status: str,
-    message: str | None,
-    detail: str | None,
-    write: Any,
+    ending: _Ending,
+    write: Callable[[], list[str]],
     figures: bool | None,
-    ended: dict[str, Any] | None = None,
 ) -> RunOutcome:
-    """Write the data, the figures and the final manifest; a failure here makes the run ``failed``.
-
-    ``ended``: a unit ended the simulation before ``time.stop`` (unit, time, reason): recorded as
-    ``ended_by`` in the manifest and said in the notes.
-    """
+    """Write the data (``write``), the figures and the final manifest; a failure here makes the run
+    ``failed``."""
+    status, message, detail, ended = ending.status, ending.message, ending.detail, ending.ended
     tic = _time.perf_counter()
     files: list[str] = []
     problems: list[str] = []
@@ -486,18 +513,18 @@ def _finish(
     if not resumable:  # a run that ended otherwise cannot resume: its resume file goes
         with contextlib.suppress(OSError):
             (folder.path / RESUME_FILE).unlink()
-    names, t, values, steps = list(scenario.outputs), np.zeros(0), np.zeros((0, 0)), {}
+    data = RunData(list(scenario.outputs), np.zeros(0), np.zeros((0, len(scenario.outputs))))
     if backend is not None:
         try:
             files = write()
-            names, t, values, steps = backend.data()
+            data = backend.data()
         except OSError as exc:
             problems.append(describe_os_error(exc, "cannot write the data"))
         except Exception as exc:
             problems.append(f"cannot write the data: {type(exc).__name__}: {exc}")
             detail = detail or traceback.format_exc()
     want_figures = scenario.figures if figures is None else figures
-    if want_figures and status != "interrupted" and len(t) > 2 and not problems:
+    if want_figures and status != "interrupted" and len(data.t) > 2 and not problems:
         try:
             files += plot_run(folder.path)
         except OSError as exc:
@@ -540,5 +567,4 @@ def _finish(
         status = "failed"
         extra_msg = describe_os_error(exc, "cannot write manifest.json (it still says 'running')")
         message = f"{message}; {extra_msg}" if message else extra_msg
-    arrays = {**steps, "t": t, "values": values}
-    return RunOutcome(folder.path, status, message, arrays, names, notes, resumable=resumable)
+    return RunOutcome(folder.path, status, message, data, notes, resumable=resumable)
