@@ -15,7 +15,11 @@ Block iteration, per communication step [t, t + h] (docs/design.md section 6):
 4. residuals: force r_F = max |u~_k - u_k| against ``atol_force + rtol * max |u~_k|``; displacement
    r_y = max |y_k - y_(k-1)| against ``atol_displacement + rtol * max |y_k|`` (leader outputs in their
    SI units: m and m/s). Both must pass; the displacement residual needs two sweeps, so a converged step
-   costs at least two iterations;
+   costs at least two iterations. With ``displacement_residual = "estimate"`` r_y is that change
+   times the force residual's contraction over the last update, ``r_F / max |u_k - u_(k-1)|`` where
+   below 1 (y follows u through the leader's step, so its distance to the converged values shrinks
+   as u's does): after a poor predictor's large first correction a step can end at its second
+   iteration instead of a third that only confirms it;
 5. if not converged: relax the forces (Aitken's dynamic relaxation or IQN-ILS), restore the saved
    states and repeat from 2, up to ``max_iterations``;
 6. accept: free the saved states; the last u~ is the predictor of the next step.
@@ -59,9 +63,11 @@ master built and initialised from the same scenario, and :meth:`Master.run` then
 same times and recorded steps, so the continued run is bit-identical to one that was not stopped.
 
 Decisions where the design is silent: the tear predictor is the last accepted force (``"constant"``)
-or its linear extrapolation (``"linear"``); Aitken restarts each step from ``omega0``; IQN-ILS starts
-each step with one relaxed step of ``omega0`` and may reuse the difference columns of the last
-``iqn_reuse`` steps; columns are filtered by a QR-based least squares (``rcond = 1e-10``).
+or its extrapolation through the last two (``"linear"``) or three (``"quadratic"``) steps; Aitken
+restarts each step from ``omega0``; IQN-ILS starts each step with one relaxed step of ``omega0`` and
+may reuse the difference columns of the last ``iqn_reuse`` steps; its least-squares problem is solved
+by LAPACK's SVD-based ``gelsd`` (singular values below ``rcond = 1e-10`` of the largest dropped: the
+minimum-norm solution where the columns are dependent).
 """
 
 from __future__ import annotations
@@ -74,6 +80,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from gearcosim.cosim.exchange import RealExchange, make_exchange
 from gearcosim.cosim.recording import Recording, StepStats
 from gearcosim.cosim.settings import SETTING_CHOICES, SETTING_RANGES, MasterSettings
 from gearcosim.cosim.signals import StringTable, TimedInputs, by_type, connection_problem
@@ -298,12 +305,18 @@ class Master:
                 for vtype, group in by_type(u.variables, names).items()
             ]
             self._tables.append((u, table, chans))
-        # Units with non-Real couplings or recordings take the typed path; Reals alone keep the
-        # original methods (the fast path), unchanged.
-        if self._rec_typed or any(self._out_typed.values()) or any(self._in_typed.values()):
-            self._read_outputs = self._read_outputs_typed  # type: ignore[method-assign]
-            self._set_inputs = self._set_inputs_typed  # type: ignore[method-assign]
-            self._record = self._record_typed  # type: ignore[method-assign]
+        # How values move: Reals alone take the fast path; units with non-Real couplings or
+        # recordings the typed one (gearcosim.cosim.exchange), chosen once here.
+        real = RealExchange(
+            self._signal,
+            self._out_ch,
+            self._out_slice,
+            self._in_ch,
+            self._in_idx,
+            self._rec_ch,
+            self.recording,
+        )
+        self._io = make_exchange(real, self._out_typed, self._in_typed, self._rec_typed, self._strings)
         self._relax = _Relaxation(self.settings)
         self._u_prev: np.ndarray | None = None  # the tear values one and two steps back (predictor)
         self._u_prev2: np.ndarray | None = None
@@ -411,7 +424,7 @@ class Master:
 
         def leader_init(leader: Unit) -> None:
             set_fixed(leader)
-            self._read_outputs(leader)
+            self._io.read_outputs(leader)
             for f in self.followers:
                 f.initialize(
                     start_time,
@@ -419,12 +432,12 @@ class Master:
                     unit_parameters(f, parameters.get(f.name, {})),
                     in_initialization=feed,
                 )
-                self._read_outputs(f)
-            self._set_inputs(leader)
+                self._io.read_outputs(f)
+            self._io.set_inputs(leader)
 
         def feed(unit: Unit) -> None:
             set_fixed(unit)
-            self._set_inputs(unit)
+            self._io.set_inputs(unit)
 
         self.leader.initialize(
             start_time,
@@ -433,52 +446,14 @@ class Master:
             in_initialization=leader_init,
         )
         for u in self.units:  # outputs after initialization mode (FMUs may compute them on exit)
-            self._read_outputs(u)
+            self._io.read_outputs(u)
         self.t = start_time
         self._u = self._tear()
         self._u_prev = self._u_prev2 = None
-        self._record(start_time)
-
-    def _read_outputs(self, unit: Unit) -> None:
-        ch = self._out_ch[unit.name]
-        if len(ch):
-            self._signal[self._out_slice[unit.name]] = unit.get_real(ch)
-
-    def _set_inputs(self, unit: Unit, values: np.ndarray | None = None) -> None:
-        ch = self._in_ch[unit.name]
-        if len(ch):
-            unit.set_real(ch, self._signal[self._in_idx[unit.name]] if values is None else values)
+        self._io.record(start_time)
 
     def _tear(self) -> np.ndarray:
         return self._signal[self._in_idx[self.leader.name]].copy()
-
-    def _record(self, t: float) -> None:
-        row = np.empty(len(self.recording.names))
-        for unit, ch, cols in self._rec_ch:
-            row[cols] = unit.get_real(ch)
-        self.recording.t.append(t)
-        self.recording.values.append(row)
-
-    # -- typed path (units with non-Real couplings or recordings) ---------------------------------
-    def _encode(self, ch: Channel, values: Any) -> Any:
-        return self._strings.encode(values) if ch.type == "String" else values
-
-    def _read_outputs_typed(self, unit: Unit) -> None:
-        Master._read_outputs(self, unit)
-        for ch, sl in self._out_typed[unit.name]:
-            self._signal[sl] = self._encode(ch, unit.get_values(ch))
-
-    def _set_inputs_typed(self, unit: Unit, values: np.ndarray | None = None) -> None:
-        Master._set_inputs(self, unit, values)
-        for ch, idx in self._in_typed[unit.name]:
-            v = self._signal[idx]
-            unit.set_values(ch, self._strings.decode(v) if ch.type == "String" else v)
-
-    def _record_typed(self, t: float) -> None:
-        Master._record(self, t)
-        row = self.recording.values[-1]
-        for unit, ch, cols in self._rec_typed:
-            row[cols] = self._encode(ch, unit.get_values(ch))
 
     def _apply_table(
         self, entry: tuple[Unit, TimedInputs, list[tuple[Channel, list[int]]]], t: float, after_event: bool
@@ -496,17 +471,17 @@ class Master:
         tear values (the leader's inputs the followers produced) and the leader's coupled outputs."""
         tic = _time.perf_counter
         leader = self.leader
-        self._set_inputs(leader, u)
+        self._io.set_inputs(leader, u)
         t0 = tic()
         leader.do_step(t, h, rollback_possible=rollback)
         self.time_in_units[leader.name] += tic() - t0
-        self._read_outputs(leader)
+        self._io.read_outputs(leader)
         for f in self.followers:
-            self._set_inputs(f)
+            self._io.set_inputs(f)
             t0 = tic()
             f.do_step(t, h, rollback_possible=rollback)
             self.time_in_units[f.name] += tic() - t0
-            self._read_outputs(f)
+            self._io.read_outputs(f)
         return self._tear(), self._signal[self._y_idx].copy()
 
     def step(self, h: float) -> StepStats:
@@ -622,7 +597,7 @@ class Master:
                 self.t = t0 + n * h
                 self._segment = (t0, n)
                 if n % record_every == 0 or n == n_steps:
-                    self._record(self.t)
+                    self._io.record(self.t)
                 if callback is not None:
                     callback(self.t, stats)
         finally:
