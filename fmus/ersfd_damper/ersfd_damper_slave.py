@@ -16,7 +16,8 @@ Parameters are ``fixed`` (set before ``exitInitializationMode``, refused afterwa
 built there): the geometry of :class:`ersfd.ERSFDParams` (``c1 = c2 = 0`` means "derive from
 ``h_boss``"), ``model`` (``ersfd``/``flsfd``), ``backend`` (``surrogate``/``auto``/``full``), ``film``
 (``pi``/``2pi``/``reynolds``), ``journal_force`` (``inner``/``total``), ``contact``
-(``error``/``saturate``), grid ``n_theta, n_z`` (0 = the model's default grid).
+(``error``/``saturate``), grid ``n_theta, n_z`` (0 = the model's default grid), ``surrogate_file``
+(a trained surrogate to use instead of the lookup by parameters; empty = the lookup).
 
 Decisions where the design is silent (also in docs/fmus.md):
 
@@ -28,6 +29,13 @@ Decisions where the design is silent (also in docs/fmus.md):
   model instead, with a warning saying why. The surrogate covers ``eps <= eps_max`` (0.9); beyond it a
   step is refused like contact (``contact="error"``) or clamped (``"saturate"``). The FLSFD has no
   surrogate: ``model="flsfd"`` always uses its full model (with a warning unless ``backend="full"``).
+- ``surrogate_file`` names one trained surrogate (``.npz``: an absolute path, or relative to this
+  instance's resources folder, where gearcosim bundles a scenario's ``surrogate`` file; in process
+  without resources, relative to the working folder). It is used instead of the lookup, with
+  ``backend`` ``surrogate`` or ``auto``, and must have been trained for exactly the damper parameters,
+  film and grid: otherwise the parameters are rejected naming the file and every differing parameter
+  (no fallback to the full model; ``backend="full"``, ``model="flsfd"`` and ``ring="elastic"`` refuse
+  it, they use no surrogate).
 - Statuses and the FMI state machine: :mod:`gcs_fmi_slave` (a refused ``doStep`` is ``fmi2Discard``,
   any other refused call ``fmi2OK`` with a logged error; pythonfmu 0.7 cannot return ``fmi2Error``).
   A bad input (NaN/inf) or a state at/past contact makes ``do_step`` log a ``logStatusError`` (bad
@@ -48,6 +56,7 @@ from __future__ import annotations
 import math
 import struct
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -195,6 +204,12 @@ STEP_END_DESCRIPTION = (
 #: Default longest ring step within a communication step (s): the series quickstart's RK4 step, where
 #: the ring's explicit steps resolve its boss-contact modes (docs/ersfd.md "Elastic ring", "In runs").
 RING_MAX_STEP = 2.0e-6
+SURROGATE_FILE_DESCRIPTION = (
+    "a trained surrogate (.npz, gearcosim surrogate train) used instead of the one looked up for the "
+    "parameters: an absolute path or one relative to the FMU's resources folder; it must be trained "
+    "for exactly these damper parameters, film and grid; empty = the lookup (shipped files, then the "
+    "user's surrogate cache)"
+)
 MAX_STEP_DESCRIPTION = (
     "elastic ring: the longest ring step within a communication step (the ring with its mass takes "
     "explicit RK4 steps within its stability bound there, the implicit step near contact; 0 = one "
@@ -245,6 +260,8 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         for name, desc in RING_OUTPUTS.items():
             self._register_output(name, desc)
         self._register_parameter("ring_max_step", RING_MAX_STEP, Fmi2Variability.fixed, MAX_STEP_DESCRIPTION)
+        # last: every earlier variable keeps its value reference (the standalone C FMU shares them)
+        self._register_parameter("surrogate_file", "", Fmi2Variability.fixed, SURROGATE_FILE_DESCRIPTION)
         self._index_reals()
 
     # ------------------------------------------------------------------ parameters and kernel
@@ -268,6 +285,7 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             *RING_PARAMS,
             "ring_inputs_at_step_end",
             "ring_max_step",
+            "surrogate_file",
         )
         return tuple(getattr(self, n) for n in names)
 
@@ -301,27 +319,13 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
                 "step per communication step)"
             )
         try:
-            params = ersfd.ERSFDParams(
-                L=self.L,
-                mu=self.mu,
-                h_boss=self.h_boss,
-                c1=self.c1 if self.c1 > 0 else None,
-                c2=self.c2 if self.c2 > 0 else None,
-                n_boss=int(self.n_boss),
-                boss_width=self.boss_width,
-                Rj=self.Rj,
-                t=self.t,
-                E=self.E,
-                theta0=self.theta0,
-                feed_holes=self.feed_holes,
-                eps_limit=self.eps_limit,
-            )
-            grid = self._grid()
+            params, grid = damper_settings({n: getattr(self, n) for n in SETTINGS})
         except (TypeError, ValueError) as exc:
             raise ValueError(f"{self.instance_name}: parameter rejected: {exc}") from exc
         self._model = make_damper(
             params,
             grid,
+            surrogate_file=self._surrogate_path(),
             model=self.model,
             backend=self.backend,
             film=self.film,
@@ -340,12 +344,16 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             self.log(f"{self.instance_name}: {self._model.reason}", Fmi2Status.warning)
         self._model_key = self._param_key()
 
-    def _grid(self) -> Any:
-        """The FD grid: the parameters, or the model's default grid where they are 0."""
-        default = (ersfd.FLSFD if self.model == "flsfd" else ersfd.ERSFD).default_grid
-        n_theta = int(self.n_theta) if self.n_theta != 0 else default.n_theta
-        n_z = int(self.n_z) if self.n_z != 0 else default.n_z
-        return ersfd.Grid(n_theta, n_z)
+    def _surrogate_path(self) -> Path | None:
+        """The file ``surrogate_file`` names (relative: to this instance's resources folder, else the
+        working folder), or None when it is empty."""
+        value = str(self.surrogate_file)
+        if not value:
+            return None
+        path = Path(value).expanduser()
+        if not path.is_absolute() and self.resources:
+            path = Path(self.resources) / path
+        return path
 
     # ------------------------------------------------------------------ FMI life cycle
     def _on_exit_initialization(self) -> None:
@@ -510,6 +518,51 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
             self._model = None
 
 
+#: The parameters :func:`damper_settings` reads.
+SETTINGS = (*REAL_PARAMS, *INT_PARAMS, "feed_holes", "model")
+
+
+def damper_settings(values: Mapping[str, Any]) -> tuple[Any, Any]:
+    """The damper geometry and FD grid of parameter values: ``(ersfd.ERSFDParams, ersfd.Grid)``.
+
+    The one conversion of the slave's parameters (``c1 = c2 = 0``: derived from ``h_boss``; grid
+    ``n_theta, n_z`` of 0: the model's default grid), also for hosts that check a surrogate file
+    against a unit's parameters before running it.
+
+    Parameters
+    ----------
+    values : mapping
+        Parameter name -> value (SI) for the names of :data:`SETTINGS`; missing ones take the
+        slave's defaults.
+
+    Raises
+    ------
+    TypeError, ValueError
+        A value :class:`ersfd.ERSFDParams` or :class:`ersfd.Grid` refuses.
+    """
+    defaults = {n: d for n, (d, *_) in (*REAL_PARAMS.items(), *INT_PARAMS.items(), *STRING_PARAMS.items())}
+    v = {**defaults, **{k: values[k] for k in SETTINGS if k in values}}
+    params = ersfd.ERSFDParams(
+        L=v["L"],
+        mu=v["mu"],
+        h_boss=v["h_boss"],
+        c1=v["c1"] if v["c1"] > 0 else None,
+        c2=v["c2"] if v["c2"] > 0 else None,
+        n_boss=int(v["n_boss"]),
+        boss_width=v["boss_width"],
+        Rj=v["Rj"],
+        t=v["t"],
+        E=v["E"],
+        theta0=v["theta0"],
+        feed_holes=v["feed_holes"],
+        eps_limit=v["eps_limit"],
+    )
+    default = (ersfd.FLSFD if v["model"] == "flsfd" else ersfd.ERSFD).default_grid
+    n_theta = int(v["n_theta"]) if v["n_theta"] != 0 else default.n_theta
+    n_z = int(v["n_z"]) if v["n_z"] != 0 else default.n_z
+    return params, ersfd.Grid(n_theta, n_z)
+
+
 def make_damper(
     params: Any,
     grid: Any,
@@ -522,6 +575,7 @@ def make_damper(
     data_dirs: list[Path] | None = None,
     ring: str = "kinematic",
     ring_params: tuple[float, float, int, bool] | None = None,
+    surrogate_file: Path | None = None,
 ) -> Any:
     """The damper kernel for the slave's parameters (implements ``evaluate(x, y, vx, vy)``).
 
@@ -542,13 +596,28 @@ def make_damper(
         surrogate of the elastic ring yet: ``backend="surrogate"`` is refused, ``"auto"`` warns).
     ring_params : (k_contact, interference, n_per, inertia), optional
         The elastic ring's :class:`ersfd.elastic_ring.ElasticRingParams`.
+    surrogate_file : Path, optional
+        A trained surrogate file to use instead of the lookup (``backend`` ``surrogate`` or ``auto``):
+        it must be trained for exactly ``params``, ``film`` and ``grid``.
 
     Raises
     ------
     ValueError
         No surrogate for these settings (``ersfd.surrogate.SurrogateMismatch``, naming the differences
-        from the closest shipped file), or a rejected option.
+        from the closest shipped file), a ``surrogate_file`` that is missing, unreadable, not a
+        surrogate or trained for other settings (naming the file and the differences), or a rejected
+        option.
     """
+    if surrogate_file is not None and (model == "flsfd" or ring == "elastic" or backend == "full"):
+        what = (
+            f"model = {model!r}"
+            if model == "flsfd"
+            else (f"ring = {ring!r}" if ring == "elastic" else f"backend = {backend!r}")
+        )
+        raise ValueError(
+            f"parameter surrogate_file = {str(surrogate_file)!r}: {what} uses no surrogate; give it with "
+            "model = 'ersfd', ring = 'kinematic' and backend 'surrogate' or 'auto', or leave it empty"
+        )
     if model == "flsfd":
         if ring != "kinematic":
             raise ValueError(
@@ -576,6 +645,10 @@ def make_damper(
     if backend == "full":
         return full()
     surrogate = ersfd.surrogate
+    if surrogate_file is not None:
+        return load_surrogate_file(surrogate_file, params, film, grid).configured(
+            journal_force=journal_force, contact=contact
+        )
     try:
         trained = surrogate.for_params(params, film=film, grid=grid, retrain=False, shipped_dirs=data_dirs)
     except surrogate.SurrogateMismatch as exc:
@@ -583,6 +656,31 @@ def make_damper(
             return _Fallback(full(), f"no surrogate for these settings, the full model is used: {exc}")
         raise
     return trained.configured(journal_force=journal_force, contact=contact)
+
+
+def load_surrogate_file(path: Path, params: Any, film: str, grid: Any) -> Any:
+    """The surrogate in ``path``, refused unless trained for exactly ``params``, ``film`` and ``grid``.
+
+    Raises
+    ------
+    ValueError
+        The file is missing or unreadable, is not a surrogate file of ``ersfd`` (a damaged or other
+        ``.npz``, another file format), or was trained for other settings (``SurrogateMismatch``,
+        naming every differing parameter with both values); the message names the file.
+    """
+    import zipfile
+
+    if not path.is_file():
+        raise ValueError(f"parameter surrogate_file: file not found: {path}")
+    try:
+        return ersfd.surrogate.load(path, params=params, film=film, grid=grid)
+    except ersfd.surrogate.SurrogateMismatch as exc:
+        raise ValueError(f"parameter surrogate_file: {exc}") from exc
+    except (OSError, EOFError, KeyError, TypeError, ValueError, zipfile.BadZipFile) as exc:
+        raise ValueError(
+            f"parameter surrogate_file: {path} is not a readable surrogate file "
+            f"({type(exc).__name__}: {exc}); train one with `gearcosim surrogate train --out FILE`"
+        ) from exc
 
 
 class _Fallback:

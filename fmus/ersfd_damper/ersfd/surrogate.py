@@ -789,9 +789,21 @@ class ERSFDSurrogate:
         return path
 
 
+#: Relative difference below which two float parameters are the same in :func:`load` (the rounding of
+#: one value written two ways: ``h_boss_mm = 0.18`` gives 0.18 / 1e3 = 0.00017999999999999998 m,
+#: ``h_boss = 0.00018`` gives 0.00018 m). The identity hash stays exact.
+PARAM_RTOL = 1e-12
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or math.isclose(a, b, rel_tol=PARAM_RTOL, abs_tol=0.0)
+    return a == b
+
+
 def _params_diff(a: ERSFDParams, b: ERSFDParams) -> list[str]:
-    """``name: file A, requested B`` for every parameter that differs (SI; numbers to 6 digits, so
-    0.18 mm reads 0.00018, not 0.00017999999999999998)."""
+    """``name: file A, requested B`` for every parameter that differs by more than the rounding
+    :data:`PARAM_RTOL` (SI; numbers to 6 digits, so 0.18 mm reads 0.00018, not 0.00017999999999999998)."""
 
     def text(v: object) -> str:
         return f"{v:.6g}" if isinstance(v, float) else repr(v)
@@ -799,7 +811,7 @@ def _params_diff(a: ERSFDParams, b: ERSFDParams) -> list[str]:
     return [
         f"{f.name}: file {text(getattr(a, f.name))}, requested {text(getattr(b, f.name))}"
         for f in fields(a)
-        if getattr(a, f.name) != getattr(b, f.name)
+        if not _same(getattr(a, f.name), getattr(b, f.name))
     ]
 
 
