@@ -24,6 +24,15 @@ Decisions (also in docs/fmus.md):
   exists, and any change to what goes into it gives a new folder (old folders are not removed: another
   checkout or process may still use them). Never the current folder: an installed package has no build
   folder of its own.
+- A trained surrogate a scenario names for a damper unit (``surrogate = "s.npz"``,
+  docs/surrogate.md): the standalone C FMUs pack it into a build cached in
+  ``<cache>/fmus/<version>-standalone-s<digest>`` (``<version>-standalone`` without extra surrogates),
+  ``<digest>`` being the files' content digest (:func:`surrogate_key`), so a build with a surrogate is
+  never reused without it, nor one without it (or with another) for it, and ``build-fmus --surrogate
+  s.npz`` fills the folder a scenario naming ``s.npz`` uses. ``ErsfdDamper.fmu`` reads the file
+  through its parameter ``surrogate_file`` (one shared build); its self-contained build for an FMU
+  that leaves the machine (an SSP export) bundles the file as ``resources/surrogates/<file name>``,
+  cached in ``<cache>/fmus/<version>-<hash>-s<digest>`` (:func:`fmu_cache_dir`).
 - With an output folder (``--out``), an FMU is rebuilt only when it is missing or a bundled source file
   (slave module, physics package, the build code, ``pyproject.toml``) is newer than it; ``force=True``
   rebuilds unconditionally.
@@ -43,7 +52,10 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import sys
+import tempfile
+from collections.abc import Iterable
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
@@ -67,16 +79,23 @@ __all__ = [
     "CACHE_ENV",
     "DEFAULT_OUT_DIR",
     "FMU_OPTIONS",
+    "SURROGATE_FOLDER",
     "build_all",
     "build_fmu",
     "builtin_fmu_path",
+    "file_digest",
     "fmu_cache_dir",
     "is_stale",
     "source_hash",
+    "standalone_cache_dir",
+    "surrogate_key",
 ]
 
 #: The checkout's build folder, default of ``python build_fmus.py`` (build output, not committed).
 DEFAULT_OUT_DIR = REPO_ROOT / "build" / "fmus"
+
+#: Folder of ``resources/`` where an ``ErsfdDamper.fmu`` build carrying a trained surrogate has it.
+SURROGATE_FOLDER = "surrogates"
 
 #: Environment variable that relocates gearcosim's per-user cache (FMUs here, surrogates in ersfd).
 CACHE_ENV = "GEARCOSIM_CACHE"
@@ -159,7 +178,25 @@ def source_hash(source: FmuSource) -> str:
     return digest.hexdigest()[:16]
 
 
-def fmu_cache_dir(name: str) -> Path:
+def file_digest(path: str | os.PathLike) -> str:
+    """SHA-256 (hex) of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def surrogate_key(surrogates: Iterable[str | os.PathLike] = ()) -> str:
+    """The cache-folder suffix of builds with extra surrogate files: ``""`` for none, else
+    ``"-s"`` and 16 hex digits of a digest of the files' contents (order and names do not matter)."""
+    digests = sorted({file_digest(p) for p in surrogates})
+    if not digests:
+        return ""
+    return "-s" + hashlib.sha256("\0".join(digests).encode()).hexdigest()[:16]
+
+
+def fmu_cache_dir(name: str, surrogate: str | os.PathLike | None = None) -> Path:
     """The per-user cache folder of one built-in FMU: ``<cache>/fmus/<version>-<source hash>``.
 
     ``<cache>`` is ``$GEARCOSIM_CACHE``, else ``$XDG_CACHE_HOME/gearcosim``, else
@@ -169,8 +206,17 @@ def fmu_cache_dir(name: str) -> Path:
     ----------
     name : str
         ``"ErsfdDamper"`` or ``"Gear8Dof"``.
+    surrogate : path-like, optional
+        A surrogate file bundled in the build: the folder gets :func:`surrogate_key`'s suffix.
     """
-    return cache_root() / "fmus" / f"{__version__}-{source_hash(_source(name))}"
+    key = surrogate_key([surrogate] if surrogate is not None else [])
+    return cache_root() / "fmus" / f"{__version__}-{source_hash(_source(name))}{key}"
+
+
+def standalone_cache_dir(surrogates: Iterable[str | os.PathLike] = ()) -> Path:
+    """The per-user cache folder of the standalone C FMUs shipping ``surrogates`` besides the shipped
+    ones: ``<cache>/fmus/<version>-standalone`` plus :func:`surrogate_key`'s suffix."""
+    return cache_root() / "fmus" / f"{__version__}-standalone{surrogate_key(surrogates)}"
 
 
 def cache_root() -> Path:
@@ -188,7 +234,12 @@ def _source(name: str) -> FmuSource:
     return FMU_SOURCES[name]
 
 
-def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool = False) -> Path:
+def build_fmu(
+    name: str,
+    out_dir: str | os.PathLike | None = None,
+    force: bool = False,
+    surrogate: str | os.PathLike | None = None,
+) -> Path:
     """Build one FMU (if needed) and return its path.
 
     Parameters
@@ -201,6 +252,9 @@ def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool =
         date by construction.
     force : bool
         Rebuild even if the FMU is up to date.
+    surrogate : path-like, optional
+        A trained surrogate file (``.npz``) to bundle as ``resources/surrogates/<file name>``
+        (``ErsfdDamper`` only; built into the cache, :func:`fmu_cache_dir` with the file's digest).
 
     Returns
     -------
@@ -210,16 +264,21 @@ def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool =
     Raises
     ------
     ValueError
-        ``name`` is not a built-in FMU.
+        ``name`` is not a built-in FMU, or a surrogate is given for another FMU or with ``out_dir``.
     BuiltinError
-        The sources are missing, the folder cannot be written, or pythonfmu fails.
+        The sources are missing, the surrogate file cannot be read, the folder cannot be written, or
+        pythonfmu fails.
     """
     source = _source(name)
+    if surrogate is not None and (name != "ErsfdDamper" or out_dir is not None):
+        raise ValueError(f"a surrogate file is bundled in ErsfdDamper.fmu in the cache only, not in {name}")
+    if surrogate is not None and not Path(surrogate).is_file():
+        raise BuiltinError(f"cannot build {name} with the surrogate {surrogate}: file not found")
     missing = [str(p) for p in (source.script, *source.packages, *source.modules) if not p.exists()]
     if missing:
         raise BuiltinError(f"cannot build {name}: missing {', '.join(missing)} ({REINSTALL_HINT})")
     cached = out_dir is None
-    out = fmu_cache_dir(name) if cached else Path(out_dir).expanduser()
+    out = fmu_cache_dir(name, surrogate) if cached else Path(out_dir).expanduser()
     fmu = out / f"{name}.fmu"
     damaged = None
     if not force and (fmu.is_file() if cached else not is_stale(fmu, source)):
@@ -241,16 +300,32 @@ def build_fmu(name: str, out_dir: str | os.PathLike | None = None, force: bool =
         why = "first use of these sources; cached for the next runs" if cached else "not built yet"
     else:
         why = "older than its sources"
-    with step(f"building {name}.fmu into {out} ({why})", after=0):
-        return _build(name, source, out, fmu)
+    what = f" with the surrogate {Path(surrogate).name}" if surrogate is not None else ""
+    with step(f"building {name}.fmu{what} into {out} ({why})", after=0):
+        return _build(name, source, out, fmu, surrogate)
 
 
-def _build(name: str, source: FmuSource, out: Path, fmu: Path) -> Path:
-    """Build one FMU into ``out`` (:func:`build_fmu`, which decided that it must be built)."""
+def _build(
+    name: str, source: FmuSource, out: Path, fmu: Path, surrogate: str | os.PathLike | None = None
+) -> Path:
+    """Build one FMU into ``out`` (:func:`build_fmu`, which decided that it must be built), with
+    ``surrogate`` copied to ``resources/surrogates/``."""
     binaries = wrapper_binaries(name, cache_root())  # compiled once per machine (cached); before pythonfmu
 
     from pythonfmu import FmuBuilder
 
+    extra: list[Path] = []
+    bundle = None
+    if surrogate is not None:  # a folder is copied into resources/ by its name
+        bundle = tempfile.TemporaryDirectory(prefix="gcs-surrogate-", dir=out)
+        folder = Path(bundle.name) / SURROGATE_FOLDER
+        folder.mkdir()
+        try:
+            shutil.copy2(surrogate, folder / Path(surrogate).name)
+        except OSError as exc:
+            bundle.cleanup()
+            raise BuiltinError(f"cannot build {name} with the surrogate {surrogate}: {exc}") from exc
+        extra.append(folder)
     tmp = out / f".{name}.{os.getpid()}.tmp.fmu"
     finished = out / f".{name}.{os.getpid()}.finished.fmu"
     saved_path = list(sys.path)
@@ -258,7 +333,7 @@ def _build(name: str, source: FmuSource, out: Path, fmu: Path) -> Path:
     had_modules = {m for m in modules if m in sys.modules}
     try:
         built = FmuBuilder.build_FMU(
-            source.script, dest=tmp, project_files=[*source.packages, *source.modules], **FMU_OPTIONS
+            source.script, dest=tmp, project_files=[*source.packages, *source.modules, *extra], **FMU_OPTIONS
         )
         slave_module = sys.modules[source.script.stem]
         finish_fmu(
@@ -279,6 +354,8 @@ def _build(name: str, source: FmuSource, out: Path, fmu: Path) -> Path:
         for leftover in (tmp, finished):
             if leftover.exists():
                 leftover.unlink()
+        if bundle is not None:
+            bundle.cleanup()
     return fmu
 
 
@@ -294,7 +371,9 @@ def build_all(
     force : bool
         Rebuild even if up to date.
     surrogates : tuple of path-like
-        Surrogate files shipped in the standalone FMUs besides the shipped ones (docs/standalone_fmu.md).
+        Surrogate files shipped in the standalone FMUs besides the shipped ones (docs/standalone_fmu.md);
+        in the cache, those FMUs go to the folder keyed by the files' digest
+        (:func:`standalone_cache_dir`), the one a scenario naming them uses.
 
     Returns
     -------
@@ -303,14 +382,22 @@ def build_all(
         ``ErsfdDamperStandalone`` (FMI 2.0), ``ErsfdDamperStandalone3`` (FMI 3.0).
     """
     fmus = {name: build_fmu(name, out_dir, force=force) for name in FMU_SOURCES}
-    standalone_dir = out_dir if out_dir is not None else cache_root() / "fmus" / f"{__version__}-standalone"
+    standalone_dir = out_dir if out_dir is not None else standalone_cache_dir(surrogates)
     return fmus | build_standalone(standalone_dir, force=force, surrogates=surrogates)
 
 
-def builtin_fmu_path(builtin: str) -> Path:
+def builtin_fmu_path(builtin: str, surrogate: str | os.PathLike | None = None) -> Path:
     """Path of a built-in unit's FMU (``gear_8dof``, ``ersfd_damper``, ``ersfd_damper_standalone``), built
-    first when missing or stale."""
+    first when missing or stale.
+
+    ``surrogate``: the trained surrogate file the (damper) unit runs with. The standalone C FMU packs
+    it: its build keyed by the file's digest (:func:`standalone_cache_dir`). ``ErsfdDamper.fmu`` reads
+    it through its parameter ``surrogate_file``: the shared build (its self-contained build, for an
+    FMU that leaves the machine such as an SSP export, is ``build_fmu("ErsfdDamper",
+    surrogate=...)``).
+    """
     name = BUILTIN_UNITS[builtin][0]
     if name in STANDALONE_FMUS:  # rebuilt when a C source or a surrogate is newer than it
-        return build_standalone(cache_root() / "fmus" / f"{__version__}-standalone", names=[name])[name]
+        extra = [surrogate] if surrogate is not None else []
+        return build_standalone(standalone_cache_dir(extra), names=[name], surrogates=extra)[name]
     return build_fmu(name)

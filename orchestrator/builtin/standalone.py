@@ -240,16 +240,23 @@ def pack_surrogate(path: str | os.PathLike) -> PackedSurrogate:
 
 
 def surrogate_sources(extra: Iterable[str | os.PathLike] = ()) -> list[Path]:
-    """The surrogate files to ship: every ``ersfd/data/*.npz``, then ``extra`` (in order, duplicates once)."""
+    """The surrogate files to ship: ``extra`` (in order, duplicates once), then every ``ersfd/data/*.npz``.
+
+    The given files come first: the FMU takes the first surrogate of its index trained for an
+    instance's parameters, and :func:`_pack_all` keeps the first of two with one identity, so a given
+    file trained for the parameters of a shipped one is the one used (a scenario naming a surrogate
+    gets that file, not the shipped one).
+    """
     from ersfd import surrogate as ersfd_surrogate
 
-    files = sorted(ersfd_surrogate.DATA_DIR.glob("*.npz"))
+    files: list[Path] = []
     for p in map(Path, extra):
         if not p.is_file():
             raise FileNotFoundError(f"surrogate file not found: {p}")
         if p.resolve() not in {f.resolve() for f in files}:
             files.append(p)
-    return files
+    given = {f.resolve() for f in files}
+    return files + [f for f in sorted(ersfd_surrogate.DATA_DIR.glob("*.npz")) if f.resolve() not in given]
 
 
 def _pack_all(paths: Sequence[Path]) -> list[PackedSurrogate]:

@@ -10,7 +10,9 @@ Parameterization standard, SSP 1.0):
   start values), one ``ssd:Connection`` per scenario connection, ``ssd:Units`` for the units used,
   and ``ssd:DefaultExperiment`` with the scenario's start and stop time and, as an Open Simulation
   Platform annotation that libcosim reads, its communication step (``osp:FixedStepAlgorithm``);
-- ``resources/``: each FMU file once (both dampers share one file).
+- ``resources/``: each FMU file once (both dampers share one file); a damper unit naming a trained
+  surrogate (``surrogate = "s.npz"``) is exported as the ``ErsfdDamper.fmu`` build that carries the
+  file, its ``surrogate_file`` bound to that copy, so the package does not depend on this machine.
 
 What SSP cannot carry (decisions; also in docs/fmu_hosts.md): our master's block iteration, its
 tolerances and relaxation are ours, not the standard's; a host runs the system with its own
@@ -26,10 +28,11 @@ from pathlib import Path
 from typing import Any
 from xml.etree import ElementTree as ET
 
-from gearcosim.builtin import builtin_fmu_path
+from gearcosim.builtin import build_fmu, builtin_fmu_path
 from gearcosim.cosim.interface import Variable, physical_unit
 from gearcosim.files import write_atomic
 from gearcosim.scenario import Scenario
+from gearcosim.scenario.surrogate_file import PARAMETER, bundled_value
 
 __all__ = ["SI_BASE_UNITS", "export_ssp", "system_structure"]
 
@@ -91,7 +94,10 @@ def _fmu_files(scenario: Scenario) -> dict[str, Path]:
     out = {}
     for name in scenario.order:
         spec = scenario.units[name]
-        out[name] = spec.path if spec.path is not None else builtin_fmu_path(spec.builtin)
+        if bundled_value(spec) is not None:  # self-contained: the FMU carries the unit's surrogate file
+            out[name] = build_fmu("ErsfdDamper", surrogate=spec.surrogate.path)
+        else:
+            out[name] = spec.path if spec.path is not None else builtin_fmu_path(spec.builtin)
     return out
 
 
@@ -135,6 +141,8 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
                 typed.set("unit", unit)
                 used_units.add(unit)
         values = {**spec.fmi_parameters, **spec.inputs}
+        if (bundled := bundled_value(spec)) is not None:
+            values[PARAMETER] = bundled  # the copy inside the exported FMU, not this machine's path
         if values:
             bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
             binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))

@@ -128,7 +128,8 @@ def fingerprint(scenario: Scenario) -> dict[str, Any]:
     Keys: ``gearcosim`` (version), ``code`` (:func:`code_digest`), ``python``, ``packages``
     (versions of :data:`gearcosim.run.provenance.PACKAGES`), ``units`` (:func:`_unit_code` per
     unit), ``backend``, ``scenario`` (digest of the scenario text and the overrides),
-    ``input_tables`` (digest of each table's values). The git revision is not part of it: a commit
+    ``input_tables`` (digest of each table's values), ``surrogates`` (each damper unit's trained
+    surrogate file's SHA-256, when a unit names one). The git revision is not part of it: a commit
     that changes no source (documents, tests) does not change a result.
     """
     from gearcosim.run.provenance import environment
@@ -141,6 +142,7 @@ def fingerprint(scenario: Scenario) -> dict[str, Any]:
         )
         for u, t in scenario.input_tables().items()
     }
+    surrogates = {u: spec.surrogate.sha256 for u, spec in scenario.units.items() if spec.surrogate}
     return {
         "gearcosim": versions.pop("gearcosim", None),
         "code": code_digest(),
@@ -152,6 +154,7 @@ def fingerprint(scenario: Scenario) -> dict[str, Any]:
             [("text", scenario.text.encode()), ("overrides", json.dumps(list(scenario.overrides)).encode())]
         ),
         "input_tables": tables,
+        **({"surrogates": surrogates} if surrogates else {}),  # absent without: older fingerprints fit
     }
 
 

@@ -134,6 +134,7 @@ def _start_manifest(folder: RunFolder, scenario: Scenario, final: Path, figures:
             "mesh_period": scenario.mesh_period,
         },
         **environment(),
+        surrogates={u: spec.surrogate.manifest() for u, spec in scenario.units.items() if spec.surrogate},
         seeds=None,
         note="deterministic: no random numbers are drawn in a run",
         resume=_resume_entry(scenario, figures),

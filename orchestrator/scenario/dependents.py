@@ -18,7 +18,7 @@ from typing import Any
 from gearcosim.builtin import BUILTIN_UNITS
 from gearcosim.scenario.model import UnitSpec
 
-__all__ = ["root_causes_once"]
+__all__ = ["root_causes_once", "root_message"]
 
 
 def root_causes_once(
@@ -101,3 +101,11 @@ def root_causes_once(
                 reason += f"; and {n} dependent problem{'s' if n > 1 else ''} not listed ({where})"
         out.append((key, reason))
     return out
+
+
+def root_message(exc: BaseException) -> str:
+    """The message of the first exception of a chain (``raise ... from``): what a unit refused, not
+    the wrapper's restatement."""
+    while exc.__cause__ is not None:
+        exc = exc.__cause__
+    return str(exc)

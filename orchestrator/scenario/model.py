@@ -10,6 +10,7 @@ from typing import Any
 from gearcosim.cosim.interface import Interface, physical_unit
 from gearcosim.cosim.master import Connection, MasterSettings
 from gearcosim.scenario.input_table import InputTable
+from gearcosim.scenario.surrogate_file import SurrogateFile
 from gearcosim.status import value_text
 
 __all__ = ["Scenario", "ScenarioError", "UnitSpec", "scenario_summary"]
@@ -53,6 +54,8 @@ class UnitSpec:
         FMU parameter name -> the key as written.
     input_table : InputTable or None
         Inputs given as a table of time (``[units.NAME.input_table]``).
+    surrogate : SurrogateFile or None
+        The trained surrogate file a damper unit names (``surrogate = "s.npz"``), read and checked.
     """
 
     name: str
@@ -66,6 +69,7 @@ class UnitSpec:
     interface: Interface | None = None
     param_keys: dict[str, str] = field(default_factory=dict)
     input_table: InputTable | None = None
+    surrogate: SurrogateFile | None = None
 
 
 @dataclass

@@ -80,7 +80,14 @@ KEY_RANGES: dict[str, Interval] = {
     "time.record_every": Interval(1, integer=True),
     "outputs.transient_fraction": Interval(0.0, 1.0, hi_open=True),
 }
-UNIT_KEYS = {"fmu": str, "memoryless": bool, "parameters": dict, "inputs": dict, "input_table": dict}
+UNIT_KEYS = {
+    "fmu": str,
+    "memoryless": bool,
+    "parameters": dict,
+    "inputs": dict,
+    "input_table": dict,
+    "surrogate": str,  # a built-in damper's trained surrogate file (gearcosim.scenario.surrogate_file)
+}
 
 
 def fmi_parameter_name(key: str, parameters: Any) -> tuple[str, str | None] | None:

@@ -46,7 +46,7 @@ from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
 from gearcosim.cosim.units import FmuUnit, InProcessUnit
 from gearcosim.files import file_problem, unpacked_size_problem
-from gearcosim.scenario.dependents import root_causes_once
+from gearcosim.scenario.dependents import root_causes_once, root_message
 from gearcosim.scenario.fmufile import binary_problem
 from gearcosim.scenario.input_table import input_table_problems, span_problem
 from gearcosim.scenario.model import Scenario, ScenarioError, UnitSpec
@@ -61,6 +61,7 @@ from gearcosim.scenario.schema import (
     type_problem,
 )
 from gearcosim.scenario.support import gear_support, journal_sources, support_problems
+from gearcosim.scenario.surrogate_file import read_surrogate, surrogate_problems
 from gearcosim.scenario.values import causality_problem, checked_value, describe
 from gearcosim.status import step
 
@@ -243,6 +244,8 @@ class Validator:
                     )
                 continue
             builtin = fmu if fmu in BUILTIN_UNITS else None
+            sur, problems = read_surrogate(u.get("surrogate"), f"{key}.surrogate", self.path.parent, builtin)
+            self.issues += problems
             spec = UnitSpec(
                 name=uname,
                 fmu=fmu,
@@ -251,6 +254,7 @@ class Validator:
                 memoryless=bool(u.get("memoryless", BUILTIN_UNITS[fmu][1] if builtin else False)),
                 parameters=dict(u.get("parameters", {})) if isinstance(u.get("parameters"), dict) else {},
                 inputs=dict(u.get("inputs", {})) if isinstance(u.get("inputs"), dict) else {},
+                surrogate=sur,
             )
             try:
                 if builtin is None:
@@ -273,7 +277,7 @@ class Validator:
                     if problem := binary_problem(p):  # the unit is kept: its wiring is still checked
                         self.fail(f"{key}.fmu", problem)
                 elif backend == "fmu" or is_fmu_only(builtin):  # no slave class: its FMU in any backend
-                    spec.path = builtin_fmu_path(builtin)
+                    spec.path = builtin_fmu_path(builtin, sur.path if sur else None)  # the FMU that runs it
                     spec.interface = describe_fmu(spec.path)
                 else:
                     spec.interface = describe_slave(load_slave_class(builtin)(instance_name=uname))
@@ -284,6 +288,7 @@ class Validator:
                 self.fail(f"{key}.fmu", f"incompatible or unreadable FMU: {exc}")
                 continue
             self.parameters(spec)
+            self.issues += surrogate_problems(spec)  # when it fits: passed on to the unit
             self.elastic_ring(spec, u.get("memoryless"))
             self.input_table(spec, u.get("input_table"))
             out[uname] = spec
@@ -677,7 +682,7 @@ class Validator:
             except FmuUnpackError as exc:  # not the parameters: the FMU file or the disk
                 self.fail(f"units.{uname}.fmu", str(exc))
             except Exception as exc:  # UnitError, or whatever else an FMU's library raises
-                message = _root_message(exc)
+                message = root_message(exc)
                 # point at the parameter the unit names, when it names one of ours
                 named = [
                     key
@@ -688,9 +693,3 @@ class Validator:
                 self.fail(where, f"refused by the unit: {message}")
             finally:
                 unit.terminate()
-
-
-def _root_message(exc: BaseException) -> str:
-    while exc.__cause__ is not None:
-        exc = exc.__cause__
-    return str(exc)

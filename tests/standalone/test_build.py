@@ -59,7 +59,7 @@ def test_a_newly_trained_surrogate_is_shipped_and_used(trained, sa_fmus, tmp_pat
     fmu = build_standalone(tmp_path / "out", surrogates=[path], names=[name])[name]
     with zipfile.ZipFile(fmu) as z:
         index = z.read("resources/surrogates.txt").decode().split()
-    assert index[-1] == "ersfd_pi_h022_tiny.gcsur" and len(index) == 7
+    assert index[0] == "ersfd_pi_h022_tiny.gcsur" and len(index) == 7  # given files first
     d = driver(extract(str(fmu), str(tmp_path / "with")), "d")
     d.initialize(**settings)
     rng = np.random.default_rng(3)

@@ -86,6 +86,7 @@ __all__ = [
     "SurrogateMismatch",
     "TrainSpec",
     "default_cache_dir",
+    "differences",
     "eval_forces_nb",
     "for_params",
     "identity_hash",
@@ -815,6 +816,37 @@ def _params_diff(a: ERSFDParams, b: ERSFDParams) -> list[str]:
     ]
 
 
+def differences(
+    trained: ERSFDParams,
+    trained_film: str,
+    trained_grid: Grid,
+    params: ERSFDParams | None = None,
+    film: str | None = None,
+    grid: Grid | None = None,
+) -> list[str]:
+    """What differs between the settings a surrogate was trained for and requested ones.
+
+    Parameters
+    ----------
+    trained, trained_film, trained_grid : ERSFDParams, str, Grid
+        The surrogate's (``sur.params``, ``sur.film``, ``sur.grid``).
+    params, film, grid : optional
+        The requested settings; None: not compared.
+
+    Returns
+    -------
+    list of str
+        ``"name: file A, requested B"`` per differing parameter (floats within :data:`PARAM_RTOL` are
+        equal), then film and grid; empty when the surrogate fits.
+    """
+    diffs = _params_diff(trained, params) if params is not None else []
+    if film is not None and film != trained_film:
+        diffs.append(f"film: file {trained_film!r}, requested {film!r}")
+    if grid is not None and grid != trained_grid:
+        diffs.append(f"grid: file {trained_grid}, requested {grid}")
+    return diffs
+
+
 def load(
     path: str | os.PathLike,
     params: ERSFDParams | None = None,
@@ -841,13 +873,7 @@ def load(
     fg = Grid(*meta["grid"])
     if identity_hash(fp, meta["film"], fg) != meta["hash"]:
         raise SurrogateMismatch(f"{path}: stored hash does not match its parameters (corrupt file)")
-    diffs = []
-    if params is not None:
-        diffs += _params_diff(fp, params)
-    if film is not None and film != meta["film"]:
-        diffs.append(f"film: file {meta['film']!r}, requested {film!r}")
-    if grid is not None and grid != fg:
-        diffs.append(f"grid: file {fg}, requested {grid}")
+    diffs = differences(fp, meta["film"], fg, params, film, grid)
     if diffs:
         raise SurrogateMismatch(
             f"{path} was trained for other damper settings; differing: "
