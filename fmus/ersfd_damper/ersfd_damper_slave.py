@@ -673,6 +673,8 @@ def load_surrogate_file(path: Path, params: Any, film: str, grid: Any) -> Any:
     if not path.is_file():
         raise ValueError(f"parameter surrogate_file: file not found: {path}")
     try:
+        if not zipfile.is_zipfile(path):  # np.load would try it as a pickle and say so
+            raise zipfile.BadZipFile("not an .npz archive (not a zip file)")
         return ersfd.surrogate.load(path, params=params, film=film, grid=grid)
     except ersfd.surrogate.SurrogateMismatch as exc:
         raise ValueError(f"parameter surrogate_file: {exc}") from exc

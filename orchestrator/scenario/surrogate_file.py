@@ -143,6 +143,8 @@ def read_surrogate(
     from gearcosim.builtin.build import file_digest
 
     try:
+        if not zipfile.is_zipfile(path):  # np.load would try it as a pickle and say so
+            raise zipfile.BadZipFile("not an .npz archive (not a zip file)")
         sur = surrogate.load(path)
         digest = file_digest(path)
     except surrogate.SurrogateMismatch as exc:  # another file format, or a stored hash that does not fit
