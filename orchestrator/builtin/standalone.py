@@ -14,8 +14,10 @@ the host. This module
 - compiles the Linux binary with the system C compiler through :func:`gearcosim.builtin.c_fmu.build_c_fmu`
   (libc and libm only, checked) and zips the FMU atomically.
 
-An FMU is rebuilt only when it is missing, older than a source (C files, this module, the slave module,
-a surrogate file) or holds another set of surrogates; ``force=True`` rebuilds it.
+An FMU is rebuilt only when it is missing, older than a source (C files, this module, the slave module)
+or holds another set of surrogates (compared by content, in index order: a surrogate file retrained or
+touched is checked by its bytes, not its time; a copy under another name is the same build);
+``force=True`` rebuilds it.
 """
 
 from __future__ import annotations
@@ -482,21 +484,26 @@ def _source_files() -> list[Path]:
     return [*files, here, here.with_name("c_fmu.py"), FMU_SOURCES["ErsfdDamper"].script]
 
 
-def _shipped_index(fmu: Path) -> list[str] | None:
+def _shipped_index(fmu: Path) -> list[int] | None:
+    """The CRC-32 of each surrogate resource of a built FMU, in its index order (None: unreadable)."""
     try:
         with zipfile.ZipFile(fmu) as zf:
-            return zf.read("resources/surrogates.txt").decode().split()
+            names = zf.read("resources/surrogates.txt").decode().split()
+            return [zf.getinfo(f"resources/{n}").CRC for n in names]
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
 
 
-def _is_stale(fmu: Path, inputs: Sequence[Path], names: Sequence[str]) -> bool:
+def _is_stale(fmu: Path, inputs: Sequence[Path], packed: Sequence[PackedSurrogate]) -> bool:
+    """Missing, older than an input, damaged, or shipping other surrogates than ``packed`` (by content
+    and order, not by file name: a copy of a given file under another name is the same build)."""
     if not fmu.is_file():
         return True
     built = fmu.stat().st_mtime
     if any(p.stat().st_mtime > built for p in inputs):
         return True
-    return _shipped_index(fmu) != list(names) or fmu_archive_problem(fmu) is not None  # damaged: rebuilt
+    shipped = [zlib.crc32(p.data) for p in packed]
+    return _shipped_index(fmu) != shipped or fmu_archive_problem(fmu) is not None  # damaged: rebuilt
 
 
 def build_standalone(
@@ -531,7 +538,7 @@ def build_standalone(
     """
     out = Path(out_dir) if out_dir is not None else REPO_ROOT / "build" / "fmus"
     sur_files = surrogate_sources(surrogates)
-    inputs = [*_source_files(), *sur_files]
+    inputs = _source_files()  # the surrogates: by content (_is_stale)
     packed: list[PackedSurrogate] | None = None
     result: dict[str, Path] = {}
     for name in names:
@@ -542,7 +549,7 @@ def build_standalone(
         fmu = out / f"{name}.fmu"
         if packed is None:
             packed = _pack_all(sur_files)
-        if not force and not _is_stale(fmu, inputs, [p.name for p in packed]):
+        if not force and not _is_stale(fmu, inputs, packed):
             result[name] = fmu
             continue
         variables = standalone_variables()

@@ -268,6 +268,7 @@ def test_the_standalone_fmu_built_with_the_surrogate_is_the_one_the_scenario_use
     assert np.abs(got - F).max() <= 1e-9 * np.abs(F).max()
 
 
+@pytest.mark.slow
 @pytest.mark.fmu
 def test_the_ssp_export_carries_the_file_in_the_damper_fmu(trained, tmp_path):
     from gearcosim.cosim.units import FmuUnit
