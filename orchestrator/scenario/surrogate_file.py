@@ -187,9 +187,15 @@ def surrogate_problems(spec: Any) -> list[tuple[str, str]]:
     """
     sur = spec.surrogate
     key = f"units.{spec.name}.surrogate"
-    if spec.builtin == "ersfd_damper" and PARAMETER in spec.parameters:
+    if spec.builtin == "ersfd_damper" and spec.fmi_parameters.get(PARAMETER):  # "" (the default) is no file
         where = f"units.{spec.name}.parameters.{PARAMETER}"
-        return [(where, f"set by the unit's key {key!r} (a path relative to the scenario file, checked)")]
+        return [
+            (
+                where,
+                f"{spec.fmi_parameters[PARAMETER]!r}: a surrogate file is set by the unit's key {key!r} "
+                "(a path relative to the scenario file, checked), not as a parameter",
+            )
+        ]
     if sur is None or spec.interface is None:
         return []
     for name, allowed in (

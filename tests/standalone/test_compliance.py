@@ -40,6 +40,7 @@ def test_variables_are_the_python_damper_fmus(sa_fmus, name):
     assert set(sa) - set(py) == {"saturated"} | ({"time"} if name.endswith("3") else set())
     # the elastic ring's variables are the Python FMU's alone (the C FMU has no ring state)
     ring = {*slave.RING_PARAMS, *slave.RING_OUTPUTS, "ring_inputs_at_step_end", "ring_max_step"}
+    ring.add("surrogate_file")  # and the named surrogate file (the C FMU has it packed instead)
     assert set(py) - set(sa) == ring
     py = {n: v for n, v in py.items() if n not in ring}
     types = {"Float64": "Real", "Int32": "Integer"}
