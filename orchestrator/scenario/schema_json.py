@@ -31,6 +31,7 @@ from gearcosim.cosim.master import SETTING_CHOICES, SETTING_RANGES, MasterSettin
 from gearcosim.scenario.input_table import INTERPOLATIONS, TABLE_KEYS
 from gearcosim.scenario.parameters import Parameter, parameters
 from gearcosim.scenario.schema import BACKENDS, KEY_RANGES, SCHEMA, SI_SUFFIXES, UNIT_KEYS
+from gearcosim.scenario.surrogate_file import DAMPERS
 
 __all__ = ["DRAFT", "KEY_TEXT", "scenario_json_schema"]
 
@@ -74,6 +75,9 @@ KEY_TEXT: dict[str, str] = {
     "unit.parameters": "parameter values; `gearcosim params UNIT` lists a unit's parameters",
     "unit.inputs": "constant values of inputs that are not connected, of the input's type",
     "unit.input_table": "inputs as a table of time from a CSV file",
+    "unit.surrogate": "built-in dampers only: a trained surrogate file (.npz, `gearcosim surrogate train "
+    "--out FILE`), relative to the scenario file, trained for exactly the unit's damper parameters, film "
+    "and grid; used instead of the shipped/cached one on every backend (docs/surrogate.md)",
     "input_table.file": "the CSV file (time first, one input per column), relative to the scenario file",
     "input_table.interpolation": "linear: Reals of continuous variability interpolated between rows; "
     "hold: the last row's value",
@@ -200,6 +204,7 @@ def _unit(builtin_parameters: Mapping[str, Sequence[Parameter]]) -> dict[str, An
             "additionalProperties": False,
         },
         "inputs": {"additionalProperties": {"type": ["number", "boolean", "string"]}},
+        "surrogate": {"pattern": r"\S"},
     }
     assert set(extra["input_table"]["properties"]) == set(TABLE_KEYS)
     out = _table("unit", UNIT_KEYS, extra)
@@ -211,6 +216,9 @@ def _unit(builtin_parameters: Mapping[str, Sequence[Parameter]]) -> dict[str, An
         }
         for name in builtin_parameters
     ]
+    out["allOf"].append(  # the validator's rule (gearcosim.scenario.surrogate_file.read_surrogate)
+        {"if": {"required": ["surrogate"]}, "then": {"properties": {"fmu": {"enum": list(DAMPERS)}}}}
+    )
     return out
 
 

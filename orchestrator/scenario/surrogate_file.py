@@ -42,6 +42,7 @@ __all__ = [
     "read_surrogate",
     "surrogate_parameter",
     "surrogate_problems",
+    "sweep_problem",
 ]
 
 #: The built-in units that take a ``surrogate`` key.
@@ -251,6 +252,22 @@ def bundled_value(spec: Any) -> str | None:
     from gearcosim.builtin.build import SURROGATE_FOLDER
 
     return f"{SURROGATE_FOLDER}/{spec.surrogate.path.name}"
+
+
+def sweep_problem(spec: Any, target: str) -> str | None:
+    """Why a sweep over the FMU parameter ``target`` of a unit cannot keep the unit's surrogate file
+    (one file is trained for one value of each of the damper's geometry, film and grid parameters,
+    and of the settings that use it), or None."""
+    if spec.surrogate is None:
+        return None
+    slave = sys.modules[_slave_class().__module__]
+    if target not in {*slave.SETTINGS, "film", *(n for n, _ in _USES_A_SURROGATE)}:
+        return None
+    return (
+        f"units.{spec.name}.surrogate = {spec.surrogate.written!r} is trained for one value of "
+        f"{target!r} (the file's settings: every point would be refused); sweep without the key (each "
+        "point then looks up the surrogate for its parameters) or over another parameter"
+    )
 
 
 def _slave_class() -> type:

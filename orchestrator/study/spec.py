@@ -18,6 +18,7 @@ import numpy as np
 from gearcosim.cosim.interface import Variable
 from gearcosim.scenario import UnitSpec, UnknownParameter, fmi_parameter_name, parameter_value
 from gearcosim.scenario.ranges import parameter_problem
+from gearcosim.scenario.surrogate_file import sweep_problem
 
 __all__ = [
     "BUILTIN_POINTS",
@@ -636,8 +637,11 @@ def _value_problem(unit: UnitSpec, name: str, values: list[Any], check_values: b
     if unit.interface is None:
         return None
     params = {v.name: v for v in unit.interface.variables.values() if v.causality == "parameter"}
-    if fmi_parameter_name(name, params) is None:
+    resolved = fmi_parameter_name(name, params)
+    if resolved is None:
         return _unknown(name, list(params))
+    if problem := sweep_problem(unit, resolved[0]):  # a unit's trained surrogate fits one value only
+        return problem
     for value in values if check_values else ():
         try:
             target, si = parameter_value(params, name, value)

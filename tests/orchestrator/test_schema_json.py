@@ -75,6 +75,7 @@ REFUSED = [
     ("scenario.backend", "gpu", "is not one of"),
     ("tiem", {}, "'tiem' was unexpected"),
     ("units.gear.colour", "red", "'colour' was unexpected"),
+    ("units.gear.surrogate", "s.npz", "is not one of ['ersfd_damper', 'ersfd_damper_standalone']"),
 ]
 
 
@@ -97,6 +98,7 @@ def test_si_forms_and_user_fmu_parameters_are_accepted(validator):
     data = _set(_quickstart(), "units.damper_p.parameters.h_boss_um", 150.0)
     data = _set(data, "units.gear.parameters.beta_m_deg", 30.0)
     data["units"]["bearing"] = {"fmu": "my/bearing.fmu", "parameters": {"anything": 1}}
+    data["units"]["damper_p"]["surrogate"] = "trained/s018.npz"  # a damper's trained surrogate file
     assert list(validator.iter_errors(data)) == []
 
 

@@ -300,3 +300,21 @@ def test_the_ssp_export_carries_the_file_in_the_damper_fmu(trained, tmp_path):
         assert unit.get_value("Fy") == pytest.approx(want[1], rel=1e-12)
     finally:
         unit.terminate()
+
+
+def test_a_sweep_over_a_trained_for_parameter_is_refused(trained, tmp_path):
+    from gearcosim.study import sweep_problems
+
+    path = _scenario(tmp_path, trained)
+    base = path.read_text() + '\n[sweep]\nparameter = "gear.speed_rpm"\nvalues = [3000.0, 5000.0]\n'
+    path.write_text(base + '[[sweep.cases]]\nlabel = "thin"\n"damper_p.h_boss_mm" = 0.15\n')
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path, backend="inprocess", check_units=False, table_checks={"sweep": sweep_problems})
+    reason = dict(err.value.issues)["sweep.cases.damper_p.h_boss_mm"]
+    assert "units.damper_p.surrogate = 's.npz' is trained for one value of 'h_boss'" in reason
+    # over the speed alone it is fine
+    path.write_text(
+        path.read_text().replace('[[sweep.cases]]\nlabel = "thin"\n"damper_p.h_boss_mm" = 0.15\n', "")
+    )
+    sc = load_scenario(path, backend="inprocess", check_units=False, table_checks={"sweep": sweep_problems})
+    assert sc.units["damper_p"].surrogate is not None
