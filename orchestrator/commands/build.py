@@ -34,7 +34,9 @@ def _add_arguments(p: argparse.ArgumentParser, default_out: Path | None) -> None
         metavar="FILE",
         help=(
             "a trained surrogate (.npz, e.g. from `gearcosim surrogate train`) to ship in the standalone "
-            "FMUs besides the shipped ones; repeat for several (docs/standalone_fmu.md)"
+            "FMUs besides the shipped ones; repeat for several. Without --out they go to a cache folder "
+            "keyed by the files' digest, the one a scenario whose damper unit names the file "
+            '(surrogate = "FILE") uses (docs/standalone_fmu.md)'
         ),
     )
 

@@ -139,6 +139,12 @@ def scenario_summary(s: Scenario) -> str:
                 if spec.input_table
                 else ""
             )
+            + (
+                f"; surrogate {spec.surrogate.path} (sha256 {spec.surrogate.sha256[:16]}, trained for "
+                f"h_boss = {spec.surrogate.params.h_boss * 1e3:.6g} mm, {spec.surrogate.film} film)"
+                if spec.surrogate
+                else ""
+            )
         )
     lines.append(
         f"  {len(s.connections)} connections, {len(s.outputs)} recorded variables"
