@@ -134,7 +134,8 @@ def _summary(spec: SweepSpec, results: list[dict[str, Any]], kind: str, wall: fl
 def _add_provenance(
     summary: dict[str, Any], scenario: Any, out: Path, env: dict[str, Any], started: str
 ) -> None:
-    """Add the scenario copy, versions, git revision and the history of runs of this folder.
+    """Add the scenario copy, versions, git revision, the damper units' surrogate files (when they name
+    one) and the history of runs of this folder.
 
     A resumed sweep keeps the records of the earlier runs that computed its points, so the
     summary says which revisions produced the stored data and how long each run took. ``env``
@@ -150,6 +151,10 @@ def _add_provenance(
             previous = []
             os.replace(old, old.with_name("sweep.json.corrupt"))
     summary["environment"] = env
+    units = getattr(scenario, "units", {})
+    surrogates = {u: s.surrogate.manifest() for u, s in units.items() if getattr(s, "surrogate", None)}
+    if surrogates:  # the trained surrogate files the damper units name (docs/surrogate.md)
+        summary["surrogates"] = surrogates
     text = getattr(scenario, "text", None)
     if isinstance(text, str):
         summary["scenario"] = {"path": str(getattr(scenario, "path", "")), "text": text}

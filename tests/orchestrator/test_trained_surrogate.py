@@ -318,3 +318,14 @@ def test_a_sweep_over_a_trained_for_parameter_is_refused(trained, tmp_path):
     )
     sc = load_scenario(path, backend="inprocess", check_units=False, table_checks={"sweep": sweep_problems})
     assert sc.units["damper_p"].surrogate is not None
+
+
+def test_a_sweep_summary_records_the_surrogate_files(trained, tmp_path):
+    from gearcosim.study.sweep import _add_provenance
+
+    sc = load_scenario(_scenario(tmp_path, trained), backend="native", check_units=False)
+    summary = {"computed": 0, "skipped": 0, "wall_seconds": 0.0}
+    _add_provenance(summary, sc, tmp_path, {"git": None}, "now")
+    digest = hashlib.sha256(trained.read_bytes()).hexdigest()
+    recorded = {u: e["sha256"] for u, e in summary["surrogates"].items()}
+    assert recorded == {"damper_p": digest, "damper_g": digest}
