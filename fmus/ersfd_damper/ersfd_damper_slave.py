@@ -208,7 +208,7 @@ SURROGATE_FILE_DESCRIPTION = (
     "a trained surrogate (.npz, gearcosim surrogate train) used instead of the one looked up for the "
     "parameters: an absolute path or one relative to the FMU's resources folder; it must be trained "
     "for exactly these damper parameters, film and grid; empty = the lookup (shipped files, then the "
-    "user's surrogate cache)"
+    "user's surrogate cache) [file]"
 )
 MAX_STEP_DESCRIPTION = (
     "elastic ring: the longest ring step within a communication step (the ring with its mass takes "

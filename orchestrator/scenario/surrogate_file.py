@@ -199,11 +199,7 @@ def surrogate_problems(spec: Any) -> list[tuple[str, str]]:
         ]
     if sur is None or spec.interface is None:
         return []
-    for name, allowed in (
-        ("model", ("ersfd",)),
-        ("backend", ("surrogate", "auto")),
-        ("ring", ("kinematic",)),
-    ):
+    for name, allowed in _USES_A_SURROGATE:
         value = _value(spec, name)
         if value is not None and value not in allowed:
             return [
