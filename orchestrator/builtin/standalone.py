@@ -14,8 +14,10 @@ the host. This module
 - compiles the Linux binary with the system C compiler through :func:`gearcosim.builtin.c_fmu.build_c_fmu`
   (libc and libm only, checked) and zips the FMU atomically.
 
-An FMU is rebuilt only when it is missing, older than a source (C files, this module, the slave module,
-a surrogate file) or holds another set of surrogates; ``force=True`` rebuilds it.
+An FMU is rebuilt only when it is missing, older than a source (C files, this module, the slave module)
+or holds another set of surrogates (compared by content, in index order: a surrogate file retrained or
+touched is checked by its bytes, not its time; a copy under another name is the same build);
+``force=True`` rebuilds it.
 """
 
 from __future__ import annotations
@@ -240,16 +242,23 @@ def pack_surrogate(path: str | os.PathLike) -> PackedSurrogate:
 
 
 def surrogate_sources(extra: Iterable[str | os.PathLike] = ()) -> list[Path]:
-    """The surrogate files to ship: every ``ersfd/data/*.npz``, then ``extra`` (in order, duplicates once)."""
+    """The surrogate files to ship: ``extra`` (in order, duplicates once), then every ``ersfd/data/*.npz``.
+
+    The given files come first: the FMU takes the first surrogate of its index trained for an
+    instance's parameters, and :func:`_pack_all` keeps the first of two with one identity, so a given
+    file trained for the parameters of a shipped one is the one used (a scenario naming a surrogate
+    gets that file, not the shipped one).
+    """
     from ersfd import surrogate as ersfd_surrogate
 
-    files = sorted(ersfd_surrogate.DATA_DIR.glob("*.npz"))
+    files: list[Path] = []
     for p in map(Path, extra):
         if not p.is_file():
             raise FileNotFoundError(f"surrogate file not found: {p}")
         if p.resolve() not in {f.resolve() for f in files}:
             files.append(p)
-    return files
+    given = {f.resolve() for f in files}
+    return files + [f for f in sorted(ersfd_surrogate.DATA_DIR.glob("*.npz")) if f.resolve() not in given]
 
 
 def _pack_all(paths: Sequence[Path]) -> list[PackedSurrogate]:
@@ -475,21 +484,26 @@ def _source_files() -> list[Path]:
     return [*files, here, here.with_name("c_fmu.py"), FMU_SOURCES["ErsfdDamper"].script]
 
 
-def _shipped_index(fmu: Path) -> list[str] | None:
+def _shipped_index(fmu: Path) -> list[int] | None:
+    """The CRC-32 of each surrogate resource of a built FMU, in its index order (None: unreadable)."""
     try:
         with zipfile.ZipFile(fmu) as zf:
-            return zf.read("resources/surrogates.txt").decode().split()
+            names = zf.read("resources/surrogates.txt").decode().split()
+            return [zf.getinfo(f"resources/{n}").CRC for n in names]
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
 
 
-def _is_stale(fmu: Path, inputs: Sequence[Path], names: Sequence[str]) -> bool:
+def _is_stale(fmu: Path, inputs: Sequence[Path], packed: Sequence[PackedSurrogate]) -> bool:
+    """Missing, older than an input, damaged, or shipping other surrogates than ``packed`` (by content
+    and order, not by file name: a copy of a given file under another name is the same build)."""
     if not fmu.is_file():
         return True
     built = fmu.stat().st_mtime
     if any(p.stat().st_mtime > built for p in inputs):
         return True
-    return _shipped_index(fmu) != list(names) or fmu_archive_problem(fmu) is not None  # damaged: rebuilt
+    shipped = [zlib.crc32(p.data) for p in packed]
+    return _shipped_index(fmu) != shipped or fmu_archive_problem(fmu) is not None  # damaged: rebuilt
 
 
 def build_standalone(
@@ -524,7 +538,7 @@ def build_standalone(
     """
     out = Path(out_dir) if out_dir is not None else REPO_ROOT / "build" / "fmus"
     sur_files = surrogate_sources(surrogates)
-    inputs = [*_source_files(), *sur_files]
+    inputs = _source_files()  # the surrogates: by content (_is_stale)
     packed: list[PackedSurrogate] | None = None
     result: dict[str, Path] = {}
     for name in names:
@@ -535,7 +549,7 @@ def build_standalone(
         fmu = out / f"{name}.fmu"
         if packed is None:
             packed = _pack_all(sur_files)
-        if not force and not _is_stale(fmu, inputs, [p.name for p in packed]):
+        if not force and not _is_stale(fmu, inputs, packed):
             result[name] = fmu
             continue
         variables = standalone_variables()
