@@ -3,7 +3,10 @@
 - imports run one way: no cycle between modules, counting the imports inside functions, and every
   package imports only the packages below it in :data:`LAYERS`;
 - no library module imports the command line;
-- no module of ``orchestrator/`` is over 700 lines;
+- the physics packages (``ersfd``, ``gearpair``) import neither each other, nor `gearcosim`, nor any
+  FMI layer (pythonfmu, fmpy, the slaves' shared modules), and have no import cycle; the FMU slaves
+  and their shared modules (``fmus/common``) do not import `gearcosim`;
+- no module of any package (``orchestrator/``, ``fmus/``, ``benchmarks/``) is over 700 lines;
 - every design citation (``docs/design.md section N``) names a section that exists.
 """
 
@@ -122,9 +125,92 @@ def test_no_library_module_imports_the_command_line():
     assert not bad, "\n".join(bad)
 
 
+#: The physics packages (name -> folder): kernels without I/O or FMI, bundled alone into their FMUs.
+KERNELS = {
+    "ersfd": REPO / "fmus" / "ersfd_damper" / "ersfd",
+    "gearpair": REPO / "fmus" / "gear_8dof" / "gearpair",
+}
+#: Top-level modules a physics package may not import (the layers above it and the FMI layer).
+NOT_IN_KERNELS = ("gearcosim", "pythonfmu", "fmpy", "gcs_fmi_slave", "gcs_fmu_env", "gcs_fmu_state")
+#: The FMU side outside the kernels: the slaves and their shared modules.
+SLAVES = [
+    REPO / "fmus" / "common" / "gcs_fmi_slave.py",
+    REPO / "fmus" / "common" / "gcs_fmu_env.py",
+    REPO / "fmus" / "common" / "gcs_fmu_state.py",
+    REPO / "fmus" / "ersfd_damper" / "ersfd_damper_slave.py",
+    REPO / "fmus" / "gear_8dof" / "gear_8dof_slave.py",
+]
+
+
+def _absolute_imports(path: Path) -> list[tuple[str, int]]:
+    """(top-level module, line) of every absolute import of a file, at any depth."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and not node.level and node.module:
+            out.append((node.module.split(".")[0], node.lineno))
+        elif isinstance(node, ast.Import):
+            out += [(a.name.split(".")[0], node.lineno) for a in node.names]
+    return out
+
+
+@pytest.mark.parametrize("kernel", sorted(KERNELS))
+def test_the_physics_packages_import_nothing_above_them(kernel):
+    others = [k for k in KERNELS if k != kernel]
+    bad = [
+        f"{p.relative_to(REPO)}:{line} imports {mod}"
+        for p in sorted(KERNELS[kernel].glob("*.py"))
+        for mod, line in _absolute_imports(p)
+        if mod in NOT_IN_KERNELS or mod in others or mod == kernel  # inside: relative imports only
+    ]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("kernel", sorted(KERNELS))
+def test_no_import_cycle_in_the_physics_packages(kernel):
+    folder = KERNELS[kernel]
+    mods = {p.stem: p for p in folder.glob("*.py")}
+    graph: dict[str, set[str]] = {m: set() for m in mods}
+    for name, path in mods.items():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 1:
+                targets = [node.module] if node.module else [a.name for a in node.names]
+                graph[name] |= {t.split(".")[0] for t in targets if t.split(".")[0] in mods} - {name}
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(v: str) -> None:
+        state[v] = 1
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if state.get(w) == 1:
+                pytest.fail(f"import cycle in {kernel}: " + " -> ".join([*stack[stack.index(w) :], w]))
+            if w not in state:
+                visit(w)
+        stack.pop()
+        state[v] = 2
+
+    for m in sorted(mods):
+        if m not in state:
+            visit(m)
+
+
+def test_the_fmu_slaves_do_not_import_gearcosim():
+    bad = [
+        f"{p.relative_to(REPO)}:{line} imports {mod}"
+        for p in SLAVES
+        for mod, line in _absolute_imports(p)
+        if mod in ("gearcosim", "fmpy")
+    ]
+    assert not bad, "\n".join(bad)
+
+
 def test_no_module_over_700_lines():
+    roots = [PKG, REPO / "fmus", REPO / "benchmarks"]
     long = {
-        str(p.relative_to(REPO)): n for p in PKG.rglob("*.py") if (n := len(p.read_text().splitlines())) > 700
+        str(p.relative_to(REPO)): n
+        for root in roots
+        for p in root.rglob("*.py")
+        if (n := len(p.read_text().splitlines())) > 700
     }
     assert not long, long
 

@@ -138,14 +138,14 @@ def _params(args: argparse.Namespace) -> tuple[Any, str, Any]:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from ersfd.surrogate import TrainSpec, _full_model, default_cache_dir, identity_hash, train
+    from ersfd.surrogate import TrainSpec, default_cache_dir, full_model, identity_hash, train
     from gearcosim.status import CountedModel, say, step
 
     params, film, grid = _params(args)
     spec_kw = {k: getattr(args, k) for k in _TRAIN_KEYS if getattr(args, k, None) is not None}
     spec = TrainSpec(**spec_kw)
-    # the full model train() would build itself (ersfd.surrogate._full_model), counting its states
-    full = CountedModel(_full_model(params, grid, film), "full-model states")
+    # the full model train() would build itself (ersfd.surrogate.full_model), counting its states
+    full = CountedModel(full_model(params, grid, film), "full-model states")
     with step(f"training the {film}-film surrogate for h_boss = {short(params.h_boss * 1e3)} mm", after=0):
         sur = train(params, grid=grid, film=film, spec=spec, full=full, log=say)
     out = args.out
