@@ -16,9 +16,12 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy_driver import FmuDriver
 from gearcosim.builtin.standalone import build_standalone
 
 INPUTS = {"x": 2e-5, "y": -1e-5, "vx": 1e-3, "vy": 2e-3}
+#: Every test here builds the standalone FMUs (a C compile) and loads one (conftest's rule).
+pytestmark = pytest.mark.fmu
 
 
 @pytest.fixture(scope="module")
@@ -32,40 +35,24 @@ def unzipped(built) -> Path:
     return built["ErsfdDamperStandalone"]
 
 
-class Damper:
-    """One instance of ErsfdDamperStandalone.fmu, its log captured."""
+class Damper(FmuDriver):
+    """One instance of an extracted standalone damper FMU (FMI 2.0 or 3.0) through the tests' one fmpy
+    driver (:mod:`fmpy_driver`) with fmpy's own rule (a discard or worse raises), its log captured."""
 
     def __init__(self, unzipdir: Path) -> None:
-        self.md = read_model_description(str(unzipdir))
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.messages: list[str] = []
-        self.fmu = FMU2Slave(
-            guid=self.md.guid,
-            unzipDirectory=str(unzipdir),
-            modelIdentifier=self.md.coSimulation.modelIdentifier,
-            instanceName="d",
-        )
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(lambda env, name, st, cat, msg: self.messages.append(msg.decode()))
-        cb.allocateMemory, cb.freeMemory = defaultCallbacks.allocateMemory, defaultCallbacks.freeMemory
-        self._cb = cb
-        self.fmu.instantiate(callbacks=cb, loggingOn=True)
-        self.t = 0.0
-
-    def vr(self, name: str) -> list[int]:
-        return [self.vars[name].valueReference]
+        super().__init__(unzipdir, "d", raise_from=2)
 
     def step(self, h: float = 1e-4) -> list[float]:
-        self.fmu.setReal([self.vars[k].valueReference for k in INPUTS], list(INPUTS.values()))
-        self.fmu.doStep(self.t, h)
-        self.t += h
-        return self.fmu.getReal([self.vars[k].valueReference for k in ("Fx", "Fy", "eps")])
+        """Set :data:`INPUTS`, step from :attr:`time`; the forces (and, FMI 2.0, ``eps``) after it."""
+        self.set(**INPUTS)
+        super().step(h)
+        return self.get("Fx", "Fy") if self.fmi3 else self.get("Fx", "Fy", "eps")
 
     def refused(self, call, *args) -> str:
         with pytest.raises(FMICallException) as exc:
             call(*args)
-        assert exc.value.status == 3  # fmi2Error
-        return self.messages[-1]
+        assert exc.value.status == 3  # fmi2Error / fmi3Error
+        return self.texts()[-1]
 
 
 def test_a_state_taken_before_the_error_restarts_the_simulation(unzipped):
@@ -78,13 +65,13 @@ def test_a_state_taken_before_the_error_restarts_the_simulation(unzipped):
     f.enterInitializationMode()
     f.exitInitializationMode()
     d.step()
-    good, t_good = f.getFMUstate(), d.t
+    good, t_good = f.getFMUstate(), d.time
     expected = [d.step() for _ in range(3)]
     assert "model 'flsfd' has no surrogate" in d.refused(f.setFMUstate, bad)
-    assert "not allowed in state error" in d.refused(f.doStep, d.t, 1e-4)  # the instance is in error
+    assert "not allowed in state error" in d.refused(f.doStep, d.time, 1e-4)  # the instance is in error
     in_error = f.getFMUstate()  # allowed in the error state
     f.setFMUstate(good)  # FMI 2.0 2.1.3: was "fmi2SetFMUstate: not allowed in state error"
-    d.t = t_good
+    d.time = t_good
     assert [d.step() for _ in range(3)] == expected  # the same steps again, bit for bit
     # a state taken in the error state does not bring an instance out of it
     assert "model 'flsfd' has no surrogate" in d.refused(f.setFMUstate, bad)
@@ -92,7 +79,7 @@ def test_a_state_taken_before_the_error_restarts_the_simulation(unzipped):
     assert "only an FMU state taken before the error restarts the simulation" in text
     assert "fmi2Reset" in text
     f.setFMUstate(good)
-    d.t = t_good
+    d.time = t_good
     assert d.step() == expected[0]
     for s in (bad, good, in_error):
         f.freeFMUstate(s)
@@ -133,21 +120,14 @@ def test_a_null_guid_is_refused_at_instantiation(unzipped):
 
 
 def test_fmi3_a_state_taken_before_the_error_restores_the_instance(built):
-    from fmpy.fmi3 import FMU3Slave
-
-    unzipdir = built["ErsfdDamperStandalone3"]
-    md = read_model_description(str(unzipdir))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    messages: list[str] = []
-    f = FMU3Slave(guid=md.guid, unzipDirectory=str(unzipdir), modelIdentifier=md.coSimulation.modelIdentifier)
-    f.instantiate(loggingOn=True, logMessage=lambda env, st, cat, msg: messages.append(msg.decode()))
+    d = Damper(built["ErsfdDamperStandalone3"])
+    f = d.fmu
 
     def step(t: float) -> list[float]:
-        f.setFloat64([vr[k] for k in INPUTS], list(INPUTS.values()))
-        f.doStep(t, 1e-4)
-        return f.getFloat64([vr["Fx"], vr["Fy"]])
+        d.time = t
+        return d.step()
 
-    f.setString([vr["model"]], ["flsfd"])
+    f.setString(d.vr("model"), ["flsfd"])
     bad = f.getFMUState()
     f.reset()
     f.enterInitializationMode(startTime=0.0)
@@ -156,7 +136,7 @@ def test_fmi3_a_state_taken_before_the_error_restores_the_instance(built):
     expected = step(0.0)
     with pytest.raises(FMICallException):
         f.setFMUState(bad)
-    assert "no surrogate" in messages[-1]
+    assert "no surrogate" in d.texts()[-1]
     f.setFMUState(good)  # was "fmi3SetFMUState: not allowed in state error"
     assert step(0.0) == expected
     f.freeFMUState(bad)
