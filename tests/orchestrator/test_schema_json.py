@@ -78,7 +78,15 @@ REFUSED = [
 ]
 
 
-@pytest.mark.parametrize(("key", "value", "message"), REFUSED, ids=[r[0] + "=" + repr(r[1]) for r in REFUSED])
+#: The refused backend leaves the validator on its default, ``fmu``: that case builds and reads the
+#: built-in FMUs (tests/conftest.py's rule), the others validate in-process.
+CASES = [
+    pytest.param(*r, id=r[0] + "=" + repr(r[1]), marks=pytest.mark.fmu if r[0] == "scenario.backend" else ())
+    for r in REFUSED
+]
+
+
+@pytest.mark.parametrize(("key", "value", "message"), CASES)
 def test_wrong_types_unknown_keys_and_ranges_are_refused_as_the_validator_refuses_them(
     validator, key, value, message, tmp_path
 ):
