@@ -165,6 +165,8 @@ def test_disagreeing_measures_give_unclassified_with_reason():
     assert "0-1 chaotic" in c2.reason
 
 
+@pytest.mark.slow  # ~4 s, nearly all compiling the RK4 loop for osc_rhs (uncached: it specialises on
+# the rhs), as the two other osc_rhs tests here (slow) do
 def test_0_1_test_reads_a_fixed_point_with_round_off_as_regular_not_chaos():
     p = np.array([0.05, 3.0, 1.0, 1.7])
     _, orbit, P, _ = _osc_poincare(p, 300, 1024)

@@ -63,6 +63,7 @@ def _run(folder: Path) -> tuple[float, int]:
     return float(value), int(hits)
 
 
+@pytest.mark.slow  # four fresh Pythons that import numba and compile: ~4.8 s of CPU on the 2-core machine
 def test_a_cached_kernel_is_compiled_again_when_a_file_it_calls_changes(tmp_path):
     """numba alone would keep serving the old code of ``dep`` (it checks only the kernel's own file)."""
     dep = "import numba\n\n@numba.njit(cache=True)\ndef value(x):\n    return {} * x\n"

@@ -214,6 +214,7 @@ def test_a_second_signal_stops_at_once(tmp_path):
     assert m["status"] == "interrupted" and m["completed"]["steps"] == 0
 
 
+@pytest.mark.slow  # a run in a subprocess until its second checkpoint: ~4.6 s of CPU and the waits
 def test_a_signal_the_process_ignores_stays_ignored(tmp_path):
     """``nohup gearcosim run ...``: SIGHUP ignored before the run starts stays ignored (the run
     completes); SIGTERM still stops it."""
