@@ -23,8 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy_driver import FmuDriver
 
 libcosimpy = pytest.importorskip("libcosimpy")
 
@@ -107,50 +106,39 @@ def run_gauss_seidel(unzipped, scenario, h_us: int) -> np.ndarray:
     dampers step (nothing to integrate); their forces go into the gear as the values at ``t + h``.
     """
     h = h_us * 1e-6
-    units = {}
+    units: dict[str, FmuDriver] = {}
     for name in scenario.order:
         spec = scenario.units[name]
         key = "Gear8Dof" if spec.builtin == "gear_8dof" else "ErsfdDamper"
-        md = read_model_description(str(unzipped[key]))
-        vr = {v.name: v for v in md.modelVariables}
-        fmu = FMU2Slave(
-            guid=md.guid, unzipDirectory=str(unzipped[key]), modelIdentifier=key, instanceName=name
-        )
-        fmu.instantiate()
-        fmu.setupExperiment(startTime=0.0)
-        fmu.enterInitializationMode()
-        for pname, value in spec.fmi_parameters.items():
-            v = vr[pname]
-            setter = {"Real": fmu.setReal, "Integer": fmu.setInteger, "Boolean": fmu.setBoolean}.get(v.type)
-            (setter or fmu.setString)([v.valueReference], [value])
-        fmu.exitInitializationMode()
-        units[name] = (fmu, {n: v.valueReference for n, v in vr.items()})
+        unit = FmuDriver(unzipped[key], name, logging=False, raise_from=2)  # the tests' one fmpy driver
+        unit.enter_init(0.0)
+        unit.set(**spec.fmi_parameters)
+        unit.fmu.exitInitializationMode()
+        units[name] = unit
 
     def transfer(targets: set[str]) -> None:
         for c in scenario.connections:
             if c.target_unit in targets:
-                (src, svr), (dst, dvr) = units[c.source_unit], units[c.target_unit]
-                dst.setReal([dvr[c.target_var]], src.getReal([svr[c.source_var]]))
+                src, dst = units[c.source_unit], units[c.target_unit]
+                dst.fmu.setReal(dst.vr(c.target_var), src.get(c.source_var))
 
     gear = next(n for n, s in scenario.units.items() if s.builtin == "gear_8dof")
     dampers = set(scenario.order) - {gear}
-    g, gvr = units[gear]
-    refs = [gvr[s] for s in SIGNALS]
+    g = units[gear]
     try:
         transfer(dampers)
         transfer({gear})
-        rows = [g.getReal(refs)]
+        rows = [g.get(*SIGNALS)]
         for k in range(round(T_END / h)):
-            g.doStep(k * h, h)
+            g.fmu.doStep(k * h, h)
             transfer(dampers)
             for d in dampers:
-                units[d][0].doStep(k * h, h)
+                units[d].fmu.doStep(k * h, h)
             transfer({gear})
-            rows.append(g.getReal(refs))
+            rows.append(g.get(*SIGNALS))
     finally:
-        for fmu, _ in units.values():
-            fmu.terminate()
-            fmu.fmi2FreeInstance(fmu.component)  # library kept loaded (docs/fmus.md)
+        for unit in units.values():
+            unit.free(terminate=True)  # library kept loaded (docs/fmus.md)
     return np.array(rows)
 
 
