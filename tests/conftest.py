@@ -6,7 +6,8 @@ every test that takes an FMU fixture or runs the ``fmu`` backend, and a per-sess
 Tiers (``make test-fast`` runs ``-m "not slow and not fmu"``): ``slow`` marks a test over ~5 s on the
 2-core machine, ``fmu`` one that builds or loads an FMU. The fixtures and parameters below mark
 themselves; a test that builds or loads one otherwise (a scenario validated through the built-in FMUs,
-a build command) carries ``@pytest.mark.fmu``.
+a build command) carries ``@pytest.mark.fmu``. ``pytest -m "not slow and not fmu" -p tier_check``
+(tests/support/tier_check.py) names the unmarked tests over 5 s of CPU time or that touched an FMU.
 """
 
 from __future__ import annotations
