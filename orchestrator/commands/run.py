@@ -139,6 +139,10 @@ def _run(args: argparse.Namespace) -> int:
     if args.scenario is None:
         _say("give a scenario file, or --resume OUT to continue a run killed or interrupted before it ended")
         return 2
+    if args.resume and args.out is None:  # before the scenario is validated (FMU builds): a new
+        # folder of its own has nothing to resume, a run's or a sweep's
+        _say("--resume needs the run folder: gearcosim run --resume OUT (or give --out OUT)")
+        return 2
     scenario = load_for_command(args.scenario, args.overrides, args.backend)
     if scenario is None:
         return 2
@@ -147,9 +151,6 @@ def _run(args: argparse.Namespace) -> int:
     if scenario.sweep is not None and not args.no_sweep:
         return _sweep(args, scenario, out)
     if args.resume:
-        if args.out is None:
-            _say("--resume needs the run folder: gearcosim run --resume OUT (or give --out OUT)")
-            return 2
         return _resume(args, out, scenario)
     for attempt in range(2, 100):
         try:

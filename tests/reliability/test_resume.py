@@ -339,7 +339,6 @@ def test_a_unit_that_fails_to_serialize_its_state_does_not_fail_the_run(tmp_path
     assert entry["reason"] == "saving the state at t = 0 s failed: unit 'gear': serializeFMUstate failed"
 
 
-@pytest.mark.fmu  # `run QUICKSTART --resume` validates the quickstart first: through the built-in FMUs
 def test_resume_options_that_contradict_each_other_are_refused(tmp_path, capsys):
     line = _refused([QUICKSTART], capsys)
     assert f"--resume OUT takes a run folder, and {QUICKSTART} is a file" in line
