@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test test-fast lint fmus bench dist clean
+.PHONY: install run test test-fast lint fmus bench mutants dist clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,10 @@ lint: install
 
 bench: install
 	$(PY) -m benchmarks
+
+# Before a landing: hand-written wrong lines of the physics and the master, each must fail its tests.
+mutants: install
+	$(PY) -m benchmarks.mutation_check
 
 dist: install
 	$(PY) -m pip wheel --quiet --no-deps -w dist .
