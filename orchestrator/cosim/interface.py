@@ -49,11 +49,15 @@ class UnitTerminated(UnitError):
         The unit's name.
     time : float
         The communication point (s) from which the refused step started.
+    last_time : float or None
+        How far the unit got in that step (``fmi2GetRealStatus(fmi2LastSuccessfulTime)``), where it
+        says and got past ``time``: its outputs are then those of that time (a model that reached its
+        own end inside the step), and the master records them there.
     """
 
-    def __init__(self, unit: str, time: float, message: str) -> None:
+    def __init__(self, unit: str, time: float, message: str, last_time: float | None = None) -> None:
         super().__init__(message)
-        self.unit, self.time = unit, time
+        self.unit, self.time, self.last_time = unit, time, last_time
 
 
 @dataclass(frozen=True)

@@ -81,6 +81,7 @@ from typing import Any
 
 import numpy as np
 from gearcosim.cosim.exchange import RealExchange, make_exchange
+from gearcosim.cosim.interface import UnitTerminated
 from gearcosim.cosim.recording import Recording, StepStats
 from gearcosim.cosim.settings import SETTING_CHOICES, SETTING_RANGES, MasterSettings
 from gearcosim.cosim.signals import StringTable, TimedInputs, by_type, connection_problem
@@ -593,7 +594,11 @@ class Master:
         n_steps = round((stop_time - t0) / h)
         try:
             for n in range(done + 1, n_steps + 1):
-                stats = self.step(h)
+                try:
+                    stats = self.step(h)
+                except UnitTerminated as exc:
+                    self._record_last(exc)
+                    raise
                 self.t = t0 + n * h
                 self._segment = (t0, n)
                 if n % record_every == 0 or n == n_steps:
@@ -603,6 +608,15 @@ class Master:
         finally:
             self._segment = None
         return self.recording
+
+    def _record_last(self, exc: UnitTerminated) -> None:
+        """A unit that ended the simulation inside a step it got into (``exc.last_time`` past the
+        step's start): its outputs at that time are recorded as the last row (the other units' are
+        those of the step's start), as fmusim and the Reference FMUs' results keep them."""
+        if exc.last_time is None or not exc.last_time > self.t:
+            return
+        self._io.read_outputs(self.by_name[exc.unit])
+        self._io.record(exc.last_time)
 
     # -- run state (a run's resume file, gearcosim.run.resume) ------------------------------------
     def get_run_state(self) -> dict[str, np.ndarray]:

@@ -59,6 +59,8 @@ from gearcosim.status import value_text
 
 #: FMI 2.0 values (fmi2Status, fmi2StatusKind) used without importing fmpy at module load.
 _FMI2_DISCARD, _FMI2_TERMINATED = 2, 3
+#: fmi2StatusKind fmi2LastSuccessfulTime.
+_FMI2_LAST_SUCCESSFUL_TIME = 2
 
 __all__ = [
     "Channel",
@@ -483,11 +485,14 @@ class FmuUnit(Unit):
         except Exception as exc:
             discard = getattr(exc, "status", None) == _FMI2_DISCARD
             if discard and self.interface.reports_termination and self._asks_to_terminate():
+                last = self._last_successful_time(t, h)
+                at = last if last is not None else t
                 raise UnitTerminated(
                     self.name,
                     t,
-                    f"unit {self.name!r} ended the simulation at t = {t:.9g} s (its doStep to "
+                    f"unit {self.name!r} ended the simulation at t = {at:.9g} s (its doStep from {t:.9g} to "
                     f"{t + h:.9g} s returned fmi2Discard with fmi2Terminated = true){self._last_messages()}",
+                    last_time=last,
                 ) from exc
             if discard:  # a refused step (the same words as the in-process path)
                 raise UnitError(
@@ -498,6 +503,15 @@ class FmuUnit(Unit):
                 f"unit {self.name!r}: doStep(t={t:.9g} s, h={h:.3g} s) failed: {exc}{self._last_messages()}"
             ) from exc
         self.time = t + h
+
+    def _last_successful_time(self, t: float, h: float) -> float | None:
+        """``fmi2GetRealStatus(fmi2LastSuccessfulTime)`` after a terminating step, where the unit
+        says and it lies in ``(t, t + h]`` (None otherwise: the unit did not get past ``t``)."""
+        try:
+            last = float(self._fmu.getRealStatus(_FMI2_LAST_SUCCESSFUL_TIME))
+        except Exception:  # an FMU without the status function, or one that refuses the query
+            return None
+        return last if t < last <= t + h * (1 + 1e-12) else None
 
     def _asks_to_terminate(self) -> bool:
         """``fmi2GetBooleanStatus(fmi2Terminated)`` after a discarded step (False if it cannot say)."""

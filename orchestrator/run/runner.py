@@ -433,7 +433,8 @@ def _execute(
             except _CheckpointError as exc:  # a checkpoint that cannot be written (full disk...)
                 status, message = "failed", _at(backend, str(exc))
             except UnitTerminated as exc:  # a unit ended the simulation (FMI): complete, shorter
-                ended = {"unit": exc.unit, "t": exc.time, "reason": str(exc)}
+                t_end = exc.last_time if exc.last_time is not None else exc.time
+                ended = {"unit": exc.unit, "t": t_end, "reason": str(exc)}
             except Exception as exc:
                 status = "failed"
                 message = backend.failure_message(exc) if backend else f"{type(exc).__name__}: {exc}"

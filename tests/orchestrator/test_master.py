@@ -314,3 +314,22 @@ def test_the_displacement_estimate_keeps_a_strongly_coupled_step_iterating_to_th
         np.testing.assert_allclose(
             est.as_arrays()["values"], change.as_arrays()["values"], rtol=1e-7, atol=1e-12
         )
+
+
+def test_the_displacement_estimate_alone_keeps_a_step_iterating():
+    """As the change criterion above: with a force tolerance every iterate meets (1 kN), the estimate
+    (the change times the force residual's contraction, which stays meaningful whatever its
+    tolerance) keeps steps iterating to the solution of tight tolerances; an estimate that called
+    every contracting iterate converged would accept the second iterate of every step."""
+    loose = MasterSettings(
+        rtol=1e-10,
+        atol_force=1e3,
+        atol_displacement=1e-14,
+        max_iterations=50,
+        displacement_residual="estimate",
+    )
+    arr, _ = run_bearing(1e-3, loose, t_end=0.05)
+    tight = MasterSettings(rtol=1e-10, atol_force=1e-12, atol_displacement=1e-14, max_iterations=50)
+    ref, _ = run_bearing(1e-3, tight, t_end=0.05)
+    assert np.all(arr["converged"]) and np.mean(arr["iterations"]) > 2.5, arr["iterations"]
+    np.testing.assert_allclose(arr["values"], ref["values"], rtol=1e-7, atol=1e-13)

@@ -86,6 +86,21 @@ def test_a_unit_that_ends_the_simulation_completes_the_run_there(tmp_path, capsy
     assert "ended the simulation at t = 0.3 s" in out + err
 
 
+@pytest.mark.slow
+def test_a_unit_that_ends_inside_its_last_step_keeps_that_row(tmp_path, capsys, terminating_fmu):
+    """The unit got to its end (t_end = 0.305 s) inside the step from 0.30 s and says so through
+    fmi2LastSuccessfulTime: its outputs there are the last row (fmusim and the Reference FMUs' results
+    keep the Stair's row at its end, t = 9 s, counter 10)."""
+    scenario = _scenario(tmp_path, terminating_fmu, 2.0)
+    code, out, err = cli(["run", scenario, "--out", tmp_path / "run"], capsys)
+    assert code == 0, err
+    m = manifest(tmp_path / "run")
+    assert m["status"] == "complete" and m["ended_by"]["t"] == pytest.approx(0.305)
+    data = np.genfromtxt(tmp_path / "run" / "timeseries.csv", delimiter=",", names=True)
+    assert data["time"][-2:] == pytest.approx([0.30, 0.305]) and data["uy"][-1] == pytest.approx(0.305)
+    assert "ended the simulation at t = 0.305 s" in out + err
+
+
 @pytest.mark.fmu
 def test_a_plain_discard_is_a_failure_naming_the_unit(tmp_path, capsys, terminating_fmu):
     scenario = _scenario(tmp_path, terminating_fmu, 0.0)

@@ -3,7 +3,9 @@
  * Output y = time (s). At the first doStep whose end passes the parameter t_end, it returns
  * fmi2Discard and reports fmi2Terminated = true through fmi2GetBooleanStatus: FMI 2.0's way for a
  * slave to ask the master to stop (the Reference FMUs' Stair does the same). With the parameter
- * say_terminated = 0 the same step is a plain fmi2Discard (a failure). Nothing else. */
+ * say_terminated = 0 the same step is a plain fmi2Discard (a failure); with 2 the FMU first gets to
+ * t_end inside that step (fmi2LastSuccessfulTime = t_end, y = t_end), as the Reference FMUs' Stair
+ * reaches its end event inside its last step. Nothing else. */
 #include <stdlib.h>
 #include <string.h>
 
@@ -87,6 +89,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_pr
     (void)no_prior;
     if (t + h > in->t_end * (1 + 1e-12)) {
         in->terminated = in->say_terminated != 0.0;
+        if (in->say_terminated == 2.0) in->time = in->last_ok = in->t_end; /* got to its end inside the step */
         return fmi2Discard;
     }
     in->time = in->last_ok = t + h;
