@@ -12,7 +12,7 @@ Per communication step, each side sets the inputs, steps and reads the outputs:
 
 - ``inprocess``: attribute writes, ``slave.do_step``, attribute reads;
 - ``fmpy_buffers``: ``fmi2SetReal``/``fmi2DoStep``/``fmi2GetReal`` on ctypes arrays allocated once
-  (what ``gearcosim.units.FmuUnit`` does);
+  (what ``gearcosim.cosim.fmu_unit.FmuUnit`` does);
 - ``fmpy_lists``: fmpy's convenience ``setReal(list)``/``getReal(list)`` (allocates per call), for
   comparison.
 

@@ -1,6 +1,8 @@
 """Co-simulation: the unit interface, FMU and in-process units, typed signals, and the block-iteration
 master."""
 
+from gearcosim.cosim.fmu_unit import FmuUnit
+from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.cosim.interface import (
     FMI_TYPES,
     Interface,
@@ -19,7 +21,7 @@ from gearcosim.cosim.master import (
 )
 from gearcosim.cosim.recording import Recording, StepStats
 from gearcosim.cosim.signals import WIDENINGS, StringTable, TimedInputs, by_type, connection_problem
-from gearcosim.cosim.units import Channel, FmuUnit, InProcessUnit, Unit
+from gearcosim.cosim.units import Channel, Unit
 
 __all__ = [
     "FMI_TYPES",

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 from gearcosim.builtin import load_slave_class
-from gearcosim.cosim.units import InProcessUnit
+from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearpair.layout import JOURNAL_INDEX
 
 __all__ = ["GEAR", "PINION", "CoupledSystem"]

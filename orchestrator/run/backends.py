@@ -23,9 +23,11 @@ from typing import Any
 
 import numpy as np
 from gearcosim.builtin import builtin_fmu_path, is_fmu_only, load_slave_class
+from gearcosim.cosim.fmu_unit import FmuUnit
+from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.cosim.interface import UnitError
 from gearcosim.cosim.master import Master, NonConvergenceError, StepStats
-from gearcosim.cosim.units import FmuUnit, InProcessUnit, Unit
+from gearcosim.cosim.units import Unit
 from gearcosim.native import CoupledSystem, integrate_system, recorded_values
 from gearcosim.run.contact import ContactLimit, ContactWatch, damper_kernel
 from gearcosim.run.data import RunData

@@ -19,7 +19,7 @@ from dataclasses import fields
 from typing import Any
 
 from gearcosim.builtin import load_slave_class
-from gearcosim.cosim.units import InProcessUnit
+from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.scenario.model import Scenario, UnitSpec
 from gearcosim.scenario.overrides import parse_value
 from gearcosim.scenario.parameters import ParameterError, slave_module, unit_interface, unit_parameter_values

@@ -39,12 +39,13 @@ from pathlib import Path
 from typing import Any
 
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_fmu_only, load_slave_class
+from gearcosim.cosim.fmu_unit import FmuUnit
+from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.cosim.interface import UnitError, describe_fmu, describe_slave
 from gearcosim.cosim.master import Connection, MasterSettings
 from gearcosim.cosim.settings import SettingError
 from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
-from gearcosim.cosim.units import FmuUnit, InProcessUnit
 from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.dependents import root_causes_once, root_message
 from gearcosim.scenario.fmufile import binary_problem

@@ -220,7 +220,7 @@ def test_units_and_settings_that_use_no_surrogate_refuse_the_key(trained, tmp_pa
 def test_the_slave_refuses_a_file_for_other_parameters_itself(trained):
     """Another host (or a sweep point changing h_boss) sets surrogate_file itself: the unit refuses."""
     from gearcosim.builtin import load_slave_class
-    from gearcosim.cosim.units import InProcessUnit
+    from gearcosim.cosim.inprocess_unit import InProcessUnit
 
     unit = InProcessUnit("d", load_slave_class("ersfd_damper"))
     with pytest.raises(Exception, match=r"surrogate_file: .*s018.npz was trained for other damper settings"):
@@ -271,7 +271,7 @@ def test_the_standalone_fmu_built_with_the_surrogate_is_the_one_the_scenario_use
 @pytest.mark.slow
 @pytest.mark.fmu
 def test_the_ssp_export_carries_the_file_in_the_damper_fmu(trained, tmp_path):
-    from gearcosim.cosim.units import FmuUnit
+    from gearcosim.cosim.fmu_unit import FmuUnit
 
     path = _scenario(tmp_path / "case", trained)
     out = tmp_path / "s.ssp"

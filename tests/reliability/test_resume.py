@@ -325,7 +325,8 @@ def test_a_unit_state_the_unit_refuses_is_refused_and_the_folder_left_as_it_was(
 @pytest.mark.slow  # a run through the FMUs with checkpoints (~8 s)
 def test_a_unit_that_fails_to_serialize_its_state_does_not_fail_the_run(tmp_path, monkeypatch):
     """The run goes on, not resumable from then on, and its manifest says why."""
-    from gearcosim.cosim.units import InProcessUnit, UnitError
+    from gearcosim.cosim.inprocess_unit import InProcessUnit
+    from gearcosim.cosim.units import UnitError
 
     def refuse(self):
         raise UnitError(f"unit {self.name!r}: serializeFMUstate failed")

@@ -116,8 +116,8 @@ def test_a_refused_step_of_a_pythonfmu_fmu_is_a_failure_though_it_reports_termin
     wantsToTerminate whenever do_step returns False): for such an FMU the flag says nothing, and the
     refused step is a UnitError with the slave's reason, never UnitTerminated."""
     from gearcosim.builtin import builtin_fmu_path
+    from gearcosim.cosim.fmu_unit import FmuUnit
     from gearcosim.cosim.interface import UnitError, UnitTerminated, describe_fmu
-    from gearcosim.cosim.units import FmuUnit
 
     path = builtin_fmu_path("ersfd_damper")
     assert describe_fmu(path).generation_tool.startswith("PythonFMU")

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 from gearcosim.builtin import load_slave_class
-from gearcosim.cosim.units import InProcessUnit
+from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.native import CoupledSystem
 from gearcosim.native.loops import integrate_with_forces, tangent_flow
 from gearcosim.study.spec import NativeSetup, SweepError

@@ -16,7 +16,8 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from gearcosim.builtin import load_slave_class
-from gearcosim.cosim.units import InProcessUnit, UnitError
+from gearcosim.cosim.inprocess_unit import InProcessUnit
+from gearcosim.cosim.units import UnitError
 from gearcosim.scenario import UnitSpec, UnknownParameter, fmi_parameter_name, parameter_value
 from gearcosim.scenario.schema import key_unit
 from gearcosim.status import short
