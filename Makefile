@@ -5,12 +5,12 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test test-fast lint fmus bench dist clean
+.PHONY: install run test test-fast lint docs fmus bench dist clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -c constraints.txt -e ".[test]"
+	$(PY) -m pip install --quiet -c constraints.txt -e ".[test,docs]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -31,6 +31,11 @@ test-fast: install
 lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+
+# The HTML site of docs/ into build/docs (open build/docs/index.html): the pages, the API reference from
+# the docstrings, and the tutorials, executed on every build. Any warning fails it (docs/conf.py).
+docs: install
+	$(VENV)/bin/sphinx-build -W --keep-going -q -b html docs build/docs
 
 bench: install
 	$(PY) -m benchmarks

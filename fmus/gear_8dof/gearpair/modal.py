@@ -39,12 +39,14 @@ SERIES_DOF_NAMES = (*DOF_NAMES, "xj_p", "yj_p", "xj_g", "yj_g")
 class ModalResult:
     """Modes of the linearised pair, sorted by frequency (rigid mode excluded).
 
-    Attributes (n = 8 coordinates and 7 flexible modes in parallel, 12 and 11 in series)
+    n = 8 coordinates and 7 flexible modes in parallel, 12 and 11 in series.
+
+    Attributes
     ----------
     f_hz : ndarray (n - 1,)
-        Damped natural frequencies |s| / 2 pi (Hz).
+        Damped natural frequencies ``|s| / 2 pi`` (Hz).
     zeta : ndarray (n - 1,)
-        Damping ratios -Re(s)/|s| (-).
+        Damping ratios ``-Re(s) / |s|`` (-).
     f_undamped_hz : ndarray (n - 1,)
         Undamped natural frequencies (Hz).
     shapes : ndarray (n, n - 1)
