@@ -61,10 +61,12 @@ for p in gearcosim.parameters("ersfd_damper")[:6]:
 # %% [markdown]
 # ## A short run
 #
-# Ten mesh periods (2.6 ms at 5000 rpm) on the `native` backend, the monolithic compiled engine.
-# The scenario's own backend is `fmu` (the two FMUs under the block-iteration master); `native`
-# gives the same results for this system much faster (docs/orchestrator.md). `run` writes a run
-# folder (`manifest.json`, `timeseries.nc`, figures) and returns a `RunResult`.
+# Ten mesh periods (2.6 ms at 5000 rpm) on the `native` backend. The scenario's own backend is `fmu`:
+# the two FMUs under the block-iteration master, which converges each communication step. `native`
+# integrates the same gear pair and dampers, built from the same parameters through the FMUs' slave
+# classes, as one compiled ODE, without coupling iterations and much faster (docs/orchestrator.md,
+# "Native engine"). `run` writes a run folder (`manifest.json`, `timeseries.nc`, figures) and returns
+# a `RunResult`.
 
 # %%
 r = gearcosim.run(
