@@ -33,9 +33,10 @@ lint: install
 	$(VENV)/bin/ruff format --check .
 
 # The HTML site of docs/ into build/docs (open build/docs/index.html): the pages, the API reference from
-# the docstrings, and the tutorials, executed on every build. Any warning fails it (docs/conf.py).
+# the docstrings, and the tutorials, executed on every build. Any warning fails it (docs/conf.py). -E:
+# every page read again, so the tutorials run against today's code even when they did not change.
 docs: install
-	$(VENV)/bin/sphinx-build -W --keep-going -q -b html docs build/docs
+	$(VENV)/bin/sphinx-build -E -W --keep-going -q -b html docs build/docs
 
 bench: install
 	$(PY) -m benchmarks
