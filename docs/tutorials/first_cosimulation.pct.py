@@ -144,7 +144,9 @@ plt.close(fig)  # drawn once, by display
 display(fig)
 
 # %% [markdown]
-# The same run from the command line is
+# At this operating point (500 N m, period-1 motion) the orbit is all but a straight line: the pinion
+# moves to and fro along one direction, once per mesh period, as the eccentricity of both dampers
+# shows. The same run from the command line is
 # `gearcosim run quickstart.toml --backend native --set time.n_mesh_periods=400 --out results/q`,
 # and `gearcosim plot results/q` draws the run's standard figures (time histories, orbits,
 # spectrum). Next: [a small boss-thickness study](boss_thickness_study.pct.py).
