@@ -267,6 +267,114 @@ def _pack_all(paths: Sequence[Path]) -> list[PackedSurrogate]:
 
 
 # ------------------------------------------------------------------------------------------------
+# elastic rings as resources
+# ------------------------------------------------------------------------------------------------
+_RING_MAGIC = b"GCSRNG1\0"
+_RING_VERSION = 1
+#: The meta block of a ``.gcsring`` file: the ERSFDParams fields of ``_META``, then the grid, the ring.
+_RING_META = (*_META, "n_boss", "n_theta", "n_z", "n_per", "density", "inertia", "k_contact", "interference")
+_RING_EXTRA_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class RingSet:
+    """The parameters a packed elastic ring is for: the damper geometry, the film grid, the ring's nodes per
+    boss gap (the film is ``2pi``, the ring has its mass, density 7850 kg/m^3: the Python FMU's)."""
+
+    params: Any  # ersfd.ERSFDParams
+    grid: Any  # ersfd.Grid
+    n_per: int = 4
+
+    @property
+    def name(self) -> str:
+        """The resource's file name."""
+        return f"ersfd_ring_hboss{self.params.h_boss * 1e3:.2f}mm_nper{self.n_per}.gcsring"
+
+
+def pack_ring(ring: RingSet) -> PackedSurrogate:
+    """The elastic ring of ``ring`` as a ``.gcsring`` resource (little-endian): magic ``GCSRNG1``, format
+    version, sizes, film and feed holes, the meta block (:data:`_RING_META`, SI), the float64 array of
+    :func:`ersfd.ring_nb.pack`, the extra block the C ring needs besides it (the axial mode shapes and the
+    outer film's force weights for the outputs, the cavities' unit damping ``S_c`` of the cheap bound,
+    ``M^-1/2``; ``gcs_ersfd_ring.h`` lists the layout), CRC-32 of everything before it.
+
+    Parameters
+    ----------
+    ring : RingSet
+        The damper parameters, grid and ``n_per`` (``k_contact`` and ``interference`` are packed at their
+        defaults: the FMU sets them at load).
+    """
+    from ersfd import elastic_ring
+
+    rp = elastic_ring.ElasticRingParams(n_per=int(ring.n_per))
+    model = elastic_ring.ElasticERSFD(ring.params, rp, grid=ring.grid, film="2pi")
+    packed = np.ascontiguousarray(model.packed(), dtype="<f8")
+    fi, fo = model._films.inner, model._films.outer
+    head = [
+        _RING_EXTRA_FORMAT,
+        fi.modes.phi.shape[1],
+        fo.modes.phi.shape[1],
+        fi.p_scale,
+        fo.p_scale,
+        model._cavity_unit.shape[0],
+        model._omega2_closed,
+        0.0,
+    ]
+    extra = np.concatenate(
+        [
+            np.asarray(head, dtype=float),
+            fi.modes.phi.ravel(),
+            fo.modes.phi.ravel(),
+            fo.cos,
+            fo.sin,
+            model._cavity_unit.ravel(),
+            model._M_isqrt.ravel(),
+        ]
+    ).astype("<f8")
+    p = ring.params
+    meta = [float(getattr(p, n)) for n in _META]
+    meta += [float(p.n_boss), float(ring.grid.n_theta), float(ring.grid.n_z), float(rp.n_per)]
+    meta += [float(rp.density), 1.0, float(rp.k_contact), float(rp.interference)]
+    head_bytes = struct.pack(
+        "<8sIIQQ16s16s",
+        _RING_MAGIC,
+        _RING_VERSION,
+        len(meta),
+        packed.size,
+        extra.size,
+        b"2pi",
+        p.feed_holes.encode(),
+    )
+    body = head_bytes + struct.pack(f"<{len(meta)}d", *meta) + packed.tobytes() + extra.tobytes()
+    info = {
+        "file": ring.name,
+        "film": "2pi",
+        "grid": [ring.grid.n_theta, ring.grid.n_z],
+        "n_per": int(ring.n_per),
+        "n_nodes": int(model.n_nodes),
+        "params": {f: getattr(p, f) for f in (*_META, "n_boss", "feed_holes")},
+    }
+    return PackedSurrogate(ring.name, body + struct.pack("<I", zlib.crc32(body)), info)
+
+
+def ring_sets(packed_surrogates: Sequence[PackedSurrogate], extra: Iterable[RingSet] = ()) -> list[RingSet]:
+    """The elastic rings to ship: one per geometry and grid of the shipped surrogates (``n_per`` 4), then
+    ``extra`` (duplicates once)."""
+    from ersfd import ERSFDParams, Grid
+
+    out: list[RingSet] = []
+    for s in packed_surrogates:
+        p = dict(s.info["params"])
+        ring = RingSet(ERSFDParams(**p), Grid(*s.info["grid"]), 4)
+        if ring not in out:
+            out.append(ring)
+    for ring in extra:
+        if ring not in out:
+            out.append(ring)
+    return out
+
+
+# ------------------------------------------------------------------------------------------------
 # model description and generated files
 # ------------------------------------------------------------------------------------------------
 def _attrs(**kw: Any) -> str:
