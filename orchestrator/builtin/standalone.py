@@ -44,16 +44,26 @@ __all__ = [
     "C_SOURCE_DIR",
     "STANDALONE_FMUS",
     "PackedSurrogate",
+    "RingSet",
     "build_standalone",
     "model_description",
+    "pack_ring",
     "pack_surrogate",
+    "ring_sets",
     "standalone_variables",
 ]
 
 #: The C sources (kernel, instance core, the FMI interfaces, CMakeLists.txt).
 C_SOURCE_DIR = SOURCES_ROOT / "ersfd_standalone" / "src"
-_CORE = ("gcs_ersfd_surrogate.c", "gcs_ersfd_hmin.c", "gcs_ersfd_damper.c", "gcs_ersfd_library.c")
-_HEADERS = ("gcs_ersfd_surrogate.h", "gcs_ersfd_damper.h", "gcs_ersfd_internal.h")
+_CORE = (
+    "gcs_ersfd_surrogate.c",
+    "gcs_ersfd_hmin.c",
+    "gcs_ersfd_damper.c",
+    "gcs_ersfd_library.c",
+    "gcs_ersfd_ring.c",
+    "gcs_ersfd_ring_library.c",
+)
+_HEADERS = ("gcs_ersfd_surrogate.h", "gcs_ersfd_damper.h", "gcs_ersfd_internal.h", "gcs_ersfd_ring.h")
 #: The FMI interface sources and headers of each version.
 _INTERFACE = {
     "2.0": (("gcs_fmi2.c",), ()),
@@ -66,16 +76,24 @@ STANDALONE_FMUS: dict[str, tuple[str, str]] = {
     "ErsfdDamperStandalone3": ("3.0", "ErsfdDamperStandalone3"),
 }
 
-#: Variable names in value-reference order, as compiled into gcs_ersfd_damper.h (time: FMI 3.0 only).
+#: Variable names in value-reference order, as compiled into gcs_ersfd_damper.h (the FMI 3.0 numbering; time:
+#: FMI 3.0 only). Those of ErsfdDamper.fmu, in its order, then saturated.
 C_VARIABLES = (
     *("x", "y", "vx", "vy"),
     *("L", "mu", "h_boss", "c1", "c2", "boss_width", "Rj", "t", "E", "theta0", "eps_limit"),
     *("n_boss", "n_theta", "n_z"),
     *("model", "backend", "film", "journal_force", "contact", "feed_holes"),
     *("Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer"),
+    *("ring", "k_contact", "interference", "n_per", "ring_inertia", "ring_inputs_at_step_end"),
+    *(f"ring_in_{k}" for k in range(8)),
+    *(f"ring_out_{k}" for k in range(8)),
+    "ring_max_step",
     "saturated",
 )
 _TIME_VR = len(C_VARIABLES)
+#: FMI 2.0 value references are unique per type only: saturated (Boolean) keeps 33 there, as before the
+#: ring's variables (33 is also the String ``ring``); FMI 3.0's are unique over all variables.
+_FMI2_VR = {"saturated": 33}
 
 #: The SI units of the variable descriptions (``[...]`` at their end), as FMI unit definitions.
 _UNITS: dict[str, tuple[str, dict[str, int]]] = {
@@ -85,6 +103,7 @@ _UNITS: dict[str, tuple[str, dict[str, int]]] = {
     "rad": ("rad", {"rad": 1}),
     "Pa": ("Pa", {"kg": 1, "m": -1, "s": -2}),
     "Pa s": ("Pa.s", {"kg": 1, "m": -1, "s": -1}),
+    "N/m": ("N/m", {"kg": 1, "s": -2}),
     "s": ("s", {"s": 1}),
 }
 _LOG_CATEGORIES = (
@@ -159,6 +178,14 @@ def standalone_variables() -> list[FmuVariable]:
     rest = {"h_min": h_boss}  # the centred journal at rest (the slave's _set_rest_outputs)
     for name, desc in slave.OUTPUTS.items():
         add(name, "Real", "output", "continuous", rest.get(name, 0.0), desc, initial="exact")
+    types = {str: "String", float: "Real", int: "Integer", bool: "Boolean"}
+    for name, (default, allowed, desc) in slave.RING_PARAMS.items():
+        text = f"{desc} [{' | '.join(allowed)}]" if allowed else desc
+        add(name, types[type(default)], "parameter", "fixed", default, text, allowed=tuple(allowed or ()))
+    add("ring_inputs_at_step_end", "Boolean", "parameter", "fixed", False, slave.STEP_END_DESCRIPTION)
+    for name, desc in slave.RING_OUTPUTS.items():
+        add(name, "Real", "output", "continuous", 0.0, desc, initial="exact")
+    add("ring_max_step", "Real", "parameter", "fixed", float(slave.RING_MAX_STEP), slave.MAX_STEP_DESCRIPTION)
     add(
         "saturated",
         "Boolean",
@@ -405,7 +432,11 @@ def _log_categories() -> list[str]:
 
 
 def model_description(
-    fmi_version: str, token: str, variables: Sequence[FmuVariable], surrogates: Sequence[PackedSurrogate]
+    fmi_version: str,
+    token: str,
+    variables: Sequence[FmuVariable],
+    surrogates: Sequence[PackedSurrogate],
+    rings: Sequence[PackedSurrogate] = (),
 ) -> str:
     """The ``modelDescription.xml`` of the FMI 2.0 or 3.0 standalone FMU.
 
@@ -418,14 +449,20 @@ def model_description(
         :func:`standalone_variables`.
     surrogates : sequence of PackedSurrogate
         The shipped surrogates (named in the description).
+    rings : sequence of PackedSurrogate
+        The shipped elastic rings (:func:`pack_ring`; named in the description).
     """
     name = next(n for n, (v, _) in STANDALONE_FMUS.items() if v == fmi_version)
     _, model_id = STANDALONE_FMUS[name]
     interface = _INTERFACE[fmi_version][0]
     hb = sorted({f"{s.info['film']} h_boss = {s.info['params']['h_boss'] * 1e3:.2f} mm" for s in surrogates})
+    rb = sorted(
+        {f"h_boss = {r.info['params']['h_boss'] * 1e3:.2f} mm n_per = {r.info['n_per']}" for r in rings}
+    )
     description = (
-        "Elastic ring squeeze film damper (ERSFD): the trained RBF surrogates of ErsfdDamper.fmu in C, "
-        f"no Python on the host (SI units). Surrogates: {', '.join(hb)}"
+        "Elastic ring squeeze film damper (ERSFD): the trained RBF surrogates of ErsfdDamper.fmu and its "
+        f"elastic ring in C, no Python on the host (SI units). Surrogates: {', '.join(hb)}"
+        + (f". Elastic rings (2pi film): {', '.join(rb)}" if rb else "")
     )
     fmi3 = fmi_version == "3.0"
     inputs = [v for v in variables if v.causality == "input"]
@@ -481,7 +518,8 @@ def model_description(
         )
         lines.append(f"    <Float64{time_var}/>")
     for v in variables:
-        kw = dict(name=v.name, valueReference=v.vr, description=v.description, causality=v.causality)
+        vr = v.vr if fmi3 else _FMI2_VR.get(v.name, v.vr)
+        kw = dict(name=v.name, valueReference=vr, description=v.description, causality=v.causality)
         kw.update(variability=v.variability, initial=v.initial)
         if fmi3:
             tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}[v.type]
@@ -499,11 +537,7 @@ def model_description(
     for v in variables:
         if v.causality != "output":
             continue
-        deps = (
-            inputs
-            if v.name in ("Fx", "Fy", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer")
-            else inputs[:2]
-        )
+        deps = inputs[:2] if v.name in ("eps", "beta", "h_min", "saturated") else inputs
         if fmi3:
             dep = " ".join(str(d.vr) for d in deps)
             lines.append(
@@ -534,6 +568,7 @@ def config_header(model_identifier: str, token: str, variables: Sequence[FmuVari
     reals = [v for v in variables if v.causality == "parameter" and v.type == "Real"]
     ints = [v for v in variables if v.causality == "parameter" and v.type == "Integer"]
     strings = [v for v in variables if v.causality == "parameter" and v.type == "String"]
+    bools = [v for v in variables if v.causality == "parameter" and v.type == "Boolean"]
     allowed = []
     for v in strings:
         if len(v.allowed) > 3:
@@ -555,6 +590,7 @@ def config_header(model_identifier: str, token: str, variables: Sequence[FmuVari
         f"#define GCS_REAL_START_VALUES {', '.join(repr(float(v.start)) for v in reals)}",
         f"#define GCS_INT_START_VALUES {', '.join(str(int(v.start)) for v in ints)}",
         f"#define GCS_STRING_START_VALUES {', '.join(_c_string(v.start) for v in strings)}",
+        f"#define GCS_BOOL_START_VALUES {', '.join('1' if v.start else '0' for v in bools)}",
         f"#define GCS_ALLOWED_VALUES {', '.join(allowed)}",
         f"#define GCS_H_MIN_START {float(by['h_min'].start)!r}",
         "#endif",
@@ -586,7 +622,8 @@ def _source_files() -> list[Path]:
 def _shipped_index(fmu: Path) -> list[str] | None:
     try:
         with zipfile.ZipFile(fmu) as zf:
-            return zf.read("resources/surrogates.txt").decode().split()
+            index = zf.read("resources/surrogates.txt").decode().split()
+            return index + zf.read("resources/rings.txt").decode().split()
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
 
@@ -605,6 +642,7 @@ def build_standalone(
     force: bool = False,
     surrogates: Iterable[str | os.PathLike] = (),
     names: Iterable[str] = tuple(STANDALONE_FMUS),
+    rings: Iterable[RingSet] = (),
 ) -> dict[str, Path]:
     """Build the standalone damper FMUs (each only if stale).
 
@@ -619,6 +657,9 @@ def build_standalone(
         ``gearcosim surrogate train``).
     names : iterable of str
         Which FMUs (keys of :data:`STANDALONE_FMUS`).
+    rings : iterable of RingSet
+        Elastic rings to pack besides one per shipped surrogate geometry (``n_per`` 4): other
+        parameters, grids or ``n_per`` (``gearcosim build-fmus --ring``).
 
     Returns
     -------
@@ -634,7 +675,9 @@ def build_standalone(
     sur_files = surrogate_sources(surrogates)
     inputs = [*_source_files(), *sur_files]
     packed: list[PackedSurrogate] | None = None
+    packed_rings: list[PackedSurrogate] = []
     result: dict[str, Path] = {}
+    rings = tuple(rings)
     for name in names:
         if name not in STANDALONE_FMUS:
             raise ValueError(f"unknown standalone FMU {name!r}; available: {', '.join(STANDALONE_FMUS)}")
@@ -643,24 +686,34 @@ def build_standalone(
         fmu = out / f"{name}.fmu"
         if packed is None:
             packed = _pack_all(sur_files)
-        if not force and not _is_stale(fmu, inputs, [p.name for p in packed]):
+            wanted_rings = ring_sets(packed, rings)
+        names_now = [p.name for p in packed] + [r.name for r in wanted_rings]
+        if not force and not _is_stale(fmu, inputs, names_now):
             result[name] = fmu
             continue
+        if not packed_rings:
+            packed_rings = [pack_ring(r) for r in wanted_rings]
         variables = standalone_variables()
         digest = hashlib.sha256()
         for p in (*_CORE, *_HEADERS, *interface, *interface_headers):
             digest.update((C_SOURCE_DIR / p).read_bytes())
-        digest.update(model_description(fmi_version, "", variables, packed).encode())
-        for s in packed:
+        digest.update(model_description(fmi_version, "", variables, packed, packed_rings).encode())
+        for s in (*packed, *packed_rings):
             digest.update(s.data)
         token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"gearcosim:{name}:{digest.hexdigest()}")) + "}"
         with step(f"compiling {name}.fmu (C, FMI {fmi_version}) into {out}", after=0):
-            result[name] = _compile(fmu, name, fmi_version, model_id, token, packed)
+            result[name] = _compile(fmu, name, fmi_version, model_id, token, packed, packed_rings)
     return result
 
 
 def _compile(
-    fmu: Path, name: str, fmi_version: str, model_id: str, token: str, packed: list[PackedSurrogate]
+    fmu: Path,
+    name: str,
+    fmi_version: str,
+    model_id: str,
+    token: str,
+    packed: list[PackedSurrogate],
+    rings: list[PackedSurrogate],
 ) -> Path:
     """Compile one standalone FMU (:func:`build_standalone`, which decided that it must be built)."""
     interface, interface_headers = _INTERFACE[fmi_version]
@@ -668,12 +721,15 @@ def _compile(
     resources: dict[str, bytes | str | os.PathLike] = {p.name: p.data for p in packed}
     resources["surrogates.txt"] = "".join(f"{p.name}\n" for p in packed).encode()
     resources["surrogates.json"] = json.dumps([p.info for p in packed], indent=2).encode()
+    resources.update({r.name: r.data for r in rings})
+    resources["rings.txt"] = "".join(f"{r.name}\n" for r in rings).encode()
+    resources["rings.json"] = json.dumps([r.info for r in rings], indent=2).encode()
     extra: dict[str, bytes | str | os.PathLike] = {"sources/CMakeLists.txt": C_SOURCE_DIR / "CMakeLists.txt"}
     if fmi_version == "3.0":
         extra["sources/buildDescription.xml"] = build_description(model_id, interface)
     return build_c_fmu(
         fmu,
-        model_description=model_description(fmi_version, token, variables, packed),
+        model_description=model_description(fmi_version, token, variables, packed, rings),
         model_identifier=model_id,
         fmi_version=fmi_version,
         sources=[C_SOURCE_DIR / p for p in (*_CORE, *interface)],

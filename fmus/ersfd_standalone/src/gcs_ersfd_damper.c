@@ -15,45 +15,60 @@
 /* ------------------------------------------------------------------ variables (read-only tables) */
 typedef struct {
     const char* name;
-    unsigned char type, causality;
+    unsigned char type, causality, slot;
 } VarInfo;
 
+#define RING_OUT_VARS(side, base)                                                                           \
+    {"ring_" side "_0", GCS_T_REAL, GCS_C_OUTPUT, base}, {"ring_" side "_1", GCS_T_REAL, GCS_C_OUTPUT, base + 1}, \
+        {"ring_" side "_2", GCS_T_REAL, GCS_C_OUTPUT, base + 2}, {"ring_" side "_3", GCS_T_REAL, GCS_C_OUTPUT, base + 3}, \
+        {"ring_" side "_4", GCS_T_REAL, GCS_C_OUTPUT, base + 4}, {"ring_" side "_5", GCS_T_REAL, GCS_C_OUTPUT, base + 5}, \
+        {"ring_" side "_6", GCS_T_REAL, GCS_C_OUTPUT, base + 6}, {"ring_" side "_7", GCS_T_REAL, GCS_C_OUTPUT, base + 7}
+
 static const VarInfo VARS[GCS_N_VR] = {
-    {"x", GCS_T_REAL, GCS_C_INPUT},
-    {"y", GCS_T_REAL, GCS_C_INPUT},
-    {"vx", GCS_T_REAL, GCS_C_INPUT},
-    {"vy", GCS_T_REAL, GCS_C_INPUT},
-    {"L", GCS_T_REAL, GCS_C_PARAMETER},
-    {"mu", GCS_T_REAL, GCS_C_PARAMETER},
-    {"h_boss", GCS_T_REAL, GCS_C_PARAMETER},
-    {"c1", GCS_T_REAL, GCS_C_PARAMETER},
-    {"c2", GCS_T_REAL, GCS_C_PARAMETER},
-    {"boss_width", GCS_T_REAL, GCS_C_PARAMETER},
-    {"Rj", GCS_T_REAL, GCS_C_PARAMETER},
-    {"t", GCS_T_REAL, GCS_C_PARAMETER},
-    {"E", GCS_T_REAL, GCS_C_PARAMETER},
-    {"theta0", GCS_T_REAL, GCS_C_PARAMETER},
-    {"eps_limit", GCS_T_REAL, GCS_C_PARAMETER},
-    {"n_boss", GCS_T_INTEGER, GCS_C_PARAMETER},
-    {"n_theta", GCS_T_INTEGER, GCS_C_PARAMETER},
-    {"n_z", GCS_T_INTEGER, GCS_C_PARAMETER},
-    {"model", GCS_T_STRING, GCS_C_PARAMETER},
-    {"backend", GCS_T_STRING, GCS_C_PARAMETER},
-    {"film", GCS_T_STRING, GCS_C_PARAMETER},
-    {"journal_force", GCS_T_STRING, GCS_C_PARAMETER},
-    {"contact", GCS_T_STRING, GCS_C_PARAMETER},
-    {"feed_holes", GCS_T_STRING, GCS_C_PARAMETER},
-    {"Fx", GCS_T_REAL, GCS_C_OUTPUT},
-    {"Fy", GCS_T_REAL, GCS_C_OUTPUT},
-    {"eps", GCS_T_REAL, GCS_C_OUTPUT},
-    {"beta", GCS_T_REAL, GCS_C_OUTPUT},
-    {"h_min", GCS_T_REAL, GCS_C_OUTPUT},
-    {"p_max_inner", GCS_T_REAL, GCS_C_OUTPUT},
-    {"p_max_outer", GCS_T_REAL, GCS_C_OUTPUT},
-    {"Fx_outer", GCS_T_REAL, GCS_C_OUTPUT},
-    {"Fy_outer", GCS_T_REAL, GCS_C_OUTPUT},
-    {"saturated", GCS_T_BOOLEAN, GCS_C_OUTPUT},
-    {"time", GCS_T_REAL, GCS_C_INDEPENDENT},
+    {"x", GCS_T_REAL, GCS_C_INPUT, 0},
+    {"y", GCS_T_REAL, GCS_C_INPUT, 1},
+    {"vx", GCS_T_REAL, GCS_C_INPUT, 2},
+    {"vy", GCS_T_REAL, GCS_C_INPUT, 3},
+    {"L", GCS_T_REAL, GCS_C_PARAMETER, 4},
+    {"mu", GCS_T_REAL, GCS_C_PARAMETER, 5},
+    {"h_boss", GCS_T_REAL, GCS_C_PARAMETER, 6},
+    {"c1", GCS_T_REAL, GCS_C_PARAMETER, 7},
+    {"c2", GCS_T_REAL, GCS_C_PARAMETER, 8},
+    {"boss_width", GCS_T_REAL, GCS_C_PARAMETER, 9},
+    {"Rj", GCS_T_REAL, GCS_C_PARAMETER, 10},
+    {"t", GCS_T_REAL, GCS_C_PARAMETER, 11},
+    {"E", GCS_T_REAL, GCS_C_PARAMETER, 12},
+    {"theta0", GCS_T_REAL, GCS_C_PARAMETER, 13},
+    {"eps_limit", GCS_T_REAL, GCS_C_PARAMETER, 14},
+    {"n_boss", GCS_T_INTEGER, GCS_C_PARAMETER, 0},
+    {"n_theta", GCS_T_INTEGER, GCS_C_PARAMETER, 1},
+    {"n_z", GCS_T_INTEGER, GCS_C_PARAMETER, 2},
+    {"model", GCS_T_STRING, GCS_C_PARAMETER, 0},
+    {"backend", GCS_T_STRING, GCS_C_PARAMETER, 1},
+    {"film", GCS_T_STRING, GCS_C_PARAMETER, 2},
+    {"journal_force", GCS_T_STRING, GCS_C_PARAMETER, 3},
+    {"contact", GCS_T_STRING, GCS_C_PARAMETER, 4},
+    {"feed_holes", GCS_T_STRING, GCS_C_PARAMETER, 5},
+    {"Fx", GCS_T_REAL, GCS_C_OUTPUT, 24},
+    {"Fy", GCS_T_REAL, GCS_C_OUTPUT, 25},
+    {"eps", GCS_T_REAL, GCS_C_OUTPUT, 26},
+    {"beta", GCS_T_REAL, GCS_C_OUTPUT, 27},
+    {"h_min", GCS_T_REAL, GCS_C_OUTPUT, 28},
+    {"p_max_inner", GCS_T_REAL, GCS_C_OUTPUT, 29},
+    {"p_max_outer", GCS_T_REAL, GCS_C_OUTPUT, 30},
+    {"Fx_outer", GCS_T_REAL, GCS_C_OUTPUT, 31},
+    {"Fy_outer", GCS_T_REAL, GCS_C_OUTPUT, 32},
+    {"ring", GCS_T_STRING, GCS_C_PARAMETER, 6},
+    {"k_contact", GCS_T_REAL, GCS_C_PARAMETER, 34},
+    {"interference", GCS_T_REAL, GCS_C_PARAMETER, 35},
+    {"n_per", GCS_T_INTEGER, GCS_C_PARAMETER, 3},
+    {"ring_inertia", GCS_T_BOOLEAN, GCS_C_PARAMETER, GCS_BOOL_RING_INERTIA},
+    {"ring_inputs_at_step_end", GCS_T_BOOLEAN, GCS_C_PARAMETER, GCS_BOOL_STEP_END},
+    RING_OUT_VARS("in", 39),
+    RING_OUT_VARS("out", 47),
+    {"ring_max_step", GCS_T_REAL, GCS_C_PARAMETER, 55},
+    {"saturated", GCS_T_BOOLEAN, GCS_C_OUTPUT, GCS_BOOL_SATURATED},
+    {"time", GCS_T_REAL, GCS_C_INDEPENDENT, 57},
 };
 
 /* Start values and allowed values of the parameters: generated into gcs_config.h from the Python slave's
@@ -61,10 +76,13 @@ static const VarInfo VARS[GCS_N_VR] = {
 static const double REAL_START[GCS_N_REAL_PARAMS] = {GCS_REAL_START_VALUES};
 static const int32_t INT_START[GCS_N_INT_PARAMS] = {GCS_INT_START_VALUES};
 static const char* const STRING_START[GCS_N_STRING_PARAMS] = {GCS_STRING_START_VALUES};
+static const int32_t BOOL_START[GCS_N_BOOL_PARAMS] = {GCS_BOOL_START_VALUES};
 
 GcsType gcs_var_type(unsigned vr) { return vr < GCS_N_VR ? (GcsType)VARS[vr].type : GCS_T_NONE; }
 GcsCausality gcs_var_causality(unsigned vr) { return vr < GCS_N_VR ? (GcsCausality)VARS[vr].causality : GCS_C_INPUT; }
 const char* gcs_var_name(unsigned vr) { return vr < GCS_N_VR ? VARS[vr].name : "?"; }
+int gcs_var_slot(unsigned vr) { return vr < GCS_N_VR ? (int)VARS[vr].slot : 0; }
+unsigned gcs_string_vr(int i) { return i < 6 ? (unsigned)(GCS_VR_MODEL + i) : (unsigned)GCS_VR_RING; }
 
 static const char* category_of(GcsStatus s) {
     switch (s) {
@@ -90,10 +108,15 @@ void gcs_i_copy_string(char* dst, size_t cap, const char* src) {
 }
 
 static void start_values(GcsValues* v) {
-    int i;
+    unsigned vr;
+    int r = 0, k = 0, b = 0, i;
     memset(v, 0, sizeof *v);
-    for (i = 0; i < GCS_N_REAL_PARAMS; ++i) v->real[GCS_VR_L + i] = REAL_START[i];
-    for (i = 0; i < GCS_N_INT_PARAMS; ++i) v->integer[i] = INT_START[i];
+    for (vr = 0; vr < GCS_N_VR; ++vr) { /* the generated start values are in value-reference order */
+        if (VARS[vr].causality != GCS_C_PARAMETER) continue;
+        if (VARS[vr].type == GCS_T_REAL) v->real[vr] = REAL_START[r++];
+        else if (VARS[vr].type == GCS_T_INTEGER) v->integer[VARS[vr].slot] = INT_START[k++];
+        else if (VARS[vr].type == GCS_T_BOOLEAN) v->boolean[VARS[vr].slot] = BOOL_START[b++];
+    }
     for (i = 0; i < GCS_N_STRING_PARAMS; ++i) gcs_i_copy_string(v->string[i], GCS_STRING_MAX, STRING_START[i]);
     /* the centred journal at rest: zero force and pressure, h_min = min(c1, c2) of the start values */
     v->real[GCS_VR_H_MIN] = GCS_H_MIN_START;
@@ -104,8 +127,13 @@ void gcs_i_unload(GcsDamper* d) {
     if (d->geo) d->host.release(d->host.env, d->geo);
     if (d->work) d->host.release(d->host.env, d->work);
     if (d->pairs) d->host.release(d->host.env, d->pairs);
+    if (d->ring_data) d->host.release(d->host.env, d->ring_data);
+    if (d->ring_extra) d->host.release(d->host.env, d->ring_extra);
+    if (d->ring_work) d->host.release(d->host.env, d->ring_work);
     d->model = d->geo = d->work = d->boss_cs = d->hwork = d->htable = d->pairs = NULL;
-    d->n_model = d->n_geo = 0;
+    d->ring_data = d->ring_extra = d->ring_work = NULL;
+    d->n_model = d->n_geo = d->n_ring_data = d->n_ring_extra = 0;
+    d->elastic = 0;
     d->loaded = 0;
     d->loaded_name[0] = '\0';
 }
@@ -147,7 +175,7 @@ int gcs_damper_set_string(GcsDamper* d, unsigned vr, const char* value) {
         gcs_damper_log(d, GCS_ERROR, d->msg);
         return 0;
     }
-    gcs_i_copy_string(d->v.string[vr - GCS_VR_MODEL], GCS_STRING_MAX, s);
+    gcs_i_copy_string(d->v.string[gcs_var_slot(vr)], GCS_STRING_MAX, s);
     return 1;
 }
 
@@ -191,23 +219,60 @@ void gcs_i_append_quoted(GcsDamper* d, const char* s) {
 }
 
 /* ------------------------------------------------------------------ evaluation */
+static GcsStatus bad_input(GcsDamper* d) {
+    int i;
+    for (i = GCS_VR_X; i <= GCS_VR_VY; ++i) {
+        if (!isfinite(d->v.real[i])) {
+            snprintf(d->msg, sizeof d->msg, "input %s = ", gcs_var_name((unsigned)i));
+            gcs_i_append_value(d, d->v.real[i]);
+            gcs_i_append(d, " is not finite");
+            return GCS_ERROR;
+        }
+    }
+    return GCS_OK;
+}
+
+static GcsStatus non_finite(GcsDamper* d, const double* out) {
+    int i;
+    d->msg[0] = '\0';
+    gcs_i_append(d, "non-finite outputs");
+    for (i = 0; i < GCS_N_OUTPUTS; ++i) {
+        if (!isfinite(out[i])) {
+            gcs_i_append(d, " ");
+            gcs_i_append(d, gcs_var_name((unsigned)(GCS_VR_FX + i)));
+            gcs_i_append(d, " = ");
+            gcs_i_append_value(d, out[i]);
+        }
+    }
+    return GCS_ERROR;
+}
+
+/* The kinematic ring's deflections at the bosses (ersfd_damper_slave._boss_outputs): max(0, x cos + y sin)
+ * at inner boss k (theta0 + 2 pi k / n_boss), 0 at the outer ones. */
+static void kinematic_boss_outputs(GcsDamper* d) {
+    const int n = d->v.integer[0];
+    const double x = d->v.real[GCS_VR_X], y = d->v.real[GCS_VR_Y], th0 = d->v.real[GCS_VR_THETA0];
+    int k;
+    for (k = 0; k < GCS_N_BOSS_OUTPUTS; ++k) {
+        double v = 0.0;
+        if (k < n) {
+            const double th = th0 + 6.283185307179586 * k / n; /* 2 math.pi k / n */
+            v = x * cos(th) + y * sin(th);
+            if (!(v > 0.0)) v = 0.0;
+        }
+        d->v.real[GCS_VR_RING_IN0 + k] = v;
+        d->v.real[GCS_VR_RING_OUT0 + k] = 0.0;
+    }
+}
+
 /* The surrogate's outputs at the current inputs; 0 = set, else the status with d->msg. */
-static GcsStatus evaluate(GcsDamper* d) {
+static GcsStatus evaluate_surrogate(GcsDamper* d) {
     const double x = d->v.real[GCS_VR_X], y = d->v.real[GCS_VR_Y];
     const double vx = d->v.real[GCS_VR_VX], vy = d->v.real[GCS_VR_VY];
     GcsSurrogateResult r;
     double out[GCS_N_OUTPUTS];
     int i;
-    if (!isfinite(x + y + vx + vy)) { /* a finite sum: all finite */
-        for (i = GCS_VR_X; i <= GCS_VR_VY; ++i) {
-            if (!isfinite(d->v.real[i])) {
-                snprintf(d->msg, sizeof d->msg, "input %s = ", gcs_var_name((unsigned)i));
-                gcs_i_append_value(d, d->v.real[i]);
-                gcs_i_append(d, " is not finite");
-                return GCS_ERROR;
-            }
-        }
-    }
+    if (!isfinite(x + y + vx + vy) && bad_input(d) != GCS_OK) return GCS_ERROR; /* a finite sum: all finite */
     if (!d->saturate) {
         const double eps = hypot(x, y) / d->c1;
         if (eps > d->eps_max) {
@@ -236,24 +301,62 @@ static GcsStatus evaluate(GcsDamper* d) {
     out[6] = r.p_max_outer;
     out[7] = r.Fx_outer;
     out[8] = r.Fy_outer;
-    if (!isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7] + out[8])) {
-        d->msg[0] = '\0';
-        gcs_i_append(d, "non-finite outputs");
-        for (i = 0; i < GCS_N_OUTPUTS; ++i) {
-            if (!isfinite(out[i])) {
-                gcs_i_append(d, " ");
-                gcs_i_append(d, gcs_var_name((unsigned)(GCS_VR_FX + i)));
-                gcs_i_append(d, " = ");
-                gcs_i_append_value(d, out[i]);
-            }
-        }
-        return GCS_ERROR;
-    }
+    if (!isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7] + out[8]))
+        return non_finite(d, out);
     for (i = 0; i < GCS_N_OUTPUTS; ++i) d->v.real[GCS_VR_FX + i] = out[i];
-    d->v.saturated = r.saturated != 0.0;
+    d->v.boolean[GCS_BOOL_SATURATED] = r.saturated != 0.0;
+    kinematic_boss_outputs(d);
     d->stale = 0;
     return GCS_OK;
 }
+
+/* The elastic ring's outputs at the current inputs and ring state z (ElasticERSFD.rate(...,
+ * linearise=False).result, the deflections at the bosses); 0 = set, else the status with d->msg. */
+static GcsStatus evaluate_ring(GcsDamper* d, const double* z) {
+    const double x = d->v.real[GCS_VR_X], y = d->v.real[GCS_VR_Y];
+    const double vx = d->v.real[GCS_VR_VX], vy = d->v.real[GCS_VR_VY];
+    GcsRingOut r;
+    double out[GCS_N_OUTPUTS];
+    int i, n;
+    if (!isfinite(x + y + vx + vy) && bad_input(d) != GCS_OK) return GCS_ERROR;
+    if (d->v.ring_n != gcs_ring_n_state(&d->ring)) {
+        snprintf(d->msg, sizeof d->msg, "the elastic ring has no state (restored from before initialisation)");
+        return GCS_ERROR;
+    }
+    if (gcs_ring_rate(&d->ring, x, y, vx, vy, z, d->ring.k1, NULL, &r) != GCS_RING_OK) {
+        d->msg[0] = '\0';
+        gcs_i_append(d, "contact or outside the model's domain: inputs x = ");
+        gcs_i_append_value(d, x);
+        gcs_i_append(d, " m, y = ");
+        gcs_i_append_value(d, y);
+        gcs_i_append(d, " m (");
+        gcs_i_append(d, d->ring.reason);
+        gcs_i_append(d, "); a smaller step may help");
+        return GCS_DISCARD;
+    }
+    out[0] = r.Fx;
+    out[1] = r.Fy;
+    out[2] = r.eps;
+    out[3] = r.beta;
+    out[4] = r.h_min;
+    out[5] = r.p_max_inner;
+    out[6] = r.p_max_outer;
+    out[7] = r.Fx_outer;
+    out[8] = r.Fy_outer;
+    if (!isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7] + out[8]))
+        return non_finite(d, out);
+    for (i = 0; i < GCS_N_OUTPUTS; ++i) d->v.real[GCS_VR_FX + i] = out[i];
+    d->v.boolean[GCS_BOOL_SATURATED] = r.saturated;
+    n = d->ring.nb < GCS_N_BOSS_OUTPUTS ? d->ring.nb : GCS_N_BOSS_OUTPUTS;
+    for (i = 0; i < GCS_N_BOSS_OUTPUTS; ++i) {
+        d->v.real[GCS_VR_RING_IN0 + i] = i < n ? z[(int)d->ring.inner[i]] : 0.0;
+        d->v.real[GCS_VR_RING_OUT0 + i] = i < n ? z[(int)d->ring.outer[i]] : 0.0;
+    }
+    d->stale = 0;
+    return GCS_OK;
+}
+
+static GcsStatus evaluate(GcsDamper* d) { return d->elastic ? evaluate_ring(d, d->v.ring_d) : evaluate_surrogate(d); }
 
 /* Log "<where>: <d->msg>" with status. */
 static void log_problem(GcsDamper* d, const char* where, GcsStatus status) {
@@ -262,17 +365,40 @@ static void log_problem(GcsDamper* d, const char* where, GcsStatus status) {
     gcs_damper_log(d, status, text);
 }
 
+/* Load what the parameters ask for: the packed elastic ring (ring = "elastic") or the surrogate. */
+static int choose(GcsDamper* d) {
+    if (!gcs_i_check_common(d)) return 0;
+    if (strcmp(gcs_i_sparam(&d->v, GCS_VR_RING), "elastic") == 0) return gcs_i_choose_ring(d);
+    return gcs_i_choose_surrogate(d);
+}
+
+/* The elastic ring at rest in static equilibrium with the journal at the start inputs
+ * (ersfd_damper_slave._start_ring); non-finite inputs are left to evaluate, which names them. */
+static GcsStatus start_ring(GcsDamper* d) {
+    const double x = d->v.real[GCS_VR_X], y = d->v.real[GCS_VR_Y];
+    int i;
+    if (!isfinite(x + y + d->v.real[GCS_VR_VX] + d->v.real[GCS_VR_VY])) return GCS_OK;
+    if (gcs_ring_static(&d->ring, x, y, d->v.ring_d) != GCS_RING_OK) {
+        snprintf(d->msg, sizeof d->msg, "the ring's static equilibrium: %s", d->ring.reason);
+        return GCS_ERROR;
+    }
+    d->v.ring_n = gcs_ring_n_state(&d->ring);
+    for (i = 0; i < 4; ++i) d->v.u_prev[i] = d->v.real[GCS_VR_X + i];
+    return GCS_OK;
+}
+
 GcsStatus gcs_damper_initialize(GcsDamper* d) {
     GcsStatus s;
     if (!d->loaded || !gcs_i_params_equal(&d->loaded_for, &d->v)) {
         gcs_i_unload(d);
-        if (!gcs_i_choose_surrogate(d)) {
+        if (!choose(d)) {
             gcs_i_append(d, " (the instance cannot step with these parameters)");
             log_problem(d, "initialisation", GCS_ERROR);
             return GCS_ERROR;
         }
     }
-    s = evaluate(d);
+    s = d->elastic ? start_ring(d) : GCS_OK;
+    if (s == GCS_OK) s = evaluate(d);
     if (s != GCS_OK) {
         log_problem(d, "initialisation", GCS_ERROR);
         return GCS_ERROR;
@@ -280,17 +406,64 @@ GcsStatus gcs_damper_initialize(GcsDamper* d) {
     return GCS_OK;
 }
 
-GcsStatus gcs_damper_step(GcsDamper* d, double t_end) {
+/* The elastic ring's step (ersfd_damper_slave._step_ring, RingUnit.step): the state advanced over h with
+ * the journal moving as the input timing says, then the outputs at the current inputs; the state and the
+ * previous inputs change only when both succeed. */
+static GcsStatus step_ring(GcsDamper* d, double h) {
+    GcsJournal J;
+    GcsRingStatus rs;
+    GcsStatus s;
+    const int ns = gcs_ring_n_state(&d->ring);
+    int i;
+    if (!isfinite(d->v.real[GCS_VR_X] + d->v.real[GCS_VR_Y] + d->v.real[GCS_VR_VX] + d->v.real[GCS_VR_VY]))
+        return bad_input(d);
+    if (d->v.ring_n != ns) {
+        snprintf(d->msg, sizeof d->msg, "the elastic ring has no state (restored from before initialisation)");
+        return GCS_ERROR;
+    }
+    J.ends = d->v.boolean[GCS_BOOL_STEP_END] != 0;
+    J.h = h;
+    for (i = 0; i < 4; ++i) {
+        J.u0[i] = d->v.u_prev[i];
+        J.u1[i] = d->v.real[GCS_VR_X + i];
+    }
+    memcpy(d->ring_z, d->v.ring_d, sizeof(double) * (size_t)ns);
+    rs = gcs_ring_advance(&d->ring, d->ring_z, h, &J, d->v.real[GCS_VR_RING_MAX_STEP]);
+    if (rs != GCS_RING_OK) {
+        char num[40];
+        repr_double(num, sizeof num, h);
+        d->msg[0] = '\0';
+        if (rs == GCS_RING_CONTACT) {
+            gcs_i_append(d, "contact during the ring's step of ");
+            gcs_i_append(d, num);
+            gcs_i_append(d, " s (");
+            gcs_i_append(d, d->ring.reason);
+            gcs_i_append(d, "); a smaller step may help");
+        } else {
+            gcs_i_append(d, d->ring.reason);
+        }
+        return GCS_DISCARD;
+    }
+    s = evaluate_ring(d, d->ring_z);
+    if (s != GCS_OK) return s;
+    memcpy(d->v.ring_d, d->ring_z, sizeof(double) * (size_t)ns);
+    for (i = 0; i < 4; ++i) d->v.u_prev[i] = d->v.real[GCS_VR_X + i];
+    return GCS_OK;
+}
+
+GcsStatus gcs_damper_step(GcsDamper* d, double t, double h) {
     GcsStatus s;
     char where[64];
     if (!d->loaded) { /* cannot happen after a successful initialisation */
         snprintf(d->msg, sizeof d->msg, "no surrogate loaded");
         s = GCS_ERROR;
+    } else if (d->elastic) {
+        s = step_ring(d, h);
     } else {
         s = d->stale ? evaluate(d) : GCS_OK;
     }
     if (s == GCS_OK) return GCS_OK;
-    snprintf(where, sizeof where, "t=%.9g s", t_end);
+    snprintf(where, sizeof where, "t=%.9g s", t + h);
     log_problem(d, where, s); /* a bad input is an error message, contact a discard one */
     return GCS_DISCARD;
 }
@@ -314,7 +487,7 @@ GcsStatus gcs_damper_restore(GcsDamper* d, const GcsValues* state, int initializ
     d->stale = 1; /* a state saved between a set and a get holds outputs of older inputs */
     if (initialized && !(d->loaded && gcs_i_params_equal(&d->loaded_for, &d->v))) {
         gcs_i_unload(d);
-        if (!gcs_i_choose_surrogate(d)) {
+        if (!choose(d)) {
             gcs_i_append(d, " (restored FMU state)");
             log_problem(d, "setFMUstate", GCS_ERROR);
             return GCS_ERROR;
@@ -324,10 +497,13 @@ GcsStatus gcs_damper_restore(GcsDamper* d, const GcsValues* state, int initializ
 }
 
 #define GCS_STATE_MAGIC "GCSSTAT"
-#define GCS_STATE_VERSION 1u
+#define GCS_STATE_VERSION 2u
 #define GCS_TOKEN_BYTES 64
-/* magic, version, payload size, token, reals, integers, strings, saturated, CRC-32 */
-#define GCS_STATE_PAYLOAD (8 * GCS_N_VR + 4 * GCS_N_INT_PARAMS + GCS_N_STRING_PARAMS * GCS_STRING_MAX + 4)
+/* magic, version, payload size, token, reals, integers, strings, booleans, ring_n, ring state, previous
+ * inputs, CRC-32 */
+#define GCS_STATE_PAYLOAD                                                                                  \
+    (8 * GCS_N_VR + 4 * GCS_N_INT_PARAMS + GCS_N_STRING_PARAMS * GCS_STRING_MAX + 4 * GCS_N_BOOLEANS + 4 + \
+     8 * GCS_RING_STATE_MAX + 8 * 4)
 #define GCS_STATE_SIZE (8 + 4 + 4 + GCS_TOKEN_BYTES + GCS_STATE_PAYLOAD + 4)
 
 size_t gcs_state_serialized_size(void) { return GCS_STATE_SIZE; }
@@ -342,6 +518,13 @@ static void put_u64(unsigned char* p, uint64_t v) {
     for (i = 0; i < 8; ++i) p[i] = (unsigned char)(v >> (8 * i));
 }
 
+static unsigned char* put_double(unsigned char* p, double v) {
+    uint64_t u;
+    memcpy(&u, &v, 8);
+    put_u64(p, u);
+    return p + 8;
+}
+
 void gcs_state_serialize(const GcsValues* s, const char* token, unsigned char* b) {
     unsigned char* p = b;
     int i;
@@ -351,15 +534,14 @@ void gcs_state_serialize(const GcsValues* s, const char* token, unsigned char* b
     put_u32(p + 12, GCS_STATE_PAYLOAD);
     gcs_i_copy_string((char*)p + 16, GCS_TOKEN_BYTES, token);
     p += 16 + GCS_TOKEN_BYTES;
-    for (i = 0; i < GCS_N_VR; ++i, p += 8) {
-        uint64_t u;
-        memcpy(&u, &s->real[i], 8);
-        put_u64(p, u);
-    }
+    for (i = 0; i < GCS_N_VR; ++i) p = put_double(p, s->real[i]);
     for (i = 0; i < GCS_N_INT_PARAMS; ++i, p += 4) put_u32(p, (uint32_t)s->integer[i]);
     for (i = 0; i < GCS_N_STRING_PARAMS; ++i, p += GCS_STRING_MAX) memcpy(p, s->string[i], GCS_STRING_MAX);
-    put_u32(p, (uint32_t)s->saturated);
+    for (i = 0; i < GCS_N_BOOLEANS; ++i, p += 4) put_u32(p, (uint32_t)s->boolean[i]);
+    put_u32(p, (uint32_t)s->ring_n);
     p += 4;
+    for (i = 0; i < GCS_RING_STATE_MAX; ++i) p = put_double(p, s->ring_d[i]);
+    for (i = 0; i < 4; ++i) p = put_double(p, s->u_prev[i]);
     put_u32(p, gcs_i_crc32_update(0u, b, (size_t)(p - b)));
 }
 
@@ -383,6 +565,11 @@ const char* gcs_state_deserialize(const unsigned char* b, size_t size, const cha
         if (p[GCS_STRING_MAX - 1] != '\0') return "serialised state holds an unterminated string";
         memcpy(s->string[i], p, GCS_STRING_MAX);
     }
-    s->saturated = (int32_t)gcs_i_le_u32(p) != 0;
+    for (i = 0; i < GCS_N_BOOLEANS; ++i, p += 4) s->boolean[i] = (int32_t)gcs_i_le_u32(p) != 0;
+    s->ring_n = (int32_t)gcs_i_le_u32(p);
+    p += 4;
+    if (s->ring_n < 0 || s->ring_n > GCS_RING_STATE_MAX) return "serialised state holds a ring state of a wrong size";
+    for (i = 0; i < GCS_RING_STATE_MAX; ++i, p += 8) s->ring_d[i] = gcs_i_le_double(p);
+    for (i = 0; i < 4; ++i, p += 8) s->u_prev[i] = gcs_i_le_double(p);
     return NULL;
 }

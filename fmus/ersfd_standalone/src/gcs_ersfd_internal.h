@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "gcs_ersfd_damper.h"
+#include "gcs_ersfd_ring.h"
 
 #define GCS_SUR_MAGIC "GCSSUR1"
 #define GCS_SUR_VERSION 1u
@@ -39,6 +40,15 @@ struct GcsDamper {
     double* pairs;   /* the RBF weights two outputs side by side (gcs_pairs_prepare), or NULL */
     double c1, eps_max;
     int saturate;
+    /* the loaded elastic ring (ring = "elastic"), instead of a surrogate */
+    int elastic;
+    double* ring_data; /* ersfd.ring_nb.pack */
+    size_t n_ring_data;
+    double* ring_extra; /* the extra block (gcs_ersfd_ring.h) */
+    size_t n_ring_extra;
+    double* ring_work; /* gcs_ring_work_size doubles */
+    GcsRing ring;
+    double ring_z[GCS_RING_STATE_MAX]; /* the state being stepped */
     int stale; /* an input changed since the outputs were evaluated (direct feedthrough) */
     char msg[GCS_MSG_MAX];
 };
@@ -52,9 +62,19 @@ void gcs_i_unload(GcsDamper* d);
 
 /* the surrogate library (gcs_ersfd_library.c) */
 const char* gcs_i_sparam(const GcsValues* v, unsigned vr);
+/* The ERSFDParams and grid requested (L, mu, h_boss, c1, c2, boss_width, Rj, t, E, theta0, eps_limit, n_boss,
+ * n_theta, n_z; c1, c2 and the grid resolved) into meta[14]. */
+void gcs_i_wanted_meta(const GcsValues* v, double* meta);
+void gcs_i_resource_path(const GcsDamper* d, const char* name, char* out, size_t cap);
+/* Check the parameters the surrogates and the rings share (allowed String values, c1, c2, ring_max_step);
+ * 0 with the reason in d->msg. */
+int gcs_i_check_common(GcsDamper* d);
 int gcs_i_params_equal(const GcsValues* a, const GcsValues* b);
 /* Check the parameters and load the surrogate trained for them; 0 with the reason in d->msg. */
 int gcs_i_choose_surrogate(GcsDamper* d);
+/* the packed elastic rings (gcs_ersfd_ring_library.c): check the ring's parameters and load the ring
+ * packed for them; 0 with the reason in d->msg */
+int gcs_i_choose_ring(GcsDamper* d);
 uint32_t gcs_i_crc32_update(uint32_t crc, const unsigned char* p, size_t n);
 uint32_t gcs_i_le_u32(const unsigned char* p);
 uint64_t gcs_i_le_u64(const unsigned char* p);

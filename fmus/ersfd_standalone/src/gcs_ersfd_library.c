@@ -30,17 +30,21 @@
 static const char* const ALLOWED[GCS_N_STRING_PARAMS][4] = {GCS_ALLOWED_VALUES};
 
 /* ------------------------------------------------------------------ parameters */
-const char* gcs_i_sparam(const GcsValues* v, unsigned vr) { return v->string[vr - GCS_VR_MODEL]; }
+const char* gcs_i_sparam(const GcsValues* v, unsigned vr) { return v->string[gcs_var_slot(vr)]; }
 static double rparam(const GcsValues* v, unsigned vr) { return v->real[vr]; }
 
 int gcs_i_params_equal(const GcsValues* a, const GcsValues* b) {
-    int i;
-    for (i = GCS_VR_L; i <= GCS_VR_EPS_LIMIT; ++i)
-        if (!(a->real[i] == b->real[i]) && !(isnan(a->real[i]) && isnan(b->real[i]))) return 0;
+    unsigned i;
+    for (i = 0; i < GCS_N_VR; ++i)
+        if (gcs_var_type(i) == GCS_T_REAL && gcs_var_causality(i) == GCS_C_PARAMETER && !(a->real[i] == b->real[i]) &&
+            !(isnan(a->real[i]) && isnan(b->real[i])))
+            return 0;
     for (i = 0; i < GCS_N_INT_PARAMS; ++i)
         if (a->integer[i] != b->integer[i]) return 0;
     for (i = 0; i < GCS_N_STRING_PARAMS; ++i)
         if (strcmp(a->string[i], b->string[i]) != 0) return 0;
+    for (i = 0; i < GCS_N_BOOL_PARAMS; ++i)
+        if (a->boolean[i] != b->boolean[i]) return 0;
     return 1;
 }
 
@@ -51,23 +55,30 @@ typedef struct {
     const char* feed_holes;
 } Wanted;
 
-static void wanted_of(const GcsValues* v, Wanted* w) {
+void gcs_i_wanted_meta(const GcsValues* v, double* meta) {
+    Wanted w;
     const double h = rparam(v, GCS_VR_H_BOSS);
     const double c1 = rparam(v, GCS_VR_C1), c2 = rparam(v, GCS_VR_C2);
-    w->meta[0] = rparam(v, GCS_VR_L);
-    w->meta[1] = rparam(v, GCS_VR_MU);
-    w->meta[2] = h;
-    w->meta[3] = c1 > 0 ? c1 : h;
-    w->meta[4] = c2 > 0 ? c2 : h;
-    w->meta[5] = rparam(v, GCS_VR_BOSS_WIDTH);
-    w->meta[6] = rparam(v, GCS_VR_RJ);
-    w->meta[7] = rparam(v, GCS_VR_T);
-    w->meta[8] = rparam(v, GCS_VR_E);
-    w->meta[9] = rparam(v, GCS_VR_THETA0);
-    w->meta[10] = rparam(v, GCS_VR_EPS_LIMIT);
-    w->meta[11] = (double)v->integer[0];
-    w->meta[12] = v->integer[1] != 0 ? (double)v->integer[1] : (double)GCS_DEFAULT_N_THETA;
-    w->meta[13] = v->integer[2] != 0 ? (double)v->integer[2] : (double)GCS_DEFAULT_N_Z;
+    int i;
+    w.meta[0] = rparam(v, GCS_VR_L);
+    w.meta[1] = rparam(v, GCS_VR_MU);
+    w.meta[2] = h;
+    w.meta[3] = c1 > 0 ? c1 : h;
+    w.meta[4] = c2 > 0 ? c2 : h;
+    w.meta[5] = rparam(v, GCS_VR_BOSS_WIDTH);
+    w.meta[6] = rparam(v, GCS_VR_RJ);
+    w.meta[7] = rparam(v, GCS_VR_T);
+    w.meta[8] = rparam(v, GCS_VR_E);
+    w.meta[9] = rparam(v, GCS_VR_THETA0);
+    w.meta[10] = rparam(v, GCS_VR_EPS_LIMIT);
+    w.meta[11] = (double)v->integer[0];
+    w.meta[12] = v->integer[1] != 0 ? (double)v->integer[1] : (double)GCS_DEFAULT_N_THETA;
+    w.meta[13] = v->integer[2] != 0 ? (double)v->integer[2] : (double)GCS_DEFAULT_N_Z;
+    for (i = 0; i < 14; ++i) meta[i] = w.meta[i];
+}
+
+static void wanted_of(const GcsValues* v, Wanted* w) {
+    gcs_i_wanted_meta(v, w->meta);
     w->meta[14] = 0.0; /* eps_max: not requested */
     w->film = gcs_i_sparam(v, GCS_VR_FILM);
     w->feed_holes = gcs_i_sparam(v, GCS_VR_FEED_HOLES);
@@ -179,7 +190,7 @@ double gcs_i_le_double(const unsigned char* p) {
     return v;
 }
 
-static void resource_path(const GcsDamper* d, const char* name, char* out, size_t cap) {
+void gcs_i_resource_path(const GcsDamper* d, const char* name, char* out, size_t cap) {
     const size_t n = strlen(d->resources);
     const int slash = n > 0 && (d->resources[n - 1] == '/' || d->resources[n - 1] == '\\');
     snprintf(out, cap, "%s%s%s", d->resources, slash ? "" : "/", name);
@@ -239,7 +250,7 @@ static int load_candidate(GcsDamper* d, const Candidate* c) {
     const char* problem;
     FILE* f;
     int ok = 0;
-    resource_path(d, c->name, path, sizeof path);
+    gcs_i_resource_path(d, c->name, path, sizeof path);
     f = fopen(path, "rb");
     if (!f) {
         snprintf(d->msg, sizeof d->msg, "cannot open the resource file %.2048s", path);
@@ -305,20 +316,16 @@ done:
     return ok;
 }
 
-/* Check the parameters and load the surrogate trained for them; 0 with the reason in d->msg. */
-int gcs_i_choose_surrogate(GcsDamper* d) {
-    char path[GCS_PATH_MAX + GCS_NAME_MAX], line[GCS_NAME_MAX + 2];
-    Candidate cand, closest; /* the one read now, the closest so far */
-    int n_cand = 0, best = -1, best_n = 1 << 30, i, j;
-    Wanted w;
-    FILE* idx;
+/* The parameters the surrogates and the packed rings share, as the Python slave checks them. */
+int gcs_i_check_common(GcsDamper* d) {
+    int i, j;
     d->msg[0] = '\0';
     for (i = 0; i < GCS_N_STRING_PARAMS; ++i) { /* as the Python slave: one of the allowed values */
         int ok = 0;
         for (j = 0; ALLOWED[i][j]; ++j) ok |= strcmp(d->v.string[i], ALLOWED[i][j]) == 0;
         if (!ok) {
             gcs_i_append(d, "parameter ");
-            gcs_i_append(d, gcs_var_name((unsigned)(GCS_VR_MODEL + i)));
+            gcs_i_append(d, gcs_var_name(gcs_string_vr(i)));
             gcs_i_append(d, " = ");
             gcs_i_append_quoted(d, d->v.string[i]);
             gcs_i_append(d, " is not one of (");
@@ -341,6 +348,26 @@ int gcs_i_choose_surrogate(GcsDamper* d) {
             return 0;
         }
     }
+    {
+        const double m = d->v.real[GCS_VR_RING_MAX_STEP];
+        if (!(isfinite(m) && m >= 0)) {
+            gcs_i_append(d, "parameter ring_max_step = ");
+            gcs_i_append_value(d, m);
+            gcs_i_append(d, " s must be >= 0 (0 = one implicit ring step per communication step)");
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Check the parameters and load the surrogate trained for them; 0 with the reason in d->msg. */
+int gcs_i_choose_surrogate(GcsDamper* d) {
+    char path[GCS_PATH_MAX + GCS_NAME_MAX], line[GCS_NAME_MAX + 2];
+    Candidate cand, closest; /* the one read now, the closest so far */
+    int n_cand = 0, best = -1, best_n = 1 << 30, i, j;
+    Wanted w;
+    FILE* idx;
+    d->msg[0] = '\0';
     if (strcmp(gcs_i_sparam(&d->v, GCS_VR_MODEL), "flsfd") == 0) {
         gcs_i_append(d, "model 'flsfd' has no surrogate: the standalone FMU evaluates trained ERSFD surrogates only; "
                   "use ErsfdDamper.fmu for the FLSFD (full model)");
@@ -352,7 +379,7 @@ int gcs_i_choose_surrogate(GcsDamper* d) {
         return 0;
     }
     wanted_of(&d->v, &w);
-    resource_path(d, GCS_INDEX_FILE, path, sizeof path);
+    gcs_i_resource_path(d, GCS_INDEX_FILE, path, sizeof path);
     idx = fopen(path, "r");
     if (!idx) {
         snprintf(d->msg, sizeof d->msg, "cannot open the surrogate index %.2048s (is the FMU's resources folder there?)",
@@ -369,7 +396,7 @@ int gcs_i_choose_surrogate(GcsDamper* d) {
         while (n && (s[n - 1] == '\n' || s[n - 1] == '\r' || s[n - 1] == ' ')) s[--n] = '\0';
         if (!n || s[0] == '#') continue;
         gcs_i_copy_string(cand.name, GCS_NAME_MAX, s);
-        resource_path(d, s, path, sizeof path);
+        gcs_i_resource_path(d, s, path, sizeof path);
         f = fopen(path, "rb");
         if (!f) {
             fclose(idx);
@@ -401,6 +428,7 @@ int gcs_i_choose_surrogate(GcsDamper* d) {
         d->eps_max = d->model[GCS_H_EPSMAX];
         d->model[GCS_H_TOTAL] = strcmp(gcs_i_sparam(&d->v, GCS_VR_JOURNAL_FORCE), "total") == 0 ? 1.0 : 0.0;
         d->saturate = strcmp(gcs_i_sparam(&d->v, GCS_VR_CONTACT), "saturate") == 0;
+        d->elastic = 0;
         return 1;
     }
     snprintf(d->msg, sizeof d->msg, "no trained surrogate for these damper settings in this FMU's resources (%d "

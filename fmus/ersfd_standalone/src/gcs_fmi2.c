@@ -135,6 +135,13 @@ static int gettable(Instance* in, const char* fn, fmi2ValueReference vr, GcsType
     return 0;
 }
 
+/* An FMI 2.0 Boolean value reference as the core's: saturated is 33 here (value references are unique per
+ * type in FMI 2.0), 56 in the core (FMI 3.0's); 56 is no FMI 2.0 variable. */
+static fmi2ValueReference bool_vr(fmi2ValueReference vr) {
+    if (vr == GCS_FMI2_VR_SATURATED) return GCS_VR_SATURATED;
+    return vr == GCS_VR_SATURATED ? GCS_N_VR : vr;
+}
+
 /* ------------------------------------------------------------------ common functions */
 const char* fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char* fmi2GetVersion(void) { return fmi2Version; }
@@ -338,7 +345,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         return fmi2Error;
     for (i = 0; i < nvr; ++i)
         if (!gettable(in, "fmi2GetInteger", vr[i], GCS_T_INTEGER)) return fmi2Error;
-    for (i = 0; i < nvr; ++i) value[i] = gcs_damper_values(in->d)->integer[vr[i] - GCS_VR_N_BOSS];
+    for (i = 0; i < nvr; ++i) value[i] = gcs_damper_values(in->d)->integer[gcs_var_slot(vr[i])];
     return fmi2OK;
 }
 
@@ -349,9 +356,10 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     if (!allowed(c, "fmi2GetBoolean", S_GET) || !check_array(in, "fmi2GetBoolean", vr, nvr, value))
         return fmi2Error;
     for (i = 0; i < nvr; ++i)
-        if (!gettable(in, "fmi2GetBoolean", vr[i], GCS_T_BOOLEAN)) return fmi2Error;
+        if (!gettable(in, "fmi2GetBoolean", bool_vr(vr[i]), GCS_T_BOOLEAN)) return fmi2Error;
     if (feedthrough(in, "fmi2GetBoolean") != GCS_OK) status = fmi2Warning;
-    for (i = 0; i < nvr; ++i) value[i] = gcs_damper_values(in->d)->saturated ? fmi2True : fmi2False;
+    for (i = 0; i < nvr; ++i)
+        value[i] = gcs_damper_values(in->d)->boolean[gcs_var_slot(bool_vr(vr[i]))] ? fmi2True : fmi2False;
     return status;
 }
 
@@ -362,7 +370,7 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
         return fmi2Error;
     for (i = 0; i < nvr; ++i)
         if (!gettable(in, "fmi2GetString", vr[i], GCS_T_STRING)) return fmi2Error;
-    for (i = 0; i < nvr; ++i) value[i] = gcs_damper_values(in->d)->string[vr[i] - GCS_VR_MODEL];
+    for (i = 0; i < nvr; ++i) value[i] = gcs_damper_values(in->d)->string[gcs_var_slot(vr[i])];
     return fmi2OK;
 }
 
@@ -386,7 +394,7 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
         return fmi2Error;
     for (i = 0; i < nvr; ++i)
         if (!settable(in, "fmi2SetInteger", vr[i], GCS_T_INTEGER)) return fmi2Error;
-    for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->integer[vr[i] - GCS_VR_N_BOSS] = value[i];
+    for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->integer[gcs_var_slot(vr[i])] = value[i];
     return fmi2OK;
 }
 
@@ -396,8 +404,9 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     if (!allowed(c, "fmi2SetBoolean", SET_MASK) || !check_array(in, "fmi2SetBoolean", vr, nvr, value))
         return fmi2Error;
     for (i = 0; i < nvr; ++i)
-        if (!settable(in, "fmi2SetBoolean", vr[i], GCS_T_BOOLEAN)) return fmi2Error;
-    return fmi2OK; /* unreachable for nvr > 0: the one Boolean is an output */
+        if (!settable(in, "fmi2SetBoolean", bool_vr(vr[i]), GCS_T_BOOLEAN)) return fmi2Error;
+    for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->boolean[gcs_var_slot(bool_vr(vr[i]))] = value[i] != fmi2False;
+    return fmi2OK;
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
@@ -585,7 +594,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint, fmi2R
         return fmi2Error;
     }
     v = gcs_damper_values(in->d);
-    if (gcs_damper_step(in->d, currentCommunicationPoint + communicationStepSize) != GCS_OK) {
+    if (gcs_damper_step(in->d, currentCommunicationPoint, communicationStepSize) != GCS_OK) {
         v->real[GCS_VR_TIME] = currentCommunicationPoint;
         in->state = S_FAILED;
         return fmi2Discard;

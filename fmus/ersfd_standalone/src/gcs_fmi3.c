@@ -320,7 +320,7 @@ fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
         return fmi3Error;
     for (i = 0; i < nvr; ++i)
         if (!of_type(in, "fmi3GetInt32", vr[i], GCS_T_INTEGER)) return fmi3Error;
-    for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->integer[vr[i] - GCS_VR_N_BOSS];
+    for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->integer[gcs_var_slot(vr[i])];
     return fmi3OK;
 }
 
@@ -334,7 +334,7 @@ fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
     for (i = 0; i < nvr; ++i)
         if (!of_type(in, "fmi3GetBoolean", vr[i], GCS_T_BOOLEAN)) return fmi3Error;
     if (feedthrough(in, "fmi3GetBoolean") != GCS_OK) status = fmi3Warning;
-    for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->saturated ? fmi3True : fmi3False;
+    for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->boolean[gcs_var_slot(vr[i])] ? fmi3True : fmi3False;
     return status;
 }
 
@@ -346,7 +346,7 @@ fmi3Status fmi3GetString(fmi3Instance c, const fmi3ValueReference vr[], size_t n
         return fmi3Error;
     for (i = 0; i < nvr; ++i)
         if (!of_type(in, "fmi3GetString", vr[i], GCS_T_STRING)) return fmi3Error;
-    for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->string[vr[i] - GCS_VR_MODEL];
+    for (i = 0; i < nvr; ++i) values[i] = gcs_damper_values(in->d)->string[gcs_var_slot(vr[i])];
     return fmi3OK;
 }
 
@@ -371,7 +371,7 @@ fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
         return fmi3Error;
     for (i = 0; i < nvr; ++i)
         if (!settable(in, "fmi3SetInt32", vr[i], GCS_T_INTEGER)) return fmi3Error;
-    for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->integer[vr[i] - GCS_VR_N_BOSS] = values[i];
+    for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->integer[gcs_var_slot(vr[i])] = values[i];
     return fmi3OK;
 }
 
@@ -383,7 +383,8 @@ fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
         return fmi3Error;
     for (i = 0; i < nvr; ++i)
         if (!settable(in, "fmi3SetBoolean", vr[i], GCS_T_BOOLEAN)) return fmi3Error;
-    return fmi3OK; /* unreachable for nvr > 0: the one Boolean is an output */
+    for (i = 0; i < nvr; ++i) gcs_damper_values(in->d)->boolean[gcs_var_slot(vr[i])] = values[i] ? 1 : 0;
+    return fmi3OK;
 }
 
 fmi3Status fmi3SetString(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3String values[],
@@ -562,7 +563,7 @@ fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoint, fmi
     *eventHandlingNeeded = fmi3False;
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
-    if (gcs_damper_step(in->d, currentCommunicationPoint + communicationStepSize) != GCS_OK) {
+    if (gcs_damper_step(in->d, currentCommunicationPoint, communicationStepSize) != GCS_OK) {
         v->real[GCS_VR_TIME] = currentCommunicationPoint;
         *lastSuccessfulTime = currentCommunicationPoint;
         in->state = S_DISCARDED;
