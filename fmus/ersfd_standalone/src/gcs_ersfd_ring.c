@@ -8,6 +8,9 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #define GAMMA_SDIRK (1.0 - 1.0 / sqrt(2.0))
 
@@ -55,7 +58,7 @@ const char* gcs_ring_problem(const double* d, size_t n_data, const double* x, si
     if (!(d[GCS_RH_C1] > 0 && d[GCS_RH_C2] > 0)) return "clearances must be > 0";
     if (n_extra < GCS_RING_EXTRA_HEADER || x[GCS_RX_FORMAT] != GCS_RING_EXTRA_FORMAT) return "extra block of another format";
     if (!is_count(x[GCS_RX_NZ1], 1, 4096) || !is_count(x[GCS_RX_NZ2], 1, 4096) ||
-        x[GCS_RX_NCAV] != d[GCS_RH_NCAV1] + d[GCS_RH_NCAV2])
+        x[GCS_RX_NCAV] != d[GCS_RH_NCAV1] + d[GCS_RH_NCAV2] || x[GCS_RX_NCAV] > 512)
         return "extra block sizes out of range";
     {
         const size_t need = GCS_RING_EXTRA_HEADER + (size_t)d[GCS_RH_M1] * (size_t)x[GCS_RX_NZ1] +
@@ -266,7 +269,21 @@ static void film_one(GcsRing* R, const double* h_node, const double* h_mid, int 
         double* dpi = dp + (size_t)i * m;
         const double* cpp = cpi - m;
         const double* dpp = dpi - m;
-        for (k = 0; k < m; ++k) {
+        k = 0;
+#if defined(__SSE2__)
+        {
+            const __m128d va = _mm_set1_pd(a), vb = _mm_set1_pd(b), vu = _mm_set1_pd(u), vg = _mm_set1_pd(gi),
+                          vh = _mm_set1_pd(hi), one = _mm_set1_pd(1.0);
+            for (; k + 2 <= m; k += 2) {
+                const __m128d iv = _mm_div_pd(
+                    one, _mm_sub_pd(_mm_sub_pd(vb, _mm_mul_pd(_mm_loadu_pd(lam + k), vh)), _mm_mul_pd(va, _mm_loadu_pd(cpp + k))));
+                _mm_storeu_pd(cpi + k, _mm_mul_pd(vu, iv));
+                _mm_storeu_pd(dpi + k,
+                              _mm_mul_pd(_mm_sub_pd(_mm_mul_pd(_mm_loadu_pd(src + k), vg), _mm_mul_pd(va, _mm_loadu_pd(dpp + k))), iv));
+            }
+        }
+#endif
+        for (; k < m; ++k) {
             const double iv = 1.0 / (b - lam[k] * hi - a * cpp[k]);
             cpi[k] = u * iv;
             dpi[k] = (src[k] * gi - a * dpp[k]) * iv;
@@ -308,20 +325,85 @@ static void film_modes(GcsRing* R, const double* h_node, const double* h_mid, in
 }
 
 /* ------------------------------------------------------------------ the rate */
-/* sum_j a[j] b[j] in four interleaved partial sums (as ring_nb's reassociated dot products, the order
- * changes the last bits only; four chains keep the adder busy) */
+/* sum_j a[j] b[j] in eight interleaved partial sums p_r (j = r mod 8), added as
+ * ((p0 + p4) + (p2 + p6)) + ((p1 + p5) + (p3 + p7)), then the tail: as ring_nb's reassociated dot products,
+ * the order changes the last bits only; the SSE2 path (four two-lane accumulators) and the plain C one give
+ * the same bits. */
+#if defined(__SSE2__)
 static double dot(const double* a, const double* b, int n) {
-    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    __m128d s0 = _mm_setzero_pd(), s1 = _mm_setzero_pd(), s2 = _mm_setzero_pd(), s3 = _mm_setzero_pd();
+    double t[2], r;
     int j = 0;
-    for (; j + 4 <= n; j += 4) {
-        s0 += a[j] * b[j];
-        s1 += a[j + 1] * b[j + 1];
-        s2 += a[j + 2] * b[j + 2];
-        s3 += a[j + 3] * b[j + 3];
+    for (; j + 8 <= n; j += 8) {
+        s0 = _mm_add_pd(s0, _mm_mul_pd(_mm_loadu_pd(a + j), _mm_loadu_pd(b + j)));
+        s1 = _mm_add_pd(s1, _mm_mul_pd(_mm_loadu_pd(a + j + 2), _mm_loadu_pd(b + j + 2)));
+        s2 = _mm_add_pd(s2, _mm_mul_pd(_mm_loadu_pd(a + j + 4), _mm_loadu_pd(b + j + 4)));
+        s3 = _mm_add_pd(s3, _mm_mul_pd(_mm_loadu_pd(a + j + 6), _mm_loadu_pd(b + j + 6)));
     }
-    for (; j < n; ++j) s0 += a[j] * b[j];
-    return (s0 + s1) + (s2 + s3);
+    _mm_storeu_pd(t, _mm_add_pd(_mm_add_pd(s0, s2), _mm_add_pd(s1, s3)));
+    r = t[0] + t[1];
+    for (; j < n; ++j) r += a[j] * b[j];
+    return r;
 }
+
+/* dot(a, b) and dot(a, c) in one pass over a */
+static void dot2(const double* a, const double* b, const double* c, int n, double* rb, double* rc) {
+    __m128d s0 = _mm_setzero_pd(), s1 = _mm_setzero_pd(), s2 = _mm_setzero_pd(), s3 = _mm_setzero_pd();
+    __m128d t0 = _mm_setzero_pd(), t1 = _mm_setzero_pd(), t2 = _mm_setzero_pd(), t3 = _mm_setzero_pd();
+    double t[2], r, q;
+    int j = 0;
+    for (; j + 8 <= n; j += 8) {
+        const __m128d a0 = _mm_loadu_pd(a + j), a1 = _mm_loadu_pd(a + j + 2), a2 = _mm_loadu_pd(a + j + 4),
+                      a3 = _mm_loadu_pd(a + j + 6);
+        s0 = _mm_add_pd(s0, _mm_mul_pd(a0, _mm_loadu_pd(b + j)));
+        s1 = _mm_add_pd(s1, _mm_mul_pd(a1, _mm_loadu_pd(b + j + 2)));
+        s2 = _mm_add_pd(s2, _mm_mul_pd(a2, _mm_loadu_pd(b + j + 4)));
+        s3 = _mm_add_pd(s3, _mm_mul_pd(a3, _mm_loadu_pd(b + j + 6)));
+        t0 = _mm_add_pd(t0, _mm_mul_pd(a0, _mm_loadu_pd(c + j)));
+        t1 = _mm_add_pd(t1, _mm_mul_pd(a1, _mm_loadu_pd(c + j + 2)));
+        t2 = _mm_add_pd(t2, _mm_mul_pd(a2, _mm_loadu_pd(c + j + 4)));
+        t3 = _mm_add_pd(t3, _mm_mul_pd(a3, _mm_loadu_pd(c + j + 6)));
+    }
+    _mm_storeu_pd(t, _mm_add_pd(_mm_add_pd(s0, s2), _mm_add_pd(s1, s3)));
+    r = t[0] + t[1];
+    _mm_storeu_pd(t, _mm_add_pd(_mm_add_pd(t0, t2), _mm_add_pd(t1, t3)));
+    q = t[0] + t[1];
+    for (; j < n; ++j) {
+        r += a[j] * b[j];
+        q += a[j] * c[j];
+    }
+    *rb = r;
+    *rc = q;
+}
+
+/* y += a x */
+static void axpy(double* y, const double* x, double a, int n) {
+    const __m128d va = _mm_set1_pd(a);
+    int j = 0;
+    for (; j + 2 <= n; j += 2) _mm_storeu_pd(y + j, _mm_add_pd(_mm_loadu_pd(y + j), _mm_mul_pd(_mm_loadu_pd(x + j), va)));
+    for (; j < n; ++j) y[j] += x[j] * a;
+}
+#else
+static double dot(const double* a, const double* b, int n) {
+    double p[8] = {0, 0, 0, 0, 0, 0, 0, 0}, r;
+    int j = 0, k;
+    for (; j + 8 <= n; j += 8)
+        for (k = 0; k < 8; ++k) p[k] += a[j + k] * b[j + k];
+    r = ((p[0] + p[4]) + (p[2] + p[6])) + ((p[1] + p[5]) + (p[3] + p[7]));
+    for (; j < n; ++j) r += a[j] * b[j];
+    return r;
+}
+
+static void dot2(const double* a, const double* b, const double* c, int n, double* rb, double* rc) {
+    *rb = dot(a, b, n);
+    *rc = dot(a, c, n);
+}
+
+static void axpy(double* y, const double* x, double a, int n) {
+    int j;
+    for (j = 0; j < n; ++j) y[j] += x[j] * a;
+}
+#endif
 
 static void thickness(double base, double sign, double xc, double yc, const double* cosv, const double* sinv,
                       const double* psi, const double* d, int m, int n, double* out) {
@@ -329,6 +411,19 @@ static void thickness(double base, double sign, double xc, double yc, const doub
     for (i = 0; i < m; ++i) {
         const double acc = dot(psi + (size_t)i * n, d, n);
         out[i] = cosv ? base - xc * cosv[i] - yc * sinv[i] + sign * acc : base - 0.0 * 0.0 - 0.0 * 0.0 + sign * acc;
+    }
+}
+
+/* thickness() and the surface rate psi u of the same rows in one pass over psi */
+static void thickness_rate(double base, double sign, double xc, double yc, const double* cosv, const double* sinv,
+                           const double* psi, const double* d, const double* u, int m, int n, double* out,
+                           double* rate) {
+    int i;
+    for (i = 0; i < m; ++i) {
+        double acc, r;
+        dot2(psi + (size_t)i * n, d, u, n, &acc, &r);
+        out[i] = cosv ? base - xc * cosv[i] - yc * sinv[i] + sign * acc : base - 0.0 * 0.0 - 0.0 * 0.0 + sign * acc;
+        rate[i] = r;
     }
 }
 
@@ -351,8 +446,8 @@ static void format_reason(GcsRing* R, const char* what, double v1, double v2) {
 
 /* The admission and the films' thickness (common to both rates): the admitted (x, y), saturated; h arrays
  * in R. GCS_RING_CONTACT with R->reason. */
-static GcsRingStatus films_at(GcsRing* R, double* px, double* py, const double* d, double* hmin, double* h_min_out,
-                              int* saturated) {
+static GcsRingStatus films_at(GcsRing* R, double* px, double* py, const double* d, const double* u, double* hmin,
+                              double* h_min_out, int* saturated) {
     const int n = R->n;
     double x = *px, y = *py;
     const double e = hypot(x, y), beta = atan2(y, x), cb = cos(beta), sb = sin(beta);
@@ -383,10 +478,15 @@ static GcsRingStatus films_at(GcsRing* R, double* px, double* py, const double* 
         }
         *saturated = 1;
     }
-    thickness(R->c1, 1.0, x, y, R->cos1, R->sin1, R->psi1, d, R->N1, n, R->h1);
+    if (u) { /* with the surface rates psi u into G1, G2 (the rate's squeeze patterns) */
+        thickness_rate(R->c1, 1.0, x, y, R->cos1, R->sin1, R->psi1, d, u, R->N1, n, R->h1, R->G1);
+        thickness_rate(R->c2, -1.0, 0.0, 0.0, NULL, NULL, R->psi2, d, u, R->N2, n, R->h2, R->G2);
+    } else {
+        thickness(R->c1, 1.0, x, y, R->cos1, R->sin1, R->psi1, d, R->N1, n, R->h1);
+        thickness(R->c2, -1.0, 0.0, 0.0, NULL, NULL, R->psi2, d, R->N2, n, R->h2);
+    }
     thickness(R->c1, 1.0, x, y, R->cos1m, R->sin1m, R->psi1m, d, R->N1m, n, R->h1m);
     thickness(R->c1, 1.0, x, y, R->cos1e, R->sin1e, R->psi1e, d, R->N1e, n, R->h1e);
-    thickness(R->c2, -1.0, 0.0, 0.0, NULL, NULL, R->psi2, d, R->N2, n, R->h2);
     thickness(R->c2, -1.0, 0.0, 0.0, NULL, NULL, R->psi2m, d, R->N2m, n, R->h2m);
     thickness(R->c2, -1.0, 0.0, 0.0, NULL, NULL, R->psi2e, d, R->N2e, n, R->h2e);
     h_min = min_of(R->h1, R->N1);
@@ -429,11 +529,9 @@ GcsRingStatus gcs_ring_rate(GcsRing* R, double x, double y, double vx, double vy
     const double *d = z, *u = z + n;
     double h_min, frx = 0.0, fry = 0.0, fx = 0.0, fy = 0.0;
     int saturated, i, j, k;
-    GcsRingStatus s = films_at(R, &x, &y, d, hmin, &h_min, &saturated);
+    GcsRingStatus s = films_at(R, &x, &y, d, u, hmin, &h_min, &saturated);
     if (s != GCS_RING_OK) return s;
-    matvec(R->psi1, u, N1, n, R->G1);
     for (i = 0; i < N1; ++i) R->G1[i] -= vx * R->cos1[i] + vy * R->sin1[i];
-    matvec(R->psi2, u, N2, n, R->G2);
     for (i = 0; i < N2; ++i) R->G2[i] = -R->G2[i];
     film_one(R, R->h1, R->h1m, R->nc1, R->ni1, R->G1, R->c1, R->idth1, R->lam1, R->src1, m1, R->X1);
     film_one(R, R->h2, R->h2m, R->nc2, R->ni2, R->G2, R->c2, R->idth2, R->lam2, R->src2, m2, R->X2);
@@ -444,16 +542,8 @@ GcsRingStatus gcs_ring_rate(GcsRing* R, double x, double y, double vx, double vy
     for (k = 0; k < m2; ++k)
         for (i = 0; i < N2; ++i) R->zo[i] += R->wint2[k] * R->X2[(size_t)k * N2 + i];
     memset(R->q, 0, sizeof(double) * (size_t)n);
-    for (i = 0; i < N1; ++i) {
-        const double a = R->s1 * R->zi[i];
-        const double* row = R->psi1 + (size_t)i * n;
-        for (j = 0; j < n; ++j) R->q[j] += row[j] * a;
-    }
-    for (i = 0; i < N2; ++i) {
-        const double a = R->s2 * R->zo[i];
-        const double* row = R->psi2 + (size_t)i * n;
-        for (j = 0; j < n; ++j) R->q[j] += row[j] * a;
-    }
+    for (i = 0; i < N1; ++i) axpy(R->q, R->psi1 + (size_t)i * n, R->s1 * R->zi[i], n);
+    for (i = 0; i < N2; ++i) axpy(R->q, R->psi2 + (size_t)i * n, R->s2 * R->zo[i], n);
     for (k = 0; k < R->nb; ++k) {
         const int a = (int)R->inner[k], b = (int)R->outer[k];
         const double s_in = x * R->bcos[k] + y * R->bsin[k] - d[a] + R->interf;
@@ -520,7 +610,7 @@ GcsRingStatus gcs_ring_rate_lin(GcsRing* R, double x, double y, double vx, doubl
     const double *d = z, *u = z + n;
     double h_min;
     int saturated, i, j, k, r, b;
-    GcsRingStatus s = films_at(R, &x, &y, d, NULL, &h_min, &saturated);
+    GcsRingStatus s = films_at(R, &x, &y, d, NULL, NULL, &h_min, &saturated);
     double *q0 = R->q, *bvec = R->tmp_n, *Z1 = R->Z1, *Z2 = R->Z2, *D = R->D, *Kt = R->Kt, *MK = R->MK;
     if (s != GCS_RING_OK) return s;
     /* patterns: the journal's squeeze, then the unit rates of the ring coordinates */
@@ -557,16 +647,8 @@ GcsRingStatus gcs_ring_rate_lin(GcsRing* R, double x, double y, double vx, doubl
     }
     for (b = 0; b < n; ++b) {
         double* col = R->S + (size_t)b * n;
-        for (i = 0; i < N1; ++i) {
-            const double zz = R->s1 * Z1[(size_t)(b + 1) * N1 + i];
-            const double* row = R->psi1 + (size_t)i * n;
-            for (j = 0; j < n; ++j) col[j] += row[j] * zz;
-        }
-        for (i = 0; i < N2; ++i) {
-            const double zz = R->s2 * Z2[(size_t)b * N2 + i];
-            const double* row = R->psi2 + (size_t)i * n;
-            for (j = 0; j < n; ++j) col[j] += row[j] * zz;
-        }
+        for (i = 0; i < N1; ++i) axpy(col, R->psi1 + (size_t)i * n, R->s1 * Z1[(size_t)(b + 1) * N1 + i], n);
+        for (i = 0; i < N2; ++i) axpy(col, R->psi2 + (size_t)i * n, R->s2 * Z2[(size_t)b * N2 + i], n);
     }
     for (i = 0; i < n; ++i)
         for (j = 0; j < n; ++j) D[(size_t)i * n + j] = R->S[(size_t)j * n + i];
@@ -614,12 +696,8 @@ GcsRingStatus gcs_ring_rate_lin(GcsRing* R, double x, double y, double vx, doubl
             for (k = 0; k < n; ++k) {
                 const double a = R->Minv[(size_t)i * n + k];
                 if (a != 0.0) {
-                    const double* kt = Kt + (size_t)k * n;
-                    const double* dd = D + (size_t)k * n;
-                    for (j = 0; j < n; ++j) {
-                        rk[j] += a * kt[j];
-                        rd[j] += a * dd[j];
-                    }
+                    axpy(rk, Kt + (size_t)k * n, a, n);
+                    axpy(rd, D + (size_t)k * n, a, n);
                 }
             }
             for (j = 0; j < n; ++j) {
@@ -722,20 +800,21 @@ double gcs_sym_spectral_radius(double* a, int n, double* work) {
 
 static double bound_of(double beta, double omega2) { return 0.5 * (beta + sqrt(beta * beta + 4.0 * omega2)); }
 
-double gcs_ring_cheap_bound(const GcsRing* R, const double* hmin) {
+double gcs_ring_cheap_bound(GcsRing* R, const double* hmin) {
     const int n = R->n;
     double beta = 0.0;
     int i, j, c;
-    for (i = 0; i < n; ++i) { /* ||sum_c S_c / H_min,c^3||_inf, row by row */
+    double w[512], *S = R->S; /* ncav <= 512 (gcs_ring_problem) */
+    memset(S, 0, sizeof(double) * (size_t)n * (size_t)n);
+    for (c = 0; c < R->ncav; ++c) {
+        const double h = hmin[c];
+        w[c] = 1.0 / (h * h * h);
+    }
+    for (c = 0; c < R->ncav; ++c) /* sum_c S_c / H_min,c^3 */
+        for (i = 0; i < n; ++i) axpy(S + (size_t)i * n, R->Sc + ((size_t)c * n + i) * n, w[c], n);
+    for (i = 0; i < n; ++i) { /* its infinity norm */
         double row = 0.0;
-        for (j = 0; j < n; ++j) {
-            double s = 0.0;
-            for (c = 0; c < R->ncav; ++c) {
-                const double h = hmin[c];
-                s += (1.0 / (h * h * h)) * R->Sc[((size_t)c * n + i) * n + j];
-            }
-            row += fabs(s);
-        }
+        for (j = 0; j < n; ++j) row += fabs(S[(size_t)i * n + j]);
         if (row > beta) beta = row;
     }
     return bound_of(beta, R->omega2);
@@ -747,17 +826,10 @@ double gcs_ring_tight_bound(GcsRing* R) {
     double* T = R->MK; /* D Misqrt^T */
     int a, b, c;
     for (a = 0; a < n; ++a)
-        for (b = 0; b < n; ++b) {
-            double acc = 0.0;
-            for (c = 0; c < n; ++c) acc += D[(size_t)a * n + c] * M[(size_t)b * n + c];
-            T[(size_t)a * n + b] = acc;
-        }
+        for (b = 0; b < n; ++b) T[(size_t)a * n + b] = dot(D + (size_t)a * n, M + (size_t)b * n, n);
+    memset(R->S, 0, sizeof(double) * (size_t)n * (size_t)n);
     for (a = 0; a < n; ++a)
-        for (b = 0; b < n; ++b) {
-            double acc = 0.0;
-            for (c = 0; c < n; ++c) acc += M[(size_t)a * n + c] * T[(size_t)c * n + b];
-            R->S[(size_t)a * n + b] = acc;
-        }
+        for (c = 0; c < n; ++c) axpy(R->S + (size_t)a * n, T + (size_t)c * n, M[(size_t)a * n + c], n);
     for (a = 0; a < n; ++a)
         for (b = 0; b < n; ++b) R->S2[(size_t)a * n + b] = 0.5 * (R->S[(size_t)a * n + b] + R->S[(size_t)b * n + a]);
     return bound_of(gcs_sym_spectral_radius(R->S2, n, R->ediag), R->omega2);
@@ -1079,6 +1151,9 @@ int gcs_ring_test_rate(double* mem, const double* u, const double* z, double* zd
     out[0] = o.Fx, out[1] = o.Fy, out[2] = o.eps, out[3] = o.beta, out[4] = o.h_min;
     out[5] = o.p_max_inner, out[6] = o.p_max_outer, out[7] = o.Fx_outer, out[8] = o.Fy_outer, out[9] = o.saturated;
     return s;
+}
+int gcs_ring_test_rate_only(double* mem, const double* u, const double* z, double* zdot) {
+    return gcs_ring_rate((GcsRing*)mem, u[0], u[1], u[2], u[3], z, zdot, NULL, NULL);
 }
 int gcs_ring_test_lin(double* mem, const double* u, const double* z, double* zdot, double* jac, double* D,
                       double* bounds) {

@@ -110,7 +110,7 @@ GcsRingStatus gcs_ring_rate(GcsRing* R, double x, double y, double vx, double vy
 GcsRingStatus gcs_ring_rate_lin(GcsRing* R, double x, double y, double vx, double vy, const double* z,
                                 double* zdot, double* jac);
 /* The bounds (1/s): from each cavity's smallest thickness, and from R->D of the last gcs_ring_rate_lin. */
-double gcs_ring_cheap_bound(const GcsRing* R, const double* hmin);
+double gcs_ring_cheap_bound(GcsRing* R, const double* hmin);
 double gcs_ring_tight_bound(GcsRing* R);
 /* Largest eigenvalue modulus of a symmetric n x n matrix a (overwritten); work: 4 n doubles. */
 double gcs_sym_spectral_radius(double* a, int n, double* work);
