@@ -283,7 +283,7 @@ def _build(name: str, source: FmuSource, out: Path, fmu: Path) -> Path:
 
 
 def build_all(
-    out_dir: str | os.PathLike | None = None, force: bool = False, surrogates: tuple = ()
+    out_dir: str | os.PathLike | None = None, force: bool = False, surrogates: tuple = (), rings: tuple = ()
 ) -> dict[str, Path]:
     """Build both Python FMUs and the standalone C damper FMUs (each only if needed, see :func:`build_fmu`).
 
@@ -295,6 +295,8 @@ def build_all(
         Rebuild even if up to date.
     surrogates : tuple of path-like
         Surrogate files shipped in the standalone FMUs besides the shipped ones (docs/standalone_fmu.md).
+    rings : tuple of gearcosim.builtin.standalone.RingSet
+        Elastic rings packed into the standalone FMUs besides one per shipped surrogate geometry.
 
     Returns
     -------
@@ -304,7 +306,7 @@ def build_all(
     """
     fmus = {name: build_fmu(name, out_dir, force=force) for name in FMU_SOURCES}
     standalone_dir = out_dir if out_dir is not None else cache_root() / "fmus" / f"{__version__}-standalone"
-    return fmus | build_standalone(standalone_dir, force=force, surrogates=surrogates)
+    return fmus | build_standalone(standalone_dir, force=force, surrogates=surrogates, rings=rings)
 
 
 def builtin_fmu_path(builtin: str) -> Path:

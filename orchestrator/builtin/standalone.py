@@ -49,6 +49,7 @@ __all__ = [
     "model_description",
     "pack_ring",
     "pack_surrogate",
+    "parse_ring_set",
     "ring_sets",
     "standalone_variables",
 ]
@@ -316,6 +317,59 @@ class RingSet:
     def name(self) -> str:
         """The resource's file name."""
         return f"ersfd_ring_hboss{self.params.h_boss * 1e3:.2f}mm_nper{self.n_per}.gcsring"
+
+
+def parse_ring_set(text: str) -> RingSet:
+    """A :class:`RingSet` from ``KEY=VALUE,...`` (``gearcosim build-fmus --ring``): the
+    :class:`ersfd.ERSFDParams` fields in SI units (``h_boss=0.00018``, ``c1``, ``n_boss``, ...), the grid
+    ``n_theta``, ``n_z`` (default: the model's) and ``n_per`` (default 4); the others at their defaults.
+
+    Raises
+    ------
+    ValueError
+        A key that is none of these, a value that is not a number, or parameters ``ERSFDParams`` refuses.
+    """
+    import dataclasses
+
+    from ersfd import ERSFD, ERSFDParams, Grid
+
+    fields = {f.name: f for f in dataclasses.fields(ERSFDParams)}
+    params: dict[str, Any] = {}
+    grid = {"n_theta": ERSFD.default_grid.n_theta, "n_z": ERSFD.default_grid.n_z}
+    n_per = 4
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep:
+            raise ValueError(f"--ring {text!r}: {item!r} is not KEY=VALUE")
+        try:
+            if key == "feed_holes":
+                params[key] = value.strip()
+            elif key in ("n_boss", "n_theta", "n_z", "n_per"):
+                number = float(value)
+                if number != int(number):
+                    raise ValueError
+                if key == "n_boss":
+                    params[key] = int(number)
+                elif key == "n_per":
+                    n_per = int(number)
+                else:
+                    grid[key] = int(number)
+            elif key in fields:
+                params[key] = float(value)
+            else:
+                allowed = ", ".join([*fields, "n_theta", "n_z", "n_per"])
+                raise KeyError(key)
+        except KeyError:
+            raise ValueError(f"--ring {text!r}: {key!r} is not one of {allowed}") from None
+        except ValueError:
+            raise ValueError(f"--ring {text!r}: {key} = {value!r} is not a number of its kind") from None
+    if not 1 <= n_per <= 8:
+        raise ValueError(f"--ring {text!r}: n_per = {n_per} must be an integer in [1, 8]")
+    try:
+        return RingSet(ERSFDParams(**params), Grid(grid["n_theta"], grid["n_z"]), n_per)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"--ring {text!r}: {exc}") from None
 
 
 def pack_ring(ring: RingSet) -> PackedSurrogate:

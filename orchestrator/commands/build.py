@@ -37,6 +37,17 @@ def _add_arguments(p: argparse.ArgumentParser, default_out: Path | None) -> None
             "FMUs besides the shipped ones; repeat for several (docs/standalone_fmu.md)"
         ),
     )
+    p.add_argument(
+        "--ring",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE,...",
+        help=(
+            "an elastic ring to pack into the standalone FMUs besides one per shipped surrogate geometry: "
+            "ERSFDParams fields in SI units, the grid n_theta, n_z and n_per (e.g. h_boss=0.00018,n_per=6); "
+            "repeat for several (docs/standalone_fmu.md)"
+        ),
+    )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -61,8 +72,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
-        fmus = build_all(args.out, force=args.force, surrogates=tuple(args.surrogate))
-    except (BuiltinError, CBuildError, FileNotFoundError, ValueError) as exc:  # no compiler, bad --surrogate
+        from gearcosim.builtin.standalone import parse_ring_set
+
+        rings = tuple(parse_ring_set(text) for text in args.ring)
+        fmus = build_all(args.out, force=args.force, surrogates=tuple(args.surrogate), rings=rings)
+    except (
+        BuiltinError,
+        CBuildError,
+        FileNotFoundError,
+        ValueError,
+    ) as exc:  # no compiler, bad --surrogate, --ring
         print(f"gearcosim build-fmus: {exc}", file=sys.stderr)
         return 2
     for name, path in fmus.items():

@@ -38,10 +38,17 @@ def test_variables_are_the_python_damper_fmus(sa_fmus, name):
     md = read_model_description(str(sa_fmus[name]))
     sa = {v.name: v for v in md.modelVariables}
     assert set(sa) - set(py) == {"saturated"} | ({"time"} if name.endswith("3") else set())
-    # the elastic ring's variables are the Python FMU's alone (the C FMU has no ring state)
+    # every variable of the Python FMU, the elastic ring's too, with its value reference
+    assert set(py) <= set(sa)
     ring = {*slave.RING_PARAMS, *slave.RING_OUTPUTS, "ring_inputs_at_step_end", "ring_max_step"}
-    assert set(py) - set(sa) == ring
-    py = {n: v for n, v in py.items() if n not in ring}
+    assert ring <= set(sa)
+    # saturated: Boolean 33 in FMI 2.0 (value references are unique per type there; 33 is also the String
+    # ring), 56 in FMI 3.0 (unique over all variables), time 57
+    if name.endswith("3"):
+        assert (sa["saturated"].valueReference, sa["time"].valueReference) == (56, 57)
+        assert len({v.valueReference for v in md.modelVariables}) == len(md.modelVariables)
+    else:
+        assert sa["saturated"].valueReference == 33 and py["ring"].valueReference == 33
     types = {"Float64": "Real", "Int32": "Integer"}
     for n, v in py.items():
         w = sa[n]
@@ -62,7 +69,7 @@ def test_variables_are_the_python_damper_fmus(sa_fmus, name):
     cs = md.coSimulation
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and not cs.canBeInstantiatedOnlyOncePerProcess
     outputs = [u.variable.name for u in md.outputs]
-    assert outputs == [*OUTPUTS, "saturated"]
+    assert outputs == [*OUTPUTS, *slave.RING_OUTPUTS, "saturated"]
     deps = {u.variable.name: [d.name for d in u.dependencies] for u in md.outputs}
     assert deps["Fx"] == ["x", "y", "vx", "vy"] and deps["eps"] == ["x", "y"]
 

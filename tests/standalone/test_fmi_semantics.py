@@ -235,8 +235,8 @@ def test_serialised_state_moves_to_another_instance_with_its_parameters(sa_unzip
     else:
         a.fmu.fmi2SerializedFMUstateSize(a.fmu.component, _state(a), ctypes.byref(size))
     assert (
-        len(data) == size.value == 8 + 4 + 4 + 64 + 35 * 8 + 3 * 4 + 6 * 64 + 4 + 4
-    )  # layout in gcs_ersfd_damper.c
+        len(data) == size.value == 8 + 4 + 4 + 64 + 58 * 8 + 4 * 4 + 7 * 64 + 3 * 4 + 4 + 512 * 8 + 4 * 8 + 4
+    )  # layout in gcs_ersfd_damper.c (format 2: with the elastic ring's state and previous inputs)
     b = driver(sa_unzipped[name], "b")
     b.initialize()  # h_boss = 0.20 mm
     _restore(b, _deserialize(b, data))  # the state's parameters: the 0.15 mm surrogate is loaded
@@ -263,7 +263,7 @@ def test_broken_serialised_states_are_refused_with_the_reason(sa_unzipped, name)
     flipped = bytearray(data)
     flipped[200] ^= 0x01
     version = bytearray(data)
-    version[8] = 2
+    version[8] = 1  # this binary writes format 2
     cases = [
         (bytes(flipped), "corrupt (checksum mismatch)"),
         (bytes(version), "another format version"),

@@ -109,20 +109,27 @@ static int differences(GcsDamper* d, const RingFile* c, const double* wanted, co
             else snprintf(line, sizeof line, "%sn_theta=%.0f,n_z=%.0f", n ? "," : "", wanted[12], wanted[13]);
         } else {
             if (c->meta[i] == wanted[i]) continue;
-            if (describe) {
-                char a[40], b[40];
+            if (describe || suggest) {
+                gcs_i_append(d, n ? (describe ? "; " : ",") : "");
+                gcs_i_append(d, NAMES[i]);
+                gcs_i_append(d, describe ? ": file " : "=");
                 if (i == 11 || i == 14) {
-                    snprintf(a, sizeof a, "%.0f", c->meta[i]);
-                    snprintf(b, sizeof b, "%.0f", wanted[i]);
+                    if (describe) {
+                        snprintf(line, sizeof line, "%.0f, requested %.0f", c->meta[i], wanted[i]);
+                    } else {
+                        snprintf(line, sizeof line, "%.0f", wanted[i]);
+                    }
+                    gcs_i_append(d, line);
                 } else {
-                    snprintf(a, sizeof a, "%.17g", c->meta[i]);
-                    snprintf(b, sizeof b, "%.17g", wanted[i]);
+                    if (describe) {
+                        gcs_i_append_value(d, c->meta[i]);
+                        gcs_i_append(d, ", requested ");
+                    }
+                    gcs_i_append_value(d, wanted[i]);
                 }
-                snprintf(line, sizeof line, "%s%s: file %s, requested %s", n ? "; " : "", NAMES[i], a, b);
-            } else {
-                snprintf(line, sizeof line, i == 11 || i == 14 ? "%s%s=%.0f" : "%s%s=%.17g", n ? "," : "", NAMES[i],
-                         wanted[i]);
             }
+            ++n;
+            continue;
         }
         if (describe || suggest) gcs_i_append(d, line);
         ++n;
