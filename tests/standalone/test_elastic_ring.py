@@ -313,3 +313,21 @@ def test_no_allocation_in_do_step(sa_unzipped):
         d.get(*OUTPUTS, *RING)
     assert d.n_alloc == n_alloc
     d.free()
+
+
+def test_the_kinematic_ring_outputs_are_the_python_fmus(sa_unzipped):
+    """ring_in_k, ring_out_k of the kinematic ring (the default): max(0, x cos theta_k + y sin theta_k) and
+    0, as ErsfdDamper.fmu gives them."""
+    drivers = {name: driver(sa_unzipped[name], "k") for name in (SA[0], "ErsfdDamper")}
+    for d in drivers.values():
+        d.initialize(theta0=0.1)
+    got = {name: [] for name in drivers}
+    for state in [(3e-5, -2e-5, 0.02, 0.01), (-6e-5, 4e-5, -0.03, 0.05), (1e-4, 0.0, 0.0, 0.0)]:
+        for name, d in drivers.items():
+            d.set_inputs(state)
+            assert d.step(1e-4) == 0
+            got[name].append(d.get(*RING))
+    c, p = np.array(got[SA[0]]), np.array(got["ErsfdDamper"])
+    assert np.abs(c - p).max() <= 1e-15 * C1 and np.abs(p[:, :8]).max() > 1e-5 and not p[:, 8:].any()
+    for d in drivers.values():
+        d.free()
