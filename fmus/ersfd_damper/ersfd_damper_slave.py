@@ -98,7 +98,7 @@ OUTPUTS: dict[str, str] = {
 #: Bosses whose ring deflection is an output (``ring_in_k``, ``ring_out_k``; 0 for k >= n_boss).
 N_BOSS_OUTPUTS = 8
 #: The ring's outputs: name -> description (SI); registered after the film's so that those keep their
-#: value references (the standalone C FMU shares them and has no ring state).
+#: value references (the standalone C FMU has the same ones, docs/standalone_fmu.md "Value references").
 RING_OUTPUTS: dict[str, str] = {
     **{
         f"ring_in_{k}": f"ring radial deflection at inner boss {k}, outward (kinematic ring: max(0, x cos + "

@@ -57,7 +57,7 @@ const char* gcs_ring_problem(const double* d, size_t n_data, const double* x, si
     }
     if (!(d[GCS_RH_C1] > 0 && d[GCS_RH_C2] > 0)) return "clearances must be > 0";
     if (n_extra < GCS_RING_EXTRA_HEADER || x[GCS_RX_FORMAT] != GCS_RING_EXTRA_FORMAT) return "extra block of another format";
-    if (!is_count(x[GCS_RX_NZ1], 1, 4096) || !is_count(x[GCS_RX_NZ2], 1, 4096) ||
+    if (!is_count(x[GCS_RX_NZ1], 1, d[GCS_RH_N] * d[GCS_RH_N]) || !is_count(x[GCS_RX_NZ2], 1, d[GCS_RH_N] * d[GCS_RH_N]) ||
         x[GCS_RX_NCAV] != d[GCS_RH_NCAV1] + d[GCS_RH_NCAV2] || x[GCS_RX_NCAV] > 512)
         return "extra block sizes out of range";
     {
@@ -574,18 +574,19 @@ GcsRingStatus gcs_ring_rate(GcsRing* R, double x, double y, double vx, double vy
     if (out) { /* ElasticERSFD._film_result */
         double pm1 = -HUGE_VAL, pm2 = -HUGE_VAL, sx = 0.0, sy = 0.0;
         const int half1 = R->nz1 % 2 ? R->nz1 / 2 + 1 : R->nz1 / 2, half2 = R->nz2 % 2 ? R->nz2 / 2 + 1 : R->nz2 / 2;
-        for (i = 0; i < N1; ++i)
-            for (j = 0; j < half1; ++j) {
-                double p = 0.0;
-                for (k = 0; k < m1; ++k) p += R->X1[(size_t)k * N1 + i] * R->phi1[(size_t)k * R->nz1 + j];
-                if (p > pm1) pm1 = p;
-            }
-        for (i = 0; i < N2; ++i)
-            for (j = 0; j < half2; ++j) {
-                double p = 0.0;
-                for (k = 0; k < m2; ++k) p += R->X2[(size_t)k * N2 + i] * R->phi2[(size_t)k * R->nz2 + j];
-                if (p > pm2) pm2 = p;
-            }
+        double* P = R->S; /* one node's half field (reynolds.modes_to_field: sum over the modes in order) */
+        for (i = 0; i < N1; ++i) {
+            memset(P, 0, sizeof(double) * (size_t)half1);
+            for (k = 0; k < m1; ++k) axpy(P, R->phi1 + (size_t)k * R->nz1, R->X1[(size_t)k * N1 + i], half1);
+            for (j = 0; j < half1; ++j)
+                if (P[j] > pm1) pm1 = P[j];
+        }
+        for (i = 0; i < N2; ++i) {
+            memset(P, 0, sizeof(double) * (size_t)half2);
+            for (k = 0; k < m2; ++k) axpy(P, R->phi2 + (size_t)k * R->nz2, R->X2[(size_t)k * N2 + i], half2);
+            for (j = 0; j < half2; ++j)
+                if (P[j] > pm2) pm2 = P[j];
+        }
         for (i = 0; i < N2; ++i) {
             sx += R->zo[i] * R->fcos2[i];
             sy += R->zo[i] * R->fsin2[i];
