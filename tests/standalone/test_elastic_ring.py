@@ -320,7 +320,7 @@ def test_the_kinematic_ring_outputs_are_the_python_fmus(sa_unzipped):
     0, as ErsfdDamper.fmu gives them."""
     drivers = {name: driver(sa_unzipped[name], "k") for name in (SA[0], "ErsfdDamper")}
     for d in drivers.values():
-        d.initialize(theta0=0.1)
+        d.initialize()
     got = {name: [] for name in drivers}
     for state in [(3e-5, -2e-5, 0.02, 0.01), (-6e-5, 4e-5, -0.03, 0.05), (1e-4, 0.0, 0.0, 0.0)]:
         for name, d in drivers.items():

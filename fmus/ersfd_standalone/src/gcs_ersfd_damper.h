@@ -123,8 +123,9 @@ void gcs_damper_inputs_changed(GcsDamper* d);
  * keep their last values and the next step is refused with the same reason. */
 GcsStatus gcs_damper_refresh(GcsDamper* d, const char* where);
 
-/* FMU state: a copy of the values. gcs_damper_restore reloads the surrogate when the restored
- * parameters differ from the loaded ones (only if the instance is initialised). */
+/* FMU state: a copy of the values (with the elastic ring's state). gcs_damper_restore reloads the
+ * surrogate or the packed ring when the restored parameters differ from the loaded ones (only if the
+ * instance is initialised). */
 void gcs_damper_save(const GcsDamper* d, GcsValues* state);
 GcsStatus gcs_damper_restore(GcsDamper* d, const GcsValues* state, int initialized);
 
