@@ -331,3 +331,39 @@ def test_the_kinematic_ring_outputs_are_the_python_fmus(sa_unzipped):
     assert np.abs(c - p).max() <= 1e-15 * C1 and np.abs(p[:, :8]).max() > 1e-5 and not p[:, 8:].any()
     for d in drivers.values():
         d.free()
+
+
+@pytest.mark.slow
+def test_a_ring_packed_on_request_is_shipped_and_used(sa_unzipped, tmp_path):
+    """``build_standalone(rings=[...])`` (what ``gearcosim build-fmus --ring n_per=2`` does) adds a packed
+    ring for other parameters: the FMU lists it and then accepts them, with the Python FMU's numbers."""
+    from fmpy import extract
+    from gearcosim.builtin.standalone import build_standalone, parse_ring_set
+
+    fmu = build_standalone(tmp_path, names=[SA[0]], rings=[parse_ring_set("n_per=2")])[SA[0]]
+    unzipped = extract(str(fmu), str(tmp_path / "x"))
+    assert "ersfd_ring_hboss0.20mm_nper2.gcsring" in (tmp_path / "x" / "resources" / "rings.txt").read_text()
+    got = {}
+    for name, where in ((SA[0], unzipped), ("ErsfdDamper", sa_unzipped["ErsfdDamper"])):
+        d = driver(where, "d")
+        d.initialize(**ELASTIC, n_per=2, **dict(zip(INPUTS, circle(0.0), strict=True)))
+        out = []
+        for k in range(10):
+            d.set_inputs(circle(k * 1e-5))
+            assert d.step(1e-5) == 0, d.texts()
+            out.append(d.get(*OUTPUTS, *RING))
+        got[name] = np.array(out)
+        d.free()
+    ref = got["ErsfdDamper"]
+    assert np.abs(got[SA[0]][:, :2] - ref[:, :2]).max() <= 1e-9 * np.abs(ref[:, :2]).max()
+
+
+def test_build_fmus_refuses_a_bad_ring_before_building(tmp_path, capsys):
+    from gearcosim.cli import main as cli_main
+
+    assert cli_main(["build-fmus", "--out", str(tmp_path), "--ring", "h_boss=0.2e-3,n_per=9"]) == 2
+    err = capsys.readouterr().err
+    assert (
+        "gearcosim build-fmus: --ring 'h_boss=0.2e-3,n_per=9': n_per = 9 must be an integer in [1, 8]" in err
+    )
+    assert "Traceback" not in err and not any(tmp_path.iterdir())
