@@ -959,12 +959,12 @@ static GcsRingStatus explicit_substep(GcsRing* R, double* z, double t0, double h
     if (gcs_ring_rate(R, u[0], u[1], u[2], u[3], z, R->k1, R->hmin, NULL) != GCS_RING_OK) return GCS_RING_OK;
     m = ceil(h * gcs_ring_cheap_bound(R, R->hmin) / GCS_RING_RK4_LIMIT);
     if (m < 1) m = 1;
-    if (m > GCS_RING_CHEAP_STEPS) { /* the tight bound (forms the films' damping) */
+    if (!(m <= GCS_RING_CHEAP_STEPS)) { /* the tight bound (forms the films' damping) */
         if ((s = lin_at(R, u, z, R->rate_t, NULL)) != GCS_RING_OK) return s;
         m = ceil(h * gcs_ring_tight_bound(R) / GCS_RING_RK4_LIMIT);
         if (m < 1) m = 1;
     }
-    if (m > GCS_RING_EXPLICIT_FACTOR) return GCS_RING_OK;
+    if (!(m <= GCS_RING_EXPLICIT_FACTOR)) return GCS_RING_OK; /* (a NaN bound too: the implicit step) */
     mi = (int)m;
     he = h / mi;
     memcpy(R->zw, z, sizeof(double) * (size_t)ns);
@@ -1083,6 +1083,12 @@ GcsRingStatus gcs_ring_advance(GcsRing* R, double* z, double h, const GcsJournal
         s = go(R, work, 0.0, h, 0, J);
     } else {
         n_d = ceil(h / max_step * (1.0 - 1e-12));
+        if (!(n_d <= 1e9)) {
+            snprintf(R->reason, sizeof R->reason,
+                     "elastic ring: a step of %.6g s in sub-steps of at most ring_max_step = %.6g s would take "
+                     "more than 1e9 of them; take shorter communication steps or a longer ring_max_step", h, max_step);
+            return GCS_RING_NO_CONVERGENCE;
+        }
         n = n_d < 1 ? 1 : (int)n_d;
         hs = h / n;
         for (i = 0; i < n && s == GCS_RING_OK; ++i) {
