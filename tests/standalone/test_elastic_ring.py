@@ -9,6 +9,7 @@ from __future__ import annotations
 import ctypes
 import math
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -367,3 +368,44 @@ def test_build_fmus_refuses_a_bad_ring_before_building(tmp_path, capsys):
         "gearcosim build-fmus: --ring 'h_boss=0.2e-3,n_per=9': n_per = 9 must be an integer in [1, 8]" in err
     )
     assert "Traceback" not in err and not any(tmp_path.iterdir())
+
+
+def test_a_c_host_without_python_runs_the_elastic_ring(sa_unzipped, tmp_path):
+    """tests/standalone/hosts/ring_host.c: the FMI 2.0 FMU's elastic ring in a process with no Python (the
+    dynamic loader's log shows none loaded), the same bits as through fmpy."""
+    import os
+    import shutil
+    import subprocess
+
+    import fmpy
+    from gearcosim.builtin.catalog import REPO_ROOT
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    exe = tmp_path / "ring_host"
+    src = REPO_ROOT / "tests" / "standalone" / "hosts" / "ring_host.c"
+    include = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run([cc, "-O1", "-o", str(exe), str(src), f"-I{include}", "-ldl", "-lm"], check=True)
+    env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "LD_PRELOAD", "VIRTUAL_ENV"))}
+    h, n = 1e-5, 20
+    r = subprocess.run(
+        [str(exe), str(sa_unzipped[SA[0]]), str(n), repr(h)],
+        capture_output=True,
+        text=True,
+        env=env | {"LD_DEBUG": "libs"},
+        timeout=120,
+    )
+    assert r.returncode == 0, (r.returncode, r.stdout[-2000:], r.stderr[-2000:])
+    assert "freed" in r.stdout.splitlines()
+    loaded = [ln for ln in r.stderr.splitlines() if "calling init:" in ln]
+    assert any("ErsfdDamperStandalone.so" in ln for ln in loaded)
+    assert not any("python" in ln.lower() for ln in loaded), loaded
+    host = np.array(
+        [[float(v) for v in ln.split()[2:]] for ln in r.stdout.splitlines() if ln.startswith("out ")]
+    )
+    d = driver(sa_unzipped[SA[0]], "d")
+    fm = run(d, circle, h, n, False)
+    d.free()
+    assert host.shape == (n, 4) and np.abs(host).max() > 0
+    assert np.array_equal(host, fm[:, [0, 1, 9, 17]])  # Fx, Fy, ring_in_0, ring_out_0
