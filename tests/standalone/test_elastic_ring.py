@@ -409,3 +409,22 @@ def test_a_c_host_without_python_runs_the_elastic_ring(sa_unzipped, tmp_path):
     d.free()
     assert host.shape == (n, 4) and np.abs(host).max() > 0
     assert np.array_equal(host, fm[:, [0, 1, 9, 17]])  # Fx, Fy, ring_in_0, ring_out_0
+
+
+def test_one_implicit_step_per_communication_step_is_the_python_fmus(sa_unzipped):
+    """ring_max_step = 0: the L-stable SDIRK step with Newton and line search (and its halving) per
+    communication step, through both FMUs: the same forces to 1e-9 of the largest."""
+    got = {}
+    for name in (SA[0], "ErsfdDamper"):
+        d = driver(sa_unzipped[name], "d")
+        d.initialize(**ELASTIC, ring_max_step=0.0, **dict(zip(INPUTS, circle(0.0), strict=True)))
+        out = []
+        for k in range(4):
+            d.set_inputs(circle(k * 2e-5))
+            assert d.step(2e-5) == 0, d.texts()
+            out.append(d.get(*OUTPUTS, *RING))
+        got[name] = np.array(out)
+        d.free()
+    ref = got["ErsfdDamper"]
+    assert np.abs(got[SA[0]][:, :2] - ref[:, :2]).max() <= 1e-9 * np.abs(ref[:, :2]).max()
+    assert np.abs(got[SA[0]][:, 9:] - ref[:, 9:]).max() <= 1e-9 * np.abs(ref[:, 9:]).max()
