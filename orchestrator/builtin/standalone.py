@@ -14,12 +14,15 @@ the host. This module
 - compiles the Linux binary with the system C compiler through :func:`gearcosim.builtin.c_fmu.build_c_fmu`
   (libc and libm only, checked) and zips the FMU atomically.
 
-An FMU is rebuilt only when it is missing, older than a source (C files, this module, the slave module,
-a surrogate file) or holds another set of surrogates; ``force=True`` rebuilds it.
+An FMU is rebuilt only when it is missing, older than a source (C files, this module, the slave module)
+or holds another set of surrogates (compared by content, in index order: a surrogate file retrained or
+touched is checked by its bytes, not its time; a copy under another name is the same build);
+``force=True`` rebuilds it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -89,9 +92,12 @@ C_VARIABLES = (
     *(f"ring_in_{k}" for k in range(8)),
     *(f"ring_out_{k}" for k in range(8)),
     "ring_max_step",
+    "surrogate_file",  # the Python FMU's 56: not a variable of the standalone FMUs (surrogates packed)
     "saturated",
 )
 _TIME_VR = len(C_VARIABLES)
+#: The Python FMU's variables that the standalone FMUs do not have; their value references stay unused.
+_NOT_HERE = ("surrogate_file",)
 #: FMI 2.0 value references are unique per type only: saturated (Boolean) keeps 33 there, as before the
 #: ring's variables (33 is also the String ``ring``); FMI 3.0's are unique over all variables.
 _FMI2_VR = {"saturated": 33}
@@ -162,9 +168,11 @@ def standalone_variables() -> list[FmuVariable]:
     """
     slave = sys.modules[load_slave_class("ersfd_damper").__module__]
     out: list[FmuVariable] = []
+    names: list[str] = []
 
     def add(name: str, *args: Any, **kw: Any) -> None:
-        out.append(FmuVariable(name, len(out), *args, **kw))
+        out.append(FmuVariable(name, len(names), *args, **kw))
+        names.append(name)
 
     for name, desc in slave.INPUTS.items():
         add(name, "Real", "input", "continuous", 0.0, desc)
@@ -187,6 +195,8 @@ def standalone_variables() -> list[FmuVariable]:
     for name, desc in slave.RING_OUTPUTS.items():
         add(name, "Real", "output", "continuous", 0.0, desc, initial="exact")
     add("ring_max_step", "Real", "parameter", "fixed", float(slave.RING_MAX_STEP), slave.MAX_STEP_DESCRIPTION)
+    if hasattr(slave, "SURROGATE_FILE_DESCRIPTION"):  # registered after ring_max_step: its value reference
+        names.append("surrogate_file")
     add(
         "saturated",
         "Boolean",
@@ -196,11 +206,10 @@ def standalone_variables() -> list[FmuVariable]:
         "the state was clamped onto the surrogate's eps_max (contact = saturate)",
         initial="exact",
     )
-    names = tuple(v.name for v in out)
-    if names != C_VARIABLES:
+    if tuple(names) != C_VARIABLES:
         raise RuntimeError(
             "the Python damper slave's variables no longer match the value references of the C core "
-            f"(fmus/ersfd_standalone/src/gcs_ersfd_damper.h): slave {names}, C {C_VARIABLES}"
+            f"(fmus/ersfd_standalone/src/gcs_ersfd_damper.h): slave {tuple(names)}, C {C_VARIABLES}"
         )
     return out
 
@@ -268,16 +277,23 @@ def pack_surrogate(path: str | os.PathLike) -> PackedSurrogate:
 
 
 def surrogate_sources(extra: Iterable[str | os.PathLike] = ()) -> list[Path]:
-    """The surrogate files to ship: every ``ersfd/data/*.npz``, then ``extra`` (in order, duplicates once)."""
+    """The surrogate files to ship: ``extra`` (in order, duplicates once), then every ``ersfd/data/*.npz``.
+
+    The given files come first: the FMU takes the first surrogate of its index trained for an
+    instance's parameters, and :func:`_pack_all` keeps the first of two with one identity, so a given
+    file trained for the parameters of a shipped one is the one used (a scenario naming a surrogate
+    gets that file, not the shipped one).
+    """
     from ersfd import surrogate as ersfd_surrogate
 
-    files = sorted(ersfd_surrogate.DATA_DIR.glob("*.npz"))
+    files: list[Path] = []
     for p in map(Path, extra):
         if not p.is_file():
             raise FileNotFoundError(f"surrogate file not found: {p}")
         if p.resolve() not in {f.resolve() for f in files}:
             files.append(p)
-    return files
+    given = {f.resolve() for f in files}
+    return files + [f for f in sorted(ersfd_surrogate.DATA_DIR.glob("*.npz")) if f.resolve() not in given]
 
 
 def _pack_all(paths: Sequence[Path]) -> list[PackedSurrogate]:
@@ -312,11 +328,18 @@ class RingSet:
     params: Any  # ersfd.ERSFDParams
     grid: Any  # ersfd.Grid
     n_per: int = 4
+    file_name: str = ""  # set by ring_sets where the plain name is taken
 
     @property
     def name(self) -> str:
-        """The resource's file name."""
-        return f"ersfd_ring_hboss{self.params.h_boss * 1e3:.2f}mm_nper{self.n_per}.gcsring"
+        """The resource's file name: ``ersfd_ring_hboss<h>mm_nper<n>.gcsring``, with a digest of the
+        parameters before the suffix where another ring of the build has that name."""
+        return self.file_name or f"ersfd_ring_hboss{self.params.h_boss * 1e3:.2f}mm_nper{self.n_per}.gcsring"
+
+    @property
+    def digest(self) -> str:
+        """A digest of what the ring is packed for (parameters, grid, n_per)."""
+        return hashlib.sha256(repr((self.params, self.grid, self.n_per)).encode()).hexdigest()[:12]
 
 
 def parse_ring_set(text: str) -> RingSet:
@@ -444,14 +467,18 @@ def ring_sets(packed_surrogates: Sequence[PackedSurrogate], extra: Iterable[Ring
     from ersfd import ERSFDParams, Grid
 
     out: list[RingSet] = []
-    for s in packed_surrogates:
-        p = dict(s.info["params"])
-        ring = RingSet(ERSFDParams(**p), Grid(*s.info["grid"]), 4)
-        if ring not in out:
-            out.append(ring)
-    for ring in extra:
-        if ring not in out:
-            out.append(ring)
+    wanted = [
+        RingSet(ERSFDParams(**dict(s.info["params"])), Grid(*s.info["grid"]), 4) for s in packed_surrogates
+    ]
+    for ring in (*wanted, *extra):
+        ring = dataclasses.replace(ring, file_name="")
+        if any(o.digest == ring.digest for o in out):
+            continue  # the same ring twice
+        if any(o.name == ring.name for o in out):
+            ring = dataclasses.replace(
+                ring, file_name=ring.name.replace(".gcsring", f"_{ring.digest}.gcsring")
+            )
+        out.append(ring)
     return out
 
 
@@ -586,6 +613,7 @@ def model_description(
             lines.append(f"      <{v.type}{_attrs(start=_start_text(v), unit=v.unit)}/>")
             lines.append("    </ScalarVariable>")
     lines += ["  </ModelVariables>", "  <ModelStructure>"]
+    index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI 2.0: the 1-based position in the list
     if not fmi3:
         lines.append("    <Outputs>")
     for v in variables:
@@ -599,9 +627,9 @@ def model_description(
                 f"{_attrs(dependenciesKind=' '.join(['dependent'] * len(deps)))}/>"
             )
         else:
-            dep = " ".join(str(d.vr + 1) for d in deps)
+            dep = " ".join(str(index[d.name]) for d in deps)
             lines.append(
-                f"      <Unknown{_attrs(index=v.vr + 1, dependencies=dep)}"
+                f"      <Unknown{_attrs(index=index[v.name], dependencies=dep)}"
                 f"{_attrs(dependenciesKind=' '.join(['dependent'] * len(deps)))}/>"
             )
     if not fmi3:
@@ -673,22 +701,34 @@ def _source_files() -> list[Path]:
     return [*files, here, here.with_name("c_fmu.py"), FMU_SOURCES["ErsfdDamper"].script]
 
 
-def _shipped_index(fmu: Path) -> list[str] | None:
+def _shipped_index(fmu: Path) -> list[int | str] | None:
+    """The CRC-32 of each surrogate resource of a built FMU, in its index order, then the names of its
+    packed rings (None: unreadable)."""
     try:
         with zipfile.ZipFile(fmu) as zf:
-            index = zf.read("resources/surrogates.txt").decode().split()
-            return index + zf.read("resources/rings.txt").decode().split()
+            names = zf.read("resources/surrogates.txt").decode().split()
+            rings = zf.read("resources/rings.txt").decode().split()
+            return [zf.getinfo(f"resources/{n}").CRC for n in names] + rings
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
 
 
-def _is_stale(fmu: Path, inputs: Sequence[Path], names: Sequence[str]) -> bool:
+def _is_stale(
+    fmu: Path, inputs: Sequence[Path], packed: Sequence[PackedSurrogate], rings: Sequence[str] = ()
+) -> bool:
+    """Missing, older than an input, damaged, or shipping other surrogates than ``packed`` (by content
+    and order, not by file name: a copy of a given file under another name is the same build) or other
+    packed rings than ``rings`` (their names: a ring's content follows from the sources and its
+    parameters, which its name identifies)."""
     if not fmu.is_file():
         return True
     built = fmu.stat().st_mtime
     if any(p.stat().st_mtime > built for p in inputs):
         return True
-    return _shipped_index(fmu) != list(names) or fmu_archive_problem(fmu) is not None  # damaged: rebuilt
+    shipped: list[int | str] = [zlib.crc32(p.data) for p in packed]
+    return (
+        _shipped_index(fmu) != [*shipped, *rings] or fmu_archive_problem(fmu) is not None
+    )  # damaged: rebuilt
 
 
 def build_standalone(
@@ -727,7 +767,7 @@ def build_standalone(
     """
     out = Path(out_dir) if out_dir is not None else REPO_ROOT / "build" / "fmus"
     sur_files = surrogate_sources(surrogates)
-    inputs = [*_source_files(), *sur_files]
+    inputs = _source_files()  # the surrogates: by content (_is_stale)
     packed: list[PackedSurrogate] | None = None
     packed_rings: list[PackedSurrogate] = []
     result: dict[str, Path] = {}
@@ -741,8 +781,7 @@ def build_standalone(
         if packed is None:
             packed = _pack_all(sur_files)
             wanted_rings = ring_sets(packed, rings)
-        names_now = [p.name for p in packed] + [r.name for r in wanted_rings]
-        if not force and not _is_stale(fmu, inputs, names_now):
+        if not force and not _is_stale(fmu, inputs, packed, [r.name for r in wanted_rings]):
             result[name] = fmu
             continue
         if not packed_rings:

@@ -40,6 +40,9 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+#: The resume file of a resumable run's folder (gearcosim.run.resume writes and reads it).
+RESUME_FILE = "resume_state.npz"
+
 __all__ = [
     "FolderLock",
     "RunFolderError",
@@ -408,9 +411,15 @@ def _check_existing(final: Path, shown: Path, overwrite: bool) -> None:
             taken=True,
         )
     if not overwrite:
+        resumable = (
+            m.get("status") == "interrupted"
+            and (m.get("resume") or {}).get("resumable")
+            and (final / RESUME_FILE).is_file()
+        )
+        more = f"continue it with gearcosim run --resume {shown}, " if resumable else ""
         raise RunFolderError(
             f"run folder {shown} holds an earlier run (status {m.get('status')}, started "
-            f"{m.get('started')}); give --overwrite to replace it (it is kept until the new run ends), "
-            "or choose another --out",
+            f"{m.get('started')}); {more}give --overwrite to replace it (it is kept until the new run "
+            "ends), or choose another --out",
             taken=True,
         )

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.run.outdir import RunFolderError
+from gearcosim.run.outdir import RESUME_FILE, RunFolderError
 from gearcosim.scenario import Scenario
 
 __all__ = [
@@ -49,8 +49,6 @@ __all__ = [
     "scenario_of_run",
 ]
 
-#: The resume file of a run folder.
-RESUME_FILE = "resume_state.npz"
 #: Version of the resume file's layout.
 FORMAT = 1
 
@@ -128,7 +126,8 @@ def fingerprint(scenario: Scenario) -> dict[str, Any]:
     Keys: ``gearcosim`` (version), ``code`` (:func:`code_digest`), ``python``, ``packages``
     (versions of :data:`gearcosim.run.provenance.PACKAGES`), ``units`` (:func:`_unit_code` per
     unit), ``backend``, ``scenario`` (digest of the scenario text and the overrides),
-    ``input_tables`` (digest of each table's values). The git revision is not part of it: a commit
+    ``input_tables`` (digest of each table's values), ``surrogates`` (each damper unit's trained
+    surrogate file's SHA-256, when a unit names one). The git revision is not part of it: a commit
     that changes no source (documents, tests) does not change a result.
     """
     from gearcosim.run.provenance import environment
@@ -141,6 +140,7 @@ def fingerprint(scenario: Scenario) -> dict[str, Any]:
         )
         for u, t in scenario.input_tables().items()
     }
+    surrogates = {u: spec.surrogate.sha256 for u, spec in scenario.units.items() if spec.surrogate}
     return {
         "gearcosim": versions.pop("gearcosim", None),
         "code": code_digest(),
@@ -152,6 +152,7 @@ def fingerprint(scenario: Scenario) -> dict[str, Any]:
             [("text", scenario.text.encode()), ("overrides", json.dumps(list(scenario.overrides)).encode())]
         ),
         "input_tables": tables,
+        **({"surrogates": surrogates} if surrogates else {}),  # absent without: older fingerprints fit
     }
 
 
@@ -270,8 +271,19 @@ def scenario_of_run(manifest: Mapping[str, Any], folder: Path) -> Scenario:
 # ---------------------------------------------------------------------------------------------------
 # the folder
 # ---------------------------------------------------------------------------------------------------
+def _interrupted_resumable(m: Mapping[str, Any], folder: Path) -> bool:
+    """A run stopped by a signal (manifest ``interrupted``) that kept its resume file."""
+    return (
+        m.get("status") == "interrupted"
+        and bool((m.get("resume") or {}).get("resumable"))
+        and (folder / RESUME_FILE).is_file()
+        and not (folder / RESUME_FILE).is_symlink()
+    )
+
+
 def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
-    """Lock the run folder ``out`` and find the killed run to resume in ``OUT.partial``.
+    """Lock the run folder ``out`` and find the killed run to resume in ``OUT.partial``, or the
+    interrupted one in ``OUT`` (moved back to ``OUT.partial`` to run on there).
 
     The temporary files the killed process left half-written there (``.NAME.*.tmp``,
     :func:`gearcosim.files.write_atomic`) are removed.
@@ -288,7 +300,7 @@ def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
         gearcosim made.
     ResumeError
         Nothing to resume there: no run at all, a folder that is not a run, a run that ended
-        (complete, failed or interrupted: it was moved into place), ``OUT.partial`` not a folder.
+        (complete, failed, or interrupted without its state), ``OUT.partial`` not a folder.
     """
     import os
 
@@ -313,11 +325,23 @@ def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
             )
         if not partial.exists():
             m = read_run_manifest(final) if final.is_dir() else None
+            if m is not None and _interrupted_resumable(m, final):
+                # stopped by a signal at a step, its state stored there: it runs on in OUT.partial
+                # again and is moved into place when it ends, as any run
+                try:
+                    os.rename(final, partial)
+                except OSError as exc:
+                    raise ResumeError(
+                        f"cannot take up the interrupted run in {shown}: cannot move it to {partial.name} "
+                        f"({exc.strerror or exc})",
+                        taken=True,
+                    ) from None
+                return RunTarget(final, lock), m
             if m is not None:
                 raise ResumeError(
                     f"run folder {shown} holds a run that ended (status {m.get('status')}): there is nothing "
-                    "to resume (only a run killed before it ended, left in OUT.partial, resumes); give "
-                    "--overwrite to run it again",
+                    "to resume (only a run killed before it ended, left in OUT.partial, or one interrupted "
+                    "with its state stored, resumes); give --overwrite to run it again",
                     taken=True,
                 )
             if final.exists():

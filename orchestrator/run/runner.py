@@ -29,6 +29,7 @@ import contextlib
 import os
 import time as _time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,7 @@ import numpy as np
 from gearcosim.cosim.interface import UnitTerminated, physical_unit
 from gearcosim.plots.run import plot_run
 from gearcosim.run.backends import Backend, make_backend
+from gearcosim.run.data import RunData
 from gearcosim.run.folder import RunFolder
 from gearcosim.run.outdir import RunFolderError, RunTarget, claim_run_folder, describe_os_error
 from gearcosim.run.provenance import environment, now
@@ -69,20 +71,32 @@ class RunOutcome:
         ``complete``, ``failed`` or ``interrupted``.
     message : str or None
         Why it failed or stopped.
-    arrays : dict
-        ``t`` (s) and ``values`` (recorded variables, SI), and per-step arrays of the master.
-    names : list of str
-        The recorded variables, ``"unit.variable"``.
     notes : list of str
         Warnings for the user (e.g. steps clamped at a damper's contact limit), one line each.
+    data : RunData
+        What the run recorded (``arrays`` and ``names`` are views of it).
+    resumable : bool
+        An interrupted run that ``gearcosim run --resume`` (:func:`resume_run`) continues from the step
+        it was interrupted at (its resume file is kept).
     """
 
     folder: Path
     status: str
     message: str | None
-    arrays: dict[str, np.ndarray]
-    names: list[str]
+    data: RunData
     notes: list[str] = field(default_factory=list)
+    resumable: bool = False
+
+    @property
+    def arrays(self) -> dict[str, np.ndarray]:
+        """``t`` (s) and ``values`` (recorded variables, SI), and the master's per-step arrays
+        (:meth:`RunData.as_arrays`)."""
+        return self.data.as_arrays()
+
+    @property
+    def names(self) -> list[str]:
+        """The recorded variables, ``"unit.variable"``."""
+        return self.data.names
 
 
 def _variable_info(scenario: Scenario) -> dict[str, tuple[str, str]]:
@@ -134,6 +148,7 @@ def _start_manifest(folder: RunFolder, scenario: Scenario, final: Path, figures:
             "mesh_period": scenario.mesh_period,
         },
         **environment(),
+        surrogates={u: spec.surrogate.manifest() for u, spec in scenario.units.items() if spec.surrogate},
         seeds=None,
         note="deterministic: no random numbers are drawn in a run",
         resume=_resume_entry(scenario, figures),
@@ -237,14 +252,16 @@ def resume_run(
     if not (checkpoint_seconds > 0):
         raise ValueError(f"checkpoint_seconds must be > 0 s, got {checkpoint_seconds!r}")
     target, manifest = claim_resume_folder(out_dir)
+    interrupted = manifest.get("status") == "interrupted"  # taken up from OUT: put back if refused
+    original = dict(manifest)
+    folder = RunFolder(target.partial)
+    folder.manifest = manifest
     try:
         scenario, state = _resumable_state(target.partial, manifest, scenario)
-        folder = RunFolder(target.partial)
-        folder.manifest = manifest
-        original = dict(manifest)
         resumed = {"from_step": state[0]["steps"], "from_t": state[0]["t"], "at": now(), "pid": os.getpid()}
+        running = {"status": "running", "interrupted": False, "error": None} if interrupted else {}
         try:
-            folder.write_manifest(resumed=[*(manifest.get("resumed") or []), resumed])
+            folder.write_manifest(resumed=[*(manifest.get("resumed") or []), resumed], **running)
         except OSError as exc:
             raise RunFolderError(describe_os_error(exc, f"cannot write the run folder {out_dir}")) from None
         if figures is None:
@@ -253,11 +270,16 @@ def resume_run(
             with scratch_dir():
                 outcome = _execute(folder, scenario, progress, checkpoint_seconds, figures, resume=state[1])
         except _NotRestored as exc:  # nothing ran: the folder is left as the kill left it
-            folder.manifest = original
-            with contextlib.suppress(OSError):
-                folder.write_manifest()
             raise ResumeError(str(exc), taken=True) from None
         return _commit(target, outcome, Path(out_dir))
+    except (ResumeError, RunFolderError):
+        folder.manifest = original
+        with contextlib.suppress(OSError):
+            folder.write_manifest()
+        if interrupted:  # the interrupted run goes back where it was
+            with contextlib.suppress(OSError):
+                os.rename(target.partial, target.final)
+        raise
     finally:
         target.release()
 
@@ -333,9 +355,8 @@ def _execute(
     last_checkpoint = _time.perf_counter()
 
     def write(extra: list[tuple[str, Any]] | None = None) -> list[str]:
-        names, t, values, steps = backend.data()
         return folder.write_timeseries(
-            names, t, values, steps, info, backend.attrs(), csv=scenario.csv, extra=extra or []
+            backend.data(), info, backend.attrs(), csv=scenario.csv, extra=extra or []
         )
 
     entry = folder.manifest.get("resume") or {}
@@ -398,7 +419,10 @@ def _execute(
                     if bar is not None:
                         bar.update(steps_done - bar.n)
                         bar.set_postfix_str(f"t = {t:.5g} s, {note}", refresh=False)
-                    if stop:
+                    if stop:  # at a step: a resumable run stores its state here (--resume goes on)
+                        if entry.get("resumable"):
+                            with contextlib.suppress(_CheckpointError):  # else the last checkpoint's
+                                checkpoint(t, steps_done)
                         raise RunInterrupted(f"signal {stop.signal}")
                     if _time.perf_counter() - last_checkpoint > checkpoint_seconds:
                         checkpoint(t, steps_done)
@@ -426,7 +450,7 @@ def _execute(
             except Exception as exc:  # a unit that fails to terminate does not hide the run's outcome
                 message = (message + "; " if message else "") + f"closing the units: {exc}"
     with interruptible():  # the data is written whole even if a signal arrives now (a second one stops)
-        return _finish(folder, scenario, backend, status, message, detail, write, figures, ended)
+        return _finish(folder, scenario, backend, _Ending(status, message, detail, ended), write, figures)
 
 
 class _NotRestored(Exception):
@@ -445,39 +469,63 @@ def _at(backend: Backend | None, text: str) -> str:
     return f"t = {_t(backend):.9g} s: {text}"
 
 
+@dataclass
+class _Ending:
+    """How a run's stepping ended, before its files are written (:func:`_finish`).
+
+    Attributes
+    ----------
+    status : str
+        ``complete``, ``failed`` or ``interrupted``.
+    message : str or None
+        Why it failed or stopped.
+    detail : str or None
+        The traceback of a program error.
+    ended : dict or None
+        A unit ended the simulation before ``time.stop`` (unit, time, reason): recorded as
+        ``ended_by`` in the manifest and said in the notes.
+    """
+
+    status: str
+    message: str | None = None
+    detail: str | None = None
+    ended: dict[str, Any] | None = None
+
+
 def _finish(
     folder: RunFolder,
     scenario: Scenario,
     backend: Backend | None,
-    status: str,
-    message: str | None,
-    detail: str | None,
-    write: Any,
+    ending: _Ending,
+    write: Callable[[], list[str]],
     figures: bool | None,
-    ended: dict[str, Any] | None = None,
 ) -> RunOutcome:
-    """Write the data, the figures and the final manifest; a failure here makes the run ``failed``.
-
-    ``ended``: a unit ended the simulation before ``time.stop`` (unit, time, reason): recorded as
-    ``ended_by`` in the manifest and said in the notes.
-    """
+    """Write the data (``write``), the figures and the final manifest; a failure here makes the run
+    ``failed``."""
+    status, message, detail, ended = ending.status, ending.message, ending.detail, ending.ended
     tic = _time.perf_counter()
     files: list[str] = []
     problems: list[str] = []
-    with contextlib.suppress(OSError):  # a run that ended is moved into place: it cannot resume
-        (folder.path / RESUME_FILE).unlink()
-    names, t, values, steps = list(scenario.outputs), np.zeros(0), np.zeros((0, 0)), {}
+    resumable = (
+        status == "interrupted"
+        and bool((folder.manifest.get("resume") or {}).get("resumable"))
+        and (folder.path / RESUME_FILE).is_file()
+    )
+    if not resumable:  # a run that ended otherwise cannot resume: its resume file goes
+        with contextlib.suppress(OSError):
+            (folder.path / RESUME_FILE).unlink()
+    data = RunData(list(scenario.outputs), np.zeros(0), np.zeros((0, len(scenario.outputs))))
     if backend is not None:
         try:
             files = write()
-            names, t, values, steps = backend.data()
+            data = backend.data()
         except OSError as exc:
             problems.append(describe_os_error(exc, "cannot write the data"))
         except Exception as exc:
             problems.append(f"cannot write the data: {type(exc).__name__}: {exc}")
             detail = detail or traceback.format_exc()
     want_figures = scenario.figures if figures is None else figures
-    if want_figures and status != "interrupted" and len(t) > 2 and not problems:
+    if want_figures and status != "interrupted" and len(data.t) > 2 and not problems:
         try:
             files += plot_run(folder.path)
         except OSError as exc:
@@ -520,5 +568,4 @@ def _finish(
         status = "failed"
         extra_msg = describe_os_error(exc, "cannot write manifest.json (it still says 'running')")
         message = f"{message}; {extra_msg}" if message else extra_msg
-    arrays = {**steps, "t": t, "values": values}
-    return RunOutcome(folder.path, status, message, arrays, names, notes)
+    return RunOutcome(folder.path, status, message, data, notes, resumable=resumable)

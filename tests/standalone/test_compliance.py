@@ -38,14 +38,16 @@ def test_variables_are_the_python_damper_fmus(sa_fmus, name):
     md = read_model_description(str(sa_fmus[name]))
     sa = {v.name: v for v in md.modelVariables}
     assert set(sa) - set(py) == {"saturated"} | ({"time"} if name.endswith("3") else set())
-    # every variable of the Python FMU, the elastic ring's too, with its value reference
-    assert set(py) <= set(sa)
+    # every variable of the Python FMU, the elastic ring's too, with its value reference, but the named
+    # surrogate file (the C FMU has it packed instead: its value reference 56 stays unused here)
+    assert set(py) - set(sa) == {"surrogate_file"} and py["surrogate_file"].valueReference == 56
+    py.pop("surrogate_file")
     ring = {*slave.RING_PARAMS, *slave.RING_OUTPUTS, "ring_inputs_at_step_end", "ring_max_step"}
     assert ring <= set(sa)
     # saturated: Boolean 33 in FMI 2.0 (value references are unique per type there; 33 is also the String
-    # ring), 56 in FMI 3.0 (unique over all variables), time 57
+    # ring), 57 in FMI 3.0 (unique over all variables), time 58
     if name.endswith("3"):
-        assert (sa["saturated"].valueReference, sa["time"].valueReference) == (56, 57)
+        assert (sa["saturated"].valueReference, sa["time"].valueReference) == (57, 58)
         assert len({v.valueReference for v in md.modelVariables}) == len(md.modelVariables)
     else:
         assert sa["saturated"].valueReference == 33 and py["ring"].valueReference == 33

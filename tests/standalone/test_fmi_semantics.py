@@ -235,7 +235,7 @@ def test_serialised_state_moves_to_another_instance_with_its_parameters(sa_unzip
     else:
         a.fmu.fmi2SerializedFMUstateSize(a.fmu.component, _state(a), ctypes.byref(size))
     assert (
-        len(data) == size.value == 8 + 4 + 4 + 64 + 58 * 8 + 4 * 4 + 7 * 64 + 3 * 4 + 4 + 512 * 8 + 4 * 8 + 4
+        len(data) == size.value == 8 + 4 + 4 + 64 + 59 * 8 + 4 * 4 + 7 * 64 + 3 * 4 + 4 + 512 * 8 + 4 * 8 + 4
     )  # layout in gcs_ersfd_damper.c (format 2: with the elastic ring's state and previous inputs)
     b = driver(sa_unzipped[name], "b")
     b.initialize()  # h_boss = 0.20 mm

@@ -86,6 +86,7 @@ __all__ = [
     "SurrogateMismatch",
     "TrainSpec",
     "default_cache_dir",
+    "differences",
     "eval_forces_nb",
     "for_params",
     "identity_hash",
@@ -789,9 +790,21 @@ class ERSFDSurrogate:
         return path
 
 
+#: Relative difference below which two float parameters are the same in :func:`load` (the rounding of
+#: one value written two ways: ``h_boss_mm = 0.18`` gives 0.18 / 1e3 = 0.00017999999999999998 m,
+#: ``h_boss = 0.00018`` gives 0.00018 m). The identity hash stays exact.
+PARAM_RTOL = 1e-12
+
+
+def _same(a: object, b: object) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or math.isclose(a, b, rel_tol=PARAM_RTOL, abs_tol=0.0)
+    return a == b
+
+
 def _params_diff(a: ERSFDParams, b: ERSFDParams) -> list[str]:
-    """``name: file A, requested B`` for every parameter that differs (SI; numbers to 6 digits, so
-    0.18 mm reads 0.00018, not 0.00017999999999999998)."""
+    """``name: file A, requested B`` for every parameter that differs by more than the rounding
+    :data:`PARAM_RTOL` (SI; numbers to 6 digits, so 0.18 mm reads 0.00018, not 0.00017999999999999998)."""
 
     def text(v: object) -> str:
         return f"{v:.6g}" if isinstance(v, float) else repr(v)
@@ -799,8 +812,39 @@ def _params_diff(a: ERSFDParams, b: ERSFDParams) -> list[str]:
     return [
         f"{f.name}: file {text(getattr(a, f.name))}, requested {text(getattr(b, f.name))}"
         for f in fields(a)
-        if getattr(a, f.name) != getattr(b, f.name)
+        if not _same(getattr(a, f.name), getattr(b, f.name))
     ]
+
+
+def differences(
+    trained: ERSFDParams,
+    trained_film: str,
+    trained_grid: Grid,
+    params: ERSFDParams | None = None,
+    film: str | None = None,
+    grid: Grid | None = None,
+) -> list[str]:
+    """What differs between the settings a surrogate was trained for and requested ones.
+
+    Parameters
+    ----------
+    trained, trained_film, trained_grid : ERSFDParams, str, Grid
+        The surrogate's (``sur.params``, ``sur.film``, ``sur.grid``).
+    params, film, grid : optional
+        The requested settings; None: not compared.
+
+    Returns
+    -------
+    list of str
+        ``"name: file A, requested B"`` per differing parameter (floats within :data:`PARAM_RTOL` are
+        equal), then film and grid; empty when the surrogate fits.
+    """
+    diffs = _params_diff(trained, params) if params is not None else []
+    if film is not None and film != trained_film:
+        diffs.append(f"film: file {trained_film!r}, requested {film!r}")
+    if grid is not None and grid != trained_grid:
+        diffs.append(f"grid: file {trained_grid}, requested {grid}")
+    return diffs
 
 
 def load(
@@ -829,13 +873,7 @@ def load(
     fg = Grid(*meta["grid"])
     if identity_hash(fp, meta["film"], fg) != meta["hash"]:
         raise SurrogateMismatch(f"{path}: stored hash does not match its parameters (corrupt file)")
-    diffs = []
-    if params is not None:
-        diffs += _params_diff(fp, params)
-    if film is not None and film != meta["film"]:
-        diffs.append(f"film: file {meta['film']!r}, requested {film!r}")
-    if grid is not None and grid != fg:
-        diffs.append(f"grid: file {fg}, requested {grid}")
+    diffs = differences(fp, meta["film"], fg, params, film, grid)
     if diffs:
         raise SurrogateMismatch(
             f"{path} was trained for other damper settings; differing: "

@@ -67,8 +67,9 @@ static const VarInfo VARS[GCS_N_VR] = {
     RING_OUT_VARS("in", 39),
     RING_OUT_VARS("out", 47),
     {"ring_max_step", GCS_T_REAL, GCS_C_PARAMETER, 55},
+    {"?", GCS_T_NONE, GCS_C_INPUT, 0}, /* the Python FMU's surrogate_file: no variable here */
     {"saturated", GCS_T_BOOLEAN, GCS_C_OUTPUT, GCS_BOOL_SATURATED},
-    {"time", GCS_T_REAL, GCS_C_INDEPENDENT, 57},
+    {"time", GCS_T_REAL, GCS_C_INDEPENDENT, 58},
 };
 
 /* Start values and allowed values of the parameters: generated into gcs_config.h from the Python slave's

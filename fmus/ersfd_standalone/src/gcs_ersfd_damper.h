@@ -35,9 +35,10 @@ typedef struct {
 } GcsHost;
 
 /* Value references: those of ErsfdDamper.fmu (pythonfmu numbers them in registration order: inputs,
- * geometry, grid, options, the film's outputs, the elastic ring's parameters and outputs), then the
+ * geometry, grid, options, the film's outputs, the elastic ring's parameters and outputs; its 56, the
+ * String surrogate_file, is not a variable here: the standalone FMU has its surrogates packed), then the
  * saturation flag and (FMI 3.0 only) the independent variable time. FMI 3.0 value references are unique
- * across all variables, so saturated and time follow the Python FMU's last one (56, 57); FMI 2.0's are
+ * across all variables, so saturated and time follow the Python FMU's last one (57, 58); FMI 2.0's are
  * unique per type only, and saturated keeps its Boolean value reference 33 there (GCS_FMI2_VR_SATURATED;
  * 33 is the String ring as well). Internally every variable is numbered as in FMI 3.0. */
 enum {
@@ -52,9 +53,10 @@ enum {
     GCS_VR_RING_STEP_END = 38,
     GCS_VR_RING_IN0 = 39, GCS_VR_RING_OUT0 = 47,
     GCS_VR_RING_MAX_STEP = 55,
-    GCS_VR_SATURATED = 56,
-    GCS_VR_TIME = 57,
-    GCS_N_VR = 58
+    GCS_VR_UNUSED_SURROGATE_FILE = 56,
+    GCS_VR_SATURATED = 57,
+    GCS_VR_TIME = 58,
+    GCS_N_VR = 59
 };
 #define GCS_FMI2_VR_SATURATED 33u
 
