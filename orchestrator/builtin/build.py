@@ -360,7 +360,7 @@ def _build(
 
 
 def build_all(
-    out_dir: str | os.PathLike | None = None, force: bool = False, surrogates: tuple = ()
+    out_dir: str | os.PathLike | None = None, force: bool = False, surrogates: tuple = (), rings: tuple = ()
 ) -> dict[str, Path]:
     """Build both Python FMUs and the standalone C damper FMUs (each only if needed, see :func:`build_fmu`).
 
@@ -374,6 +374,10 @@ def build_all(
         Surrogate files shipped in the standalone FMUs besides the shipped ones (docs/standalone_fmu.md);
         in the cache, those FMUs go to the folder keyed by the files' digest
         (:func:`standalone_cache_dir`), the one a scenario naming them uses.
+    rings : tuple of gearcosim.builtin.standalone.RingSet
+        Elastic rings packed into the standalone FMUs besides one per shipped surrogate geometry; in the
+        cache, those FMUs go to a folder of their own (the name keyed by the rings as well), not the one
+        runs use.
 
     Returns
     -------
@@ -382,8 +386,11 @@ def build_all(
         ``ErsfdDamperStandalone`` (FMI 2.0), ``ErsfdDamperStandalone3`` (FMI 3.0).
     """
     fmus = {name: build_fmu(name, out_dir, force=force) for name in FMU_SOURCES}
-    standalone_dir = out_dir if out_dir is not None else standalone_cache_dir(surrogates)
-    return fmus | build_standalone(standalone_dir, force=force, surrogates=surrogates)
+    standalone_dir = Path(out_dir) if out_dir is not None else standalone_cache_dir(surrogates)
+    if rings and out_dir is None:  # not the folder runs build into (they pack no extra rings)
+        key = hashlib.sha256(repr([(r.params, r.grid, r.n_per) for r in rings]).encode()).hexdigest()[:12]
+        standalone_dir = standalone_dir.with_name(f"{standalone_dir.name}-rings-{key}")
+    return fmus | build_standalone(standalone_dir, force=force, surrogates=surrogates, rings=rings)
 
 
 def builtin_fmu_path(builtin: str, surrogate: str | os.PathLike | None = None) -> Path:

@@ -22,6 +22,7 @@ touched is checked by its bytes, not its time; a copy under another name is the 
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -46,16 +47,27 @@ __all__ = [
     "C_SOURCE_DIR",
     "STANDALONE_FMUS",
     "PackedSurrogate",
+    "RingSet",
     "build_standalone",
     "model_description",
+    "pack_ring",
     "pack_surrogate",
+    "parse_ring_set",
+    "ring_sets",
     "standalone_variables",
 ]
 
 #: The C sources (kernel, instance core, the FMI interfaces, CMakeLists.txt).
 C_SOURCE_DIR = SOURCES_ROOT / "ersfd_standalone" / "src"
-_CORE = ("gcs_ersfd_surrogate.c", "gcs_ersfd_hmin.c", "gcs_ersfd_damper.c", "gcs_ersfd_library.c")
-_HEADERS = ("gcs_ersfd_surrogate.h", "gcs_ersfd_damper.h", "gcs_ersfd_internal.h")
+_CORE = (
+    "gcs_ersfd_surrogate.c",
+    "gcs_ersfd_hmin.c",
+    "gcs_ersfd_damper.c",
+    "gcs_ersfd_library.c",
+    "gcs_ersfd_ring.c",
+    "gcs_ersfd_ring_library.c",
+)
+_HEADERS = ("gcs_ersfd_surrogate.h", "gcs_ersfd_damper.h", "gcs_ersfd_internal.h", "gcs_ersfd_ring.h")
 #: The FMI interface sources and headers of each version.
 _INTERFACE = {
     "2.0": (("gcs_fmi2.c",), ()),
@@ -68,16 +80,27 @@ STANDALONE_FMUS: dict[str, tuple[str, str]] = {
     "ErsfdDamperStandalone3": ("3.0", "ErsfdDamperStandalone3"),
 }
 
-#: Variable names in value-reference order, as compiled into gcs_ersfd_damper.h (time: FMI 3.0 only).
+#: Variable names in value-reference order, as compiled into gcs_ersfd_damper.h (the FMI 3.0 numbering; time:
+#: FMI 3.0 only). Those of ErsfdDamper.fmu, in its order, then saturated.
 C_VARIABLES = (
     *("x", "y", "vx", "vy"),
     *("L", "mu", "h_boss", "c1", "c2", "boss_width", "Rj", "t", "E", "theta0", "eps_limit"),
     *("n_boss", "n_theta", "n_z"),
     *("model", "backend", "film", "journal_force", "contact", "feed_holes"),
     *("Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer"),
+    *("ring", "k_contact", "interference", "n_per", "ring_inertia", "ring_inputs_at_step_end"),
+    *(f"ring_in_{k}" for k in range(8)),
+    *(f"ring_out_{k}" for k in range(8)),
+    "ring_max_step",
+    "surrogate_file",  # the Python FMU's 56: not a variable of the standalone FMUs (surrogates packed)
     "saturated",
 )
 _TIME_VR = len(C_VARIABLES)
+#: The Python FMU's variables that the standalone FMUs do not have; their value references stay unused.
+_NOT_HERE = ("surrogate_file",)
+#: FMI 2.0 value references are unique per type only: saturated (Boolean) keeps 33 there, as before the
+#: ring's variables (33 is also the String ``ring``); FMI 3.0's are unique over all variables.
+_FMI2_VR = {"saturated": 33}
 
 #: The SI units of the variable descriptions (``[...]`` at their end), as FMI unit definitions.
 _UNITS: dict[str, tuple[str, dict[str, int]]] = {
@@ -87,6 +110,7 @@ _UNITS: dict[str, tuple[str, dict[str, int]]] = {
     "rad": ("rad", {"rad": 1}),
     "Pa": ("Pa", {"kg": 1, "m": -1, "s": -2}),
     "Pa s": ("Pa.s", {"kg": 1, "m": -1, "s": -1}),
+    "N/m": ("N/m", {"kg": 1, "s": -2}),
     "s": ("s", {"s": 1}),
 }
 _LOG_CATEGORIES = (
@@ -144,9 +168,11 @@ def standalone_variables() -> list[FmuVariable]:
     """
     slave = sys.modules[load_slave_class("ersfd_damper").__module__]
     out: list[FmuVariable] = []
+    names: list[str] = []
 
     def add(name: str, *args: Any, **kw: Any) -> None:
-        out.append(FmuVariable(name, len(out), *args, **kw))
+        out.append(FmuVariable(name, len(names), *args, **kw))
+        names.append(name)
 
     for name, desc in slave.INPUTS.items():
         add(name, "Real", "input", "continuous", 0.0, desc)
@@ -161,6 +187,16 @@ def standalone_variables() -> list[FmuVariable]:
     rest = {"h_min": h_boss}  # the centred journal at rest (the slave's _set_rest_outputs)
     for name, desc in slave.OUTPUTS.items():
         add(name, "Real", "output", "continuous", rest.get(name, 0.0), desc, initial="exact")
+    types = {str: "String", float: "Real", int: "Integer", bool: "Boolean"}
+    for name, (default, allowed, desc) in slave.RING_PARAMS.items():
+        text = f"{desc} [{' | '.join(allowed)}]" if allowed else desc
+        add(name, types[type(default)], "parameter", "fixed", default, text, allowed=tuple(allowed or ()))
+    add("ring_inputs_at_step_end", "Boolean", "parameter", "fixed", False, slave.STEP_END_DESCRIPTION)
+    for name, desc in slave.RING_OUTPUTS.items():
+        add(name, "Real", "output", "continuous", 0.0, desc, initial="exact")
+    add("ring_max_step", "Real", "parameter", "fixed", float(slave.RING_MAX_STEP), slave.MAX_STEP_DESCRIPTION)
+    if hasattr(slave, "SURROGATE_FILE_DESCRIPTION"):  # registered after ring_max_step: its value reference
+        names.append("surrogate_file")
     add(
         "saturated",
         "Boolean",
@@ -170,11 +206,10 @@ def standalone_variables() -> list[FmuVariable]:
         "the state was clamped onto the surrogate's eps_max (contact = saturate)",
         initial="exact",
     )
-    names = tuple(v.name for v in out)
-    if names != C_VARIABLES:
+    if tuple(names) != C_VARIABLES:
         raise RuntimeError(
             "the Python damper slave's variables no longer match the value references of the C core "
-            f"(fmus/ersfd_standalone/src/gcs_ersfd_damper.h): slave {names}, C {C_VARIABLES}"
+            f"(fmus/ersfd_standalone/src/gcs_ersfd_damper.h): slave {tuple(names)}, C {C_VARIABLES}"
         )
     return out
 
@@ -276,6 +311,178 @@ def _pack_all(paths: Sequence[Path]) -> list[PackedSurrogate]:
 
 
 # ------------------------------------------------------------------------------------------------
+# elastic rings as resources
+# ------------------------------------------------------------------------------------------------
+_RING_MAGIC = b"GCSRNG1\0"
+_RING_VERSION = 1
+#: The meta block of a ``.gcsring`` file: the ERSFDParams fields of ``_META``, then the grid, the ring.
+_RING_META = (*_META, "n_boss", "n_theta", "n_z", "n_per", "density", "inertia", "k_contact", "interference")
+_RING_EXTRA_FORMAT = 1
+
+
+@dataclass(frozen=True)
+class RingSet:
+    """The parameters a packed elastic ring is for: the damper geometry, the film grid, the ring's nodes per
+    boss gap (the film is ``2pi``, the ring has its mass, density 7850 kg/m^3: the Python FMU's)."""
+
+    params: Any  # ersfd.ERSFDParams
+    grid: Any  # ersfd.Grid
+    n_per: int = 4
+    file_name: str = ""  # set by ring_sets where the plain name is taken
+
+    @property
+    def name(self) -> str:
+        """The resource's file name: ``ersfd_ring_hboss<h>mm_nper<n>.gcsring``, with a digest of the
+        parameters before the suffix where another ring of the build has that name."""
+        return self.file_name or f"ersfd_ring_hboss{self.params.h_boss * 1e3:.2f}mm_nper{self.n_per}.gcsring"
+
+    @property
+    def digest(self) -> str:
+        """A digest of what the ring is packed for (parameters, grid, n_per)."""
+        return hashlib.sha256(repr((self.params, self.grid, self.n_per)).encode()).hexdigest()[:12]
+
+
+def parse_ring_set(text: str) -> RingSet:
+    """A :class:`RingSet` from ``KEY=VALUE,...`` (``gearcosim build-fmus --ring``): the
+    :class:`ersfd.ERSFDParams` fields in SI units (``h_boss=0.00018``, ``c1``, ``n_boss``, ...), the grid
+    ``n_theta``, ``n_z`` (default: the model's) and ``n_per`` (default 4); the others at their defaults.
+
+    Raises
+    ------
+    ValueError
+        A key that is none of these, a value that is not a number, or parameters ``ERSFDParams`` refuses.
+    """
+    import dataclasses
+
+    from ersfd import ERSFD, ERSFDParams, Grid
+
+    fields = {f.name: f for f in dataclasses.fields(ERSFDParams)}
+    params: dict[str, Any] = {}
+    grid = {"n_theta": ERSFD.default_grid.n_theta, "n_z": ERSFD.default_grid.n_z}
+    n_per = 4
+    for item in filter(None, (t.strip() for t in text.split(","))):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep:
+            raise ValueError(f"--ring {text!r}: {item!r} is not KEY=VALUE")
+        try:
+            if key == "feed_holes":
+                params[key] = value.strip()
+            elif key in ("n_boss", "n_theta", "n_z", "n_per"):
+                number = float(value)
+                if number != int(number):
+                    raise ValueError
+                if key == "n_boss":
+                    params[key] = int(number)
+                elif key == "n_per":
+                    n_per = int(number)
+                else:
+                    grid[key] = int(number)
+            elif key in fields:
+                params[key] = float(value)
+            else:
+                allowed = ", ".join([*fields, "n_theta", "n_z", "n_per"])
+                raise KeyError(key)
+        except KeyError:
+            raise ValueError(f"--ring {text!r}: {key!r} is not one of {allowed}") from None
+        except ValueError:
+            raise ValueError(f"--ring {text!r}: {key} = {value!r} is not a number of its kind") from None
+    if not 1 <= n_per <= 8:
+        raise ValueError(f"--ring {text!r}: n_per = {n_per} must be an integer in [1, 8]")
+    try:
+        return RingSet(ERSFDParams(**params), Grid(grid["n_theta"], grid["n_z"]), n_per)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"--ring {text!r}: {exc}") from None
+
+
+def pack_ring(ring: RingSet) -> PackedSurrogate:
+    """The elastic ring of ``ring`` as a ``.gcsring`` resource (little-endian): magic ``GCSRNG1``, format
+    version, sizes, film and feed holes, the meta block (:data:`_RING_META`, SI), the float64 array of
+    :func:`ersfd.ring_nb.pack`, the extra block the C ring needs besides it (the axial mode shapes and the
+    outer film's force weights for the outputs, the cavities' unit damping ``S_c`` of the cheap bound,
+    ``M^-1/2``; ``gcs_ersfd_ring.h`` lists the layout), CRC-32 of everything before it.
+
+    Parameters
+    ----------
+    ring : RingSet
+        The damper parameters, grid and ``n_per`` (``k_contact`` and ``interference`` are packed at their
+        defaults: the FMU sets them at load).
+    """
+    from ersfd import elastic_ring
+
+    rp = elastic_ring.ElasticRingParams(n_per=int(ring.n_per))
+    model = elastic_ring.ElasticERSFD(ring.params, rp, grid=ring.grid, film="2pi")
+    packed = np.ascontiguousarray(model.packed(), dtype="<f8")
+    fi, fo = model._films.inner, model._films.outer
+    head = [
+        _RING_EXTRA_FORMAT,
+        fi.modes.phi.shape[1],
+        fo.modes.phi.shape[1],
+        fi.p_scale,
+        fo.p_scale,
+        model._cavity_unit.shape[0],
+        model._omega2_closed,
+        0.0,
+    ]
+    extra = np.concatenate(
+        [
+            np.asarray(head, dtype=float),
+            fi.modes.phi.ravel(),
+            fo.modes.phi.ravel(),
+            fo.cos,
+            fo.sin,
+            model._cavity_unit.ravel(),
+            model._M_isqrt.ravel(),
+        ]
+    ).astype("<f8")
+    p = ring.params
+    meta = [float(getattr(p, n)) for n in _META]
+    meta += [float(p.n_boss), float(ring.grid.n_theta), float(ring.grid.n_z), float(rp.n_per)]
+    meta += [float(rp.density), 1.0, float(rp.k_contact), float(rp.interference)]
+    head_bytes = struct.pack(
+        "<8sIIQQ16s16s",
+        _RING_MAGIC,
+        _RING_VERSION,
+        len(meta),
+        packed.size,
+        extra.size,
+        b"2pi",
+        p.feed_holes.encode(),
+    )
+    body = head_bytes + struct.pack(f"<{len(meta)}d", *meta) + packed.tobytes() + extra.tobytes()
+    info = {
+        "file": ring.name,
+        "film": "2pi",
+        "grid": [ring.grid.n_theta, ring.grid.n_z],
+        "n_per": int(ring.n_per),
+        "n_nodes": int(model.n_nodes),
+        "params": {f: getattr(p, f) for f in (*_META, "n_boss", "feed_holes")},
+    }
+    return PackedSurrogate(ring.name, body + struct.pack("<I", zlib.crc32(body)), info)
+
+
+def ring_sets(packed_surrogates: Sequence[PackedSurrogate], extra: Iterable[RingSet] = ()) -> list[RingSet]:
+    """The elastic rings to ship: one per geometry and grid of the shipped surrogates (``n_per`` 4), then
+    ``extra`` (duplicates once)."""
+    from ersfd import ERSFDParams, Grid
+
+    out: list[RingSet] = []
+    wanted = [
+        RingSet(ERSFDParams(**dict(s.info["params"])), Grid(*s.info["grid"]), 4) for s in packed_surrogates
+    ]
+    for ring in (*wanted, *extra):
+        ring = dataclasses.replace(ring, file_name="")
+        if any(o.digest == ring.digest for o in out):
+            continue  # the same ring twice
+        if any(o.name == ring.name for o in out):
+            ring = dataclasses.replace(
+                ring, file_name=ring.name.replace(".gcsring", f"_{ring.digest}.gcsring")
+            )
+        out.append(ring)
+    return out
+
+
+# ------------------------------------------------------------------------------------------------
 # model description and generated files
 # ------------------------------------------------------------------------------------------------
 def _attrs(**kw: Any) -> str:
@@ -306,7 +513,11 @@ def _log_categories() -> list[str]:
 
 
 def model_description(
-    fmi_version: str, token: str, variables: Sequence[FmuVariable], surrogates: Sequence[PackedSurrogate]
+    fmi_version: str,
+    token: str,
+    variables: Sequence[FmuVariable],
+    surrogates: Sequence[PackedSurrogate],
+    rings: Sequence[PackedSurrogate] = (),
 ) -> str:
     """The ``modelDescription.xml`` of the FMI 2.0 or 3.0 standalone FMU.
 
@@ -319,14 +530,20 @@ def model_description(
         :func:`standalone_variables`.
     surrogates : sequence of PackedSurrogate
         The shipped surrogates (named in the description).
+    rings : sequence of PackedSurrogate
+        The shipped elastic rings (:func:`pack_ring`; named in the description).
     """
     name = next(n for n, (v, _) in STANDALONE_FMUS.items() if v == fmi_version)
     _, model_id = STANDALONE_FMUS[name]
     interface = _INTERFACE[fmi_version][0]
     hb = sorted({f"{s.info['film']} h_boss = {s.info['params']['h_boss'] * 1e3:.2f} mm" for s in surrogates})
+    rb = sorted(
+        {f"h_boss = {r.info['params']['h_boss'] * 1e3:.2f} mm n_per = {r.info['n_per']}" for r in rings}
+    )
     description = (
-        "Elastic ring squeeze film damper (ERSFD): the trained RBF surrogates of ErsfdDamper.fmu in C, "
-        f"no Python on the host (SI units). Surrogates: {', '.join(hb)}"
+        "Elastic ring squeeze film damper (ERSFD): the trained RBF surrogates of ErsfdDamper.fmu and its "
+        f"elastic ring in C, no Python on the host (SI units). Surrogates: {', '.join(hb)}"
+        + (f". Elastic rings (2pi film): {', '.join(rb)}" if rb else "")
     )
     fmi3 = fmi_version == "3.0"
     inputs = [v for v in variables if v.causality == "input"]
@@ -382,7 +599,8 @@ def model_description(
         )
         lines.append(f"    <Float64{time_var}/>")
     for v in variables:
-        kw = dict(name=v.name, valueReference=v.vr, description=v.description, causality=v.causality)
+        vr = v.vr if fmi3 else _FMI2_VR.get(v.name, v.vr)
+        kw = dict(name=v.name, valueReference=vr, description=v.description, causality=v.causality)
         kw.update(variability=v.variability, initial=v.initial)
         if fmi3:
             tag = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}[v.type]
@@ -395,16 +613,13 @@ def model_description(
             lines.append(f"      <{v.type}{_attrs(start=_start_text(v), unit=v.unit)}/>")
             lines.append("    </ScalarVariable>")
     lines += ["  </ModelVariables>", "  <ModelStructure>"]
+    index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI 2.0: the 1-based position in the list
     if not fmi3:
         lines.append("    <Outputs>")
     for v in variables:
         if v.causality != "output":
             continue
-        deps = (
-            inputs
-            if v.name in ("Fx", "Fy", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer")
-            else inputs[:2]
-        )
+        deps = inputs[:2] if v.name in ("eps", "beta", "h_min", "saturated") else inputs
         if fmi3:
             dep = " ".join(str(d.vr) for d in deps)
             lines.append(
@@ -412,9 +627,9 @@ def model_description(
                 f"{_attrs(dependenciesKind=' '.join(['dependent'] * len(deps)))}/>"
             )
         else:
-            dep = " ".join(str(d.vr + 1) for d in deps)
+            dep = " ".join(str(index[d.name]) for d in deps)
             lines.append(
-                f"      <Unknown{_attrs(index=v.vr + 1, dependencies=dep)}"
+                f"      <Unknown{_attrs(index=index[v.name], dependencies=dep)}"
                 f"{_attrs(dependenciesKind=' '.join(['dependent'] * len(deps)))}/>"
             )
     if not fmi3:
@@ -435,6 +650,7 @@ def config_header(model_identifier: str, token: str, variables: Sequence[FmuVari
     reals = [v for v in variables if v.causality == "parameter" and v.type == "Real"]
     ints = [v for v in variables if v.causality == "parameter" and v.type == "Integer"]
     strings = [v for v in variables if v.causality == "parameter" and v.type == "String"]
+    bools = [v for v in variables if v.causality == "parameter" and v.type == "Boolean"]
     allowed = []
     for v in strings:
         if len(v.allowed) > 3:
@@ -456,6 +672,7 @@ def config_header(model_identifier: str, token: str, variables: Sequence[FmuVari
         f"#define GCS_REAL_START_VALUES {', '.join(repr(float(v.start)) for v in reals)}",
         f"#define GCS_INT_START_VALUES {', '.join(str(int(v.start)) for v in ints)}",
         f"#define GCS_STRING_START_VALUES {', '.join(_c_string(v.start) for v in strings)}",
+        f"#define GCS_BOOL_START_VALUES {', '.join('1' if v.start else '0' for v in bools)}",
         f"#define GCS_ALLOWED_VALUES {', '.join(allowed)}",
         f"#define GCS_H_MIN_START {float(by['h_min'].start)!r}",
         "#endif",
@@ -484,26 +701,34 @@ def _source_files() -> list[Path]:
     return [*files, here, here.with_name("c_fmu.py"), FMU_SOURCES["ErsfdDamper"].script]
 
 
-def _shipped_index(fmu: Path) -> list[int] | None:
-    """The CRC-32 of each surrogate resource of a built FMU, in its index order (None: unreadable)."""
+def _shipped_index(fmu: Path) -> list[int | str] | None:
+    """The CRC-32 of each surrogate resource of a built FMU, in its index order, then the names of its
+    packed rings (None: unreadable)."""
     try:
         with zipfile.ZipFile(fmu) as zf:
             names = zf.read("resources/surrogates.txt").decode().split()
-            return [zf.getinfo(f"resources/{n}").CRC for n in names]
+            rings = zf.read("resources/rings.txt").decode().split()
+            return [zf.getinfo(f"resources/{n}").CRC for n in names] + rings
     except (OSError, KeyError, zipfile.BadZipFile):
         return None
 
 
-def _is_stale(fmu: Path, inputs: Sequence[Path], packed: Sequence[PackedSurrogate]) -> bool:
+def _is_stale(
+    fmu: Path, inputs: Sequence[Path], packed: Sequence[PackedSurrogate], rings: Sequence[str] = ()
+) -> bool:
     """Missing, older than an input, damaged, or shipping other surrogates than ``packed`` (by content
-    and order, not by file name: a copy of a given file under another name is the same build)."""
+    and order, not by file name: a copy of a given file under another name is the same build) or other
+    packed rings than ``rings`` (their names: a ring's content follows from the sources and its
+    parameters, which its name identifies)."""
     if not fmu.is_file():
         return True
     built = fmu.stat().st_mtime
     if any(p.stat().st_mtime > built for p in inputs):
         return True
-    shipped = [zlib.crc32(p.data) for p in packed]
-    return _shipped_index(fmu) != shipped or fmu_archive_problem(fmu) is not None  # damaged: rebuilt
+    shipped: list[int | str] = [zlib.crc32(p.data) for p in packed]
+    return (
+        _shipped_index(fmu) != [*shipped, *rings] or fmu_archive_problem(fmu) is not None
+    )  # damaged: rebuilt
 
 
 def build_standalone(
@@ -511,6 +736,7 @@ def build_standalone(
     force: bool = False,
     surrogates: Iterable[str | os.PathLike] = (),
     names: Iterable[str] = tuple(STANDALONE_FMUS),
+    rings: Iterable[RingSet] = (),
 ) -> dict[str, Path]:
     """Build the standalone damper FMUs (each only if stale).
 
@@ -525,6 +751,9 @@ def build_standalone(
         ``gearcosim surrogate train``).
     names : iterable of str
         Which FMUs (keys of :data:`STANDALONE_FMUS`).
+    rings : iterable of RingSet
+        Elastic rings to pack besides one per shipped surrogate geometry (``n_per`` 4): other
+        parameters, grids or ``n_per`` (``gearcosim build-fmus --ring``).
 
     Returns
     -------
@@ -540,7 +769,9 @@ def build_standalone(
     sur_files = surrogate_sources(surrogates)
     inputs = _source_files()  # the surrogates: by content (_is_stale)
     packed: list[PackedSurrogate] | None = None
+    packed_rings: list[PackedSurrogate] = []
     result: dict[str, Path] = {}
+    rings = tuple(rings)
     for name in names:
         if name not in STANDALONE_FMUS:
             raise ValueError(f"unknown standalone FMU {name!r}; available: {', '.join(STANDALONE_FMUS)}")
@@ -549,24 +780,33 @@ def build_standalone(
         fmu = out / f"{name}.fmu"
         if packed is None:
             packed = _pack_all(sur_files)
-        if not force and not _is_stale(fmu, inputs, packed):
+            wanted_rings = ring_sets(packed, rings)
+        if not force and not _is_stale(fmu, inputs, packed, [r.name for r in wanted_rings]):
             result[name] = fmu
             continue
+        if not packed_rings:
+            packed_rings = [pack_ring(r) for r in wanted_rings]
         variables = standalone_variables()
         digest = hashlib.sha256()
         for p in (*_CORE, *_HEADERS, *interface, *interface_headers):
             digest.update((C_SOURCE_DIR / p).read_bytes())
-        digest.update(model_description(fmi_version, "", variables, packed).encode())
-        for s in packed:
+        digest.update(model_description(fmi_version, "", variables, packed, packed_rings).encode())
+        for s in (*packed, *packed_rings):
             digest.update(s.data)
         token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, f"gearcosim:{name}:{digest.hexdigest()}")) + "}"
         with step(f"compiling {name}.fmu (C, FMI {fmi_version}) into {out}", after=0):
-            result[name] = _compile(fmu, name, fmi_version, model_id, token, packed)
+            result[name] = _compile(fmu, name, fmi_version, model_id, token, packed, packed_rings)
     return result
 
 
 def _compile(
-    fmu: Path, name: str, fmi_version: str, model_id: str, token: str, packed: list[PackedSurrogate]
+    fmu: Path,
+    name: str,
+    fmi_version: str,
+    model_id: str,
+    token: str,
+    packed: list[PackedSurrogate],
+    rings: list[PackedSurrogate],
 ) -> Path:
     """Compile one standalone FMU (:func:`build_standalone`, which decided that it must be built)."""
     interface, interface_headers = _INTERFACE[fmi_version]
@@ -574,12 +814,15 @@ def _compile(
     resources: dict[str, bytes | str | os.PathLike] = {p.name: p.data for p in packed}
     resources["surrogates.txt"] = "".join(f"{p.name}\n" for p in packed).encode()
     resources["surrogates.json"] = json.dumps([p.info for p in packed], indent=2).encode()
+    resources.update({r.name: r.data for r in rings})
+    resources["rings.txt"] = "".join(f"{r.name}\n" for r in rings).encode()
+    resources["rings.json"] = json.dumps([r.info for r in rings], indent=2).encode()
     extra: dict[str, bytes | str | os.PathLike] = {"sources/CMakeLists.txt": C_SOURCE_DIR / "CMakeLists.txt"}
     if fmi_version == "3.0":
         extra["sources/buildDescription.xml"] = build_description(model_id, interface)
     return build_c_fmu(
         fmu,
-        model_description=model_description(fmi_version, token, variables, packed),
+        model_description=model_description(fmi_version, token, variables, packed, rings),
         model_identifier=model_id,
         fmi_version=fmi_version,
         sources=[C_SOURCE_DIR / p for p in (*_CORE, *interface)],
