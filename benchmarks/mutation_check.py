@@ -91,7 +91,7 @@ MUTANTS: tuple[Mutant, ...] = (
         "orchestrator/run/backends.py",
         "t_c, y_c, error = self._until_failure(t_start, y, n, exc)",
         "t_c, y_c, error = np.array([t_start]), y[None, :], exc",
-        ("tests/orchestrator/test_native.py", "tests/reliability/test_run_failures.py"),
+        ("tests/orchestrator/test_native_chunk_redo.py",),
     ),
     Mutant(
         "folder lock: a nested acquire does not count",
@@ -178,6 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         capture_output=True,
     )
     results = []
+    passed: dict[tuple[str, ...], tuple[int, str]] = {}
     try:
         links = _links(tree)
         for m in chosen:
@@ -189,7 +190,10 @@ def main(argv: list[str] | None = None) -> int:
                 )
                 print(f"  stale     {m.name}")
                 continue
-            code, secs, last = _pytest(tree, links, m.tests)  # unmutated: the tests must pass
+            if m.tests not in passed:  # unmutated: the tests must pass (once per set of tests)
+                code, secs, last = _pytest(tree, links, m.tests)
+                passed[m.tests] = (code, last)
+            code, last = passed[m.tests]
             if code != 0:
                 results.append(
                     {"mutant": m.name, "result": "error", "detail": f"unmutated tests fail: {last}"}

@@ -89,7 +89,7 @@ def test_a_surrogate_shipped_twice_is_packed_once(trained, tmp_path):
     _, path = trained
     copy = tmp_path / "again.npz"
     copy.write_bytes(path.read_bytes())
-    packed = standalone._pack_all(standalone.surrogate_sources([path, copy, path]))
+    packed = standalone.pack_surrogates(standalone.surrogate_sources([path, copy, path]))
     assert len(packed) == 7
 
 

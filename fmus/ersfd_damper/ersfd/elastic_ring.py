@@ -304,6 +304,30 @@ class ElasticERSFD:
         }
         return arrays, scalars
 
+    def host_parts(self) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+        """What a host that runs the ring outside this package needs besides :meth:`kernel_parts` (the
+        standalone C FMU): the films' axial mode shapes (``phi_inner``, ``phi_outer``: values at the
+        axial nodes, one column per mode) and the outer film's node cosines and sines (its force on the
+        ring), the cavities' unit damping ``S_c`` of :meth:`cheap_rate_bound` (``cavity_unit``,
+        1/s) and ``M^-1/2`` (``M_isqrt``, kg^-1/2); the films' pressure scales (Pa per unit of the
+        normalised pressure) and the ring's squared closed-contact frequency (``omega2_closed``,
+        1/s^2)."""
+        fi, fo = self._films.inner, self._films.outer
+        arrays = {
+            "phi_inner": fi.modes.phi,
+            "phi_outer": fo.modes.phi,
+            "cos_outer": fo.cos,
+            "sin_outer": fo.sin,
+            "cavity_unit": self._cavity_unit,
+            "M_isqrt": self._M_isqrt,
+        }
+        scalars = {
+            "p_scale_inner": fi.p_scale,
+            "p_scale_outer": fo.p_scale,
+            "omega2_closed": self._omega2_closed,
+        }
+        return arrays, scalars
+
     def packed(self) -> np.ndarray:
         """The model as one float64 array for compiled loops (:func:`ersfd.ring_nb.pack`; the ring with
         its mass only), built once."""
