@@ -28,6 +28,7 @@ COMMAND_MODULES = (
     "gear",
     "build",
     "export_ssp",
+    "import_ssp",
     "compare",
 )
 

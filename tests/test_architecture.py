@@ -27,7 +27,7 @@ LAYERS = (
     ("cli", "commands", "api"),
     ("report",),
     ("study",),
-    ("run", "export"),
+    ("run", "export", "ssp"),
     ("plots",),
     ("scenario",),
     ("native",),

@@ -19,7 +19,8 @@ HELP = """\
 Run a scenario file (TOML): the gear pair and its dampers co-simulated through the FMUs (backend
 "fmu"), the same slave classes in this process ("inprocess"), or the monolithic engine
 ("native", RK4 with the damper at every stage). The scenario is validated first; nothing runs
-if it is refused.
+if it is refused. An SSP 1.0 system (SYSTEM.ssp, or an .ssd file with its FMUs beside it) runs the
+same way, as the scenario 'gearcosim import-ssp' would write (docs/ssp.md).
 
 Writes one folder: manifest.json (scenario copy, versions, git revision, timings, convergence
 statistics), timeseries.nc (NetCDF, xarray) + timeseries.csv + convergence.csv, and figures. The run
@@ -44,6 +45,7 @@ examples:
   gearcosim run scenarios/quickstart.toml --set gear.speed_rpm=7600 --set ersfd_damper.h_boss_mm=0.15
   gearcosim run scenarios/quickstart.toml --backend inprocess --set master.relaxation=iqn-ils
   gearcosim run --resume results/quickstart
+  gearcosim run system.ssp --set time.stop=2 --set master.mode=explicit
 """
 
 
@@ -56,7 +58,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
-        "scenario", type=Path, nargs="?", default=None, help="scenario TOML file (not with --resume OUT)"
+        "scenario",
+        type=Path,
+        nargs="?",
+        default=None,
+        help="scenario TOML file, or an SSP file (.ssp, .ssd) (not with --resume OUT)",
     )
     p.add_argument(
         "--out", type=Path, default=None, help="results folder (default: results/<name>-<UTC time stamp>)"

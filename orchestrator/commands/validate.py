@@ -11,7 +11,8 @@ HELP = """\
 Validate a scenario file: unknown keys, wrong types, out-of-range values, missing or incompatible FMUs,
 unknown variables, unconnected or doubly connected inputs, and parameters the units refuse (each unit
 is initialised once, alone, with its parameters). Every problem is listed with the file, the key path
-and the reason. Exit code 0 if valid, 2 if refused.
+and the reason. An SSP file (.ssp, or .ssd with its FMUs beside it) is validated as the scenario it
+runs as (docs/ssp.md). Exit code 0 if valid, 2 if refused.
 """
 
 
@@ -23,7 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=HELP,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("scenario", type=Path, help="scenario TOML file")
+    p.add_argument("scenario", type=Path, help="scenario TOML file, or an SSP file (.ssp, .ssd)")
     p.add_argument(
         "--backend",
         choices=("fmu", "inprocess", "native"),

@@ -9,7 +9,10 @@ Parameterization standard, SSP 1.0):
   ``ssv:ParameterSet`` with the unit's parameters in SI and FMU names, and its constant inputs as
   start values), one ``ssd:Connection`` per scenario connection, ``ssd:Units`` for the units used,
   and ``ssd:DefaultExperiment`` with the scenario's start and stop time and, as an Open Simulation
-  Platform annotation that libcosim reads, its communication step (``osp:FixedStepAlgorithm``);
+  Platform annotation that libcosim reads, its communication step (``osp:FixedStepAlgorithm``), and,
+  as our own annotation (type ``org.gearcosim``) that ``gearcosim run FILE.ssp`` reads back, the step,
+  ``record_every``, the master settings, the unit order, the recorded outputs and each unit's
+  ``memoryless`` flag (other hosts skip it, as the standard says of unknown annotations);
 - ``resources/``: each FMU file once (both dampers share one file); a damper unit naming a trained
   surrogate (``surrogate = "s.npz"``) is exported as the ``ErsfdDamper.fmu`` build that carries the
   file, its ``surrogate_file`` bound to that copy, so the package does not depend on this machine.
@@ -41,6 +44,8 @@ NS = {
     "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    # our own annotation (type "org.gearcosim"), read back by gearcosim.ssp (the same URI there)
+    "gcs": "urn:gearcosim:ssp-annotations:1",
 }
 for _prefix, _uri in NS.items():
     ET.register_namespace(_prefix, _uri)
@@ -82,6 +87,12 @@ def _value_text(vtype: str, value: Any) -> str:
     if vtype == "Real":
         return repr(float(value))
     return str(value)
+
+
+def _annotation(element: ET.Element) -> ET.Element:
+    """A new ``ssc:Annotation`` of ours (type ``org.gearcosim``) in the element's ``ssd:Annotations``."""
+    anns = ET.SubElement(element, _q("ssd", "Annotations"))
+    return ET.SubElement(anns, _q("ssc", "Annotation"), {"type": "org.gearcosim"})
 
 
 def _unit_of(var: Variable) -> str | None:
@@ -153,6 +164,8 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
                 vtype = spec.interface.variables[vname].type
                 p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": vname})
                 ET.SubElement(p, _q("ssv", _TYPES[vtype]), {"value": _value_text(vtype, value)})
+        ann = _annotation(comp)
+        ET.SubElement(ann, _q("gcs", "Unit"), {"memoryless": _value_text("Boolean", spec.memoryless)})
     conns = ET.SubElement(system, _q("ssd", "Connections"))
     for c in scenario.connections:
         ET.SubElement(
@@ -179,6 +192,21 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
     ann.set("type", "com.opensimulationplatform")
     alg = ET.SubElement(ann, _q("osp", "Algorithm"))
     ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(float(scenario.step))})
+    ours = ET.SubElement(
+        exp.find(_q("ssd", "Annotations")), _q("ssc", "Annotation"), {"type": "org.gearcosim"}
+    )
+    run = {"step": repr(float(scenario.step)), "recordEvery": str(scenario.record_every)}
+    ours = ET.SubElement(ours, _q("gcs", "Experiment"), run)  # an annotation holds one element
+    master = {
+        k: _value_text("Real" if isinstance(v, float) else "", v) for k, v in vars(scenario.master).items()
+    }
+    ET.SubElement(ours, _q("gcs", "Master"), master)
+    order = ET.SubElement(ours, _q("gcs", "Order"))
+    for name in scenario.order:
+        ET.SubElement(order, _q("gcs", "Element"), {"name": name})
+    outputs = ET.SubElement(ours, _q("gcs", "Outputs"))
+    for name in scenario.outputs:
+        ET.SubElement(outputs, _q("gcs", "Variable"), {"name": name})
     ET.indent(root)
     return ET.ElementTree(root)
 

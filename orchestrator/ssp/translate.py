@@ -1,0 +1,311 @@
+"""A flat SSP system -> scenario data (the tables a TOML scenario file holds), and that data as TOML.
+
+The data is validated by the same :class:`gearcosim.scenario.validator.Validator` as a TOML file
+(:mod:`gearcosim.ssp.load`); this module refuses only what has no place in a scenario, naming the
+SSP element:
+
+- an FMU that is not FMI 2.0 (FMI 1.0 and 3.0 units are refused by name) or not co-simulation;
+- a parameter binding naming no variable of the FMU (SSP would ignore it; we refuse it, as a
+  misspelt scenario key is refused), a value of another type than the variable's (an Integer may
+  set a Real), a start value of a connected input, of an output or of a local variable (a scenario
+  sets parameters and constant inputs only);
+- a Real value or connection whose units differ and cannot be converted exactly: a value is
+  converted (``ssc:BaseUnit`` factor and offset of both units), a connection only when the two units
+  are the same unit under two names (the master passes values unchanged);
+- an ``osp:StepSizeHint`` other than the communication step;
+- a system with no unit order in which only the first unit is fed by later units (the block
+  iteration's leader).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from gearcosim.cosim.interface import Interface, UnitError, describe_fmu
+from gearcosim.ssp.safe_xml import Refusals, parse_xml
+from gearcosim.ssp.ssd import Binding, SspSystem, UnitDef
+
+__all__ = ["leader_order", "scenario_data", "toml_text"]
+
+
+def fmu_interface(path: Path, element: str, bad: Refusals) -> Interface | None:
+    """The interface of a component's FMU, or None after refusing it (FMI 1.0 or 3.0, unreadable)."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            root = parse_xml(z.read("modelDescription.xml"), f"{path.name}!modelDescription.xml")
+    except KeyError:
+        bad.add(element, f"{path.name} has no modelDescription.xml: not an FMU")
+        return None
+    except (OSError, zipfile.BadZipFile, ValueError) as exc:
+        bad.add(element, f"{path.name}: not a readable FMU ({exc})")
+        return None
+    version = root.get("fmiVersion", "")
+    if not version.startswith("2."):
+        bad.add(
+            element,
+            f"{path.name} is an FMI {version or '(no version)'} FMU: only FMI 2.0 co-simulation FMUs run "
+            "here" + (" (FMI 3.0 units are not supported yet)" if version.startswith("3") else ""),
+        )
+        return None
+    try:
+        return describe_fmu(path)
+    except UnitError as exc:
+        bad.add(element, str(exc))
+        return None
+
+
+def _converted(b: Binding, target_unit: str, units: Mapping[str, UnitDef]) -> float | str:
+    """A Real binding's value in the variable's unit, or the reason it cannot be converted."""
+    value = float(b.text)
+    if not b.unit or not target_unit or b.unit == target_unit:
+        return value
+    src, dst = units.get(b.unit), units.get(target_unit)
+    if src is None or dst is None:
+        missing = b.unit if src is None else target_unit
+        return f"is in {b.unit!r} and the variable in {target_unit!r}; the file defines no unit {missing!r}"
+    if src.exponents != dst.exponents:
+        return f"is in {b.unit!r}, which is no unit of the same quantity as the variable's {target_unit!r}"
+    return (src.factor * value + src.offset - dst.offset) / dst.factor
+
+
+def _value(b: Binding, var: Any, units: Mapping[str, UnitDef]) -> Any:
+    """The scenario value of a binding for the FMU variable ``var``, or ``ValueError`` (the reason)."""
+    vtype = var.type
+    allowed = {
+        "Real": ("Real", "Integer"),
+        "Integer": ("Integer",),
+        "Enumeration": ("Enumeration", "Integer"),
+        "Boolean": ("Boolean",),
+        "String": ("String",),
+    }[vtype]
+    if b.type not in allowed:
+        raise ValueError(f"an ssv:{b.type} value for {var.name!r}, which is {vtype}: give ssv:{allowed[0]}")
+    text = b.text.strip()
+    try:
+        if vtype == "Real":
+            got = _converted(b, var.unit, units)
+            if isinstance(got, str):
+                raise ValueError(f"the value {got}")
+            if not math.isfinite(got):
+                raise ValueError(f"{text!r} is not finite")
+            return got
+        if b.type == "Integer":
+            return int(text)
+        if vtype == "Enumeration":
+            names = {n: v for v, n in var.items}
+            if text in names:
+                return names[text]
+            raise ValueError(f"{text!r} is no item of {var.name!r} (items: {', '.join(names)})")
+        if vtype == "Boolean":
+            if text in ("true", "1", "false", "0"):
+                return text in ("true", "1")
+            raise ValueError(f"{text!r} is not true | false | 1 | 0")
+    except ValueError as exc:
+        if "invalid literal" in str(exc) or "could not convert" in str(exc):
+            raise ValueError(f"{text!r} is not an ssv:{b.type} value") from None
+        raise
+    return b.text  # String: as written
+
+
+def _unit_problem(u1: str, u2: str, units: Mapping[str, UnitDef]) -> str | None:
+    if not u1 or not u2 or u1 == u2:
+        return None
+    d1, d2 = units.get(u1), units.get(u2)
+    if d1 is None or d2 is None:
+        return f"joins unit {u1!r} to {u2!r}, and the file defines no unit {(u1 if d1 is None else u2)!r}"
+    if d1 == d2:
+        return None  # one unit, two names
+    if d1.exponents != d2.exponents:
+        return f"joins unit {u1!r} to {u2!r}, units of different quantities"
+    factor, offset = d1.factor / d2.factor, (d1.offset - d2.offset) / d2.factor
+    return (
+        f"joins unit {u1!r} to {u2!r}, a conversion (factor {factor:g}, offset {offset:g}) the master cannot "
+        "apply: it passes values unchanged; give both ends one unit, or convert in an FMU"
+    )
+
+
+def leader_order(names: list[str], edges: set[tuple[str, str]]) -> list[str] | None:
+    """An order of the units in which only the first is fed by units after it (the block
+    iteration's leader), trying each unit as the leader in file order; None when there is none."""
+    for leader in names:
+        rest = {(a, b) for a, b in edges if b != leader and a != b}
+        order, left = [leader], [n for n in names if n != leader]
+        while left:
+            ready = [n for n in left if not any(b == n and a in left for a, b in rest)]
+            if not ready:
+                break
+            order.append(ready[0])
+            left.remove(ready[0])
+        if not left:
+            return order
+    return None
+
+
+def scenario_data(
+    system: SspSystem, fmus: Mapping[str, Path], bad: Refusals, fmu_text: Mapping[str, str] | None = None
+) -> dict[str, Any]:
+    """The scenario tables of a flat system.
+
+    Parameters
+    ----------
+    system : SspSystem
+    fmus : mapping
+        Component name -> its FMU file on disk (components without one were refused already).
+    bad : Refusals
+        Gets every problem.
+    fmu_text : mapping, optional
+        Component name -> the ``fmu`` value to write (default: the absolute path).
+    """
+    units: dict[str, dict[str, Any]] = {}
+    ifaces: dict[str, Interface] = {}
+    fed = {link.target for link in system.links}
+    for name, comp in system.components.items():
+        if name not in fmus:
+            continue
+        iface = fmu_interface(fmus[name], comp.element, bad)
+        if iface is None:
+            continue
+        ifaces[name] = iface
+        for con in comp.connectors.values():
+            if con.name not in iface.variables:
+                bad.add(
+                    f"{comp.element}: connector {con.name!r}",
+                    f"no variable of that name in {fmus[name].name}",
+                )
+        unit: dict[str, Any] = {"fmu": (fmu_text or {}).get(name, str(fmus[name]))}
+        params: dict[str, Any] = {}
+        inputs: dict[str, Any] = {}
+        for b in comp.bindings:
+            el = f"{b.where}: ssv:Parameter {b.name!r}"
+            var = iface.variables.get(b.name)
+            if var is None:
+                pnames = ", ".join(iface.names("parameter")) or "none"
+                bad.add(el, f"no variable {b.name!r} in {fmus[name].name} (its parameters: {pnames})")
+                continue
+            try:
+                value = _value(b, var, system.units)
+            except ValueError as exc:
+                bad.add(el, str(exc))
+                continue
+            if var.causality == "parameter":
+                params[b.name] = value
+            elif var.causality == "input" and (name, b.name) not in fed:
+                inputs[b.name] = value
+            elif var.causality == "input":
+                bad.add(
+                    el,
+                    f"a start value of {b.name!r}, an input fed by a connection: "
+                    "the connection gives its value",
+                )
+            else:
+                bad.add(
+                    el,
+                    f"{b.name!r} is a {var.causality} {var.type}: a binding may set parameters and "
+                    "inputs that are not connected",
+                )
+        if params:
+            unit["parameters"] = params
+        if inputs:
+            unit["inputs"] = inputs
+        if comp.memoryless is not None:
+            unit["memoryless"] = comp.memoryless
+        if comp.step_hint and system.step and not math.isclose(comp.step_hint, system.step, rel_tol=1e-9):
+            bad.add(
+                comp.element,
+                f"osp:StepSizeHint {comp.step_hint:g} s: the master steps every unit with one "
+                f"communication step ({system.step:g} s); remove the hint",
+            )
+        units[name] = unit
+    connections = []
+    for link in system.links:
+        (su, sv), (tu, tv) = link.source, link.target
+        connections.append(f"{su}.{sv} -> {tu}.{tv}")
+        if su not in ifaces or tu not in ifaces or link.suppress_unit_conversion:
+            continue
+        ends = []
+        for u, v in ((su, sv), (tu, tv)):
+            con = system.components[u].connectors.get(v)
+            var = ifaces[u].variables.get(v)
+            ends.append((con.unit if con is not None and con.unit else None) or (var.unit if var else ""))
+        if problem := _unit_problem(ends[0], ends[1], system.units):
+            bad.add(link.element, problem)
+    data: dict[str, Any] = {"scenario": {"name": system.name or "ssp", "backend": "fmu"}}
+    if system.description:
+        data["scenario"]["description"] = system.description
+    time = {
+        "start": system.start,
+        "stop": system.stop,
+        "step": system.step,
+        "record_every": system.record_every,
+    }
+    data["time"] = {k: v for k, v in time.items() if v is not None}
+    master = dict(system.master)
+    names = [n for n in system.components if n in units]
+    order = system.order
+    if order is None and names:
+        order = leader_order(names, {(lk.source[0], lk.target[0]) for lk in system.links})
+        if order is None:
+            bad.add(
+                "ssd:Connections",
+                "no order of the units in which only the first is fed by units after it (the master's "
+                "block iteration has one leader); the connections form more than one loop",
+            )
+    if order and order != names:
+        master["order"] = order
+    if master:
+        data["master"] = master
+    data["units"] = units
+    data["coupling"] = {"connections": connections}
+    if system.outputs is not None:
+        data["outputs"] = {"variables": system.outputs}
+    return data
+
+
+_BARE = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def _key(k: str) -> str:
+    return k if _BARE.match(k) else json.dumps(k, ensure_ascii=False)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, list):
+        if len(v) > 3:
+            return "[\n" + "".join(f"    {_toml_value(x)},\n" for x in v) + "]"
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"no TOML form for {type(v).__name__}")
+
+
+def toml_text(data: Mapping[str, Any], header: str = "") -> str:
+    """Scenario data as the text of a TOML scenario file (tables of scalars and arrays, and
+    ``[units.NAME]`` with its ``parameters`` and ``inputs`` sub-tables)."""
+    lines = [f"# {line}".rstrip() for line in header.splitlines()]
+
+    def table(name: str, t: Mapping[str, Any]) -> None:
+        scalars = {k: v for k, v in t.items() if not isinstance(v, dict)}
+        lines.extend(["", f"[{name}]"] + [f"{_key(k)} = {_toml_value(v)}" for k, v in scalars.items()])
+        for k, v in t.items():
+            if isinstance(v, dict):
+                table(f"{name}.{_key(k)}", v)
+
+    for name, t in data.items():
+        if name == "units":
+            for uname, u in t.items():
+                table(f"units.{_key(uname)}", u)
+        else:
+            table(name, t)
+    return "\n".join(lines).lstrip("\n") + "\n"
