@@ -6,7 +6,8 @@
 ('complete', 'm')
 
 - :func:`load_scenario` reads, overrides and validates a scenario file (the command line's checks,
-  those of ``[sweep]`` and ``[continuation]`` included);
+  those of ``[sweep]`` and ``[continuation]`` included), or an SSP file (``.ssp``, ``.ssd``) as the
+  scenario it runs as;
 - :func:`run` runs it into a folder, as ``gearcosim run`` does, and returns a :class:`RunResult` (one
   operating point) or a :class:`SweepResult` (a scenario with a ``[sweep]`` table);
 - ``gearcosim.parameters(unit)`` lists a unit's parameters (:mod:`gearcosim.scenario.parameters`).
@@ -62,7 +63,7 @@ def load_scenario(path: str | Path, set: Overrides = None, backend: str | None =
     Parameters
     ----------
     path : path-like
-        The scenario (TOML).
+        The scenario (TOML), or an SSP file (``.ssp``, or ``.ssd`` with its files beside it).
     set : mapping or sequence of str, optional
         Overrides (module docstring).
     backend : {"fmu", "inprocess", "native"}, optional
@@ -79,6 +80,10 @@ def load_scenario(path: str | Path, set: Overrides = None, backend: str | None =
     """
     from gearcosim.study.checks import TABLE_CHECKS
 
+    if Path(path).suffix.lower() in (".ssp", ".ssd"):  # an SSP system (docs/ssp.md)
+        from gearcosim.ssp import load_ssp
+
+        return load_ssp(Path(path), _override_items(set), backend=backend, table_checks=TABLE_CHECKS)
     return _load(Path(path), _override_items(set), backend=backend, table_checks=TABLE_CHECKS)
 
 

@@ -176,22 +176,20 @@ def _scenario(
     if backend is not None:
         data.setdefault("scenario", {})["backend"] = backend
     time = data.get("time", {})
-    missing = [
-        (k, what)
-        for k, what in (("stop", "stopTime"), ("step", "a step"))
-        if isinstance(time, dict) and k not in time
-    ]
-    if missing and not any(k in time for k in ("n_mesh_periods", "steps_per_mesh_period")):
+    why = {
+        "stop": ("n_mesh_periods", "gives no stopTime"),
+        "step": (
+            "steps_per_mesh_period",
+            "gives no communication step (SSP 1.0 has none: the file may carry it as an "
+            "osp:FixedStepAlgorithm baseStepSize annotation)",
+        ),
+    }
+    time = time if isinstance(time, dict) else {}
+    missing = [(k, msg) for k, (other, msg) in why.items() if k not in time and other not in time]
+    if missing:
         raise ScenarioError(
             path,
-            [
-                (
-                    "ssd:DefaultExperiment",
-                    f"gives no {what} (SSP 1.0 has no step; the file may carry an osp:FixedStepAlgorithm "
-                    f"annotation): give it with --set time.{k}=SECONDS",
-                )
-                for k, what in missing
-            ],
+            [("ssd:DefaultExperiment", f"{msg}: give it with --set time.{k}=SECONDS") for k, msg in missing],
         )
     return Validator(path, text, data, list(overrides), check_units, table_checks).run()
 

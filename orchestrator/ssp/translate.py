@@ -28,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from gearcosim.cosim.interface import Interface, UnitError, describe_fmu
+from gearcosim.scenario.values import describe
 from gearcosim.ssp.safe_xml import Refusals, parse_xml
 from gearcosim.ssp.ssd import Binding, SspSystem, UnitDef
 
@@ -74,8 +75,9 @@ def _converted(b: Binding, target_unit: str, units: Mapping[str, UnitDef]) -> fl
     return (src.factor * value + src.offset - dst.offset) / dst.factor
 
 
-def _value(b: Binding, var: Any, units: Mapping[str, UnitDef]) -> Any:
-    """The scenario value of a binding for the FMU variable ``var``, or ``ValueError`` (the reason)."""
+def _value(b: Binding, var: Any, unit: str, units: Mapping[str, UnitDef]) -> Any:
+    """The scenario value of a binding for the FMU variable ``var`` whose unit is ``unit`` (its
+    connector's, else the FMU's), or ``ValueError`` (the reason)."""
     vtype = var.type
     allowed = {
         "Real": ("Real", "Integer"),
@@ -89,7 +91,7 @@ def _value(b: Binding, var: Any, units: Mapping[str, UnitDef]) -> Any:
     text = b.text.strip()
     try:
         if vtype == "Real":
-            got = _converted(b, var.unit, units)
+            got = _converted(b, unit, units)
             if isinstance(got, str):
                 raise ValueError(f"the value {got}")
             if not math.isfinite(got):
@@ -189,7 +191,8 @@ def scenario_data(
                 bad.add(el, f"no variable {b.name!r} in {fmus[name].name} (its parameters: {pnames})")
                 continue
             try:
-                value = _value(b, var, system.units)
+                con = comp.connectors.get(b.name)
+                value = _value(b, var, (con.unit if con is not None else None) or var.unit, system.units)
             except ValueError as exc:
                 bad.add(el, str(exc))
                 continue
@@ -206,9 +209,19 @@ def scenario_data(
             else:
                 bad.add(
                     el,
-                    f"{b.name!r} is a {var.causality} {var.type}: a binding may set parameters and "
+                    f"{b.name!r} is {describe(var)}: a binding may set parameters and "
                     "inputs that are not connected",
                 )
+        for var in iface.variables.values():  # FMI: an input nobody sets keeps its start value
+            if var.causality == "input" and (name, var.name) not in fed and var.name not in inputs:
+                if var.start is None:
+                    bad.add(
+                        comp.element,
+                        f"input {var.name!r} is neither connected nor bound, and its FMU gives no start "
+                        "value: connect it or bind a value to it",
+                    )
+                else:
+                    inputs[var.name] = var.start
         if params:
             unit["parameters"] = params
         if inputs:

@@ -1,0 +1,379 @@
+"""SSP import (docs/ssp.md): an SSP system runs as the scenario import-ssp writes, with every type of
+parameter binding, nested systems and units; what cannot be represented is refused by the file, the
+element and the reason, all at once; hostile files are refused before anything is read or written;
+our own export round-trips to the same numbers as the TOML scenario."""
+
+from __future__ import annotations
+
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+from gearcosim.cli import main as cli_main
+from gearcosim.run import run_scenario
+from gearcosim.scenario import ScenarioError, load_scenario
+from gearcosim.ssp import load_ssp
+
+REPO = Path(__file__).resolve().parents[2]
+HEAD = """<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription name="{name}" version="1.0"
+    xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations">
+"""
+EXPERIMENT = """
+  <ssd:DefaultExperiment startTime="0" stopTime="2">
+    <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">
+      <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.25"/></osp:Algorithm>
+    </ssc:Annotation></ssd:Annotations>
+  </ssd:DefaultExperiment>
+"""
+UNITS = """
+  <ssd:Units>
+    <ssc:Unit name="m"><ssc:BaseUnit m="1"/></ssc:Unit>
+    <ssc:Unit name="mm"><ssc:BaseUnit m="1" factor="0.001"/></ssc:Unit>
+    <ssc:Unit name="N"><ssc:BaseUnit kg="1" m="1" s="-2"/></ssc:Unit>
+    <ssc:Unit name="newton"><ssc:BaseUnit kg="1" m="1" s="-2"/></ssc:Unit>
+  </ssd:Units>
+"""
+TYPED = (
+    HEAD
+    + """  <ssd:System name="top" description="two typed units">
+    <ssd:Elements>
+      <ssd:Component name="a" source="types.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="gain" kind="parameter"><ssc:Real unit="m"/></ssd:Connector>
+          <ssd:Connector name="y" kind="output"><ssc:Real unit="N"/></ssd:Connector>
+          <ssd:Connector name="ksum" kind="output"><ssc:Integer/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding><ssd:ParameterValues>
+            <ssv:ParameterSet version="1.0" name="inline"><ssv:Parameters>
+              <ssv:Parameter name="gain"><ssv:Real value="250" unit="mm"/></ssv:Parameter>
+              <ssv:Parameter name="n0"><ssv:Integer value="7"/></ssv:Parameter>
+              <ssv:Parameter name="direction"><ssv:Enumeration value="down"/></ssv:Parameter>
+              <ssv:Parameter name="enabled"><ssv:Boolean value="true"/></ssv:Parameter>
+              <ssv:Parameter name="label"><ssv:String value="from ssp"/></ssv:Parameter>
+              <ssv:Parameter name="u"><ssv:Real value="2"/></ssv:Parameter>
+            </ssv:Parameters></ssv:ParameterSet>
+          </ssd:ParameterValues></ssd:ParameterBinding>
+          <ssd:ParameterBinding source="values/a.ssv"/>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="b" source="types.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real unit="newton"/></ssd:Connector>
+        </ssd:Connectors>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="ksum" endElement="b" endConnector="k"/>
+      <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u">
+        <ssc:LinearTransformation factor="1" offset="0"/>
+      </ssd:Connection>
+    </ssd:Connections>
+  </ssd:System>
+"""
+    + UNITS
+    + EXPERIMENT
+    + "</ssd:SystemStructureDescription>\n"
+)
+SSV = """<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet version="1.0" name="later" xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues">
+  <ssv:Parameters>
+    <ssv:Parameter name="n0"><ssv:Integer value="9"/></ssv:Parameter>
+    <ssv:Parameter name="s"><ssv:String value="x"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+"""
+
+
+def _package(tmp: Path, types_fmu: Path, ssd: str, files: dict[str, str] | None = None) -> Path:
+    """``tmp/system.ssd`` with the types FMU beside it as ``types.fmu`` (and other files)."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(types_fmu, tmp / "types.fmu")
+    for name, text in {"values/a.ssv": SSV, **(files or {})}.items():
+        (tmp / name).parent.mkdir(parents=True, exist_ok=True)
+        (tmp / name).write_text(text)
+    (tmp / "system.ssd").write_text(ssd)
+    return tmp / "system.ssd"
+
+
+def _zip(folder: Path, out: Path) -> Path:
+    with zipfile.ZipFile(out, "w") as z:
+        for p in sorted(folder.rglob("*")):
+            if p.is_file():
+                z.write(
+                    p, "SystemStructure.ssd" if p.name == "system.ssd" else p.relative_to(folder).as_posix()
+                )
+    return out
+
+
+def _refused(path: Path, overrides=()) -> list[tuple[str, str]]:
+    with pytest.raises(ScenarioError) as err:
+        load_ssp(path, overrides)
+    assert str(path) in str(err.value)
+    return err.value.issues
+
+
+@pytest.mark.fmu
+def test_bindings_of_every_type_units_and_ssv_files_become_the_scenario(types_fmu, tmp_path):
+    ssd = _package(tmp_path / "pkg", types_fmu, TYPED.format(name="typed"))
+    for path in (ssd, _zip(tmp_path / "pkg", tmp_path / "typed.ssp")):
+        s = load_ssp(path)
+        a, b = s.units["a"], s.units["b"]
+        # 250 mm into the connector's m; the .ssv binding after the inline one wins (n0); enumeration by name
+        assert a.fmi_parameters == {
+            "gain": 0.25,
+            "n0": 9,
+            "direction": 2,
+            "enabled": True,
+            "label": "from ssp",
+        }
+        # inputs: bound (u, s), else the FMU's start values (FMI: an input nobody sets keeps its start)
+        assert a.inputs == {"u": 2.0, "s": "x", "k": 0, "b": False}
+        assert b.fmi_parameters == {} and b.inputs == {"b": False, "s": ""}
+        assert [(c.source, c.target) for c in s.connections] == [("a.ksum", "b.k"), ("a.y", "b.u")]
+        assert (s.start, s.stop, s.step, s.n_steps, s.name, s.description) == (
+            0,
+            2,
+            0.25,
+            8,
+            "typed",
+            "two typed units",
+        )
+
+
+@pytest.mark.fmu
+def test_the_imported_scenario_runs_as_the_ssp_file(types_fmu, tmp_path, capsys):
+    ssd = _package(tmp_path / "pkg", types_fmu, TYPED.format(name="typed"))
+    assert cli_main(["import-ssp", str(ssd), "--out", str(tmp_path / "imp")]) == 0
+    toml = Path(capsys.readouterr().out.strip())
+    assert toml == tmp_path / "imp" / "typed.toml" and (tmp_path / "imp" / "fmus" / "types.fmu").is_file()
+    text = toml.read_text()
+    assert 'fmu = "fmus/types.fmu"' in text and "gain = 0.25" in text and "direction = 2" in text
+    assert cli_main(["import-ssp", str(ssd), "--out", str(tmp_path / "imp")]) == 2  # not empty
+    assert "not empty" in capsys.readouterr().err
+    runs = {}
+    for key, path in (("ssd", ssd), ("toml", toml)):
+        sc = load_ssp(path) if key == "ssd" else load_scenario(path)
+        runs[key] = run_scenario(sc, tmp_path / f"run_{key}", progress=False, figures=False)
+        assert runs[key].status == "complete"
+    assert runs["ssd"].names == runs["toml"].names
+    assert (tmp_path / "run_ssd" / "timeseries.csv").read_text() == (
+        tmp_path / "run_toml" / "timeseries.csv"
+    ).read_text()
+    # --set works as for TOML: time, master, unit parameters
+    s = load_ssp(ssd, ["time.stop=1.0", "master.mode=explicit", "a.n0=3"])
+    assert (s.stop, s.master.mode, s.units["a"].fmi_parameters["n0"]) == (1.0, "explicit", 3)
+
+
+NESTED = (
+    HEAD
+    + """  <ssd:System name="top">
+    <ssd:Elements>
+      <ssd:Component name="a" source="types.fmu"/>
+      <ssd:System name="sub">
+        <ssd:Connectors>
+          <ssd:Connector name="kin" kind="input"><ssc:Integer/></ssd:Connector>
+          <ssd:Connector name="kout" kind="output"><ssc:Integer/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:Elements><ssd:Component name="c" source="types.fmu"/></ssd:Elements>
+        <ssd:Connections>
+          <ssd:Connection startConnector="kin" endElement="c" endConnector="k"/>
+          <ssd:Connection startElement="c" startConnector="ksum" endConnector="kout"/>
+        </ssd:Connections>
+      </ssd:System>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="ksum" endElement="sub" endConnector="kin"/>
+      <ssd:Connection startElement="sub" startConnector="kout" endElement="a" endConnector="k"/>
+    </ssd:Connections>
+  </ssd:System>
+"""
+    + EXPERIMENT
+    + "</ssd:SystemStructureDescription>\n"
+)
+
+
+@pytest.mark.fmu
+def test_a_nested_system_is_flattened_through_its_connectors(types_fmu, tmp_path):
+    s = load_ssp(_package(tmp_path, types_fmu, NESTED.format(name="nested")))
+    assert s.order == ["a", "sub_c"]
+    assert [(c.source, c.target) for c in s.connections] == [("a.ksum", "sub_c.k"), ("sub_c.ksum", "a.k")]
+
+
+def _fake_fmu(path: Path, version: str) -> None:
+    with zipfile.ZipFile(path, "w") as z:
+        z.writestr("modelDescription.xml", f'<fmiModelDescription fmiVersion="{version}" modelName="x"/>')
+
+
+REFUSED = (
+    HEAD
+    + """  <ssd:System name="top">
+    <ssd:Elements>
+      <ssd:Component name="old" source="old.fmu"/>
+      <ssd:Component name="new" source="new.fmu"/>
+      <ssd:Component name="inner" type="application/x-ssp-definition" source="inner.ssd"/>
+      <ssd:SignalDictionaryReference name="dict" dictionary="d"/>
+      <ssd:Component name="a" source="types.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="y" kind="output"><ssc:Real unit="mm"/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding source="values/a.ssv">
+            <ssd:ParameterMapping source="m.ssm"/>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+      <ssd:Component name="b" source="types.fmu">
+        <ssd:Connectors>
+          <ssd:Connector name="u" kind="input"><ssc:Real unit="m"/></ssd:Connector>
+          <ssd:Connector name="nope" kind="input"><ssc:Real/></ssd:Connector>
+        </ssd:Connectors>
+        <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+          <ssv:ParameterSet version="1.0" name="bad"><ssv:Parameters>
+            <ssv:Parameter name="gaim"><ssv:Real value="1"/></ssv:Parameter>
+            <ssv:Parameter name="k"><ssv:Integer value="1"/></ssv:Parameter>
+            <ssv:Parameter name="counter"><ssv:Integer value="1"/></ssv:Parameter>
+            <ssv:Parameter name="n0"><ssv:Real value="1.5"/></ssv:Parameter>
+            <ssv:Parameter name="direction"><ssv:Enumeration value="sideways"/></ssv:Parameter>
+          </ssv:Parameters></ssv:ParameterSet>
+        </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
+        <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">
+          <osp:StepSizeHint value="0.5"/>
+        </ssc:Annotation></ssd:Annotations>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="a" startConnector="ksum" endElement="b" endConnector="k">
+        <ssc:LinearTransformation factor="1.3" offset="50"/>
+      </ssd:Connection>
+      <ssd:Connection startElement="a" startConnector="even" endElement="b" endConnector="b">
+        <ssc:BooleanMappingTransformation>
+          <ssc:MapEntry source="true" target="false"/>
+        </ssc:BooleanMappingTransformation>
+      </ssd:Connection>
+      <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u"/>
+    </ssd:Connections>
+  </ssd:System>
+"""
+    + UNITS
+    + EXPERIMENT
+    + "</ssd:SystemStructureDescription>\n"
+)
+
+
+@pytest.mark.fmu
+def test_what_cannot_be_represented_is_refused_by_element_all_at_once(types_fmu, tmp_path):
+    ssd = _package(tmp_path, types_fmu, REFUSED.format(name="refused"))
+    _fake_fmu(tmp_path / "old.fmu", "1.0")
+    _fake_fmu(tmp_path / "new.fmu", "3.0")
+    issues = _refused(ssd)
+    text = "\n".join(f"{e}: {r}" for e, r in issues)
+    for want in (
+        "component 'old': old.fmu is an FMI 1.0 FMU: only FMI 2.0 co-simulation FMUs run here",
+        "component 'new': new.fmu is an FMI 3.0 FMU: only FMI 2.0 co-simulation FMUs run here (FMI 3.0 units",
+        "component 'inner': type 'application/x-ssp-definition' is not supported",
+        "ssd:SignalDictionaryReference 'dict' in ssd:System 'top': not supported",
+        "component 'a': ssd:ParameterBinding 1: ssd:ParameterMapping is not supported",
+        "component 'b': connector 'nope': no variable of that name in types.fmu",
+        "ssv:Parameter 'gaim': no variable 'gaim' in types.fmu (its parameters: gain, n0, direction, "
+        "enabled, label)",
+        "ssv:Parameter 'k': a start value of 'k', an input fed by a connection",
+        "ssv:Parameter 'counter': 'counter' is an Integer output: a binding may set parameters and inputs",
+        "ssv:Parameter 'n0': an ssv:Real value for 'n0', which is Integer: give ssv:Integer",
+        "ssv:Parameter 'direction': 'sideways' is no item of 'direction' (items: up, down)",
+        "component 'b': osp:StepSizeHint 0.5 s: the master steps every unit with one communication step "
+        "(0.25 s)",
+        "ssd:Connection a.ksum -> b.k: ssc:LinearTransformation factor 1.3, offset 50: the master passes "
+        "values unchanged (only factor 1, offset 0 is allowed)",
+        "ssd:Connection a.even -> b.b: ssc:BooleanMappingTransformation is not supported",
+        "ssd:Connection a.y -> b.u: joins unit 'mm' to 'm', a conversion (factor 0.001, offset 0) the "
+        "master cannot",
+    ):
+        assert want in text, f"{want}\nnot in:\n{text}"
+    assert cli_main(["validate", str(ssd)]) == 2
+
+
+def test_hostile_or_broken_files_are_refused_before_anything_is_written(tmp_path, monkeypatch):
+    monkeypatch.setenv("GEARCOSIM_CACHE", str(tmp_path / "cache"))
+    bomb = (
+        '<?xml version="1.0"?><!DOCTYPE a [<!ENTITY x "xx"><!ENTITY y "&x;&x;&x;&x;">]>'
+        '<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '
+        'version="1.0" name="&y;"/>'
+    )
+    (tmp_path / "bomb.ssd").write_text(bomb)
+    ((_, r),) = _refused(tmp_path / "bomb.ssd")
+    assert "declares a DTD" in r
+    evil = tmp_path / "evil.ssp"
+    with zipfile.ZipFile(evil, "w") as z:
+        z.writestr("SystemStructure.ssd", "<x/>")
+        z.writestr("../escaped.txt", "x")
+    ((_, r),) = _refused(evil)
+    assert "entry '../escaped.txt' has an absolute path, a drive, a backslash or a '..' part" in r
+    assert not (tmp_path / "escaped.txt").exists() and not (tmp_path / "cache").exists()
+    (tmp_path / "text.ssp").write_text("not a zip")
+    assert "not an SSP file (a zip archive)" in _refused(tmp_path / "text.ssp")[0][1]
+    other = tmp_path / "other.ssp"
+    with zipfile.ZipFile(other, "w") as z:
+        z.writestr("sub/Other.ssd", "<x/>")
+    assert (
+        "no SystemStructure.ssd at the top of the archive (.ssd files in it: sub/Other.ssd)"
+        in _refused(other)[0][1]
+    )
+    (tmp_path / "broken.ssd").write_text("<ssd:x")
+    assert "not well-formed XML" in _refused(tmp_path / "broken.ssd")[0][1]
+
+
+@pytest.mark.fmu
+def test_a_file_without_stop_time_or_step_says_which_set_gives_them(types_fmu, tmp_path):
+    text = TYPED.format(name="typed").replace(EXPERIMENT, "")
+    ssd = _package(tmp_path, types_fmu, text)
+    (e1, stop), (e2, step) = _refused(ssd)
+    assert e1 == e2 == "ssd:DefaultExperiment"
+    assert "gives no stopTime" in stop and "--set time.stop=SECONDS" in stop
+    assert "gives no a step" not in step and "--set time.step=SECONDS" in step
+    s = load_ssp(ssd, ["time.stop=1", "time.step=0.5"])
+    assert (s.stop, s.step, s.n_steps) == (1, 0.5, 2)
+
+
+GEAR_SIGNALS = ["gear.x_p", "gear.y_p", "gear.x_g", "gear.y_g", "gear.mesh_force"]
+
+
+@pytest.mark.fmu
+@pytest.mark.slow
+def test_our_export_round_trips_to_the_toml_run(tmp_path, capsys):
+    quick = str(REPO / "scenarios" / "quickstart.toml")
+    ssp = tmp_path / "q.ssp"
+    assert cli_main(["export-ssp", quick, "--set", "time.n_mesh_periods=10", "--out", str(ssp)]) == 0
+    assert (
+        cli_main(
+            [
+                "run",
+                str(ssp),
+                "--backend",
+                "fmu",
+                "--out",
+                str(tmp_path / "r"),
+                "--no-progress",
+                "--no-figures",
+            ]
+        )
+        == 0
+    )
+    ref = run_scenario(
+        load_scenario(quick, ["time.n_mesh_periods=10"], backend="fmu"),
+        tmp_path / "t",
+        progress=False,
+        figures=False,
+    )
+    with xr.open_dataset(tmp_path / "r" / "timeseries.nc") as got:
+        for name in GEAR_SIGNALS:
+            want = ref.arrays["values"][:, ref.names.index(name)]
+            assert got[name].shape == want.shape
+            assert np.max(np.abs(got[name].values - want)) <= 1e-6 * np.max(np.abs(want)), name
