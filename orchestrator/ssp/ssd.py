@@ -10,9 +10,11 @@ What is read, and what is refused (each with the element and the reason, all at 
   ``ssd:ParameterMapping`` and ``sourceBase = "component"`` are refused.
 - Nested ``ssd:System`` elements are flattened: their components become units named
   ``SYSTEM_COMPONENT`` and a connection through a system's connector is traced to its ends. A
-  system's own parameter bindings are refused, and so is an input of the top-level system (nothing
-  outside feeds it); connections that end at a system output only are dropped (they expose a
-  signal, which the run records anyway).
+  system's parameter bindings go to its components by the names' dotted prefix
+  (``COMPONENT.VARIABLE``, or a binding ``prefix="COMPONENT."``), after the components' own (the
+  system's value wins); an input of the top-level system is refused (nothing outside feeds it);
+  connections that end at a system output only are dropped (they expose a signal, which the run
+  records anyway).
 - ``ssd:Connection``: a ``ssc:LinearTransformation`` with factor 1 and offset 0 is the identity
   and kept; any other transformation (linear, Boolean, Integer or Enumeration mapping) is refused:
   the master passes values unchanged.
@@ -262,10 +264,6 @@ class _Reader:
         sys_el = f"ssd:System {label!r}"
         for c in self.connectors(el, sys_el).values():
             self.system_kinds[(path, c.name)] = c.kind
-        if len(path) > 1 and el.find(q("ssd", "ParameterBindings")) is not None:
-            self.bad.add(
-                sys_el, "parameter bindings of a nested system are not supported: bind them on its components"
-            )
         for tag in ("SignalDictionaries",):
             if el.find(q("ssd", tag)) is not None:
                 self.bad.add(sys_el, f"ssd:{tag} is not supported: connect the components directly")
@@ -288,6 +286,28 @@ class _Reader:
             if c.tag != q("ssd", "Connection"):
                 continue
             self.connection(c, path)
+        self.system_bindings(el, path, sys_el, ssd_dir)
+
+    def system_bindings(self, el: Any, path: tuple[str, ...], sys_el: str, ssd_dir: PurePosixPath) -> None:
+        """A system's parameter bindings go to its components by the names' dotted prefix
+        (``crane.k`` or, with ``prefix="crane."``, ``k``: the component ``crane``), after the
+        components' own bindings (the system's value wins)."""
+        inner = {
+            ".".join(cpath[len(path) :]): flat
+            for cpath, flat in self.comp_paths.items()
+            if cpath[: len(path)] == path and len(cpath) > len(path)
+        }
+        for b in self.bindings(el, sys_el, ssd_dir):
+            rel = max((r for r in inner if b.name.startswith(r + ".")), key=len, default=None)
+            if rel is None:
+                self.bad.add(
+                    f"{b.where}: ssv:Parameter {b.name!r}",
+                    "a system's parameter names a component and its variable (COMPONENT.VARIABLE, or a "
+                    f"binding prefix 'COMPONENT.'); components here: {', '.join(inner) or 'none'}",
+                )
+                continue
+            b.name = b.name[len(rel) + 1 :]
+            self.components[inner[rel]].bindings.append(b)
 
     def component(self, el: Any, path: tuple[str, ...], ssd_dir: PurePosixPath) -> None:
         own = el.get("name", "")

@@ -175,6 +175,12 @@ def test_the_imported_scenario_runs_as_the_ssp_file(types_fmu, tmp_path, capsys)
 NESTED = (
     HEAD
     + """  <ssd:System name="top">
+    <ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>
+      <ssv:ParameterSet version="1.0" name="top"><ssv:Parameters>
+        <ssv:Parameter name="a.n0"><ssv:Integer value="5"/></ssv:Parameter>
+        <ssv:Parameter name="sub.c.label"><ssv:String value="deep"/></ssv:Parameter>
+      </ssv:Parameters></ssv:ParameterSet>
+    </ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
     <ssd:Elements>
       <ssd:Component name="a" source="types.fmu"/>
       <ssd:System name="sub">
@@ -182,6 +188,9 @@ NESTED = (
           <ssd:Connector name="kin" kind="input"><ssc:Integer/></ssd:Connector>
           <ssd:Connector name="kout" kind="output"><ssc:Integer/></ssd:Connector>
         </ssd:Connectors>
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding prefix="c." source="values/a.ssv"/>
+        </ssd:ParameterBindings>
         <ssd:Elements><ssd:Component name="c" source="types.fmu"/></ssd:Elements>
         <ssd:Connections>
           <ssd:Connection startConnector="kin" endElement="c" endConnector="k"/>
@@ -205,6 +214,15 @@ def test_a_nested_system_is_flattened_through_its_connectors(types_fmu, tmp_path
     s = load_ssp(_package(tmp_path, types_fmu, NESTED.format(name="nested")))
     assert s.order == ["a", "sub_c"]
     assert [(c.source, c.target) for c in s.connections] == [("a.ksum", "sub_c.k"), ("sub_c.ksum", "a.k")]
+    # system bindings reach components by their dotted names (and a binding prefix)
+    assert s.units["a"].fmi_parameters == {"n0": 5}
+    assert (
+        s.units["sub_c"].fmi_parameters == {"n0": 9, "label": "deep"} and s.units["sub_c"].inputs["s"] == "x"
+    )
+    bad = NESTED.format(name="nested").replace('name="a.n0"', 'name="zz.n0"')
+    ((element, reason),) = _refused(_package(tmp_path / "bad", types_fmu, bad))
+    assert element == "ssd:System 'top': ssv:ParameterSet 'top': ssv:Parameter 'zz.n0'"
+    assert "components here: a, sub.c" in reason
 
 
 def _fake_fmu(path: Path, version: str) -> None:
