@@ -15,6 +15,7 @@ import xarray as xr
 from gearcosim.cli import main as cli_main
 from gearcosim.run import run_scenario
 from gearcosim.scenario import ScenarioError, load_scenario
+from gearcosim.scenario.load import scenario_from_text
 from gearcosim.ssp import load_ssp
 
 REPO = Path(__file__).resolve().parents[2]
@@ -167,6 +168,11 @@ def test_the_imported_scenario_runs_as_the_ssp_file(types_fmu, tmp_path, capsys)
     assert (tmp_path / "run_ssd" / "timeseries.csv").read_text() == (
         tmp_path / "run_toml" / "timeseries.csv"
     ).read_text()
+    # the run's manifest keeps the scenario as TOML text, which --resume validates again
+    kept = scenario_from_text(ssd, load_ssp(ssd).text)
+    assert {n: u.fmi_parameters for n, u in kept.units.items()} == {
+        n: u.fmi_parameters for n, u in load_scenario(toml).units.items()
+    }
     # --set works as for TOML: time, master, unit parameters
     s = load_ssp(ssd, ["time.stop=1.0", "master.mode=explicit", "a.n0=3"])
     assert (s.stop, s.master.mode, s.units["a"].fmi_parameters["n0"]) == (1.0, "explicit", 3)
