@@ -35,6 +35,9 @@ class RealExchange:
     rec_ch : list of (Unit, Channel, ndarray)
         The recorded Reals: unit, channel, columns of the recording.
     recording : Recording
+    in_lin : dict
+        Per unit with a linear transformation on a connected Real input: ``(factor, offset)`` arrays
+        over its Real inputs (the input is ``factor * source + offset``); the others gather plainly.
     """
 
     signal: np.ndarray
@@ -44,6 +47,7 @@ class RealExchange:
     in_idx: dict[str, np.ndarray]
     rec_ch: list[tuple[Unit, Channel, np.ndarray]]
     recording: Recording
+    in_lin: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
     def read_outputs(self, unit: Unit) -> None:
         """The unit's coupled outputs into the signal vector."""
@@ -51,11 +55,17 @@ class RealExchange:
         if len(ch):
             self.signal[self.out_slice[unit.name]] = unit.get_real(ch)
 
+    def inputs(self, name: str) -> np.ndarray:
+        """The connected Real inputs of unit ``name`` from the signal vector (transformed)."""
+        v = self.signal[self.in_idx[name]]
+        lin = self.in_lin.get(name)
+        return v if lin is None else lin[0] * v + lin[1]
+
     def set_inputs(self, unit: Unit, values: np.ndarray | None = None) -> None:
         """The unit's connected inputs from the signal vector (its Reals from ``values`` if given)."""
         ch = self.in_ch[unit.name]
         if len(ch):
-            unit.set_real(ch, self.signal[self.in_idx[unit.name]] if values is None else values)
+            unit.set_real(ch, self.inputs(unit.name) if values is None else values)
 
     def record(self, t: float) -> None:
         """One row of the recorded variables at time ``t`` (s)."""
@@ -126,6 +136,7 @@ def make_exchange(
         real.in_idx,
         real.rec_ch,
         real.recording,
+        real.in_lin,
         out_typed,
         in_typed,
         rec_typed,

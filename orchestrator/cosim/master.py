@@ -39,6 +39,9 @@ typed call per unit and type, and only when a unit has such connections. In the 
 Integer, Boolean and String values are never relaxed: a non-Real input of the leader takes the value
 its source gave in the last pass, and a step has converged only when a pass changes none of the
 leader's non-Real inputs and coupled outputs (with the Real residuals within their tolerances).
+A connection into a Real input may carry a linear transformation (``Connection.factor``,
+``offset``: the input is ``factor * output + offset``, e.g. an SSP ``ssc:LinearTransformation`` or a
+unit conversion); the leader's tear values are the transformed inputs.
 
 Timed inputs (input tables, ``input_tables``): FMI semantics. Before ``do_step(t, h)`` each table
 input is set to its value at the communication point ``t`` (after a jump listed at ``t``), and the
@@ -123,10 +126,18 @@ def reads_inputs_at_step_end(unit: Unit, parameters: Mapping[str, Any]) -> bool:
 
 @dataclass(frozen=True)
 class Connection:
-    """One coupling: output ``source`` (``"unit.variable"``) feeds input ``target``."""
+    """One coupling: output ``source`` (``"unit.variable"``) feeds input ``target``, a Real input
+    taking ``factor * value + offset`` (a linear transformation; default the value itself)."""
 
     source: str
     target: str
+    factor: float = 1.0
+    offset: float = 0.0
+
+    @property
+    def linear(self) -> bool:
+        """Whether the connection transforms the value (factor not 1 or offset not 0)."""
+        return self.factor != 1.0 or self.offset != 0.0
 
     @property
     def source_unit(self) -> str:
@@ -316,6 +327,7 @@ class Master:
             self._in_idx,
             self._rec_ch,
             self.recording,
+            self._in_lin,
         )
         self._io = make_exchange(real, self._out_typed, self._in_typed, self._rec_typed, self._strings)
         self._relax = _Relaxation(self.settings)
@@ -347,6 +359,10 @@ class Master:
             problem = connection_problem(src.variables[c.source_var], dst.variables[c.target_var])
             if problem:
                 raise ValueError(f"connection {c.source} -> {c.target}: {problem}")
+            if c.linear and dst.variables[c.target_var].type != "Real":
+                raise ValueError(
+                    f"connection {c.source} -> {c.target}: a linear transformation needs a Real input"
+                )
 
     def _build_signals(self) -> None:
         """The signal vector: the coupled outputs of every unit, per unit its Reals (one ``get_real``,
@@ -377,6 +393,7 @@ class Master:
         # Inputs of each unit, from the signal vector.
         self._in_ch: dict[str, Channel] = {}
         self._in_idx: dict[str, np.ndarray] = {}
+        self._in_lin: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # (factor, offset) of linear inputs
         self._in_typed: dict[str, list[tuple[Channel, np.ndarray]]] = {}
         for u in self.units:
             conns = {c.target_var: c.source for c in self.connections if c.target_unit == u.name}
@@ -384,6 +401,12 @@ class Master:
             real = groups.pop("Real", [])
             self._in_ch[u.name] = u.channel(real)
             self._in_idx[u.name] = np.array([where[conns[n]] for n in real], dtype=np.intp)
+            lin = {c.target_var: (c.factor, c.offset) for c in self.connections if c.target_unit == u.name}
+            if any(lin[n] != (1.0, 0.0) for n in real):  # else the plain gather (bit for bit as before)
+                self._in_lin[u.name] = (
+                    np.array([lin[n][0] for n in real]),
+                    np.array([lin[n][1] for n in real]),
+                )
             self._in_typed[u.name] = [
                 (u.channel(names, vtype), np.array([where[conns[n]] for n in names], dtype=np.intp))
                 for vtype, names in groups.items()
@@ -454,7 +477,7 @@ class Master:
         self._io.record(start_time)
 
     def _tear(self) -> np.ndarray:
-        return self._signal[self._in_idx[self.leader.name]].copy()
+        return self._io.inputs(self.leader.name).copy()
 
     def _apply_table(
         self, entry: tuple[Unit, TimedInputs, list[tuple[Channel, list[int]]]], t: float, after_event: bool

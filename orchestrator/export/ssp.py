@@ -7,7 +7,8 @@ Parameterization standard, SSP 1.0):
   per unit (``source="resources/<file>.fmu"``, its input and output connectors typed as in the FMU,
   with their physical units where they are known), inline ``ssd:ParameterBindings`` (an
   ``ssv:ParameterSet`` with the unit's parameters in SI and FMU names, and its constant inputs as
-  start values), one ``ssd:Connection`` per scenario connection, ``ssd:Units`` for the units used,
+  start values), one ``ssd:Connection`` per scenario connection (with its ``ssc:LinearTransformation``
+  when ``[coupling.linear]`` gives one), ``ssd:Units`` for the units used,
   and ``ssd:DefaultExperiment`` with the scenario's start and stop time and, as an Open Simulation
   Platform annotation that libcosim reads, its communication step (``osp:FixedStepAlgorithm``), and,
   as our own annotation (type ``org.gearcosim``) that ``gearcosim run FILE.ssp`` reads back, the step,
@@ -168,7 +169,7 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
         ET.SubElement(ann, _q("gcs", "Unit"), {"memoryless": _value_text("Boolean", spec.memoryless)})
     conns = ET.SubElement(system, _q("ssd", "Connections"))
     for c in scenario.connections:
-        ET.SubElement(
+        conn = ET.SubElement(
             conns,
             _q("ssd", "Connection"),
             {
@@ -178,6 +179,9 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
                 "endConnector": c.target_var,
             },
         )
+        if c.linear:  # [coupling.linear]
+            lin = {"factor": repr(float(c.factor)), "offset": repr(float(c.offset))}
+            ET.SubElement(conn, _q("ssc", "LinearTransformation"), lin)
     if used_units:
         units_el = ET.SubElement(root, _q("ssd", "Units"))
         for unit in sorted(used_units):

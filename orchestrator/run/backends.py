@@ -476,7 +476,7 @@ def _saturating_dampers(
     """The built-in damper units with ``contact = "saturate"`` and, per unit, how to read the journal
     position it sees (the outputs connected to its ``x`` and ``y``, or their constant inputs)."""
     kernels, journals = {}, {}
-    feeds = {c.target: c.source for c in scenario.connections}
+    feeds = {c.target: c for c in scenario.connections}
     for name, spec in scenario.units.items():
         if spec.builtin != "ersfd_damper" or spec.interface is None:
             continue
@@ -485,15 +485,17 @@ def _saturating_dampers(
         kernels[name] = damper_kernel(spec.fmi_parameters)
         readers = []
         for var in ("x", "y"):
-            src = feeds.get(f"{name}.{var}")
-            if src is None:
+            conn = feeds.get(f"{name}.{var}")
+            if conn is None:
                 value = float(spec.inputs.get(var, 0.0))
                 readers.append(lambda v=value: v)
             else:
-                unit, out = src.split(".", 1)
-                u = master.by_name[unit]
-                ch = u.channel([out])
-                readers.append(lambda u=u, ch=ch: float(u.get_real(ch)[0]))
+                u = master.by_name[conn.source_unit]
+                ch = u.channel([conn.source_var])
+                if conn.linear:  # the value the damper gets
+                    readers.append(lambda u=u, ch=ch, c=conn: c.factor * float(u.get_real(ch)[0]) + c.offset)
+                else:
+                    readers.append(lambda u=u, ch=ch: float(u.get_real(ch)[0]))
         journals[name] = lambda r=tuple(readers): np.array([f() for f in r])
     return (ContactWatch(kernels) if kernels else None), journals
 

@@ -67,7 +67,7 @@ SCHEMA: dict[str, Any] = {
         "displacement_residual": str,
     },
     "units": dict,
-    "coupling": {"connections": list},
+    "coupling": {"connections": list, "linear": dict},  # linear: gearcosim.scenario.linear
     "outputs": {"variables": list, "csv": bool, "figures": bool, "transient_fraction": float},
     "sweep": dict,  # validated by a table check (gearcosim.study.spec.sweep_problems; docs/analysis.md)
     "continuation": dict,  # a table check too (gearcosim.study.continuation.continuation_problems)

@@ -85,6 +85,8 @@ KEY_TEXT: dict[str, str] = {
     "hold: the last row's value",
     "coupling": "the wiring",
     "coupling.connections": 'connections "unit.output -> unit.input"; every input is given exactly once',
+    "coupling.linear": 'linear transformations of connections by input, "unit.input" = { factor = F, '
+    "offset = O }: the input is F * output + O",
     "outputs": "what is recorded and written",
     "outputs.variables": 'recorded variables "unit.variable" (default: every output)',
     "outputs.csv": "also write timeseries.csv and convergence.csv",
@@ -263,7 +265,19 @@ def scenario_json_schema(
         },
     )
     coupling = _table(
-        "coupling", SCHEMA["coupling"], {"connections": {"items": {"type": "string", "pattern": _CONNECTION}}}
+        "coupling",
+        SCHEMA["coupling"],
+        {
+            "connections": {"items": {"type": "string", "pattern": _CONNECTION}},
+            "linear": {
+                "propertyNames": {"pattern": _VARIABLE},
+                "additionalProperties": {
+                    "type": "object",
+                    "properties": {"factor": {"type": "number"}, "offset": {"type": "number"}},
+                    "additionalProperties": False,
+                },
+            },
+        },
     )
     scenario = _table(
         "scenario", SCHEMA["scenario"], {"backend": {"enum": list(BACKENDS), "default": BACKENDS[0]}}

@@ -50,6 +50,7 @@ from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.dependents import root_causes_once, root_message
 from gearcosim.scenario.fmufile import binary_problem
 from gearcosim.scenario.input_table import input_table_problems, span_problem
+from gearcosim.scenario.linear import linear_connections
 from gearcosim.scenario.model import Scenario, ScenarioError, UnitSpec
 from gearcosim.scenario.ranges import number_problems, parameter_problem, record_size_problem
 from gearcosim.scenario.schema import (
@@ -160,6 +161,8 @@ class Validator:
         units = self.units(backend)
         order = self.order(master_t, units)
         connections = self.connections(units, order)
+        connections, linear = linear_connections(self.data.get("coupling"), connections, units, backend)
+        self.issues += linear
         settings = self.master(master_t)
         self.inputs_connected(units, connections)
         self.elastic_ring_timing(units, connections)

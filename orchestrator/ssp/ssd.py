@@ -15,9 +15,8 @@ What is read, and what is refused (each with the element and the reason, all at 
   system's value wins); an input of the top-level system is refused (nothing outside feeds it);
   connections that end at a system output only are dropped (they expose a signal, which the run
   records anyway).
-- ``ssd:Connection``: a ``ssc:LinearTransformation`` with factor 1 and offset 0 is the identity
-  and kept; any other transformation (linear, Boolean, Integer or Enumeration mapping) is refused:
-  the master passes values unchanged.
+- ``ssd:Connection``: a ``ssc:LinearTransformation`` (factor, offset) is kept, composed along a
+  path through systems; Boolean, Integer and Enumeration mappings are refused.
 - ``ssd:Units`` (and ``ssv:Units``): unit definitions, for unit checks in :mod:`.translate`.
 - ``ssd:DefaultExperiment``: ``startTime``, ``stopTime``; the step from the Open Simulation Platform
   annotation (``osp:FixedStepAlgorithm baseStepSize``) or ours (``gcs:Experiment step``; also
@@ -103,6 +102,20 @@ class Link:
     target: tuple[str, str]
     element: str
     suppress_unit_conversion: bool = False
+    factor: float = 1.0
+    offset: float = 0.0
+
+
+@dataclass
+class _Edge:
+    """One ``ssd:Connection`` as written: ``(element path, connector)`` ends, its transformation."""
+
+    start: tuple[tuple[str, ...], str]
+    end: tuple[tuple[str, ...], str]
+    element: str
+    suppress: bool
+    factor: float
+    offset: float
 
 
 @dataclass
@@ -190,7 +203,7 @@ class _Reader:
         self.systems: set[tuple[str, ...]] = set()
         self.system_kinds: dict[tuple[tuple[str, ...], str], str] = {}
         self.comp_paths: dict[tuple[str, ...], str] = {}
-        self.edges: list[tuple[tuple[tuple[str, ...], str], tuple[tuple[str, ...], str], str, bool]] = []
+        self.edges: list[_Edge] = []
         self.units: dict[str, UnitDef] = {}
 
     def connectors(self, el: Any, element: str) -> dict[str, Connector]:
@@ -355,41 +368,40 @@ class _Reader:
         e_el, e_con = c.get("endElement"), c.get("endConnector", "")
         text = f"{s_el or '/'.join(path)}.{s_con} -> {e_el or '/'.join(path)}.{e_con}"
         element = f"ssd:Connection {text}"
+        factor, offset = 1.0, 0.0
         for t in c:
             if not isinstance(t.tag, str) or t.tag.split("}", 1)[-1] in _SKIPPED | {"Annotations"}:
                 continue
             if t.tag == q("ssc", "LinearTransformation"):
-                factor = _num(t.get("factor", "1"), "factor", self.bad, element)
-                offset = _num(t.get("offset", "0"), "offset", self.bad, element)
-                if (factor, offset) != (1.0, 0.0):
-                    self.bad.add(
-                        element,
-                        f"ssc:LinearTransformation factor {t.get('factor', '1')}, "
-                        f"offset {t.get('offset', '0')}: "
-                        "the master passes values unchanged (only factor 1, offset 0 is allowed); put the "
-                        "conversion in an FMU",
-                    )
+                factor = _num(t.get("factor", "1"), "factor", self.bad, element) or 0.0
+                offset = _num(t.get("offset", "0"), "offset", self.bad, element) or 0.0
             else:
-                self.bad.add(element, f"{local(t)} is not supported: the master passes values unchanged")
+                self.bad.add(
+                    element,
+                    f"{local(t)} is not supported: the master transforms Reals linearly only "
+                    "(ssc:LinearTransformation)",
+                )
         start = ((*path, s_el) if s_el else path, s_con)
         end = ((*path, e_el) if e_el else path, e_con)
-        self.edges.append((start, end, element, c.get("suppressUnitConversion") == "true"))
+        self.edges.append(
+            _Edge(start, end, element, c.get("suppressUnitConversion") == "true", factor, offset)
+        )
 
     def links(self) -> list[Link]:
         """Component-to-component links: each edge into a component connector, traced back through
-        system connectors to a component output."""
-        into = {}
-        for s, e, element, sup in self.edges:
-            if e[0] in self.systems:
-                into.setdefault(e, []).append((s, element, sup))
+        system connectors to a component output (the transformations on the way composed)."""
+        into: dict[tuple[tuple[str, ...], str], list[_Edge]] = {}
+        for edge in self.edges:
+            if edge.end[0] in self.systems:
+                into.setdefault(edge.end, []).append(edge)
         out = []
-        for s, e, element, sup in self.edges:
-            if e[0] in self.systems:
+        for last in self.edges:
+            if last.end[0] in self.systems:
                 continue  # a link to a system connector: followed from where it ends
-            if e[0] not in self.comp_paths:
-                self.bad.add(element, f"endElement {e[0][-1]!r}: no such component or system")
+            if last.end[0] not in self.comp_paths:
+                self.bad.add(last.element, f"endElement {last.end[0][-1]!r}: no such component or system")
                 continue
-            seen = set()
+            s, factor, offset, sup, seen = last.start, last.factor, last.offset, last.suppress, set()
             while s[0] in self.systems and s not in seen:
                 seen.add(s)
                 feeds = into.get(s, [])
@@ -400,15 +412,17 @@ class _Reader:
                         else f"system connector {'/'.join(s[0])}.{s[1]} is fed by {len(feeds)} "
                         "connections, not 1"
                     )
-                    self.bad.add(element, what)
+                    self.bad.add(last.element, what)
                     break
-                s, _, sup2 = feeds[0]
-                sup = sup or sup2
+                prev = feeds[0]  # applied first: factor * (prev.factor * v + prev.offset) + offset
+                s, factor, offset = prev.start, factor * prev.factor, factor * prev.offset + offset
+                sup = sup or prev.suppress
             else:
                 if s[0] not in self.comp_paths:
-                    self.bad.add(element, f"startElement {s[0][-1]!r}: no such component or system")
+                    self.bad.add(last.element, f"startElement {s[0][-1]!r}: no such component or system")
                     continue
-                out.append(Link((self.comp_paths[s[0]], s[1]), (self.comp_paths[e[0]], e[1]), element, sup))
+                ends = (self.comp_paths[s[0]], s[1]), (self.comp_paths[last.end[0]], last.end[1])
+                out.append(Link(*ends, last.element, sup, factor, offset))
         return out
 
 

@@ -9,9 +9,11 @@ SSP element:
   misspelt scenario key is refused), a value of another type than the variable's (an Integer may
   set a Real), a start value of a connected input, of an output or of a local variable (a scenario
   sets parameters and constant inputs only);
-- a Real value or connection whose units differ and cannot be converted exactly: a value is
-  converted (``ssc:BaseUnit`` factor and offset of both units), a connection only when the two units
-  are the same unit under two names (the master passes values unchanged);
+- a Real value or connection whose units differ and cannot be converted: a value is converted, a
+  connection gets the conversion as its linear transformation (``ssc:BaseUnit`` factor and offset of
+  both units; ``[coupling.linear]``), refused between units of different quantities or units the
+  file does not define, and together with a ``ssc:LinearTransformation`` (whose order with the
+  conversion is not defined here); a transformation into an input that is not Real;
 - an ``osp:StepSizeHint`` other than the communication step;
 - a system with no unit order in which only the first unit is fed by later units (the block
   iteration's leader).
@@ -115,21 +117,37 @@ def _value(b: Binding, var: Any, unit: str, units: Mapping[str, UnitDef]) -> Any
     return b.text  # String: as written
 
 
-def _unit_problem(u1: str, u2: str, units: Mapping[str, UnitDef]) -> str | None:
+def _unit_conversion(u1: str, u2: str, units: Mapping[str, UnitDef]) -> tuple[float, float] | str:
+    """``(factor, offset)`` taking a value in unit ``u1`` to unit ``u2`` (``(1, 0)`` when either is
+    not given or they are one unit), or the reason there is none."""
     if not u1 or not u2 or u1 == u2:
-        return None
+        return 1.0, 0.0
     d1, d2 = units.get(u1), units.get(u2)
     if d1 is None or d2 is None:
         return f"joins unit {u1!r} to {u2!r}, and the file defines no unit {(u1 if d1 is None else u2)!r}"
-    if d1 == d2:
-        return None  # one unit, two names
     if d1.exponents != d2.exponents:
         return f"joins unit {u1!r} to {u2!r}, units of different quantities"
-    factor, offset = d1.factor / d2.factor, (d1.offset - d2.offset) / d2.factor
-    return (
-        f"joins unit {u1!r} to {u2!r}, a conversion (factor {factor:g}, offset {offset:g}) the master cannot "
-        "apply: it passes values unchanged; give both ends one unit, or convert in an FMU"
-    )
+    return d1.factor / d2.factor, (d1.offset - d2.offset) / d2.factor
+
+
+def _linear(link: Any, ends: list[str], var: Any, units: Mapping[str, UnitDef]) -> tuple[float, float] | str:
+    """The linear transformation of a link (its own, or its units' conversion), or why it has none."""
+    conv = (1.0, 0.0) if link.suppress_unit_conversion else _unit_conversion(ends[0], ends[1], units)
+    if isinstance(conv, str):
+        return conv
+    own = (link.factor, link.offset)
+    if conv != (1.0, 0.0) and own != (1.0, 0.0):
+        return (
+            f"has a ssc:LinearTransformation and joins unit {ends[0]!r} to {ends[1]!r}: the order of the two "
+            "is not defined here; give both ends one unit, or suppressUnitConversion"
+        )
+    factor, offset = conv if conv != (1.0, 0.0) else own
+    if (factor, offset) != (1.0, 0.0) and var is not None and var.type != "Real":
+        return (
+            f"transforms into {var.name!r}, which is {var.type}: only Real inputs take a linear "
+            "transformation"
+        )
+    return factor, offset
 
 
 def leader_order(names: list[str], edges: set[tuple[str, str]]) -> list[str] | None:
@@ -235,19 +253,22 @@ def scenario_data(
                 f"communication step ({system.step:g} s); remove the hint",
             )
         units[name] = unit
-    connections = []
+    connections, linear = [], {}
     for link in system.links:
         (su, sv), (tu, tv) = link.source, link.target
         connections.append(f"{su}.{sv} -> {tu}.{tv}")
-        if su not in ifaces or tu not in ifaces or link.suppress_unit_conversion:
+        if su not in ifaces or tu not in ifaces:
             continue
         ends = []
         for u, v in ((su, sv), (tu, tv)):
             con = system.components[u].connectors.get(v)
             var = ifaces[u].variables.get(v)
             ends.append((con.unit if con is not None and con.unit else None) or (var.unit if var else ""))
-        if problem := _unit_problem(ends[0], ends[1], system.units):
-            bad.add(link.element, problem)
+        got = _linear(link, ends, ifaces[tu].variables.get(tv), system.units)
+        if isinstance(got, str):
+            bad.add(link.element, got)
+        elif got != (1.0, 0.0):
+            linear[f"{tu}.{tv}"] = {"factor": got[0], "offset": got[1]}
     data: dict[str, Any] = {"scenario": {"name": system.name or "ssp", "backend": "fmu"}}
     if system.description:
         data["scenario"]["description"] = system.description
@@ -274,7 +295,7 @@ def scenario_data(
     if master:
         data["master"] = master
     data["units"] = units
-    data["coupling"] = {"connections": connections}
+    data["coupling"] = {"connections": connections, **({"linear": linear} if linear else {})}
     if system.outputs is not None:
         data["outputs"] = {"variables": system.outputs}
     return data

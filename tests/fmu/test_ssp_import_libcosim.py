@@ -11,8 +11,8 @@ tests skip without it.
   with inline parameter bindings and the OSP step annotation. The crane is step-size sensitive, so
   the hosts are compared over the first 10 ms: libcosim's Jacobi coupling is first order in the step,
   our iterated master converges each step, and the difference must halve with the step.
-- ``ssp/linear_transformation/SystemStructure.ssd``: FMI 1.0 units and a connection with a linear
-  transformation, both refused by name.
+- ``ssp/linear_transformation/SystemStructure.ssd``: FMI 1.0 units, refused by name, and a connection
+  with a linear transformation (factor 1.3, offset 50), read.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ import pytest
 import xarray as xr
 from gearcosim.cli import main as cli_main
 from gearcosim.scenario import ScenarioError
-from gearcosim.ssp import load_ssp
+from gearcosim.ssp import load_ssp, read_ssp
 
 pytest.importorskip("libcosimpy")
 
@@ -87,14 +87,20 @@ def test_libcosims_crane_demo_runs_here_as_in_libcosim(tmp_path):
 
 
 @pytest.mark.fmu
-def test_libcosims_fmi1_and_linear_transformation_demo_is_refused_by_name():
+def test_libcosims_linear_transformation_demo_is_read_and_its_fmi1_units_refused_by_name():
     ssd = DATA / "ssp" / "linear_transformation" / "SystemStructure.ssd"
     with pytest.raises(ScenarioError) as err:
         load_ssp(ssd)
     text = "\n".join(f"{e}: {r}" for e, r in err.value.issues)
     assert "component 'identity1': identity.fmu is an FMI 1.0 FMU" in text
     assert "component 'identity2': identity.fmu is an FMI 1.0 FMU" in text
-    assert (
-        "ssd:Connection identity1.realOut -> identity2.realIn: ssc:LinearTransformation factor 1.3, offset 50"
-        in text
-    )
+    assert "LinearTransformation" not in text  # read: the master applies it (to FMI 2.0 units)
+    system, _, _, _ = read_ssp(ssd)
+    (link,) = system.links
+    assert (link.source, link.target) == (("identity1", "realOut"), ("identity2", "realIn"))
+    assert (link.factor, link.offset) == (1.3, 50.0)
+    # the two .ssv files in order: the later value wins
+    assert [(b.name, b.text) for b in system.components["identity1"].bindings] == [
+        ("realIn", "2"),
+        ("realIn", "4"),
+    ]

@@ -16,7 +16,8 @@ from gearcosim.cli import main as cli_main
 from gearcosim.run import run_scenario
 from gearcosim.scenario import ScenarioError, load_scenario
 from gearcosim.scenario.load import scenario_from_text
-from gearcosim.ssp import load_ssp
+from gearcosim.ssp import load_ssp, read_ssp
+from gearcosim.ssp.translate import scenario_data
 
 REPO = Path(__file__).resolve().parents[2]
 HEAD = """<?xml version="1.0" encoding="UTF-8"?>
@@ -74,7 +75,7 @@ TYPED = (
     <ssd:Connections>
       <ssd:Connection startElement="a" startConnector="ksum" endElement="b" endConnector="k"/>
       <ssd:Connection startElement="a" startConnector="y" endElement="b" endConnector="u">
-        <ssc:LinearTransformation factor="1" offset="0"/>
+        <ssc:LinearTransformation factor="2" offset="1"/>
       </ssd:Connection>
     </ssd:Connections>
   </ssd:System>
@@ -139,6 +140,7 @@ def test_bindings_of_every_type_units_and_ssv_files_become_the_scenario(types_fm
         assert a.inputs == {"u": 2.0, "s": "x", "k": 0, "b": False}
         assert b.fmi_parameters == {} and b.inputs == {"b": False, "s": ""}
         assert [(c.source, c.target) for c in s.connections] == [("a.ksum", "b.k"), ("a.y", "b.u")]
+        assert (s.connections[1].factor, s.connections[1].offset) == (2.0, 1.0)  # N and newton: one unit
         assert (s.start, s.stop, s.step, s.n_steps, s.name, s.description) == (
             0,
             2,
@@ -193,6 +195,7 @@ NESTED = (
         <ssd:Connectors>
           <ssd:Connector name="kin" kind="input"><ssc:Integer/></ssd:Connector>
           <ssd:Connector name="kout" kind="output"><ssc:Integer/></ssd:Connector>
+          <ssd:Connector name="yin" kind="input"><ssc:Real/></ssd:Connector>
         </ssd:Connectors>
         <ssd:ParameterBindings>
           <ssd:ParameterBinding prefix="c." source="values/a.ssv"/>
@@ -201,12 +204,18 @@ NESTED = (
         <ssd:Connections>
           <ssd:Connection startConnector="kin" endElement="c" endConnector="k"/>
           <ssd:Connection startElement="c" startConnector="ksum" endConnector="kout"/>
+          <ssd:Connection startConnector="yin" endElement="c" endConnector="u">
+            <ssc:LinearTransformation factor="3"/>
+          </ssd:Connection>
         </ssd:Connections>
       </ssd:System>
     </ssd:Elements>
     <ssd:Connections>
       <ssd:Connection startElement="a" startConnector="ksum" endElement="sub" endConnector="kin"/>
       <ssd:Connection startElement="sub" startConnector="kout" endElement="a" endConnector="k"/>
+      <ssd:Connection startElement="a" startConnector="y" endElement="sub" endConnector="yin">
+        <ssc:LinearTransformation factor="2" offset="1"/>
+      </ssd:Connection>
     </ssd:Connections>
   </ssd:System>
 """
@@ -219,7 +228,12 @@ NESTED = (
 def test_a_nested_system_is_flattened_through_its_connectors(types_fmu, tmp_path):
     s = load_ssp(_package(tmp_path, types_fmu, NESTED.format(name="nested")))
     assert s.order == ["a", "sub_c"]
-    assert [(c.source, c.target) for c in s.connections] == [("a.ksum", "sub_c.k"), ("sub_c.ksum", "a.k")]
+    assert [(c.source, c.target) for c in s.connections] == [
+        ("a.ksum", "sub_c.k"),
+        ("a.y", "sub_c.u"),
+        ("sub_c.ksum", "a.k"),
+    ]
+    assert (s.connections[1].factor, s.connections[1].offset) == (6.0, 3.0)  # 3 (2 y + 1), composed
     # system bindings reach components by their dotted names (and a binding prefix)
     assert s.units["a"].fmi_parameters == {"n0": 5}
     assert (
@@ -314,13 +328,14 @@ def test_what_cannot_be_represented_is_refused_by_element_all_at_once(types_fmu,
         "ssv:Parameter 'direction': 'sideways' is no item of 'direction' (items: up, down)",
         "component 'b': osp:StepSizeHint 0.5 s: the master steps every unit with one communication step "
         "(0.25 s)",
-        "ssd:Connection a.ksum -> b.k: ssc:LinearTransformation factor 1.3, offset 50: the master passes "
-        "values unchanged (only factor 1, offset 0 is allowed)",
+        "ssd:Connection a.ksum -> b.k: transforms into 'k', which is Integer: only Real inputs take a linear "
+        "transformation",
         "ssd:Connection a.even -> b.b: ssc:BooleanMappingTransformation is not supported",
-        "ssd:Connection a.y -> b.u: joins unit 'mm' to 'm', a conversion (factor 0.001, offset 0) the "
-        "master cannot",
     ):
         assert want in text, f"{want}\nnot in:\n{text}"
+    assert "a.y -> b.u" not in text  # mm to m: a unit conversion, the connection's linear transformation
+    system, fmus, _, bad = read_ssp(ssd)
+    assert scenario_data(system, fmus, bad)["coupling"]["linear"] == {"b.u": {"factor": 0.001, "offset": 0.0}}
     assert cli_main(["validate", str(ssd)]) == 2
 
 
