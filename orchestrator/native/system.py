@@ -341,6 +341,9 @@ class CoupledSystem:
         ``scenario`` is a validated :class:`gearcosim.scenario.Scenario` (read, not imported).
         """
         gear = next(n for n, s in scenario.units.items() if s.builtin == "gear_8dof")
+        linear = [c.target for c in scenario.connections if getattr(c, "linear", False)]
+        if linear:
+            raise ValueError(f"native backend: {linear[0]} has a linear transformation ([coupling.linear])")
         feeds = {c.target: c.source for c in scenario.connections}
         names = {}
         for body in ("p", "g"):

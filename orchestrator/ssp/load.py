@@ -88,8 +88,10 @@ def unpack_ssp(path: Path) -> Path:
             for info in infos:
                 z.extract(info, tmp)
         (tmp / ".complete").write_text(str(path) + "\n")
+        if (final / ".complete").is_file():
+            return final  # another process unpacked it meanwhile (a folder appears whole, renamed)
         if final.exists():
-            shutil.rmtree(final, ignore_errors=True)  # an unfinished earlier unpacking
+            shutil.rmtree(final, ignore_errors=True)  # not ours and not whole: left by hand
         try:
             os.replace(tmp, final)
         except OSError:
