@@ -390,27 +390,20 @@ def test_our_export_round_trips_to_the_toml_run(tmp_path, capsys):
     quick = str(REPO / "scenarios" / "quickstart.toml")
     ssp = tmp_path / "q.ssp"
     assert cli_main(["export-ssp", quick, "--set", "time.n_mesh_periods=10", "--out", str(ssp)]) == 0
-    assert (
-        cli_main(
-            [
-                "run",
-                str(ssp),
-                "--backend",
-                "fmu",
-                "--out",
-                str(tmp_path / "r"),
-                "--no-progress",
-                "--no-figures",
-            ]
-        )
-        == 0
-    )
-    ref = run_scenario(
-        load_scenario(quick, ["time.n_mesh_periods=10"], backend="fmu"),
-        tmp_path / "t",
-        progress=False,
-        figures=False,
-    )
+    run = ["run", str(ssp), "--backend", "fmu", "--out", str(tmp_path / "r"), "--no-progress", "--no-figures"]
+    assert cli_main(run) == 0
+    toml = load_scenario(quick, ["time.n_mesh_periods=10"], backend="fmu")
+    # what only our master uses came back through our annotation
+    back = load_ssp(ssp, check_units=False)
+    assert back.master == toml.master and back.master.atol_force == 1e-3  # not the default 1e-6
+    assert (back.order, back.outputs, back.record_every) == (toml.order, toml.outputs, toml.record_every)
+    assert {n: u.memoryless for n, u in back.units.items()} == {
+        n: u.memoryless for n, u in toml.units.items()
+    }
+    assert {n: u.fmi_parameters for n, u in back.units.items()} == {
+        n: u.fmi_parameters for n, u in toml.units.items()
+    }
+    ref = run_scenario(toml, tmp_path / "t", progress=False, figures=False)
     with xr.open_dataset(tmp_path / "r" / "timeseries.nc") as got:
         for name in GEAR_SIGNALS:
             want = ref.arrays["values"][:, ref.names.index(name)]
