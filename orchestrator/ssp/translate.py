@@ -304,8 +304,13 @@ def scenario_data(
 _BARE = re.compile(r"^[A-Za-z0-9_-]+$")
 
 
+def _string(v: str) -> str:
+    """A TOML basic string (JSON's escapes are TOML's; DEL must be escaped too)."""
+    return json.dumps(v, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
 def _key(k: str) -> str:
-    return k if _BARE.match(k) else json.dumps(k, ensure_ascii=False)
+    return k if _BARE.match(k) else _string(k)
 
 
 def _toml_value(v: Any) -> str:
@@ -316,7 +321,7 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, float):
         return repr(v)
     if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
+        return _string(v)
     if isinstance(v, list):
         if len(v) > 3:
             return "[\n" + "".join(f"    {_toml_value(x)},\n" for x in v) + "]"

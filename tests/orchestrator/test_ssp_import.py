@@ -6,6 +6,7 @@ our own export round-trips to the same numbers as the TOML scenario."""
 from __future__ import annotations
 
 import shutil
+import tomllib
 import zipfile
 from pathlib import Path
 
@@ -17,7 +18,7 @@ from gearcosim.run import run_scenario
 from gearcosim.scenario import ScenarioError, load_scenario
 from gearcosim.scenario.load import scenario_from_text
 from gearcosim.ssp import load_ssp, read_ssp
-from gearcosim.ssp.translate import scenario_data
+from gearcosim.ssp.translate import scenario_data, toml_text
 
 REPO = Path(__file__).resolve().parents[2]
 HEAD = """<?xml version="1.0" encoding="UTF-8"?>
@@ -409,3 +410,22 @@ def test_our_export_round_trips_to_the_toml_run(tmp_path, capsys):
             want = ref.arrays["values"][:, ref.names.index(name)]
             assert got[name].shape == want.shape
             assert np.max(np.abs(got[name].values - want)) <= 1e-6 * np.max(np.abs(want)), name
+
+
+def test_the_scenario_text_reads_back_as_the_data():
+    data = {
+        "scenario": {"name": 'a "quoted" name\twith\nbreaks \x7f and ü', "backend": "fmu"},
+        "time": {"start": -0.0, "stop": 1e16, "step": 5e-324},
+        "units": {
+            "crane one": {
+                "fmu": "/x/y.fmu",
+                "parameters": {"Spring_Joint.k": 0.005, "p_Crane.e[1]": 2, "on": True, "s": "\\"},
+                "inputs": {"u": -1.5},
+            }
+        },
+        "coupling": {
+            "connections": ["crane one.y -> b.u", "a.b -> c.d", "e.f -> g.h", "i.j -> k.l"],
+            "linear": {"b.u": {"factor": 2.0, "offset": -1.0}},
+        },
+    }
+    assert tomllib.loads(toml_text(data, "a header\nof two lines")) == data
