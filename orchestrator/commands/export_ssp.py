@@ -72,6 +72,12 @@ def _run(args: argparse.Namespace) -> int:
         print(
             "note: the scenario's [sweep] table is not part of the SSP (one operating point)", file=sys.stderr
         )
+    for name in scenario.input_tables():
+        print(
+            f"note: the input table of unit {name!r} is not part of the SSP: a host (and "
+            "'gearcosim run' of the file) gives those inputs their FMU start values",
+            file=sys.stderr,
+        )
     path = export_ssp(scenario, args.out)
     print(path)
     return 0
