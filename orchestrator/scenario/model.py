@@ -147,7 +147,9 @@ def scenario_summary(s: Scenario) -> str:
             )
         )
     lines.append(
-        f"  {len(s.connections)} connections, {len(s.outputs)} recorded variables"
+        f"  {len(s.connections)} connections"
+        + (f" ({n} with a linear transformation)" if (n := sum(c.linear for c in s.connections)) else "")
+        + f", {len(s.outputs)} recorded variables"
         + (f", sweep over {s.sweep.get('parameter')}" if s.sweep else "")
     )
     return "\n".join(lines)

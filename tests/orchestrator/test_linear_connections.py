@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from gearcosim.export import export_ssp
 from gearcosim.run import run_scenario
-from gearcosim.scenario import ScenarioError, load_scenario
+from gearcosim.scenario import ScenarioError, load_scenario, scenario_summary
 from gearcosim.ssp import load_ssp
 
 PAIR = """
@@ -70,6 +70,7 @@ def test_the_master_applies_factor_and_offset(types_fmu, tmp_path):
     back = load_ssp(export_ssp(load_scenario(path), tmp_path / "lin.ssp"))
     (c,) = back.connections
     assert (c.source, c.target, c.factor, c.offset) == ("a.y", "b.u", 2.0, -1.0)
+    assert "(1 with a linear transformation)" in scenario_summary(back)  # gearcosim validate
 
 
 @pytest.mark.fmu
