@@ -8,12 +8,14 @@ SSP element:
 - a parameter binding naming no variable of the FMU (SSP would ignore it; we refuse it, as a
   misspelt scenario key is refused), a value of another type than the variable's (an Integer may
   set a Real), a start value of a connected input, of an output or of a local variable (a scenario
-  sets parameters and constant inputs only);
+  sets parameters and constant inputs only); an input neither connected nor bound keeps its FMU
+  start value (FMI), written as a constant input, and one without a start value is refused;
 - a Real value or connection whose units differ and cannot be converted: a value is converted, a
   connection gets the conversion as its linear transformation (``ssc:BaseUnit`` factor and offset of
-  both units; ``[coupling.linear]``), refused between units of different quantities or units the
-  file does not define, and together with a ``ssc:LinearTransformation`` (whose order with the
-  conversion is not defined here); a transformation into an input that is not Real;
+  both units, defined in the SSD, else in an FMU's ``UnitDefinitions``; ``[coupling.linear]``);
+  refused between units of different quantities or units nobody defines, and together with a
+  ``ssc:LinearTransformation`` (whose order with the conversion is not defined here); a
+  transformation into an input that is not Real;
 - an ``osp:StepSizeHint`` other than the communication step;
 - a system with no unit order in which only the first unit is fed by later units (the block
   iteration's leader).
@@ -34,11 +36,33 @@ from gearcosim.scenario.values import describe
 from gearcosim.ssp.safe_xml import Refusals, parse_xml
 from gearcosim.ssp.ssd import Binding, SspSystem, UnitDef
 
-__all__ = ["leader_order", "scenario_data", "toml_text"]
+__all__ = ["fmu_units", "leader_order", "scenario_data", "toml_text"]
+
+_BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
-def fmu_interface(path: Path, element: str, bad: Refusals) -> Interface | None:
-    """The interface of a component's FMU, or None after refusing it (FMI 1.0 or 3.0, unreadable)."""
+def fmu_units(root: Any) -> dict[str, UnitDef]:
+    """The ``UnitDefinitions`` of an FMI 2.0 model description (root element): the same base-unit
+    exponents, factor and offset as SSP's ``ssc:BaseUnit``; a definition it cannot read is left out."""
+    out = {}
+    for u in root.iterfind("UnitDefinitions/Unit"):
+        b = u.find("BaseUnit")
+        try:
+            exps = tuple(int(b.get(k, "0")) if b is not None else 0 for k in _BASE)
+            factor, offset = (
+                (float(b.get("factor", "1")), float(b.get("offset", "0"))) if b is not None else (1, 0)
+            )
+        except ValueError:
+            continue
+        out[u.get("name", "")] = UnitDef(exps, factor, offset)
+    return out
+
+
+def fmu_interface(
+    path: Path, element: str, bad: Refusals, units: dict[str, UnitDef] | None = None
+) -> Interface | None:
+    """The interface of a component's FMU, or None after refusing it (FMI 1.0 or 3.0, unreadable);
+    ``units`` gets the FMU's unit definitions that it does not hold yet (the SSD's win)."""
     try:
         with zipfile.ZipFile(path) as z:
             root = parse_xml(z.read("modelDescription.xml"), f"{path.name}!modelDescription.xml")
@@ -56,6 +80,9 @@ def fmu_interface(path: Path, element: str, bad: Refusals) -> Interface | None:
             "here" + (" (FMI 3.0 units are not supported yet)" if version.startswith("3") else ""),
         )
         return None
+    for name, unit in fmu_units(root).items():
+        if units is not None:
+            units.setdefault(name, unit)
     try:
         return describe_fmu(path)
     except UnitError as exc:
@@ -183,12 +210,13 @@ def scenario_data(
         Component name -> the ``fmu`` value to write (default: the absolute path).
     """
     units: dict[str, dict[str, Any]] = {}
+    unit_defs = dict(system.units)  # the SSD's, then those of the FMUs
     ifaces: dict[str, Interface] = {}
     fed = {link.target for link in system.links}
     for name, comp in system.components.items():
         if name not in fmus:
             continue
-        iface = fmu_interface(fmus[name], comp.element, bad)
+        iface = fmu_interface(fmus[name], comp.element, bad, unit_defs)
         if iface is None:
             continue
         ifaces[name] = iface
@@ -210,7 +238,7 @@ def scenario_data(
                 continue
             try:
                 con = comp.connectors.get(b.name)
-                value = _value(b, var, (con.unit if con is not None else None) or var.unit, system.units)
+                value = _value(b, var, (con.unit if con is not None else None) or var.unit, unit_defs)
             except ValueError as exc:
                 bad.add(el, str(exc))
                 continue
@@ -264,7 +292,7 @@ def scenario_data(
             con = system.components[u].connectors.get(v)
             var = ifaces[u].variables.get(v)
             ends.append((con.unit if con is not None and con.unit else None) or (var.unit if var else ""))
-        got = _linear(link, ends, ifaces[tu].variables.get(tv), system.units)
+        got = _linear(link, ends, ifaces[tu].variables.get(tv), unit_defs)
         if isinstance(got, str):
             bad.add(link.element, got)
         elif got != (1.0, 0.0):

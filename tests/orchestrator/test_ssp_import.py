@@ -18,7 +18,9 @@ from gearcosim.run import run_scenario
 from gearcosim.scenario import ScenarioError, load_scenario
 from gearcosim.scenario.load import scenario_from_text
 from gearcosim.ssp import load_ssp, read_ssp
-from gearcosim.ssp.translate import scenario_data, toml_text
+from gearcosim.ssp.safe_xml import parse_xml
+from gearcosim.ssp.ssd import UnitDef
+from gearcosim.ssp.translate import fmu_units, scenario_data, toml_text
 
 REPO = Path(__file__).resolve().parents[2]
 HEAD = """<?xml version="1.0" encoding="UTF-8"?>
@@ -429,3 +431,18 @@ def test_the_scenario_text_reads_back_as_the_data():
         },
     }
     assert tomllib.loads(toml_text(data, "a header\nof two lines")) == data
+
+
+def test_the_units_an_fmu_defines_are_read_as_the_ssd_units():
+    md = (
+        b'<fmiModelDescription fmiVersion="2.0"><UnitDefinitions>'
+        b'<Unit name="mm"><BaseUnit m="1" factor="0.001"/></Unit>'
+        b'<Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>'
+        b'<Unit name="bad"><BaseUnit m="x"/></Unit>'
+        b"</UnitDefinitions></fmiModelDescription>"
+    )
+    units = fmu_units(parse_xml(md, "md"))
+    assert units == {
+        "mm": UnitDef((0, 1, 0, 0, 0, 0, 0, 0), 0.001, 0.0),
+        "degC": UnitDef((0, 0, 0, 0, 1, 0, 0, 0), 1.0, 273.15),
+    }
