@@ -28,9 +28,16 @@ test: install
 test-fast: install
 	$(PY) -m pytest -q -m "not slow and not fmu"
 
+# mypy ([tool.mypy] in pyproject.toml) finds the packages through the links in build/mypy: it reads no
+# import hook, so not the editable install's mapping of gearcosim to orchestrator/.
 lint: install
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	mkdir -p build/mypy
+	ln -sfn ../../orchestrator build/mypy/gearcosim
+	ln -sfn ../../fmus/ersfd_damper/ersfd build/mypy/ersfd
+	ln -sfn ../../fmus/gear_8dof/gearpair build/mypy/gearpair
+	$(VENV)/bin/mypy
 
 # The HTML site of docs/ into build/docs (open build/docs/index.html): the pages, the API reference from
 # the docstrings, and the tutorials, executed on every build. Any warning fails it (docs/conf.py). -E:
