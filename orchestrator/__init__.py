@@ -32,6 +32,7 @@ def _drop_stale_kernels() -> None:
     if env is None:
         return
     spec = importlib.util.spec_from_file_location("gearcosim._gcs_fmu_env", env)
+    assert spec is not None and spec.loader is not None  # a .py file: the source loader
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     for name in KERNEL_PACKAGES:

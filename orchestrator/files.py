@@ -40,20 +40,20 @@ __all__ = [
 MAX_UNPACKED_BYTES = 2**30
 
 
-def write_atomic(path: str | Path, write: Callable[[Path], None]) -> Path:
+def write_atomic(path: str | Path, write: Callable[[Path], object]) -> Path:
     """Write a file through ``write(tmp_path)``, flush it to the disk and move it into place atomically."""
     return write_atomic_group([(path, write)])[0]
 
 
-def write_atomic_group(files: Sequence[tuple[str | Path, Callable[[Path], None]]]) -> list[Path]:
+def write_atomic_group(files: Sequence[tuple[str | Path, Callable[[Path], object]]]) -> list[Path]:
     """Write several files as :func:`write_atomic` does, all or none: each is written to its temporary
     name and flushed first, and only when every one succeeded are they moved into place (a full disk
     half-way leaves the earlier versions of all of them)."""
     staged: list[tuple[Path, Path]] = []
     mode = file_mode()
     try:
-        for path, write in files:
-            path = Path(path)
+        for name, write in files:
+            path = Path(name)
             fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
             try:
                 os.fchmod(fd, mode)  # mkstemp makes it 0600; a result file is an ordinary file
@@ -68,12 +68,12 @@ def write_atomic_group(files: Sequence[tuple[str | Path, Callable[[Path], None]]
                 if exc.errno is not None and exc.filename in (None, tmp, Path(tmp)):
                     raise OSError(exc.errno, exc.strerror, str(path)) from exc
                 raise
-        for path, tmp in staged:
-            os.replace(tmp, path)
+        for path, staged_tmp in staged:
+            os.replace(staged_tmp, path)
     finally:
-        for _, tmp in staged:
-            if tmp.exists():
-                tmp.unlink()
+        for _, staged_tmp in staged:
+            if staged_tmp.exists():
+                staged_tmp.unlink()
     return [path for path, _ in staged]
 
 

@@ -198,7 +198,7 @@ class _StderrHandler(logging.StreamHandler):
     one that was replaced and closed since."""
 
     @property
-    def stream(self) -> Any:  # type: ignore[override]
+    def stream(self) -> Any:
         return sys.stderr
 
     @stream.setter

@@ -286,7 +286,7 @@ def build_c_fmu(
             files[f"sources/{name}"] = content
         for name in FMI_HEADERS[fmi_version]:
             files[f"sources/{name}"] = fmi_headers / name
-        for name, content in (resources or {}).items():
-            files[f"resources/{name}"] = content
+        for name, resource in (resources or {}).items():
+            files[f"resources/{name}"] = resource
         files.update(extra_files or {})
         return write_fmu(fmu_path, files)

@@ -207,6 +207,7 @@ def load_slave_class(builtin: str) -> type:
                 f"cannot load the built-in unit {builtin!r}: missing {script} ({REINSTALL_HINT})"
             )
         spec = importlib.util.spec_from_file_location(script.stem, script)
+        assert spec is not None and spec.loader is not None  # a .py file: the source loader
         module = importlib.util.module_from_spec(spec)
         sys.modules[script.stem] = module
         try:

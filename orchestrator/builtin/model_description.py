@@ -148,15 +148,17 @@ def _insert(root: ET.Element, element: ET.Element) -> None:
 
 
 def _add_dependencies(root: ET.Element, dependencies: Mapping[str, Sequence[str]]) -> None:
-    variables = list(root.find("ModelVariables"))
+    model_variables = root.find("ModelVariables")
+    assert model_variables is not None  # in every modelDescription.xml
+    variables = list(model_variables)
     index = {sv.get("name"): i + 1 for i, sv in enumerate(variables)}
-    inputs = [sv.get("name") for sv in variables if sv.get("causality") == "input"]
+    inputs = [sv.attrib["name"] for sv in variables if sv.get("causality") == "input"]
     unknown_names = set(dependencies) - set(index)
     if unknown_names:
         raise ValueError(f"OUTPUT_DEPENDENCIES names unknown outputs {sorted(unknown_names)}")
     outputs = root.find("ModelStructure/Outputs")
     for unknown in [] if outputs is None else outputs.findall("Unknown"):
-        name = variables[int(unknown.get("index")) - 1].get("name")
+        name = variables[int(unknown.attrib["index"]) - 1].attrib["name"]
         deps = list(dependencies.get(name, inputs))
         bad = [d for d in deps if d not in inputs]
         if bad:

@@ -60,7 +60,7 @@ __all__ = ["Channel", "Unit", "UnitError", "Variable", "describe_fmu", "describe
 
 #: C type of one value of each FMI 2.0 type (``fmi2TypesPlatform.h``: fmi2Integer and fmi2Boolean are
 #: ``int``, fmi2String is ``const char*``).
-_C_TYPES = {
+_C_TYPES: dict[str, type[ctypes._SimpleCData[Any]]] = {
     "Real": ctypes.c_double,
     "Integer": ctypes.c_int,
     "Boolean": ctypes.c_int,

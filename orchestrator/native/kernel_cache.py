@@ -60,7 +60,8 @@ def source_digest(paths: Iterable[str | os.PathLike]) -> str:
 def _locator_classes() -> list[Any]:
     from numba.core import caching
 
-    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    # numba before 0.61 names it _CacheImpl, which the installed numba's types no longer have
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl  # type: ignore[attr-defined]
     return impl._locator_classes
 
 

@@ -222,7 +222,7 @@ class CosimBackend(Backend):
         """The master's run state with every unit's serialized FMU state
         (:meth:`~gearcosim.cosim.Master.get_run_state`), the steps done and the contact counters."""
         state = {f"master/{k}": v for k, v in self.master.get_run_state().items()}
-        state["steps_done"] = np.int64(self.steps_done)
+        state["steps_done"] = np.array(self.steps_done, dtype=np.int64)  # 0-d, as the resume file gives it back
         return {**state, **self._watch_state()}
 
     def set_run_state(self, state: dict[str, np.ndarray]) -> None:
@@ -441,7 +441,7 @@ class NativeBackend(Backend):
         end on recorded steps), their times, the chunks' lengths, the steps done, the integration
         path and the contact counters."""
         return {
-            "steps_done": np.int64(self.steps_done),
+            "steps_done": np.array(self.steps_done, dtype=np.int64),
             "chunks": np.array([len(t) for t in self._ts], dtype=np.int64),
             "ts": np.concatenate(self._ts),
             "ys": np.concatenate(self._ys),

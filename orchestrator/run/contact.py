@@ -165,7 +165,7 @@ class ContactWatch:
             "counts": np.array([self.counts[u] for u in units], dtype=np.int64),
             "first_t": np.array(first, dtype=np.float64),
             "max_eps": np.array([self.max_eps[u] for u in units], dtype=np.float64),
-            "warned": np.bool_(self._warned),
+            "warned": np.array(self._warned),  # 0-d, as the resume file gives it back
         }
 
     def set_state(self, state: Mapping[str, np.ndarray]) -> None:

@@ -70,7 +70,7 @@ def environment() -> dict[str, Any]:
     """Python, platform, package versions and git revision."""
     from importlib.metadata import PackageNotFoundError, version
 
-    versions = {}
+    versions: dict[str, str | None] = {}
     for name in ("gearcosim", *PACKAGES):
         try:
             versions[name] = version(name)

@@ -194,8 +194,10 @@ def resume_state_writer(
         raise ValueError("a backend's state may not use the name 'header'")
 
     def write(path: Path) -> None:
+        # Any: numpy's stubs check every ** keyword against savez's own allow_pickle (a bool) too
+        named: dict[str, Any] = {"header": np.array(header), **arrays}
         with open(path, "wb") as fh:  # a file object: np.savez would append ".npz" to a name
-            np.savez(fh, header=np.array(header), **arrays)
+            np.savez(fh, **named)
 
     return write
 

@@ -54,7 +54,7 @@ def format_value(value: Any) -> str:
 
 #: Keys that state one thing in two forms: an override of one replaces the file's other
 #: (``--set time.step=8e-6`` on a scenario that gives ``steps_per_mesh_period``).
-ALTERNATIVE_FORMS = {
+ALTERNATIVE_FORMS: dict[tuple[str, ...], tuple[str, str]] = {
     ("time", "step"): ("time", "steps_per_mesh_period"),
     ("time", "steps_per_mesh_period"): ("time", "step"),
     ("time", "stop"): ("time", "n_mesh_periods"),
@@ -69,8 +69,8 @@ def apply_overrides(data: dict[str, Any], overrides: Sequence[str]) -> dict[str,
     form the file gives; overriding both forms is left to the validator to refuse."""
     data = copy.deepcopy(data)
     keys = {tuple(i.split("=", 1)[0].strip().split(".")) for i in overrides if "=" in i}
-    for key in keys:
-        other = ALTERNATIVE_FORMS.get(key)
+    for form in keys:
+        other = ALTERNATIVE_FORMS.get(form)
         if other is not None and other not in keys and isinstance(data.get(other[0]), dict):
             data[other[0]].pop(other[1], None)
     units = data.get("units", {}) if isinstance(data.get("units"), dict) else {}

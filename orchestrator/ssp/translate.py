@@ -237,8 +237,9 @@ def scenario_data(
                 bad.add(el, f"no variable {b.name!r} in {fmus[name].name} (its parameters: {pnames})")
                 continue
             try:
-                con = comp.connectors.get(b.name)
-                value = _value(b, var, (con.unit if con is not None else None) or var.unit, unit_defs)
+                connector = comp.connectors.get(b.name)
+                con_unit = connector.unit if connector is not None else None
+                value = _value(b, var, con_unit or var.unit, unit_defs)
             except ValueError as exc:
                 bad.add(el, str(exc))
                 continue
@@ -289,9 +290,10 @@ def scenario_data(
             continue
         ends = []
         for u, v in ((su, sv), (tu, tv)):
-            con = system.components[u].connectors.get(v)
+            connector = system.components[u].connectors.get(v)
             var = ifaces[u].variables.get(v)
-            ends.append((con.unit if con is not None and con.unit else None) or (var.unit if var else ""))
+            con_unit = connector.unit if connector is not None and connector.unit else None
+            ends.append(con_unit or (var.unit if var else ""))
         got = _linear(link, ends, ifaces[tu].variables.get(tv), unit_defs)
         if isinstance(got, str):
             bad.add(link.element, got)

@@ -64,7 +64,8 @@ def point_path(out: Path, chain: str, i: int) -> Path:
 def write_point(path: Path, res: Mapping[str, Any], meta: Mapping[str, Any]) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.stem + f".tmp{os.getpid()}.npz")
-    arrays = {k: np.asarray(v) for k, v in res.items() if k != "scalars"}
+    # Any: numpy's stubs check every ** keyword against savez's own allow_pickle (a bool) too
+    arrays: dict[str, Any] = {k: np.asarray(v) for k, v in res.items() if k != "scalars"}
     scalars = dict(res.get("scalars", {}))
     scalars.update(meta)
     with open(tmp, "wb") as fh:
