@@ -278,7 +278,7 @@ def build_fmu(
     if missing:
         raise BuiltinError(f"cannot build {name}: missing {', '.join(missing)} ({REINSTALL_HINT})")
     cached = out_dir is None
-    out = fmu_cache_dir(name, surrogate) if cached else Path(out_dir).expanduser()
+    out = fmu_cache_dir(name, surrogate) if out_dir is None else Path(out_dir).expanduser()
     fmu = out / f"{name}.fmu"
     damaged = None
     if not force and (fmu.is_file() if cached else not is_stale(fmu, source)):

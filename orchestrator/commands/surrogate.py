@@ -180,7 +180,9 @@ def _check(args: argparse.Namespace) -> int:
     else:
         sur = for_params(params, film=film, grid=grid, retrain=args.retrain, log=say)
     with step(f"loading the surrogate {sur.hash[:16]} (the first time: compiling its kernels, cached after)"):
-        sur.evaluate(0.1 * sur.params.c1, 0.0, 0.0, 1e-3)  # compiles here, not inside the timed checks
+        c1 = sur.params.c1
+        assert c1 is not None  # ERSFDParams.__post_init__ fills it in
+        sur.evaluate(0.1 * c1, 0.0, 0.0, 1e-3)  # compiles here, not inside the timed checks
     from ersfd import ERSFD
 
     full = ERSFD(sur.params, grid=sur.grid, film=sur.film)

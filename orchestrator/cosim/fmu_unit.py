@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from gearcosim.cosim.interface import Interface, UnitError, UnitTerminated, Variable, describe_fmu
@@ -153,7 +153,8 @@ class FmuUnit(Unit):
     def _get_channel(self, channel: Channel) -> np.ndarray | list[str]:
         self._typed_fn[channel.type][1](self._component, channel._c_vr, len(channel), channel._c_val)
         if channel.type == "String":
-            return [fmi_text(v) for v in channel._c_val]  # copies: the FMU owns the C strings
+            # copies: the FMU owns the C strings (a String channel's values are c_char_p: bytes or None)
+            return [fmi_text(cast("bytes | None", v)) for v in channel._c_val]
         if channel.type == "Boolean":
             return channel._np_val != 0
         return channel._np_val.copy()

@@ -311,10 +311,10 @@ class Master:
         self._tables: list[tuple[Unit, TimedInputs, list[tuple[Channel, list[int]]]]] = []
         for uname, table in (input_tables or {}).items():
             u = self.by_name[uname]
-            names = list(table.names)
+            table_names = list(table.names)
             chans = [
-                (u.channel(group, vtype), [names.index(g) for g in group])
-                for vtype, group in by_type(u.variables, names).items()
+                (u.channel(group, vtype), [table_names.index(g) for g in group])
+                for vtype, group in by_type(u.variables, table_names).items()
             ]
             self._tables.append((u, table, chans))
         # How values move: Reals alone take the fast path; units with non-Real couplings or

@@ -43,7 +43,7 @@ import ctypes
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from gearcosim.cosim.interface import (
@@ -60,13 +60,13 @@ __all__ = ["Channel", "Unit", "UnitError", "Variable", "describe_fmu", "describe
 
 #: C type of one value of each FMI 2.0 type (``fmi2TypesPlatform.h``: fmi2Integer and fmi2Boolean are
 #: ``int``, fmi2String is ``const char*``).
-_C_TYPES: dict[str, type[ctypes._SimpleCData[Any]]] = {
+_C_TYPES: dict[str, type[ctypes.c_double | ctypes.c_int | ctypes.c_char_p]] = {
     "Real": ctypes.c_double,
     "Integer": ctypes.c_int,
     "Boolean": ctypes.c_int,
     "String": ctypes.c_char_p,
 }
-_NP_TYPES = {"Real": np.float64, "Integer": np.intc, "Boolean": np.intc}
+_NP_TYPES: dict[str, type[np.generic]] = {"Real": np.float64, "Integer": np.intc, "Boolean": np.intc}
 
 
 class Channel:
@@ -92,7 +92,9 @@ class Channel:
         if type == "String":
             self._np_val = np.zeros(0)
         else:
-            self._np_val = np.frombuffer(self._c_val, dtype=_NP_TYPES[type]) if n else np.zeros(0)
+            # a ctypes array exports the buffer protocol; numpy's stubs list only bytes-like types
+            buffer = cast(Any, self._c_val)
+            self._np_val = np.frombuffer(buffer, dtype=_NP_TYPES[type]) if n else np.zeros(0)
 
     def __len__(self) -> int:
         return len(self.names)
@@ -155,7 +157,7 @@ class Unit(ABC):
         start_time: float,
         stop_time: float | None,
         parameters: Mapping[str, Any],
-        in_initialization: Callable[[Unit], None] | None = None,
+        in_initialization: Callable[[Unit], object] | None = None,
     ) -> None:
         """Instantiate, set parameters and run initialization mode.
 

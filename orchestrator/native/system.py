@@ -269,11 +269,12 @@ class CoupledSystem:
         cached = getattr(self, "_hooks", None)
         if cached is not None and cached[0] is self.damper_p and cached[1] is self.damper_g:
             return cached[2]
-        hooks = [_numba_hook(d) for d in (self.damper_p, self.damper_g)]
-        if any(h is None for h in hooks):
+        hook_p, hook_g = [_numba_hook(d) for d in (self.damper_p, self.damper_g)]
+        out: tuple[Any, Any, Any, Any] | None
+        if hook_p is None or hook_g is None:
             out = None
         else:
-            (fp, dp), (fg, dg) = hooks
+            (fp, dp), (fg, dg) = hook_p, hook_g
             if fp is fg and _same_array(dp, dg):
                 dg = dp
             out = (fp, dp, fg, dg)

@@ -222,7 +222,8 @@ class CosimBackend(Backend):
         """The master's run state with every unit's serialized FMU state
         (:meth:`~gearcosim.cosim.Master.get_run_state`), the steps done and the contact counters."""
         state = {f"master/{k}": v for k, v in self.master.get_run_state().items()}
-        state["steps_done"] = np.array(self.steps_done, dtype=np.int64)  # 0-d, as the resume file gives it back
+        # 0-d, as the resume file gives it back
+        state["steps_done"] = np.array(self.steps_done, dtype=np.int64)
         return {**state, **self._watch_state()}
 
     def set_run_state(self, state: dict[str, np.ndarray]) -> None:

@@ -38,7 +38,8 @@ def root_causes_once(
     broken = [u for u in raw if u not in units] if isinstance(raw, dict) else []
     if not broken:
         return issues
-    root = {}  # broken unit -> index of its own problem
+    assert isinstance(raw, dict)  # broken units come from a table of units
+    root: dict[str, int] = {}  # broken unit -> index of its own problem
     for i, (key, _) in enumerate(issues):
         for u in broken:
             if key in (f"units.{u}", f"units.{u}.fmu"):

@@ -211,6 +211,8 @@ def _entry(builtin: str | None, var: Variable, names: Mapping[str, Any]) -> Para
     choices = tuple(s.strip() for s in bracket.split("|")) if "|" in bracket else ()
     unit = "" if choices else (bracket or var.unit)
     bound: Bound | None = parameter_bound(builtin, var.name)
+    lo: float | None
+    hi: float | None
     if bound is not None:
         unit = unit or bound.unit
         lo, hi, zero, text_range = bound.lo, bound.hi, bound.zero, bound.allowed()

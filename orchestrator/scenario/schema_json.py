@@ -193,7 +193,7 @@ def _master() -> dict[str, Any]:
 
 
 def _unit(builtin_parameters: Mapping[str, Sequence[Parameter]]) -> dict[str, Any]:
-    extra = {
+    extra: dict[str, dict[str, Any]] = {
         "fmu": {"anyOf": [{"enum": list(BUILTIN_UNITS)}, {"type": "string", "pattern": r"\S"}]},
         "input_table": {
             "properties": {

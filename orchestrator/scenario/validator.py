@@ -34,9 +34,9 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_fmu_only, load_slave_class
 from gearcosim.cosim.fmu_unit import FmuUnit
@@ -112,7 +112,7 @@ class Validator:
     def fail(self, key: str, reason: str) -> None:
         self.issues.append((key, reason))
 
-    def unknown(self, key: str, name: str, allowed: Sequence[str]) -> None:
+    def unknown(self, key: str, name: str, allowed: Iterable[str]) -> None:
         close = difflib.get_close_matches(name, list(allowed), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         home = next((t for t, spec in SCHEMA.items() if isinstance(spec, dict) and name in spec), None)
@@ -541,6 +541,7 @@ class Validator:
         if not gears:
             return None
         g = gears[0]
+        assert g.interface is not None  # the gears kept above have one
         rpm = g.fmi_parameters.get("speed_rpm", g.interface.variables["speed_rpm"].start)
         teeth = g.fmi_parameters.get("n_teeth_p", g.interface.variables["n_teeth_p"].start)
         if (
@@ -605,7 +606,7 @@ class Validator:
                 for v in s.interface.variables.values()
                 if v.causality == "output"
             ]
-        out = []
+        out: list[str] = []
         if not isinstance(names, list):
             return out
         for i, n in enumerate(names):
@@ -669,7 +670,8 @@ class Validator:
                 unit = (
                     InProcessUnit(uname, load_slave_class(spec.builtin))
                     if spec.builtin and not is_fmu_only(spec.builtin)
-                    else FmuUnit(uname, spec.path, interface=spec.interface)
+                    # not in-process: the FMU file is there (UnitSpec.path is None only in-process)
+                    else FmuUnit(uname, cast(Path, spec.path), interface=spec.interface)
                 )
             except Exception as exc:
                 self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")
