@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import os
 import shutil
+from functools import partial
 from pathlib import Path
 
 from gearcosim.files import write_atomic
@@ -135,5 +136,5 @@ def copy_examples(out: str | os.PathLike, force: bool = False) -> list[tuple[Pat
         if action != "unchanged":
             dst.parent.mkdir(parents=True, exist_ok=True)
             # a new file moved over the name: a symbolic link there is replaced, its target untouched
-            write_atomic(dst, lambda tmp, src=src: shutil.copyfile(src, tmp))
+            write_atomic(dst, partial(shutil.copyfile, src))
     return [(dst, action) for _, dst, action in plan]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -476,7 +477,8 @@ def _saturating_dampers(
 ) -> tuple[ContactWatch | None, dict[str, Callable[[], np.ndarray]]]:
     """The built-in damper units with ``contact = "saturate"`` and, per unit, how to read the journal
     position it sees (the outputs connected to its ``x`` and ``y``, or their constant inputs)."""
-    kernels, journals = {}, {}
+    kernels: dict[str, Any] = {}
+    journals: dict[str, Callable[[], np.ndarray]] = {}
     feeds = {c.target: c for c in scenario.connections}
     for name, spec in scenario.units.items():
         if spec.builtin != "ersfd_damper" or spec.interface is None:
@@ -484,21 +486,33 @@ def _saturating_dampers(
         if spec.fmi_parameters.get("contact", spec.interface.variables["contact"].start) != "saturate":
             continue
         kernels[name] = damper_kernel(spec.fmi_parameters)
-        readers = []
+        readers: list[Callable[[], float]] = []
         for var in ("x", "y"):
             conn = feeds.get(f"{name}.{var}")
             if conn is None:
                 value = float(spec.inputs.get(var, 0.0))
-                readers.append(lambda v=value: v)
+                readers.append(partial(float, value))
             else:
                 u = master.by_name[conn.source_unit]
                 ch = u.channel([conn.source_var])
                 if conn.linear:  # the value the damper gets
-                    readers.append(lambda u=u, ch=ch, c=conn: c.factor * float(u.get_real(ch)[0]) + c.offset)
+                    readers.append(partial(_read_linear, u, ch, conn.factor, conn.offset))
                 else:
-                    readers.append(lambda u=u, ch=ch: float(u.get_real(ch)[0]))
-        journals[name] = lambda r=tuple(readers): np.array([f() for f in r])
+                    readers.append(partial(_read, u, ch))
+        journals[name] = partial(_read_all, tuple(readers))
     return (ContactWatch(kernels) if kernels else None), journals
+
+
+def _read(u: Unit, ch: Any) -> float:
+    return float(u.get_real(ch)[0])
+
+
+def _read_linear(u: Unit, ch: Any, factor: float, offset: float) -> float:
+    return factor * float(u.get_real(ch)[0]) + offset
+
+
+def _read_all(readers: tuple[Callable[[], float], ...]) -> np.ndarray:
+    return np.array([f() for f in readers])
 
 
 def make_backend(scenario: Scenario) -> Backend:

@@ -35,6 +35,7 @@ import difflib
 import math
 import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
+from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
@@ -46,6 +47,7 @@ from gearcosim.cosim.master import Connection, MasterSettings
 from gearcosim.cosim.settings import SettingError
 from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
+from gearcosim.cosim.units import Unit
 from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.dependents import root_causes_once, root_message
 from gearcosim.scenario.fmufile import binary_problem
@@ -683,7 +685,7 @@ class Validator:
                         0.0,
                         None,
                         spec.fmi_parameters,
-                        in_initialization=lambda u, s=spec: [u.set_value(k, v) for k, v in s.inputs.items()],
+                        in_initialization=partial(_set_inputs, inputs=spec.inputs),
                     )
             except FmuUnpackError as exc:  # not the parameters: the FMU file or the disk
                 self.fail(f"units.{uname}.fmu", str(exc))
@@ -699,3 +701,9 @@ class Validator:
                 self.fail(where, f"refused by the unit: {message}")
             finally:
                 unit.terminate()
+
+
+def _set_inputs(unit: Unit, inputs: Mapping[str, Any]) -> None:
+    """A unit's constant inputs, set in its initialisation mode."""
+    for k, v in inputs.items():
+        unit.set_value(k, v)
