@@ -193,7 +193,7 @@ def _modes(args: argparse.Namespace) -> int:
     crits = critical_speeds(pair, (lo, hi), orders, film_K, film_C)
     coupled = [c for c in crits if c.mesh_coupled]
     coupled1 = [c for c in coupled if c.order == 1.0]
-    comparison = []
+    comparison: list[dict[str, Any]] = []  # JSON records (the --json output)
     for r in SOURCE_CRITICALS_RPM:
         near = min(coupled1, key=lambda c: abs(c.rpm - r), default=None)
         any_order = min(coupled, key=lambda c: abs(c.rpm - r), default=None)

@@ -97,7 +97,8 @@ class TimedInputs(Protocol):
         The inputs, FMU variable names.
     """
 
-    names: Sequence[str]
+    @property
+    def names(self) -> Sequence[str]: ...
 
     def values_at(self, t: float, after_event: bool) -> Sequence[Any]:
         """The values at time ``t`` (s), one per name, of the variable's type. At a time listed twice

@@ -107,6 +107,7 @@ def _fmu_files(scenario: Scenario) -> dict[str, Path]:
     for name in scenario.order:
         spec = scenario.units[name]
         if bundled_value(spec) is not None:  # self-contained: the FMU carries the unit's surrogate file
+            assert spec.surrogate is not None  # bundled_value is None without one
             out[name] = build_fmu("ErsfdDamper", surrogate=spec.surrogate.path)
         else:
             out[name] = spec.path if spec.path is not None else builtin_fmu_path(spec.builtin)
@@ -135,6 +136,7 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
     connected = {c.source for c in scenario.connections} | {c.target for c in scenario.connections}
     for name in scenario.order:
         spec = scenario.units[name]
+        assert spec.interface is not None  # validated, with the units' interfaces
         comp = ET.SubElement(
             elements,
             _q("ssd", "Component"),
@@ -192,13 +194,12 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
         _q("ssd", "DefaultExperiment"),
         {"startTime": repr(float(scenario.start)), "stopTime": repr(float(scenario.stop))},
     )
-    ann = ET.SubElement(ET.SubElement(exp, _q("ssd", "Annotations")), _q("ssc", "Annotation"))
+    annotations = ET.SubElement(exp, _q("ssd", "Annotations"))
+    ann = ET.SubElement(annotations, _q("ssc", "Annotation"))
     ann.set("type", "com.opensimulationplatform")
     alg = ET.SubElement(ann, _q("osp", "Algorithm"))
     ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(float(scenario.step))})
-    ours = ET.SubElement(
-        exp.find(_q("ssd", "Annotations")), _q("ssc", "Annotation"), {"type": "org.gearcosim"}
-    )
+    ours = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": "org.gearcosim"})
     run = {"step": repr(float(scenario.step)), "recordEvery": str(scenario.record_every)}
     ours = ET.SubElement(ours, _q("gcs", "Experiment"), run)  # an annotation holds one element
     master = {
@@ -236,12 +237,12 @@ def export_ssp(scenario: Scenario, out: str | os.PathLike) -> Path:
             names[path] = f"resources/{stem}.fmu"
     sources = {unit: names[path] for unit, path in files.items()}
     tree = system_structure(scenario, sources)
+    root = tree.getroot()
+    assert root is not None  # system_structure builds the tree from its root element
 
     def write(tmp: Path) -> None:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
-            z.writestr(
-                "SystemStructure.ssd", ET.tostring(tree.getroot(), encoding="UTF-8", xml_declaration=True)
-            )
+            z.writestr("SystemStructure.ssd", ET.tostring(root, encoding="UTF-8", xml_declaration=True))
             for path, arc in names.items():
                 z.write(path, arc)
 

@@ -185,7 +185,7 @@ def study_claims(sweep_dir: str | Path) -> tuple[list[Claim], list[str]]:
         others = [c for c in (c15, c20) if c is not None]
         if others:
             claims.append(_amplitude_claim(ds, "0.25 mm: smallest amplitudes", c25, others, smaller=True))
-    if None not in (c15, c20, c25):
+    if c15 is not None and c20 is not None and c25 is not None:
         claims.append(_ptp7600_claim(ds, (c15, c20, c25)))
     if coarse:
         for cl in claims:

@@ -113,7 +113,8 @@ def continuation_section(
             branches.append((Path(d), json.loads(p.read_text())))
     if not branches:
         return []
-    changes, step = ([], 1.0)
+    changes: list[dict[str, Any]] = []
+    step = 1.0
     if sweep_dir is not None and (Path(sweep_dir) / "sweep.nc").exists():
         changes, step = brute_force_changes(sweep_dir, case or 0)
     lines = [

@@ -54,6 +54,7 @@ def case_modes(scenario: Any, speed_rpm: float | None = None) -> list[dict[str, 
     zeta) of the lateral modes below :data:`SUPPORT_BAND_HZ`, or the lowest two lateral modes).
     """
     spec: SweepSpec = sweep_spec(scenario)
+    assert spec.native is not None, "case_modes: a study with the native point function"
     rows = []
     for case in spec.cases:
         settings = dict(SweepSpec.case_parameters(case))

@@ -220,7 +220,8 @@ KINEMATIC_DAMPER_NOTE = (
 
 def _rings(base: dict[str, Any]) -> set[str]:
     """The ring models of the built-in ERSFD dampers of a resolved scenario (their defaults if unset)."""
-    units = base.get("units") if isinstance(base.get("units"), dict) else {}
+    raw_units = base.get("units")
+    units: dict[str, Any] = raw_units if isinstance(raw_units, dict) else {}
     return {
         str((u.get("parameters") or {}).get("ring", _default("ersfd_damper", "ring")))
         for u in units.values()
@@ -240,7 +241,8 @@ def study_identity(info: dict[str, Any], base: dict[str, Any]) -> list[str]:
         The resolved scenario data (``sweep_spec.json``'s ``base``); unset parameters are the units'
         defaults (:func:`gearcosim.scenario.parameters.parameters`).
     """
-    units = base.get("units") if isinstance(base.get("units"), dict) else {}
+    raw_units = base.get("units")
+    units: dict[str, Any] = raw_units if isinstance(raw_units, dict) else {}
     gears = [
         u.get("parameters") or {}
         for u in units.values()

@@ -178,6 +178,7 @@ class CosimBackend(Backend):
             self.t = t
             self.steps_done += 1
             for unit, read in self._journals.items():  # contact = "saturate": count the clamped steps
+                assert self.watch is not None  # journals come with their watch
                 self.watch.count(unit, np.array([t]), read()[None, :])
             on_step(t, self.steps_done, f"{stats.iterations} it/step")
 
@@ -295,6 +296,7 @@ class NativeBackend(Backend):
         n_total, every = s.n_steps, s.record_every
         chunk = max(every, (max(n_total // self.CHUNKS, 1) // every) * every)
         y = self._ys[-1][-1]
+        assert self.system is not None  # set by setup()
         refusal = self.system.pair.substep_refusal(s.step, self.n_substeps)  # the gear FMU's own rule
         if refusal is not None:
             if not self.HONOURS_SUBSTEPS:
@@ -349,6 +351,7 @@ class NativeBackend(Backend):
     def _check_blow_up(self, t_c: np.ndarray, y_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, str | None]:
         """Truncate a chunk before its first state that is not finite or has a displacement beyond
         :data:`BLOWN_UP_DISPLACEMENT` (returns the message with the numbers)."""
+        assert self.system is not None  # set by setup()
         names = self.system.pair.state_names  # the pair's: a damper's own state follows them
         disp = [i for i, n in enumerate(names) if not n.startswith(("v", "d", "theta"))]
         bad = ~np.isfinite(y_c[1:]).all(axis=1) | (np.abs(y_c[1:, disp]) > BLOWN_UP_DISPLACEMENT).any(axis=1)
@@ -396,6 +399,7 @@ class NativeBackend(Backend):
     def _check_contact(self, t_c: np.ndarray, y_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, str | None]:
         """Truncate a chunk before its first step beyond a contact limit under ``contact = "error"``
         (returns the refusal message), and count the steps beyond it under ``"saturate"``."""
+        assert self.system is not None and self.watch is not None  # set by setup()
         journals = {
             self.wiring["p"]: list(self.system.journal_p[:2]),
             self.wiring["g"]: list(self.system.journal_g[:2]),

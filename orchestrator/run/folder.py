@@ -127,8 +127,8 @@ class RunFolder:
             if v is not None
         }
         ds = xr.Dataset(data_vars, coords=coords, attrs=clean_attrs)
-        data = netcdf_bytes(ds)  # in memory first: HDF5 on a full disk can crash (gearcosim.files)
-        group: list[tuple[Path, Any]] = [(self.path / "timeseries.nc", lambda p: p.write_bytes(data))]
+        nc_bytes = netcdf_bytes(ds)  # in memory first: HDF5 on a full disk can crash (gearcosim.files)
+        group: list[tuple[Path, Any]] = [(self.path / "timeseries.nc", lambda p: p.write_bytes(nc_bytes))]
         if csv:
             header = ",".join(["time", *names])
             if all(x == "Real" for x in types):

@@ -104,7 +104,9 @@ def _variable_info(scenario: Scenario) -> dict[str, tuple[str, str]]:
     info = {}
     for n in scenario.outputs:
         u, v = n.split(".", 1)
-        var = scenario.units[u].interface.variables[v]
+        iface = scenario.units[u].interface
+        assert iface is not None  # the validator checked each recorded variable against it
+        var = iface.variables[v]
         info[n] = (physical_unit(var.description), var.description)
     return info
 
@@ -355,6 +357,7 @@ def _execute(
     last_checkpoint = _time.perf_counter()
 
     def write(extra: list[tuple[str, Any]] | None = None) -> list[str]:
+        assert backend is not None  # called once the backend is built
         return folder.write_timeseries(
             backend.data(), info, backend.attrs(), csv=scenario.csv, extra=extra or []
         )
@@ -365,6 +368,7 @@ def _execute(
         """The resume file of a checkpoint (none when the run is not resumable)."""
         if not entry.get("resumable"):
             return []
+        assert backend is not None  # called once the backend is built
         try:
             arrays = backend.get_run_state()
         except Exception as exc:  # a unit that says it can serialize its state and cannot: go on

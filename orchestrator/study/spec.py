@@ -300,11 +300,8 @@ class NativeSetup:
         return cls(
             wiring=dict(wiring),
             parameters={u: dict(units[u].fmi_parameters) for u in names},
-            variables={
-                u: {v.name: v for v in units[u].interface.variables.values() if v.causality == "parameter"}
-                for u in names
-            },
-            builtins={u: units[u].builtin for u in names if units[u].builtin},
+            variables={u: _parameter_variables(units[u]) for u in names},
+            builtins={u: builtin for u in names if (builtin := units[u].builtin)},
         )
 
     def point_parameters(self, settings: Mapping[str, Any]) -> tuple[dict, dict, dict]:
@@ -659,3 +656,9 @@ def _unknown(name: str, allowed: list[str]) -> str:
     close = difflib.get_close_matches(name, allowed, n=1)
     hint = f"; did you mean {close[0]!r}?" if close else ""
     return f"unknown key {name!r}{hint} (allowed: {', '.join(sorted(allowed))})"
+
+
+def _parameter_variables(spec: UnitSpec) -> dict[str, Variable]:
+    """A unit's parameter variables by name."""
+    assert spec.interface is not None  # a validated scenario's units are described
+    return {v.name: v for v in spec.interface.variables.values() if v.causality == "parameter"}

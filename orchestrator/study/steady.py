@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from gearcosim.analysis.measures import LyapunovResult, classify, period_k_test, zero_one_test
@@ -20,10 +20,11 @@ from gearcosim.study.spec import AnalysisSettings
 __all__ = ["PointEngine", "steady_point"]
 
 
-class PointEngine:
+class PointEngine(Protocol):
     """What :func:`steady_point` needs from a model: advance by whole forcing periods, and Lyapunov.
 
-    Subclasses set ``period`` (s) and implement :meth:`advance` and :meth:`lyapunov`.
+    Subclasses set ``period`` (s) and implement :meth:`advance` and :meth:`lyapunov`; a class with
+    these members serves without subclassing (a protocol: :class:`gearcosim.native.NativeEngine`).
     """
 
     period: float

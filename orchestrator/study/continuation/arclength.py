@@ -162,6 +162,7 @@ class Continuation:
     # -- points ----------------------------------------------------------------------------------
     def point(self, ev: Evaluation, tau: np.ndarray, iterations: int = 0, ds: float = 0.0) -> BranchPoint:
         """The branch point of a converged evaluation."""
+        assert ev.multipliers is not None  # an evaluation with derivatives
         obs = self.shooting.model.observable
         flow = ev.flow
         return BranchPoint(
@@ -177,6 +178,7 @@ class Continuation:
 
     def extended(self, ev: Evaluation, tau_ref: np.ndarray) -> np.ndarray:
         """``[[G_z, G_q], [tau_ref^T]]`` at an evaluation."""
+        assert ev.Gz is not None and ev.Gmu is not None  # an evaluation with derivatives
         top = np.hstack([ev.Gz, (ev.Gmu * self.s.mu_scale)[:, None]])
         return np.vstack([top, tau_ref[None, :]])
 
@@ -252,6 +254,7 @@ class Continuation:
     def _full(self, X: np.ndarray) -> Evaluation | None:
         """Evaluation with derivatives at ``X``; None when anything is not finite."""
         ev = self.shooting.evaluate(X[:-1], X[-1] * self.s.mu_scale)
+        assert ev.Gz is not None and ev.Gmu is not None  # evaluate() with derivatives
         ok = np.all(np.isfinite(ev.G)) and np.all(np.isfinite(ev.Gz)) and np.all(np.isfinite(ev.Gmu))
         return ev if ok else None
 

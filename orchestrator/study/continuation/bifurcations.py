@@ -202,6 +202,7 @@ def refine(cont: Continuation, a: BranchPoint, b: BranchPoint, kind: str, after:
 
 def flip_vector(ev: Evaluation) -> np.ndarray:
     """Unit eigenvector (scaled state) of the reduced monodromy for the multiplier nearest -1."""
+    assert ev.A is not None  # an evaluation with derivatives
     vals, vecs = np.linalg.eig(ev.A)
     j = int(np.argmin(np.abs(vals + 1.0)))
     w = np.real(vecs[:, j])

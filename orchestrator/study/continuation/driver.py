@@ -252,7 +252,7 @@ def _continue_orbits(
         n_bif += len(seg["bifurcations"])
     wall = time.perf_counter() - t0
     old = read_json(out / "branch.json") or {}
-    summary = {
+    summary: dict[str, Any] = {
         "scenario": dict(scenario_info or {}),
         "parameter": spec.parameter,
         "range": [lo, hi],
@@ -373,29 +373,29 @@ def _run_segment(
             b.ds = float(a.tau @ (b.X(mu_scale) - X0))
             next_ds = ds
         else:
-            res = cont.step(a, ds)
-            if res is None:
+            stepped = cont.step(a, ds)
+            if stepped is None:
                 return done(
                     f"step below min_step = {spec.quantity(spec.min_step)} at {spec.quantity(a.mu)} (the "
                     "corrector fails or the branch turns too sharply)"
                 )
-            b, ev, next_ds = res
+            b, ev, next_ds = stepped
         found = []
         for kind in detect(a, b):
-            bif = refine(cont, a, b, kind, len(pts) - 1)
-            if bif is not None:
+            refined = refine(cont, a, b, kind, len(pts) - 1)
+            if refined is not None:
                 found.append(
                     {
-                        **bif.to_json(seg["name"], seg["period"]),
+                        **refined.to_json(seg["name"], seg["period"]),
                         "stable_before": a.stable,
                         "stable_after": b.stable,
                     }
                 )
-                mu_c = bif.crossing
+                mu_c = refined.crossing
                 bar.note(
-                    f"{seg['name']}: {kind} at {spec.quantity(bif.point.mu)} "
+                    f"{seg['name']}: {kind} at {spec.quantity(refined.point.mu)} "
                     f"(multiplier {mu_c.real:+.4f}{mu_c.imag:+.4f}i"
-                    f"{'' if bif.smooth else ', jumps across the unit circle'})"
+                    f"{'' if refined.smooth else ', jumps across the unit circle'})"
                 )
         found.sort(key=lambda d: d["point"]["ds"])
         pts.append(b.to_json())

@@ -189,11 +189,11 @@ def branch_figure(out_dir: str | Path, over: str | Path | None = None, case: int
                 col = "crimson" if seen else "0.55"
                 face = col if smooth else "none"
                 ms = 6 if seen else 3.5
-                label = None
+                marker_label: str | None = None
                 if seen:
-                    label = f"{kind}{'' if smooth else ' (multiplier jumps)'}"
+                    marker_label = f"{kind}{'' if smooth else ' (multiplier jumps)'}"
                 elif smooth and not any(x.get_label() == "on unstable orbits" for x in ax.lines):
-                    label = "on unstable orbits"
+                    marker_label = "on unstable orbits"
                 ax.plot(
                     [b["value"] for b in sel],
                     [b["poincare"][0] * _SCALE for b in sel],
@@ -202,7 +202,7 @@ def branch_figure(out_dir: str | Path, over: str | Path | None = None, case: int
                     mfc=face,
                     mec=col,
                     ls="none",
-                    label=label,
+                    label=marker_label,
                 )
                 amp.plot(
                     [b["value"] for b in sel],

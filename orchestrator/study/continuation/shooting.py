@@ -171,6 +171,7 @@ class Shooting:
                 return ev, it
             if not np.all(np.isfinite(ev.G)) or it == max_iterations:
                 break
+            assert ev.Gz is not None  # evaluate() with derivatives
             dz = np.linalg.solve(ev.Gz, -ev.G)
             step = float(np.max(np.abs(dz)))
             z = z + dz
