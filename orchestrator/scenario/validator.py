@@ -35,7 +35,6 @@ import difflib
 import math
 import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
@@ -47,7 +46,6 @@ from gearcosim.cosim.master import Connection, MasterSettings
 from gearcosim.cosim.settings import SettingError
 from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
-from gearcosim.cosim.units import Unit
 from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.dependents import root_causes_once, root_message
 from gearcosim.scenario.fmufile import binary_problem
@@ -66,7 +64,7 @@ from gearcosim.scenario.schema import (
 )
 from gearcosim.scenario.support import gear_support, journal_sources, support_problems
 from gearcosim.scenario.surrogate_file import read_surrogate, surrogate_problems
-from gearcosim.scenario.values import causality_problem, checked_value, describe
+from gearcosim.scenario.values import causality_problem, checked_value, describe, input_setter
 from gearcosim.status import step
 
 __all__ = ["TableCheck", "Validator"]
@@ -672,8 +670,7 @@ class Validator:
                 unit = (
                     InProcessUnit(uname, load_slave_class(spec.builtin))
                     if spec.builtin and not is_fmu_only(spec.builtin)
-                    # not in-process: the FMU file is there (UnitSpec.path is None only in-process)
-                    else FmuUnit(uname, cast(Path, spec.path), interface=spec.interface)
+                    else FmuUnit(uname, cast(Path, spec.path), interface=spec.interface)  # None: in-process
                 )
             except Exception as exc:
                 self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")
@@ -685,7 +682,7 @@ class Validator:
                         0.0,
                         None,
                         spec.fmi_parameters,
-                        in_initialization=partial(_set_inputs, inputs=spec.inputs),
+                        in_initialization=input_setter(spec.inputs),
                     )
             except FmuUnpackError as exc:  # not the parameters: the FMU file or the disk
                 self.fail(f"units.{uname}.fmu", str(exc))
@@ -701,9 +698,3 @@ class Validator:
                 self.fail(where, f"refused by the unit: {message}")
             finally:
                 unit.terminate()
-
-
-def _set_inputs(unit: Unit, inputs: Mapping[str, Any]) -> None:
-    """A unit's constant inputs, set in its initialisation mode."""
-    for k, v in inputs.items():
-        unit.set_value(k, v)

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from gearcosim.cosim.interface import Variable
@@ -28,6 +28,7 @@ __all__ = [
     "cell_value",
     "checked_value",
     "describe",
+    "input_setter",
     "kind_name",
     "number_text",
     "type_problem",
@@ -178,3 +179,14 @@ def cell_value(var: Variable, text: str) -> Any:
 
 
 _BOOLEANS: Mapping[str, bool] = {"true": True, "false": False, "1": True, "0": False}
+
+
+def input_setter(inputs: Mapping[str, Any]) -> Callable[[Any], None]:
+    """An ``in_initialization`` for :meth:`gearcosim.cosim.units.Unit.initialize`: sets ``inputs``
+    (name -> value) on the unit."""
+
+    def set_inputs(unit: Any) -> None:
+        for name, value in inputs.items():
+            unit.set_value(name, value)
+
+    return set_inputs
