@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import time as _time
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import numpy as np
@@ -177,6 +178,7 @@ class CosimBackend(Backend):
             self.t = t
             self.steps_done += 1
             for unit, read in self._journals.items():  # contact = "saturate": count the clamped steps
+                assert self.watch is not None  # journals come with their watch
                 self.watch.count(unit, np.array([t]), read()[None, :])
             on_step(t, self.steps_done, f"{stats.iterations} it/step")
 
@@ -222,7 +224,8 @@ class CosimBackend(Backend):
         """The master's run state with every unit's serialized FMU state
         (:meth:`~gearcosim.cosim.Master.get_run_state`), the steps done and the contact counters."""
         state = {f"master/{k}": v for k, v in self.master.get_run_state().items()}
-        state["steps_done"] = np.int64(self.steps_done)
+        # 0-d, as the resume file gives it back
+        state["steps_done"] = np.array(self.steps_done, dtype=np.int64)
         return {**state, **self._watch_state()}
 
     def set_run_state(self, state: dict[str, np.ndarray]) -> None:
@@ -293,6 +296,7 @@ class NativeBackend(Backend):
         n_total, every = s.n_steps, s.record_every
         chunk = max(every, (max(n_total // self.CHUNKS, 1) // every) * every)
         y = self._ys[-1][-1]
+        assert self.system is not None  # set by setup()
         refusal = self.system.pair.substep_refusal(s.step, self.n_substeps)  # the gear FMU's own rule
         if refusal is not None:
             if not self.HONOURS_SUBSTEPS:
@@ -347,6 +351,7 @@ class NativeBackend(Backend):
     def _check_blow_up(self, t_c: np.ndarray, y_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, str | None]:
         """Truncate a chunk before its first state that is not finite or has a displacement beyond
         :data:`BLOWN_UP_DISPLACEMENT` (returns the message with the numbers)."""
+        assert self.system is not None  # set by setup()
         names = self.system.pair.state_names  # the pair's: a damper's own state follows them
         disp = [i for i, n in enumerate(names) if not n.startswith(("v", "d", "theta"))]
         bad = ~np.isfinite(y_c[1:]).all(axis=1) | (np.abs(y_c[1:, disp]) > BLOWN_UP_DISPLACEMENT).any(axis=1)
@@ -394,6 +399,7 @@ class NativeBackend(Backend):
     def _check_contact(self, t_c: np.ndarray, y_c: np.ndarray) -> tuple[np.ndarray, np.ndarray, str | None]:
         """Truncate a chunk before its first step beyond a contact limit under ``contact = "error"``
         (returns the refusal message), and count the steps beyond it under ``"saturate"``."""
+        assert self.system is not None and self.watch is not None  # set by setup()
         journals = {
             self.wiring["p"]: list(self.system.journal_p[:2]),
             self.wiring["g"]: list(self.system.journal_g[:2]),
@@ -441,7 +447,7 @@ class NativeBackend(Backend):
         end on recorded steps), their times, the chunks' lengths, the steps done, the integration
         path and the contact counters."""
         return {
-            "steps_done": np.int64(self.steps_done),
+            "steps_done": np.array(self.steps_done, dtype=np.int64),
             "chunks": np.array([len(t) for t in self._ts], dtype=np.int64),
             "ts": np.concatenate(self._ts),
             "ys": np.concatenate(self._ys),
@@ -475,7 +481,8 @@ def _saturating_dampers(
 ) -> tuple[ContactWatch | None, dict[str, Callable[[], np.ndarray]]]:
     """The built-in damper units with ``contact = "saturate"`` and, per unit, how to read the journal
     position it sees (the outputs connected to its ``x`` and ``y``, or their constant inputs)."""
-    kernels, journals = {}, {}
+    kernels: dict[str, Any] = {}
+    journals: dict[str, Callable[[], np.ndarray]] = {}
     feeds = {c.target: c for c in scenario.connections}
     for name, spec in scenario.units.items():
         if spec.builtin != "ersfd_damper" or spec.interface is None:
@@ -483,21 +490,33 @@ def _saturating_dampers(
         if spec.fmi_parameters.get("contact", spec.interface.variables["contact"].start) != "saturate":
             continue
         kernels[name] = damper_kernel(spec.fmi_parameters)
-        readers = []
+        readers: list[Callable[[], float]] = []
         for var in ("x", "y"):
             conn = feeds.get(f"{name}.{var}")
             if conn is None:
                 value = float(spec.inputs.get(var, 0.0))
-                readers.append(lambda v=value: v)
+                readers.append(partial(float, value))
             else:
                 u = master.by_name[conn.source_unit]
                 ch = u.channel([conn.source_var])
                 if conn.linear:  # the value the damper gets
-                    readers.append(lambda u=u, ch=ch, c=conn: c.factor * float(u.get_real(ch)[0]) + c.offset)
+                    readers.append(partial(_read_linear, u, ch, conn.factor, conn.offset))
                 else:
-                    readers.append(lambda u=u, ch=ch: float(u.get_real(ch)[0]))
-        journals[name] = lambda r=tuple(readers): np.array([f() for f in r])
+                    readers.append(partial(_read, u, ch))
+        journals[name] = partial(_read_all, tuple(readers))
     return (ContactWatch(kernels) if kernels else None), journals
+
+
+def _read(u: Unit, ch: Any) -> float:
+    return float(u.get_real(ch)[0])
+
+
+def _read_linear(u: Unit, ch: Any, factor: float, offset: float) -> float:
+    return factor * float(u.get_real(ch)[0]) + offset
+
+
+def _read_all(readers: tuple[Callable[[], float], ...]) -> np.ndarray:
+    return np.array([f() for f in readers])
 
 
 def make_backend(scenario: Scenario) -> Backend:

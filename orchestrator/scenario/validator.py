@@ -34,9 +34,9 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_fmu_only, load_slave_class
 from gearcosim.cosim.fmu_unit import FmuUnit
@@ -64,7 +64,7 @@ from gearcosim.scenario.schema import (
 )
 from gearcosim.scenario.support import gear_support, journal_sources, support_problems
 from gearcosim.scenario.surrogate_file import read_surrogate, surrogate_problems
-from gearcosim.scenario.values import causality_problem, checked_value, describe
+from gearcosim.scenario.values import causality_problem, checked_value, describe, input_setter
 from gearcosim.status import step
 
 __all__ = ["TableCheck", "Validator"]
@@ -112,7 +112,7 @@ class Validator:
     def fail(self, key: str, reason: str) -> None:
         self.issues.append((key, reason))
 
-    def unknown(self, key: str, name: str, allowed: Sequence[str]) -> None:
+    def unknown(self, key: str, name: str, allowed: Iterable[str]) -> None:
         close = difflib.get_close_matches(name, list(allowed), n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
         home = next((t for t, spec in SCHEMA.items() if isinstance(spec, dict) and name in spec), None)
@@ -541,6 +541,7 @@ class Validator:
         if not gears:
             return None
         g = gears[0]
+        assert g.interface is not None  # the gears kept above have one
         rpm = g.fmi_parameters.get("speed_rpm", g.interface.variables["speed_rpm"].start)
         teeth = g.fmi_parameters.get("n_teeth_p", g.interface.variables["n_teeth_p"].start)
         if (
@@ -605,7 +606,7 @@ class Validator:
                 for v in s.interface.variables.values()
                 if v.causality == "output"
             ]
-        out = []
+        out: list[str] = []
         if not isinstance(names, list):
             return out
         for i, n in enumerate(names):
@@ -669,7 +670,7 @@ class Validator:
                 unit = (
                     InProcessUnit(uname, load_slave_class(spec.builtin))
                     if spec.builtin and not is_fmu_only(spec.builtin)
-                    else FmuUnit(uname, spec.path, interface=spec.interface)
+                    else FmuUnit(uname, cast(Path, spec.path), interface=spec.interface)  # None: in-process
                 )
             except Exception as exc:
                 self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")
@@ -681,7 +682,7 @@ class Validator:
                         0.0,
                         None,
                         spec.fmi_parameters,
-                        in_initialization=lambda u, s=spec: [u.set_value(k, v) for k, v in s.inputs.items()],
+                        in_initialization=input_setter(spec.inputs),
                     )
             except FmuUnpackError as exc:  # not the parameters: the FMU file or the disk
                 self.fail(f"units.{uname}.fmu", str(exc))
