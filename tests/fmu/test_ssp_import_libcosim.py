@@ -4,8 +4,7 @@ libcosim (libcosimpy) itself.
 The files are libcosim's (MPL-2.0: https://github.com/open-simulation-platform/libcosim,
 ``tests/data``); they are not copied into this repository. Point ``GEARCOSIM_LIBCOSIM_DATA`` at a copy
 of that ``tests/data`` folder (it holds ``ssp/demo/demo.ssp``, ``ssp/linear_transformation/`` and
-``fmi1/identity.fmu``), or place it at ``../shared/libcosim/tests/data`` beside the repository; the
-tests skip without it.
+``fmi1/identity.fmu``); the tests skip without it.
 
 - ``ssp/demo/demo.ssp``: a knuckle-boom crane and its controller (FMI 2.0, 20-sim), in a feedback loop,
   with inline parameter bindings and the OSP step annotation. The crane is step-size sensitive, so
@@ -31,12 +30,9 @@ from gearcosim.ssp import load_ssp, read_ssp
 
 pytest.importorskip("libcosimpy")
 
-REPO = Path(__file__).resolve().parents[2]
 RUNNER = Path(__file__).with_name("libcosim_ssp_run.py")
-_DATA = [Path(p) for p in (os.environ.get("GEARCOSIM_LIBCOSIM_DATA", ""),) if p] + [
-    REPO.parent / "shared" / "libcosim" / "tests" / "data"
-]
-DATA = next((p for p in _DATA if (p / "ssp" / "demo" / "demo.ssp").is_file()), None)
+_GIVEN = os.environ.get("GEARCOSIM_LIBCOSIM_DATA", "")
+DATA = Path(_GIVEN) if _GIVEN and (Path(_GIVEN) / "ssp" / "demo" / "demo.ssp").is_file() else None
 pytestmark = pytest.mark.skipif(
     DATA is None, reason="libcosim's tests/data not found (GEARCOSIM_LIBCOSIM_DATA)"
 )
