@@ -43,6 +43,18 @@ from typing import Any
 #: The resume file of a resumable run's folder (gearcosim.run.resume writes and reads it).
 RESUME_FILE = "resume_state.npz"
 
+
+def interrupted_resumable(manifest: dict[str, Any], folder: Path) -> bool:
+    """A run stopped by a signal (``manifest`` status ``interrupted``) that is resumable and kept its
+    resume file in ``folder`` (``gearcosim run --resume`` takes it up)."""
+    return (
+        manifest.get("status") == "interrupted"
+        and bool((manifest.get("resume") or {}).get("resumable"))
+        and (folder / RESUME_FILE).is_file()
+        and not (folder / RESUME_FILE).is_symlink()
+    )
+
+
 __all__ = [
     "FolderLock",
     "RunFolderError",
@@ -51,6 +63,7 @@ __all__ = [
     "default_run_folder",
     "describe_os_error",
     "folder_lock",
+    "interrupted_resumable",
     "safe_name",
 ]
 
@@ -411,12 +424,7 @@ def _check_existing(final: Path, shown: Path, overwrite: bool) -> None:
             taken=True,
         )
     if not overwrite:
-        resumable = (
-            m.get("status") == "interrupted"
-            and (m.get("resume") or {}).get("resumable")
-            and (final / RESUME_FILE).is_file()
-        )
-        more = f"continue it with gearcosim run --resume {shown}, " if resumable else ""
+        more = f"continue it with gearcosim run --resume {shown}, " if interrupted_resumable(m, final) else ""
         raise RunFolderError(
             f"run folder {shown} holds an earlier run (status {m.get('status')}, started "
             f"{m.get('started')}); {more}give --overwrite to replace it (it is kept until the new run "

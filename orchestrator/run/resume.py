@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.run.outdir import RESUME_FILE, RunFolderError
+from gearcosim.run.outdir import RESUME_FILE, RunFolderError, interrupted_resumable
 from gearcosim.scenario import Scenario
 
 __all__ = [
@@ -273,16 +273,6 @@ def scenario_of_run(manifest: Mapping[str, Any], folder: Path) -> Scenario:
 # ---------------------------------------------------------------------------------------------------
 # the folder
 # ---------------------------------------------------------------------------------------------------
-def _interrupted_resumable(m: Mapping[str, Any], folder: Path) -> bool:
-    """A run stopped by a signal (manifest ``interrupted``) that kept its resume file."""
-    return (
-        m.get("status") == "interrupted"
-        and bool((m.get("resume") or {}).get("resumable"))
-        and (folder / RESUME_FILE).is_file()
-        and not (folder / RESUME_FILE).is_symlink()
-    )
-
-
 def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
     """Lock the run folder ``out`` and find the killed run to resume in ``OUT.partial``, or the
     interrupted one in ``OUT`` (moved back to ``OUT.partial`` to run on there).
@@ -327,7 +317,7 @@ def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
             )
         if not partial.exists():
             m = read_run_manifest(final) if final.is_dir() else None
-            if m is not None and _interrupted_resumable(m, final):
+            if m is not None and interrupted_resumable(m, final):
                 # stopped by a signal at a step, its state stored there: it runs on in OUT.partial
                 # again and is moved into place when it ends, as any run
                 try:

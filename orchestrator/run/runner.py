@@ -40,7 +40,13 @@ from gearcosim.plots.run import plot_run
 from gearcosim.run.backends import Backend, make_backend
 from gearcosim.run.data import RunData
 from gearcosim.run.folder import RunFolder
-from gearcosim.run.outdir import RunFolderError, RunTarget, claim_run_folder, describe_os_error
+from gearcosim.run.outdir import (
+    RunFolderError,
+    RunTarget,
+    claim_run_folder,
+    describe_os_error,
+    interrupted_resumable,
+)
 from gearcosim.run.provenance import environment, now
 from gearcosim.run.resume import (
     RESUME_FILE,
@@ -511,11 +517,7 @@ def _finish(
     tic = _time.perf_counter()
     files: list[str] = []
     problems: list[str] = []
-    resumable = (
-        status == "interrupted"
-        and bool((folder.manifest.get("resume") or {}).get("resumable"))
-        and (folder.path / RESUME_FILE).is_file()
-    )
+    resumable = interrupted_resumable({**folder.manifest, "status": status}, folder.path)
     if not resumable:  # a run that ended otherwise cannot resume: its resume file goes
         with contextlib.suppress(OSError):
             (folder.path / RESUME_FILE).unlink()
