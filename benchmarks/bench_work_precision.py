@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import json
 import platform
-import re
 import statistics
 import subprocess
 import sys
@@ -80,14 +79,10 @@ print(spent)
 """
 
 
-def _timed_scenario(path: Path, step: float, folder: Path) -> Path:
-    """``path`` with ``time.stop = STOP`` and ``time.step = step`` written into a copy in ``folder``."""
-    text = path.read_text()
-    text = re.sub(r"^n_mesh_periods = .*$", f"stop = {STOP!r}", text, flags=re.M)
-    text = re.sub(r"^steps_per_mesh_period = .*$", f"step = {step!r}", text, flags=re.M)
-    out = folder / f"{path.stem}_{step:g}.toml"
-    out.write_text(text)
-    return out
+def _timing(step: float) -> list[str]:
+    """The overrides of a run over ``STOP`` at communication step ``step`` (s): ``time.stop`` and
+    ``time.step`` replace the scenario's mesh-period forms."""
+    return [f"time.stop={STOP!r}", f"time.step={step!r}"]
 
 
 def _velocities(folder: Path) -> tuple[np.ndarray, np.ndarray]:
@@ -112,7 +107,7 @@ def _ours(name: str, step: float, tmp: Path, r: int, ref) -> tuple[float, float,
     from gearcosim.scenario import load_scenario
 
     folder = tmp / f"{name}-{step:g}-{r}"
-    scenario = load_scenario(_timed_scenario(SCENARIO, step, tmp), MASTERS[name])
+    scenario = load_scenario(SCENARIO, [*_timing(step), *MASTERS[name]])
     out = run_scenario(scenario, folder, progress=False, figures=False)
     if out.status != "complete":
         raise RuntimeError(f"{name} at {step:g} s: {out.status}: {out.message}")
@@ -126,7 +121,7 @@ def _libcosim(step: float, tmp: Path, ref) -> tuple[float, float, float]:
 
     ssp = tmp / f"q_{step:g}.ssp"
     if not ssp.exists():
-        export_ssp(load_scenario(_timed_scenario(SCENARIO, step, tmp), check_units=False), ssp)
+        export_ssp(load_scenario(SCENARIO, _timing(step), check_units=False), ssp)
     n = round(STOP / step)
     out = tmp / f"libcosim_{step:g}.npy"
     proc = subprocess.run(
@@ -152,7 +147,7 @@ def main() -> dict:
         masters = list(MASTERS)
     with tempfile.TemporaryDirectory(prefix="gcs-bench-wp-") as name:
         tmp = Path(name)
-        ref_scenario = load_scenario(_timed_scenario(QUICKSTART, REF_STEP, tmp), [], backend="native")
+        ref_scenario = load_scenario(QUICKSTART, _timing(REF_STEP), backend="native")
         run_scenario(ref_scenario, tmp / "ref", progress=False, figures=False)
         ref = _velocities(tmp / "ref")
         rows: dict[str, dict[str, dict]] = {m: {} for m in masters}
