@@ -9,7 +9,7 @@ other value type (Integer, Boolean, String; Strings travel as indices into the m
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -128,17 +128,7 @@ def make_exchange(
     same Real tables and these typed ones."""
     if not (rec_typed or any(out_typed.values()) or any(in_typed.values())):
         return real
+    shared = {f.name: getattr(real, f.name) for f in fields(RealExchange)}
     return TypedExchange(
-        real.signal,
-        real.out_ch,
-        real.out_slice,
-        real.in_ch,
-        real.in_idx,
-        real.rec_ch,
-        real.recording,
-        real.in_lin,
-        out_typed,
-        in_typed,
-        rec_typed,
-        strings,
+        **shared, out_typed=out_typed, in_typed=in_typed, rec_typed=rec_typed, strings=strings
     )
