@@ -11,8 +11,8 @@ In the compiled path (calls from a numba loop, no Python in between): the elasti
 :func:`ersfd.ring_nb.ring_rate_nb` (the ring with its mass, one film solve per film) beside the kinematic
 ring's surrogate (:func:`ersfd.surrogate_nb.eval_forces_nb`, the study's damper) and the Python
 evaluations above: what a native step costs per damper evaluation. Per mesh period of the coupled
-native run: the series quickstart with the kinematic ring's surrogate (``quickstart_series.toml``)
-beside the elastic ring's compiled loop (``quickstart_series_elastic.toml``; both at 64 steps a mesh
+native run: the series quickstart with the kinematic ring's surrogate (``quickstart_series_kinematic.toml``)
+beside the elastic ring's compiled loop (``quickstart_series.toml``; both at 64 steps a mesh
 period, the elastic one with its ring sub-steps).
 Writes ``benchmarks/results/elastic_ring.json``.
 """
@@ -105,7 +105,7 @@ def _native_per_period() -> list[dict]:
 
     rows = []
     repo = Path(__file__).resolve().parents[1] / "scenarios"
-    for name in ("quickstart_series.toml", "quickstart_series_elastic.toml"):
+    for name in ("quickstart_series_kinematic.toml", "quickstart_series.toml"):
         s = load_scenario(repo / name, backend="native")
         system = CoupledSystem.from_scenario(s)[0]
         engine = NativeEngine(system)

@@ -1,7 +1,7 @@
 """Measured: the series quickstart with the elastic ring on the fmu and the native backends.
 
 Run: ``.venv/bin/python -m benchmarks.elastic_series_agreement [--periods 20] [--set KEY=VALUE ...]
-[--out DIR]`` (runs ``scenarios/quickstart_series_elastic.toml`` on both backends, every step converged
+[--out DIR]`` (runs ``scenarios/quickstart_series.toml`` on both backends, every step converged
 or the run fails: ``master.on_nonconvergence = "error"``), or ``--folders FMU_RUN NATIVE_RUN`` to
 compare two finished runs (of any series scenario). Reported per recorded gear and damper variable: the
 largest difference between the backends over the whole run, relative to the native run's
@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 
 REPO = Path(__file__).resolve().parents[1]
-SCENARIO = REPO / "scenarios" / "quickstart_series_elastic.toml"
+SCENARIO = REPO / "scenarios" / "quickstart_series.toml"
 
 
 def _run(backend: str, periods: int, out: Path, overrides: list[str]) -> Path:

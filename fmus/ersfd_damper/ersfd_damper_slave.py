@@ -2,31 +2,38 @@
 
 The same class runs inside ``ErsfdDamper.fmu`` (pythonfmu) and in-process
 (``ErsfdDamper(instance_name="p")``, then ``enter_initialization_mode()``,
-``exit_initialization_mode()``, ``do_step(t, h)``) with identical results. The damper is memoryless
-(its ring velocity comes from the chain rule, docs/design.md section 3): its outputs are the film
-model evaluated at the current inputs ``x, y, vx, vy`` (journal centre position m and velocity m/s in
-the damper frame), a direct feedthrough declared in the model description. ``do_step`` evaluates at
-the inputs set before it (refusing non-finite inputs and contact with ``fmi2Discard``), and reading an
-output after new inputs were set evaluates at those (so a host reads the force of the state it has
-just set, whatever its master). Outputs (SI): ``Fx, Fy`` (N, film force on the journal), ``eps`` (-),
-``beta`` (rad), ``h_min`` (m), ``p_max_inner, p_max_outer`` (Pa), ``Fx_outer, Fy_outer`` (N, outer film
-force on the ring).
+``exit_initialization_mode()``, ``do_step(t, h)``) with identical results. Inputs ``x, y, vx, vy``
+(journal centre position m and velocity m/s in the damper frame); outputs (SI): ``Fx, Fy`` (N, force
+on the journal), ``eps`` (-), ``beta`` (rad), ``h_min`` (m), ``p_max_inner, p_max_outer`` (Pa),
+``Fx_outer, Fy_outer`` (N, outer film force on the ring), ``ring_in_k, ring_out_k`` (m, the ring's
+deflection at the bosses).
+
+Two ring models (parameter ``ring``, docs/ersfd.md):
+
+- ``"elastic"`` (the default): the ring a thin elastic structure between compliant boss contacts,
+  loaded by both films; its deflection (and velocity) are the damper's state, advanced by ``doStep``
+  (``ring_max_step``, ``ring_inputs_at_step_end``) and part of the FMU state. Its force is continuous
+  in the journal's motion. It runs the exact (compiled) model on the uncavitated film: ``film = "2pi"``,
+  ``backend`` ``"auto"`` (the default) or ``"full"``.
+- ``"kinematic"``: the source's memoryless ring (every boss deflection prescribed by the journal
+  position, its rate by the chain rule); the outputs are the film at the current inputs, a direct
+  feedthrough. It takes any film and the RBF surrogate (``backend = "surrogate"``).
 
 Parameters are ``fixed`` (set before ``exitInitializationMode``, refused afterwards; the kernel is
 built there): the geometry of :class:`ersfd.ERSFDParams` (``c1 = c2 = 0`` means "derive from
-``h_boss``"), ``model`` (``ersfd``/``flsfd``), ``backend`` (``surrogate``/``auto``/``full``), ``film``
-(``pi``/``2pi``/``reynolds``), ``journal_force`` (``inner``/``total``), ``contact``
+``h_boss``"), ``model`` (``ersfd``/``flsfd``), ``backend`` (``auto``/``surrogate``/``full``), ``film``
+(``2pi``/``pi``/``reynolds``), ``journal_force`` (``inner``/``total``), ``contact``
 (``error``/``saturate``), grid ``n_theta, n_z`` (0 = the model's default grid), ``surrogate_file``
-(a trained surrogate to use instead of the lookup by parameters; empty = the lookup).
+(a trained surrogate to use instead of the lookup by parameters; empty = the lookup), the ring's.
 
 Decisions where the design is silent (also in docs/fmus.md):
 
-- Backend ``surrogate`` (default) is the RBF surrogate trained for exactly the damper parameters,
-  film and grid (``ersfd.surrogate.for_params``: a file shipped in ``ersfd/data``, bundled in the
-  FMU's resources and looked up in *this instance's* resources folder, or the user's surrogate
-  cache); if there is none the parameters are rejected with the differences named (train one with
-  ``gearcosim surrogate train``, or use ``backend="full"``); ``backend="auto"`` then uses the full
-  model instead, with a warning saying why. The surrogate covers ``eps <= eps_max`` (0.9); beyond it a
+- Backend ``auto`` (default): the kinematic ring's RBF surrogate where one is trained for exactly the
+  damper parameters, film and grid (``ersfd.surrogate.for_params``: a file shipped in ``ersfd/data``,
+  bundled in the FMU's resources and looked up in *this instance's* resources folder, or the user's
+  surrogate cache), else its full model with a warning saying why; the elastic ring's exact model.
+  ``backend="surrogate"`` refuses parameters without a surrogate, naming the differences (train one
+  with ``gearcosim surrogate train``). The surrogate covers ``eps <= eps_max`` (0.9); beyond it a
   step is refused like contact (``contact="error"``) or clamped (``"saturate"``). The FLSFD has no
   surrogate: ``model="flsfd"`` always uses its full model (with a warning unless ``backend="full"``).
 - ``surrogate_file`` names one trained surrogate (``.npz``: an absolute path, or relative to this
@@ -36,8 +43,8 @@ Decisions where the design is silent (also in docs/fmus.md):
   film and grid: otherwise the parameters are rejected naming the file and every differing parameter
   (no fallback to the full model; ``backend="full"``, ``model="flsfd"`` and ``ring="elastic"`` refuse
   it, they use no surrogate).
-- Statuses and the FMI state machine: :mod:`gcs_fmi_slave` (a refused ``doStep`` is ``fmi2Discard``,
-  any other refused call ``fmi2OK`` with a logged error; pythonfmu 0.7 cannot return ``fmi2Error``).
+- Statuses and the FMI state machine: :mod:`gcs_fmi_slave` (a refused ``doStep`` is ``fmi2Discard``;
+  see there for the other refused calls).
   A bad input (NaN/inf) or a state at/past contact makes ``do_step`` log a ``logStatusError`` (bad
   value) or ``logStatusDiscard`` (contact: a smaller step may help) message naming the variable and
   value; the outputs keep their last valid values (never NaN). Out-of-range parameters are logged at
@@ -45,10 +52,10 @@ Decisions where the design is silent (also in docs/fmus.md):
   every later step is refused with the same message.
 - Start values of the outputs are those of the centred journal at rest (zero squeeze velocity gives
   zero pressure, exactly), so ``initial="exact"`` is honest; ``exitInitializationMode`` evaluates the
-  kernel at the actual start inputs.
-- FMU state (``canGetAndSetFMUstate``, ``canSerializeFMUstate``): a copy of every variable
-  (:mod:`gcs_fmu_state`: no pickle); the kernel object is rebuilt from the saved parameters when they
-  differ.
+  kernel at the actual start inputs (and puts the elastic ring in static equilibrium there).
+- FMU state (``canGetAndSetFMUstate``, ``canSerializeFMUstate``): a copy of every variable and the
+  ring's state (:mod:`gcs_fmu_state`: no pickle); the kernel object is rebuilt from the saved
+  parameters when they differ.
 """
 
 from __future__ import annotations
@@ -155,13 +162,14 @@ INT_PARAMS: dict[str, tuple[int, str]] = {
 STRING_PARAMS: dict[str, tuple[str, tuple[str, ...], str]] = {
     "model": ("ersfd", ("ersfd", "flsfd"), "damper model: elastic ring SFD or plain finite-length SFD"),
     "backend": (
-        "surrogate",
+        "auto",
         ("surrogate", "auto", "full"),
-        "RBF surrogate trained for these settings (refused if none), auto = that surrogate if "
-        "there is one else the full model with a warning, or the full Reynolds model",
+        "auto = the kinematic ring's RBF surrogate trained for these settings if there is one, else its "
+        "full model with a warning; the elastic ring's exact model; surrogate = that surrogate (refused "
+        "if none); full = the full Reynolds model",
     ),
     "film": (
-        "pi",
+        "2pi",
         tuple(ersfd.FILMS),
         "cavitation: pi = half-Sommerfeld, 2pi = uncavitated, reynolds = p >= 0 complementarity",
     ),
@@ -175,10 +183,10 @@ STRING_PARAMS: dict[str, tuple[str, tuple[str, ...], str]] = {
 #: after the film's outputs (see RING_OUTPUTS).
 RING_PARAMS: dict[str, tuple[Any, tuple[str, ...] | None, str]] = {
     "ring": (
-        "kinematic",
+        "elastic",
         ("kinematic", "elastic"),
-        "ERSFD ring: kinematic (the source's, memoryless) or elastic (a structure with state; 2pi film, "
-        "backend full)",
+        "ERSFD ring: elastic (a structure with state; 2pi film, backend auto or full) or kinematic "
+        "(the source's, memoryless)",
     ),
     "k_contact": (1.0e8, None, "elastic ring: stiffness of one boss contact [N/m]"),
     "interference": (0.0, None, "elastic ring: radial interference of every boss contact at assembly [m]"),
@@ -573,7 +581,7 @@ def make_damper(
     journal_force: str,
     contact: str,
     data_dirs: list[Path] | None = None,
-    ring: str = "kinematic",
+    ring: str = "elastic",
     ring_params: tuple[float, float, int, bool] | None = None,
     surrogate_file: Path | None = None,
 ) -> Any:
@@ -592,8 +600,9 @@ def make_damper(
     data_dirs : list of Path, optional
         Folders of shipped surrogates to search (default: the package's ``ersfd/data``).
     ring : {"kinematic", "elastic"}
-        ``"elastic"``: an :class:`ersfd.ring_unit.RingUnit` over the full model (there is no
-        surrogate of the elastic ring yet: ``backend="surrogate"`` is refused, ``"auto"`` warns).
+        ``"elastic"``: an :class:`ersfd.ring_unit.RingUnit` over the exact model (the elastic ring
+        has no surrogate, docs/ersfd.md: ``backend="surrogate"`` is refused, ``"auto"`` is the exact
+        model); ``"kinematic"``: the source's memoryless ring.
     ring_params : (k_contact, interference, n_per, inertia), optional
         The elastic ring's :class:`ersfd.elastic_ring.ElasticRingParams`.
     surrogate_file : Path, optional
@@ -618,16 +627,13 @@ def make_damper(
             f"parameter surrogate_file = {str(surrogate_file)!r}: {what} uses no surrogate; give it with "
             "model = 'ersfd', ring = 'kinematic' and backend 'surrogate' or 'auto', or leave it empty"
         )
-    if model == "flsfd":
-        if ring != "kinematic":
-            raise ValueError(
-                f"parameter ring = {ring!r} applies to model 'ersfd' (the plain SFD has no ring)"
-            )
+    if model == "flsfd":  # the plain SFD has no ring: ``ring`` (default "elastic") applies to the ERSFD
         return ersfd.FLSFD(ersfd.FLSFDParams.from_ersfd(params), grid=grid, film=film, contact=contact)
     if ring == "elastic":
         if backend == "surrogate":
             raise ValueError(
-                "ring = 'elastic' has no surrogate yet: set backend = 'full' (or 'auto') for the full model"
+                "ring = 'elastic' has no surrogate (it runs its exact compiled model, docs/ersfd.md): set "
+                "backend = 'auto' or 'full', or ring = 'kinematic' for the source's ring and its surrogate"
             )
         rp = ersfd.elastic_ring.ElasticRingParams(*ring_params) if ring_params else None
         unit = ersfd.ring_unit.RingUnit(
@@ -635,8 +641,6 @@ def make_damper(
                 params, rp, grid=grid, film=film, journal_force=journal_force, contact=contact
             )
         )
-        if backend == "auto":
-            return _Fallback(unit, "ring = 'elastic' has no surrogate yet: the full model is used")
         return unit
 
     def full() -> Any:

@@ -71,6 +71,25 @@ class UnitSpec:
     input_table: InputTable | None = None
     surrogate: SurrogateFile | None = None
 
+    def value(self, name: str) -> Any:
+        """A parameter's value in SI under the unit's variable name: the scenario's (converted), else
+        the one written (before conversion), else the unit's start value (its default); None when the
+        unit has no such variable."""
+        if name in self.fmi_parameters:
+            return self.fmi_parameters[name]
+        if name in self.parameters:
+            return self.parameters[name]
+        var = self.interface.variables.get(name) if self.interface is not None else None
+        return var.start if var is not None else None
+
+    @property
+    def elastic_ring(self) -> bool:
+        """A built-in ERSFD damper whose ring is the elastic one (given, or the default; the plain SFD,
+        ``model = "flsfd"``, has no ring)."""
+        return (
+            self.builtin == "ersfd_damper" and self.value("model") != "flsfd" and self.value("ring") == "elastic"
+        )
+
 
 @dataclass
 class Scenario:

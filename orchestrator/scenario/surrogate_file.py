@@ -165,11 +165,8 @@ def read_surrogate(
 
 
 def _value(spec: Any, name: str) -> Any:
-    """A unit's parameter value: the scenario's, else the unit's start value."""
-    if name in spec.fmi_parameters:
-        return spec.fmi_parameters[name]
-    var = spec.interface.variables.get(name) if spec.interface is not None else None
-    return var.start if var is not None else None
+    """A unit's parameter value: the scenario's, else the unit's start value (``UnitSpec.value``)."""
+    return spec.value(name)
 
 
 def surrogate_problems(spec: Any) -> list[tuple[str, str]]:

@@ -301,11 +301,13 @@ class Validator:
     def elastic_ring(self, spec: UnitSpec, memoryless: Any) -> None:
         """The built-in damper with ``ring = "elastic"`` has state (its ring): it takes part in the
         rollback of the block iteration (``memoryless`` false, its default there; true is refused) and
-        runs the full model on the 2pi film (there is no surrogate of the elastic ring yet, and the
-        ring takes the 2pi film only)."""
-        if spec.builtin != "ersfd_damper" or spec.parameters.get("ring") != "elastic":
-            return
+        runs its exact model on the 2pi film (the elastic ring has no surrogate and takes the 2pi film
+        only). The ring is the elastic one where the scenario says so or leaves the default."""
         key = f"units.{spec.name}"
+        if spec.parameters.get("ring") == "elastic" and spec.value("model") == "flsfd":
+            self.fail(f"{key}.parameters.ring", "'elastic' applies to model 'ersfd' (the plain SFD has no ring)")
+        if not spec.elastic_ring:
+            return
         if memoryless is True:
             self.fail(
                 f"{key}.memoryless",
@@ -314,12 +316,10 @@ class Validator:
             )
         spec.memoryless = False
         for name, allowed, why in (
-            ("backend", ("full", "auto"), "the elastic ring has no surrogate yet"),
+            ("backend", ("full", "auto"), "the elastic ring has no surrogate (its exact model runs)"),
             ("film", ("2pi",), "the elastic ring takes the uncavitated film only (docs/ersfd.md)"),
         ):
-            value = spec.parameters.get(name)
-            if value is None and spec.interface is not None and name in spec.interface.variables:
-                value = spec.interface.variables[name].start
+            value = spec.value(name)
             if value not in allowed:
                 self.fail(
                     f"{key}.parameters.{name}",
@@ -335,7 +335,7 @@ class Validator:
         a step behind. Fed from input tables (set at the step's start) it keeps the FMI 2.0 reading."""
         fed = {c.target for c in connections}
         for name, spec in units.items():
-            if spec.builtin != "ersfd_damper" or spec.parameters.get("ring") != "elastic":
+            if not spec.elastic_ring:
                 continue
             if any(f"{name}.{v}" in fed for v in ("x", "y", "vx", "vy")):
                 spec.fmi_parameters.setdefault("ring_inputs_at_step_end", True)

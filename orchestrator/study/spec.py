@@ -585,9 +585,7 @@ def sweep_problems(
     massless = [
         n
         for n, u in units.items()
-        if u.builtin == "ersfd_damper"
-        and u.parameters.get("ring") == "elastic"
-        and u.parameters.get("ring_inertia") is False
+        if u.elastic_ring and u.value("ring_inertia") is False
     ]
     if massless and spec.point == "native":
         problems.append(

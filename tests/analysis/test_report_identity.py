@@ -40,7 +40,7 @@ def test_the_report_opens_with_topology_ring_load_and_scenario_file():
 def test_unset_parameters_are_the_units_defaults():
     base = {"units": {"gear": {"fmu": "gear_8dof"}, "d": {"fmu": "ersfd_damper", "parameters": {}}}}
     line = study_identity({}, base)[0]
-    assert "support topology **parallel**" in line and "ring model **kinematic**" in line
+    assert "support topology **parallel**" in line and "ring model **elastic**" in line
     assert "load T_p = **500 N m**" in line and "scenario `not recorded`" in line
 
 
@@ -128,5 +128,7 @@ def test_the_elastic_rings_report_says_whose_damper_claims_it_shows():
     from gearcosim.report.writer import KINEMATIC_DAMPER_NOTE, _rings
 
     assert _rings(SERIES) == {"elastic"}
-    assert _rings({"units": {"d": {"fmu": "ersfd_damper", "parameters": {}}}}) == {"kinematic"}
+    assert _rings({"units": {"d": {"fmu": "ersfd_damper", "parameters": {}}}}) == {"elastic"}  # the default
+    kinematic = {"units": {"d": {"fmu": "ersfd_damper", "parameters": {"ring": "kinematic"}}}}
+    assert _rings(kinematic) == {"kinematic"}
     assert "kinematic ring's full model" in KINEMATIC_DAMPER_NOTE

@@ -1,4 +1,5 @@
-"""Damper backends: the shipped surrogate (default), its refusal for untrained settings, auto, full."""
+"""Damper backends: the defaults (the elastic ring's exact model), and for the source's kinematic ring
+(the tests' :func:`source_damper`) the shipped surrogate, its refusal for untrained settings, auto, full."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pytest
 from ersfd import surrogate
 from ersfd_damper_slave import OUTPUTS, ErsfdDamper
 from fmu_helpers import start
+from source_damper import source_damper
 
 STATES = [(3e-5, -2e-5, 0.02, 0.01), (-8e-5, 6e-5, -0.05, 0.03), (1.2e-4, 0.0, 0.0, 0.08)]
 HAVE_SHIPPED = surrogate.shipped_path(0.20e-3, "pi").exists()
@@ -21,11 +23,25 @@ def empty_surrogate_cache(tmp_path, monkeypatch):
 
 
 def _slave(**params) -> ErsfdDamper:
-    d = ErsfdDamper(instance_name="d")
+    d = source_damper("d")
     for k, v in params.items():
         setattr(d, k, v)
     start(d)
     return d
+
+
+def test_the_default_is_the_elastic_rings_exact_model_on_the_2pi_film():
+    """No parameter given: the elastic ring (a unit with state) on the uncavitated film, ``backend =
+    "auto"`` taking its exact model without a warning (the elastic ring has no surrogate by design)."""
+    from ersfd.elastic_ring import ElasticERSFD
+
+    d = ErsfdDamper(instance_name="default")
+    assert (d.ring, d.film, d.backend) == ("elastic", "2pi", "auto")
+    start(d)
+    assert not [m.msg for m in d.log_queue if int(m.status) >= 1]
+    assert isinstance(d.kernel(), ElasticERSFD) and d.kernel().has_state
+    d.x, d.y, d.vx, d.vy = STATES[0]
+    assert d.do_step(0.0, 1e-5) and math.isfinite(d.Fx) and d.Fx != 0.0
 
 
 def test_untrained_settings_are_refused_by_the_surrogate_backend():
@@ -95,7 +111,7 @@ def test_surrogate_backend_uses_a_trained_surrogate_for_exactly_these_settings(c
 
 
 @pytest.mark.skipif(not HAVE_SHIPPED, reason="no shipped surrogate in ersfd/data yet")
-def test_default_backend_is_the_shipped_surrogate(make_fmu):
+def test_the_kinematic_rings_surrogate_backend_is_the_shipped_surrogate(make_fmu):
     d = _slave()
     assert not [m for m in d.log_queue if int(m.status) >= 1]
     shipped = surrogate.shipped(0.20e-3, "pi")

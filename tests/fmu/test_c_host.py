@@ -21,8 +21,8 @@ from pathlib import Path
 
 import fmpy
 import pytest
-from ersfd_damper_slave import ErsfdDamper
 from fmu_helpers import FmpySlave, start
+from source_damper import source_damper
 
 HERE = Path(__file__).parent
 STATE = (4e-5, -2.5e-5, 0.03, 0.01)
@@ -107,7 +107,7 @@ def test_c_host_with_preloaded_libpython_gives_the_inprocess_forces_and_exits_cl
         outs.add([ln for ln in r.stdout.splitlines() if ln.startswith("out ")][-1])
     (line,) = outs
     Fx, Fy = map(float, line.split()[1:])
-    ref = ErsfdDamper(instance_name="ref")
+    ref = source_damper("ref")
     ref.backend = BACKEND
     start(ref)
     ref.x, ref.y, ref.vx, ref.vy = STATE

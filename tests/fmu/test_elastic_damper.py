@@ -10,8 +10,8 @@ import pytest
 from ersfd.elastic_ring import ElasticERSFD, ElasticRingParams
 from ersfd.ring_dynamics import advance, drive
 from ersfd.ring_unit import hermite_journal
-from ersfd_damper_slave import ErsfdDamper
 from fmpy import simulate_fmu
+from source_damper import source_damper
 
 C1 = 2e-4
 OMEGA = 5000 * 2 * math.pi / 60
@@ -28,7 +28,7 @@ class Slave:
     """An in-process instance with a log."""
 
     def __init__(self, **params):
-        self.s = ErsfdDamper(instance_name="damper")
+        self.s = source_damper("damper")
         self.logs: list[str] = []
         self.s.log = lambda msg, status=None, *a, **k: self.logs.append(str(msg))
         self.vr = {v.name: v.value_reference for v in self.s.vars.values()}
@@ -52,9 +52,8 @@ class Slave:
 @pytest.mark.parametrize(
     ("params", "words"),
     [
-        ({"ring": "elastic", "film": "2pi"}, "no surrogate yet"),
+        ({"ring": "elastic", "film": "2pi"}, "has no surrogate (it runs its exact compiled model"),
         ({"ring": "elastic", "backend": "full"}, "'2pi' only"),
-        ({"ring": "elastic", "backend": "full", "film": "2pi", "model": "flsfd"}, "applies to model 'ersfd'"),
         ({"ring": "elastic", "backend": "full", "film": "2pi", "n_per": 0}, "n_per"),
         ({"ring": "elastic", "backend": "full", "film": "2pi", "ring_max_step": -1e-6}, "ring_max_step"),
     ],
@@ -64,6 +63,20 @@ def test_refused_settings_are_named_and_every_step_refused(params, words):
     sl.start((0.0, 0.0, 0.0, 0.0))
     assert any(words in m for m in sl.logs), sl.logs
     assert sl.s.do_step(0.0, 1e-5) is False
+
+
+def test_the_plain_sfd_has_no_ring_and_ignores_the_ring_default():
+    """``ring`` (default "elastic") applies to the ERSFD: ``model = "flsfd"`` runs the plain SFD,
+    memoryless."""
+    from ersfd_damper_slave import ErsfdDamper
+
+    d = ErsfdDamper(instance_name="plain")
+    assert d.ring == "elastic"  # the FMU's default
+    sl = Slave(model="flsfd", ring="elastic", backend="full")
+    sl.start((0.3 * C1, 0.0, 0.0, 0.01))
+    assert not any("refused" in m or "ring" in m for m in sl.logs), sl.logs
+    assert sl.s.do_step(0.0, 1e-5) and sl.get("Fy")[0] != 0.0
+    assert not getattr(sl.s.kernel(), "has_state", False)
 
 
 def test_follows_the_kernel_on_a_driven_orbit_inputs_at_step_end():

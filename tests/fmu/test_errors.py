@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 
 import pytest
-from ersfd_damper_slave import ErsfdDamper
 from fmpy.fmi1 import FMICallException
 from fmu_helpers import start
 from gear_8dof_slave import Gear8Dof
+from source_damper import source_damper
 
 C1 = 0.2e-3  # m, default clearance
 DAMPER_OUT = ("Fx", "Fy", "eps", "h_min", "p_max_inner")
@@ -133,7 +133,7 @@ def test_gear_tunable_parameter_out_of_range_discards_the_step(make_fmu):
 
 
 def test_inprocess_slaves_report_the_same_way():
-    d = ErsfdDamper(instance_name="p")
+    d = source_damper("p")
     d.backend = "full"
     start(d)
     d.x = math.nan
@@ -173,7 +173,7 @@ def test_damper_never_publishes_non_finite_kernel_outputs():
     """A kernel that returned NaN (or raised) must not reach the outputs: the step is refused."""
     from dataclasses import replace
 
-    d = ErsfdDamper(instance_name="p")
+    d = source_damper("p")
     d.backend = "full"
     start(d)
     d.x, d.vx = 2e-5, 0.01

@@ -36,13 +36,16 @@ from libcosimpy.CosimSlave import CosimLocalSlave
 
 damper, gear = sys.argv[1], sys.argv[2]
 START = {"x": 3e-5, "y": -1e-5, "vx": 0.01, "vy": 0.02}
+SOURCE = {"ring": "kinematic", "film": "pi", "backend": "surrogate"}  # memoryless: every host alike
 out = {"simulate": [], "folders": [], "libcosim": []}
 
 def last(r, name):
     return float(r[name][-1])
 
 for k in range(2):  # twice from the same file (fmpy extracts and deletes a folder each time)
-    r = simulate_fmu(damper, stop_time=1e-4, step_size=1e-5, start_values=START, output=["Fx", "Fy"])
+    r = simulate_fmu(
+        damper, stop_time=1e-4, step_size=1e-5, start_values={**START, **SOURCE}, output=["Fx", "Fy"]
+    )
     g = simulate_fmu(gear, stop_time=2e-4, step_size=2e-5, output=["x_p", "dtheta_p"])
     out["simulate"].append([last(r, "Fx"), last(r, "Fy"), last(g, "x_p"), last(g, "dtheta_p")])
 
@@ -51,6 +54,7 @@ def one_step(folder, name):  # load, step, free: from an extraction folder given
     vr = {v.name: v.valueReference for v in md.modelVariables}
     f = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier="ErsfdDamper", instanceName=name)
     f.instantiate()
+    f.setString([vr[n] for n in SOURCE], list(SOURCE.values()))
     f.setupExperiment(startTime=0.0)
     f.enterInitializationMode()
     f.exitInitializationMode()
@@ -76,6 +80,8 @@ for k in range(2):  # libcosim loads, steps, frees (its own extraction), then lo
     s = CosimLocalSlave(fmu_path=damper, instance_name=f"lc{k}")
     i = ex.add_local_slave(s)
     vr = {v.name.decode(): v.reference for v in ex.slave_variables(i)}
+    for n, text in SOURCE.items():
+        ex.string_initial_value(i, vr[n], text)
     man, obs = CosimManipulator.create_override(), CosimObserver.create_last_value()
     ex.add_manipulator(man)
     ex.add_observer(obs)

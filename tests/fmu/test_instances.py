@@ -13,10 +13,11 @@ import sys
 import ersfd
 import numpy as np
 import pytest
-from ersfd_damper_slave import OUTPUTS, ErsfdDamper
+from ersfd_damper_slave import OUTPUTS
 from fmpy import extract
 from fmu_helpers import FmpySlave, start
 from gear_8dof_slave import Gear8Dof
+from source_damper import source_damper
 from test_compliance import build_tiny
 
 STATES = [  # (x, y, vx, vy): m, m/s
@@ -50,10 +51,10 @@ def test_both_fmus_and_two_dampers_in_one_process(make_fmu):
     gear_journal = make_fmu("ErsfdDamper", "gear_journal", backend="full", h_boss=0.25e-3)
     gear = make_fmu("Gear8Dof", "gear")
     assert "ersfd_damper_slave" in sys.modules and "gear_8dof_slave" in sys.modules
-    ref_p = ErsfdDamper(instance_name="p")
+    ref_p = source_damper("p")
     ref_p.backend = "full"
     start(ref_p)
-    ref_g = ErsfdDamper(instance_name="g")
+    ref_g = source_damper("g")
     ref_g.backend, ref_g.h_boss = "full", 0.25e-3
     start(ref_g)
     for k, st in enumerate(STATES):
@@ -74,7 +75,7 @@ def test_both_fmus_and_two_dampers_in_one_process(make_fmu):
 def test_inprocess_damper_equals_the_kernel():
     """The slave is a thin adapter: its outputs are the kernel's, for both models."""
     for model in ("ersfd", "flsfd"):
-        d = ErsfdDamper(instance_name="p")
+        d = source_damper("p")
         d.backend, d.model = "full", model
         start(d)
         p = ersfd.ERSFDParams()

@@ -12,7 +12,7 @@ import pytest
 
 libcosimpy = pytest.importorskip("libcosimpy")
 
-from ersfd_damper_slave import OUTPUTS, ErsfdDamper  # noqa: E402
+from ersfd_damper_slave import OUTPUTS  # noqa: E402
 from fmu_helpers import start  # noqa: E402
 from gear_8dof_slave import Gear8Dof  # noqa: E402
 from libcosimpy.CosimExecution import CosimExecution  # noqa: E402
@@ -20,6 +20,7 @@ from libcosimpy.CosimLogging import CosimLogLevel, log_output_level  # noqa: E40
 from libcosimpy.CosimManipulator import CosimManipulator  # noqa: E402
 from libcosimpy.CosimObserver import CosimObserver  # noqa: E402
 from libcosimpy.CosimSlave import CosimLocalSlave  # noqa: E402
+from source_damper import source_damper  # noqa: E402
 
 STEP_NS = 100_000  # 1e-4 s
 ORBIT = [
@@ -62,10 +63,11 @@ def test_libcosim_damper_forces_equal_the_inprocess_slave(fmus):
     gear_j = sim.add(fmus["ErsfdDamper"], "gear_damper")
     assert sim.ex.real_initial_value(gear_j, sim.vr[gear_j]["h_boss"], 0.25e-3)
     for idx in (pinion, gear_j):  # the shipped surrogate when there is one, else the full model
-        assert sim.ex.string_initial_value(idx, sim.vr[idx]["backend"], "auto")
+        for name, text in {"ring": "kinematic", "film": "pi", "backend": "auto"}.items():
+            assert sim.ex.string_initial_value(idx, sim.vr[idx][name], text)
     refs = {}
     for idx, h_boss in ((pinion, 0.20e-3), (gear_j, 0.25e-3)):
-        ref = ErsfdDamper(instance_name=f"ref{idx}")
+        ref = source_damper(f"ref{idx}")
         ref.h_boss, ref.backend = h_boss, "auto"
         start(ref)
         refs[idx] = ref

@@ -8,12 +8,12 @@ import math
 
 import pytest
 from ersfd_damper_slave import OUTPUTS as DAMPER_OUTPUTS
-from ersfd_damper_slave import ErsfdDamper
 from fmu_helpers import start
 from gear_8dof_slave import Gear8Dof
 from gearcosim.cosim import InProcessUnit
 from gearcosim.cosim.master import STEP_END_INPUTS, unit_parameters
 from gearpair import GearParams
+from source_damper import source_damper
 
 F = 1000.0  # N, on the pinion journal along x_p
 H = 1e-6  # s, one communication step
@@ -50,7 +50,7 @@ def test_gear_holds_the_input_bit_for_bit_like_a_constant_force():
 def test_damper_outputs_follow_the_inputs_without_a_step(make_fmu):
     """A host reads the force of the state it has just set: the same as a step would give."""
     d = make_fmu("ErsfdDamper", "p", backend="full")
-    ref = ErsfdDamper(instance_name="ref")
+    ref = source_damper("ref")
     ref.backend = "full"
     start(ref)
     for state in ((4e-5, -2e-5, 0.03, 0.01), (-6e-5, 1e-5, -0.01, 0.04)):

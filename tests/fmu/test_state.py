@@ -8,10 +8,10 @@ only, by reference; the gear's internal state (``_y``, ``F_prev``) would not be 
 from __future__ import annotations
 
 import numpy as np
-from ersfd_damper_slave import ErsfdDamper
 from fmu_helpers import start
 from gear_8dof_slave import Gear8Dof
 from pythonfmu import Fmi2Slave
+from source_damper import source_damper
 
 H = 2e-5  # s, communication step (a fraction of the 3000 rpm mesh period, 0.43 ms)
 GEAR_OUT = ["x_p", "y_p", "theta_p", "x_g", "dtheta_g", "dte", "mesh_force", "lambda_n"]
@@ -74,7 +74,7 @@ def test_inprocess_gear_serialisation_round_trip():
 
 
 def test_inprocess_damper_state_restores_parameters_and_outputs():
-    d = ErsfdDamper(instance_name="p")
+    d = source_damper("p")
     d.backend = "full"
     start(d)
     d.x, d.y, d.vx, d.vy = 4e-5, -1e-5, 0.02, 0.01
@@ -167,11 +167,11 @@ def test_restoring_a_state_saved_with_other_parameters_uses_them():
     _run_gear(b, 0, 1, _forces)
     b._set_fmu_state(Gear8Dof._fmu_state_from_bytes(blob))
     assert _run_gear(b, 2, 4, _forces) == expected
-    d = ErsfdDamper(instance_name="d")
+    d = source_damper("d")
     d.backend = "full"
     start(d)
     saved = d._get_fmu_state()
-    e = ErsfdDamper(instance_name="e")
+    e = source_damper("e")
     e.backend, e.h_boss = "full", 0.15e-3
     start(e)
     e._set_fmu_state(saved)

@@ -17,6 +17,7 @@ import pytest
 from ersfd_damper_slave import ErsfdDamper
 from fmu_helpers import start
 from gear_8dof_slave import Gear8Dof
+from source_damper import source_damper
 
 
 class _Payload:
@@ -80,7 +81,7 @@ def test_a_genuine_state_round_trips_bit_for_bit():
 
 
 def _genuine() -> tuple[ErsfdDamper, bytes]:
-    d = ErsfdDamper(instance_name="d")
+    d = source_damper("d")
     d.backend = "full"
     start(d)
     return d, ErsfdDamper._fmu_state_to_bytes(d._get_fmu_state())

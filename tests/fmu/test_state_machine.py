@@ -11,10 +11,10 @@ from __future__ import annotations
 import math
 
 import pytest
-from ersfd_damper_slave import ErsfdDamper
 from fmpy.fmi1 import FMICallException
 from fmu_helpers import start
 from gear_8dof_slave import Gear8Dof
+from source_damper import source_damper
 
 STATE = {"x": 4e-5, "y": -2e-5, "vx": 0.03, "vy": 0.01}
 
@@ -175,7 +175,7 @@ def test_a_gear_state_is_refused_by_the_damper(make_fmu):
 
 
 def test_inprocess_slaves_enforce_the_same_state_machine():
-    d = ErsfdDamper(instance_name="d")
+    d = source_damper("d")
     assert d.do_step(0.0, 1e-5) is False and "not allowed in state 'instantiated'" in d.log_queue[-1].msg
     d.exit_initialization_mode()
     assert "fmi2ExitInitializationMode is not allowed" in d.log_queue[-1].msg

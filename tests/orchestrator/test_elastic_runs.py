@@ -13,7 +13,7 @@ from gearcosim.run import run_scenario
 from gearcosim.scenario import ScenarioError, load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
-ELASTIC = REPO / "scenarios" / "quickstart_series_elastic.toml"
+ELASTIC = REPO / "scenarios" / "quickstart_series.toml"
 BOTH = ("damper_p", "damper_g")
 
 
@@ -132,7 +132,7 @@ def test_the_scenario_refuses_what_the_elastic_ring_cannot_do(extra, key, words)
 def test_the_elastic_damper_takes_part_in_the_rollback() -> None:
     s = load_scenario(ELASTIC)
     assert not s.units["damper_p"].memoryless and not s.units["damper_g"].memoryless
-    kinematic = load_scenario(REPO / "scenarios" / "quickstart_series.toml")
+    kinematic = load_scenario(REPO / "scenarios" / "quickstart_series_kinematic.toml")
     assert kinematic.units["damper_p"].memoryless  # the kinematic ring stays memoryless
 
 

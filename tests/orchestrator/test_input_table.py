@@ -117,7 +117,7 @@ def test_damper_driven_by_a_csv_orbit_gives_the_forces_of_its_states_set_one_by_
         str(builtin_fmu_path("ersfd_damper")),
         stop_time=s.stop,
         output_interval=h,
-        start_values={"h_boss": 2e-4},
+        start_values={"h_boss": 2e-4, "ring": "kinematic", "film": "pi"},  # the scenario's
         input=signals,
         output=["Fx", "Fy"],
         fmi_type="CoSimulation",

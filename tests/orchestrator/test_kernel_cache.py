@@ -139,7 +139,7 @@ def test_tangent_flow_refuses_the_series_support():
     from gearcosim.native.loops import tangent_flow
 
     s = load_scenario(
-        REPO / "scenarios" / "quickstart_series.toml", ["time.n_mesh_periods=2"], backend="native"
+        REPO / "scenarios" / "quickstart_series_kinematic.toml", ["time.n_mesh_periods=2"], backend="native"
     )
     series = CoupledSystem.from_scenario(s)[0]
     with pytest.raises(ValueError, match="parallel support only"):

@@ -92,12 +92,13 @@ def test_fmu_and_inprocess_backends_agree_exactly(tmp_path):
 
 
 def test_damper_unit_is_memoryless():
-    """Skipping the damper's state rollback is valid: its outputs depend on the current inputs only."""
+    """Skipping the kinematic ring's state rollback is valid: its outputs depend on the current inputs
+    only (the elastic ring, the default, has state: tests/orchestrator/test_elastic_runs.py)."""
     from gearcosim.builtin import load_slave_class
     from gearcosim.cosim import InProcessUnit
 
     u = InProcessUnit("d", load_slave_class("ersfd_damper"))
-    u.initialize(0.0, None, {})
+    u.initialize(0.0, None, {"ring": "kinematic", "film": "pi", "backend": "surrogate"})
     cin, cout = u.channel(["x", "y", "vx", "vy"]), u.channel(["Fx", "Fy", "eps", "p_max_inner"])
     a = np.array([2e-5, -1e-5, 1e-3, 2e-3])
     u.set_real(cin, a)

@@ -72,7 +72,12 @@ def test_shipped_quickstart_validates_through_the_fmus():
 
 def test_base_validates_and_converts_units(tmp_path):
     s = load_scenario(write(tmp_path, BASE))
-    assert s.units["damper_p"].fmi_parameters == {"h_boss": pytest.approx(2e-4)}
+    # the elastic ring (the default) fed by the gear reads its inputs at the step's end, with rollback
+    assert s.units["damper_p"].fmi_parameters == {
+        "h_boss": pytest.approx(2e-4),
+        "ring_inputs_at_step_end": True,
+    }
+    assert not s.units["damper_p"].memoryless and not s.units["damper_g"].memoryless
     assert s.order == ["gear", "damper_p", "damper_g"] and len(s.connections) == 12
 
 
@@ -122,11 +127,23 @@ def test_parameters_the_unit_refuses_point_at_the_key(tmp_path):
 
 
 def test_the_elastic_ring_in_runs_needs_the_full_2pi_model_and_takes_part_in_the_rollback(tmp_path):
-    issues = dict(refused(write(tmp_path, BASE), ["damper_p.ring='elastic'", "damper_p.backend='surrogate'"]))
-    assert "no surrogate yet" in issues["units.damper_p.parameters.backend"]
+    issues = dict(
+        refused(
+            write(tmp_path, BASE), ["damper_p.backend='surrogate'", "damper_p.film='pi'"]
+        )  # ring: default
+    )
+    assert "has no surrogate" in issues["units.damper_p.parameters.backend"]
     assert "allowed: '2pi'" in issues["units.damper_p.parameters.film"]
+    flsfd = dict(refused(write(tmp_path, BASE), ["damper_p.model='flsfd'", "damper_p.ring='elastic'"]))
+    assert "applies to model 'ersfd'" in flsfd["units.damper_p.parameters.ring"]
     s = load_scenario(
-        write(tmp_path, BASE), ["damper_p.ring='elastic'", "damper_p.backend='full'", "damper_p.film='2pi'"]
+        write(tmp_path, BASE),
+        [
+            "damper_p.ring='elastic'",
+            "damper_p.backend='full'",
+            "damper_g.ring='kinematic'",
+            "damper_g.film='pi'",
+        ],
     )
     assert not s.units["damper_p"].memoryless and s.units["damper_g"].memoryless  # the kinematic one stays
     assert s.units["damper_p"].fmi_parameters["ring_inputs_at_step_end"] is True  # coupled: inputs at t + h

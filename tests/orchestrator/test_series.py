@@ -13,7 +13,7 @@ from gearcosim.run import run_scenario
 from gearcosim.scenario import ScenarioError, load_scenario
 
 REPO = Path(__file__).resolve().parents[2]
-SERIES = REPO / "scenarios" / "quickstart_series.toml"
+SERIES = REPO / "scenarios" / "quickstart_series_kinematic.toml"
 QUICKSTART = REPO / "scenarios" / "quickstart.toml"
 SHORT = ["time.n_mesh_periods=12", "master.on_nonconvergence=warn"]
 

@@ -26,6 +26,9 @@ from gearcosim.run.resume import fingerprint
 from gearcosim.scenario import load_scenario
 from gearcosim.scenario.model import ScenarioError
 
+#: The ring and film the file was trained for (the kinematic ring; the units' default is the elastic one).
+KINEMATIC = {"ring": "kinematic", "film": "pi"}
+
 REPO = Path(__file__).resolve().parents[2]
 QUICKSTART = REPO / "scenarios" / "quickstart.toml"
 GRID = Grid(8, 4)
@@ -224,7 +227,9 @@ def test_the_slave_refuses_a_file_for_other_parameters_itself(trained):
 
     unit = InProcessUnit("d", load_slave_class("ersfd_damper"))
     with pytest.raises(Exception, match=r"surrogate_file: .*s018.npz was trained for other damper settings"):
-        unit.initialize(0.0, None, {"h_boss": 0.2e-3, "n_theta": 8, "n_z": 4, "surrogate_file": str(trained)})
+        unit.initialize(
+            0.0, None, {**KINEMATIC, "h_boss": 0.2e-3, "n_theta": 8, "n_z": 4, "surrogate_file": str(trained)}
+        )
     unit.terminate()
 
 
@@ -289,7 +294,13 @@ def test_the_ssp_export_carries_the_file_in_the_damper_fmu(trained, tmp_path):
     # the exported FMU finds its bundled copy through the resources-relative value
     unit = FmuUnit("d", fmu)
     try:
-        params = {"h_boss": 0.18 / 1e3, "n_theta": 8, "n_z": 4, "surrogate_file": "surrogates/s.npz"}
+        params = {
+            **KINEMATIC,
+            "h_boss": 0.18e-3,
+            "n_theta": 8,
+            "n_z": 4,
+            "surrogate_file": "surrogates/s.npz",
+        }
         unit.initialize(0.0, None, params)
         state = (0.4 * 0.18e-3, -0.2 * 0.18e-3, 0.01, -0.02)
         for name, value in zip(("x", "y", "vx", "vy"), state, strict=True):

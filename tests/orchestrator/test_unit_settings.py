@@ -66,7 +66,7 @@ def test_gear_modes_read_a_scenario_with_set_on_top(capsys, tmp_path):
 
 
 def test_gear_modes_of_a_series_scenario_linearise_its_dampers(capsys):
-    series = REPO / "scenarios" / "quickstart_series.toml"
+    series = REPO / "scenarios" / "quickstart_series_kinematic.toml"
     doc = _json(capsys, ["gear", "modes", str(series), "--format", "json"])
     assert doc["support"] == "series" and doc["damper"]["params"]["h_boss"] == pytest.approx(2e-4)
     thin = _json(capsys, ["gear", "modes", str(series), "--damper-set", "h_boss_mm=0.15", "--format", "json"])

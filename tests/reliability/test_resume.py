@@ -35,7 +35,7 @@ from gearcosim.run import ResumeError, RunFolder, resume_run, run_scenario
 from gearcosim.run.resume import RESUME_FILE
 from gearcosim.scenario import load_scenario
 
-ELASTIC = REPO / "scenarios" / "quickstart_series_elastic.toml"
+ELASTIC = REPO / "scenarios" / "quickstart_series.toml"
 
 
 class _Killed(BaseException):

@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from fmpy import read_model_description
-from fmpy_driver import STATUS, FmuDriver, call_status
+from fmpy_driver import SOURCE_RING, STATUS, FmuDriver, call_status
 
 INPUTS = ("x", "y", "vx", "vy")
 OUTPUTS = ("Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer")
@@ -48,11 +48,12 @@ class Fmi3(Driver):
 
 
 def reference(state, **params) -> list[float]:
-    """The Python damper slave's outputs at one state (in this process, the same surrogate)."""
+    """The Python damper slave's outputs at one state (in this process, the same surrogate; the source's
+    kinematic ring, :data:`fmpy_driver.SOURCE_RING`, unless ``params`` say otherwise)."""
     from ersfd_damper_slave import ErsfdDamper
 
     ref = ErsfdDamper(instance_name="ref")
-    for k, v in params.items():
+    for k, v in {**SOURCE_RING, **params}.items():
         setattr(ref, k, v)
     ref.setup_experiment(0.0, None, None)
     ref.enter_initialization_mode()

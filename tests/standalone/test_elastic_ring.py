@@ -270,7 +270,7 @@ REFUSED = [
     ),
     ({"n_per": 6}, ("n_per: file 4, requested 6", "--ring n_per=6")),
     ({"n_theta": 40}, ("grid: file Grid(n_theta=32, n_z=16), requested Grid(n_theta=40, n_z=16)",)),
-    ({"backend": "surrogate"}, ("ring = 'elastic' has no surrogate yet",)),
+    ({"backend": "surrogate"}, ("ring = 'elastic' has no surrogate (it runs its exact compiled model",)),
     ({"film": "pi"}, ("the elastic ring takes film '2pi' only; got 'pi'",)),
     ({"ring_inertia": False}, ("ring_inertia = false (the massless ring) is not in the standalone FMU",)),
     ({"k_contact": -1.0}, ("parameter k_contact = -1.0 N/m must be a finite number > 0",)),

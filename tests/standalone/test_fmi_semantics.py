@@ -196,7 +196,7 @@ def test_instantiation_checks_token_type_and_resources(sa_unzipped, name):
     fmu.enterInitializationMode()
     with pytest.raises(FMICallException):
         fmu.exitInitializationMode()
-    assert "cannot open the surrogate index /nonexistent dir/surrogates.txt" in messages[-1]
+    assert "cannot open the elastic ring index /nonexistent dir/rings.txt" in messages[-1]  # the default ring
     fmu.fmi2FreeInstance(c)
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import fmpy
 import pytest
+from fmpy_driver import SOURCE_RING
 from gearcosim.builtin.catalog import REPO_ROOT
 from sa_helpers import INPUTS, close, driver, reference
 
@@ -69,7 +70,7 @@ SIMULATE = textwrap.dedent(
 @pytest.mark.slow
 @pytest.mark.parametrize("name", SA)
 def test_simulates_from_a_fresh_venv_with_only_fmpy(fmpy_only_venv, sa_fmus, name):
-    start = dict(zip(INPUTS, STATE, strict=True)) | {"h_boss": 0.25e-3}
+    start = dict(zip(INPUTS, STATE, strict=True)) | {"h_boss": 0.25e-3} | SOURCE_RING
     r = subprocess.run(
         [str(fmpy_only_venv), "-c", SIMULATE, str(sa_fmus[name]), json.dumps(start)],
         capture_output=True, text=True, env=_clean_env(), timeout=300, cwd=fmpy_only_venv.parent,
@@ -100,7 +101,7 @@ def test_c_host_without_libpython_runs_the_standalone_fmu(c_host, sa_unzipped):
     md = fmpy.read_model_description(str(d))
     vr = {v.name: str(v.valueReference) for v in md.modelVariables}
     args = [str(d), "ErsfdDamperStandalone", *(vr[n] for n in (*INPUTS, "Fx", "Fy")), *map(repr, STATE)]
-    args += [vr["backend"], "surrogate"]
+    args += [vr["ring"], "kinematic"]  # the host sets one string: film and backend keep their defaults
     env = _clean_env() | {"LD_DEBUG": "libs"}  # the loader reports every library it loads on stderr
     r = subprocess.run([str(c_host), *args], capture_output=True, text=True, env=env, timeout=120)
     assert r.returncode == 0, (r.returncode, r.stdout[-2000:], r.stderr[-2000:])
@@ -110,7 +111,7 @@ def test_c_host_without_libpython_runs_the_standalone_fmu(c_host, sa_unzipped):
     assert not any("python" in ln.lower() for ln in loaded), loaded
     line = next(ln for ln in r.stdout.splitlines() if ln.startswith("out "))
     Fx, Fy = map(float, line.split()[1:])
-    assert close([Fx, Fy], reference(STATE)[:2])
+    assert close([Fx, Fy], reference(STATE, film="2pi", backend="auto")[:2])  # the shipped 2pi surrogate
 
 
 # ------------------------------------------------------------------ rebuilding from the shipped sources

@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import pytest
+from fmpy_driver import SOURCE_RING
 from sa_helpers import INPUTS, OUTPUTS, close, reference
 
 libcosimpy = pytest.importorskip("libcosimpy")
@@ -36,6 +37,8 @@ class Cosim:
         idx = self.ex.add_local_slave(slave)
         assert idx >= 0, f"libcosim could not load {fmu}"
         self.vr[idx] = {v.name.decode(): v.reference for v in self.ex.slave_variables(idx)}
+        for n, text in SOURCE_RING.items():  # the source's memoryless ring, as the reference
+            assert self.ex.string_initial_value(idx, self.vr[idx][n], text)
         return idx
 
     def get(self, idx: int, *names: str) -> list[float]:

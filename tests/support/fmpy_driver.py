@@ -27,6 +27,12 @@ from fmpy.fmi3 import FMU3Slave
 
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
+#: The source's damper (kinematic ring, half-Sommerfeld film, its surrogate): what a damper FMU is set to
+#: right after instantiation unless the driver is made with ``source_ring=False``. The FMUs' default is
+#: the elastic ring (``ring = "elastic"``, ``film = "2pi"``, ``backend = "auto"``); the suites test the
+#: kinematic ring's FMI behaviour on these settings and the elastic ring's where a test says so.
+SOURCE_RING = {"ring": "kinematic", "film": "pi", "backend": "surrogate"}
+
 _libc = ctypes.CDLL(None)
 _libc.calloc.restype = ctypes.c_void_p
 _libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
@@ -64,6 +70,9 @@ class FmuDriver:
         :attr:`n_alloc`, :attr:`n_free` (else fmpy's defaults).
     raise_from : int
         Statuses of this or worse raise fmpy's ``FMICallException`` (fmpy's own rule is 2).
+    source_ring : bool
+        Set a damper FMU (one with a ``ring`` variable) to :data:`SOURCE_RING` right after
+        instantiation (default); False leaves the FMU's own start values.
     """
 
     #: ``noSetFMUStatePriorToCurrentPoint`` of FMI 2.0's ``doStep``.
@@ -79,6 +88,7 @@ class FmuDriver:
         messages: list | None = None,
         count_memory: bool = False,
         raise_from: int = 3,
+        source_ring: bool = True,
     ) -> None:
         self.md = read_model_description(str(unzipdir))
         self.vars = {v.name: v for v in self.md.modelVariables}
@@ -97,7 +107,12 @@ class FmuDriver:
         )
         if self.fmi3:
             self.fmu.instantiate(loggingOn=logging, logMessage=self._log3)
-            return
+        else:
+            self._instantiate2(logging, count_memory)
+        if source_ring and "ring" in self.vars:
+            self.set(**SOURCE_RING)
+
+    def _instantiate2(self, logging: bool, count_memory: bool) -> None:
         cb = fmi2CallbackFunctions()
         cb.logger = fmi2CallbackLoggerTYPE(self._log2)
         if count_memory:

@@ -366,10 +366,12 @@ static void log_problem(GcsDamper* d, const char* where, GcsStatus status) {
     gcs_damper_log(d, status, text);
 }
 
-/* Load what the parameters ask for: the packed elastic ring (ring = "elastic") or the surrogate. */
+/* Load what the parameters ask for: the packed elastic ring (ring = "elastic", the default, for the ERSFD;
+ * the plain SFD has no ring and ignores it, as ersfd_damper_slave.make_damper) or the surrogate. */
 static int choose(GcsDamper* d) {
     if (!gcs_i_check_common(d)) return 0;
-    if (strcmp(gcs_i_sparam(&d->v, GCS_VR_RING), "elastic") == 0) return gcs_i_choose_ring(d);
+    if (strcmp(gcs_i_sparam(&d->v, GCS_VR_RING), "elastic") == 0 && strcmp(gcs_i_sparam(&d->v, GCS_VR_MODEL), "flsfd") != 0)
+        return gcs_i_choose_ring(d);
     return gcs_i_choose_surrogate(d);
 }
 

@@ -219,12 +219,9 @@ int gcs_i_choose_ring(GcsDamper* d) {
     FILE* idx;
     d->msg[0] = '\0';
     /* as ersfd_damper_slave.make_damper, ElasticRingParams and ElasticERSFD check them */
-    if (strcmp(gcs_i_sparam(&d->v, GCS_VR_MODEL), "flsfd") == 0) {
-        gcs_i_append(d, "parameter ring = 'elastic' applies to model 'ersfd' (the plain SFD has no ring)");
-        return 0;
-    }
     if (strcmp(gcs_i_sparam(&d->v, GCS_VR_BACKEND), "surrogate") == 0) {
-        gcs_i_append(d, "ring = 'elastic' has no surrogate yet: set backend = 'full' (or 'auto') for the full model");
+        gcs_i_append(d, "ring = 'elastic' has no surrogate (it runs its exact compiled model, docs/ersfd.md): set backend = "
+                        "'auto' or 'full', or ring = 'kinematic' for the source's ring and its surrogate");
         return 0;
     }
     if (!(isfinite(kc) && kc > 0)) return refuse_value(d, "parameter k_contact = ", kc, " N/m must be a finite number > 0");
@@ -297,11 +294,6 @@ int gcs_i_choose_ring(GcsDamper* d) {
         d->elastic = 1;
         d->c1 = closest.meta[3];
         d->saturate = d->ring.saturate;
-        if (strcmp(gcs_i_sparam(&d->v, GCS_VR_BACKEND), "auto") == 0) {
-            char text[GCS_NAME_MAX + 200];
-            snprintf(text, sizeof text, "%s: ring = 'elastic' has no surrogate yet: the full model is used", d->instance);
-            gcs_damper_log(d, GCS_WARNING, text);
-        }
         return 1;
     }
     snprintf(d->msg, sizeof d->msg, "no packed elastic ring for these damper settings in this FMU's resources (%d "
