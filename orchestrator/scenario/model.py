@@ -86,9 +86,8 @@ class UnitSpec:
     def elastic_ring(self) -> bool:
         """A built-in ERSFD damper whose ring is the elastic one (given, or the default; the plain SFD,
         ``model = "flsfd"``, has no ring)."""
-        return (
-            self.builtin == "ersfd_damper" and self.value("model") != "flsfd" and self.value("ring") == "elastic"
-        )
+        damper = self.builtin == "ersfd_damper" and self.value("model") != "flsfd"
+        return damper and self.value("ring") == "elastic"
 
 
 @dataclass

@@ -305,7 +305,7 @@ class Validator:
         only). The ring is the elastic one where the scenario says so or leaves the default."""
         key = f"units.{spec.name}"
         if spec.parameters.get("ring") == "elastic" and spec.value("model") == "flsfd":
-            self.fail(f"{key}.parameters.ring", "'elastic' applies to model 'ersfd' (the plain SFD has no ring)")
+            self.fail(f"{key}.parameters.ring", "'elastic' applies to model 'ersfd' (the plain SFD: no ring)")
         if not spec.elastic_ring:
             return
         if memoryless is True:

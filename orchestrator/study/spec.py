@@ -582,11 +582,7 @@ def sweep_problems(
         key, _, reason = msg.partition(": ")
         return [(key if key.startswith("sweep") else "sweep", reason or msg)]
     problems: list[tuple[str, str]] = []
-    massless = [
-        n
-        for n, u in units.items()
-        if u.elastic_ring and u.value("ring_inertia") is False
-    ]
+    massless = [n for n, u in units.items() if u.elastic_ring and u.value("ring_inertia") is False]
     if massless and spec.point == "native":
         problems.append(
             (
