@@ -300,14 +300,18 @@ class CoupledSystem:
         return out
 
     def with_gear(self, gear: Any) -> CoupledSystem:
-        """The same damper objects on another gear pair, sharing their compiled hooks (no re-packing).
+        """The same damper objects on another gear pair, sharing their compiled hooks and packed rings
+        (no re-packing).
 
         For hosts that rebuild the system many times with one pair of dampers (the continuation's
         parameter steps); ``gear`` as for the constructor.
         """
-        self.compiled_dampers()  # built once here, then shared
+        self.compiled_dampers()  # built once here, then shared (with elastic rings: their packed rings)
+        self.compiled_rings()
         new = CoupledSystem(gear, self.damper_p, self.damper_g)
-        new._hooks = self._hooks
+        for cached in ("_hooks", "_rings"):
+            if hasattr(self, cached):
+                setattr(new, cached, getattr(self, cached))
         return new
 
     # -- construction from a scenario ----------------------------------------------------------------

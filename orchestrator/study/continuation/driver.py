@@ -68,6 +68,7 @@ def gear_model(scenario: Any, spec: ContinuationSpec) -> GearOrbitModel:
             observable=spec.observable,
             state_scale=spec.state_scale_um * 1e-6,
             reference_value=ref,
+            parameter_range=spec.range,
         )
     except SweepError as exc:
         raise ContinuationError(str(exc)) from None

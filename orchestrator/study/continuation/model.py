@@ -26,6 +26,13 @@ __all__ = ["GearOrbitModel", "OrbitFlow", "OrbitModel", "unbalance_problem"]
 #: Central-difference step of the finite-difference monodromy (fallback), relative to each state scale.
 FD_MONODROMY_STEP = 1e-6
 
+#: Difference scheme of the monodromy of a system with elastic rings (finite differences of the return
+#: map, the compiled ring loop: docs/analysis.md "Continuation with the elastic ring").
+RING_FD_SCHEME = "forward"
+
+#: Step of that scheme, relative to each state scale.
+RING_FD_STEP = 1e-6
+
 
 @dataclass
 class OrbitFlow:
@@ -122,6 +129,41 @@ def unbalance_problem(gear_parameters: Mapping[str, Any]) -> str | None:
     return None
 
 
+def ring_problem(system: CoupledSystem) -> str | None:
+    """Why the continuation cannot carry the dampers' own states of ``system``, or None.
+
+    The flow map of a system with state is the compiled loop of the gear pair and both elastic rings
+    (:func:`gearcosim.native.kernels.ring_state_loop`): both dampers elastic rings with their mass.
+    """
+    if not system.has_state or system.compiled_rings() is not None:
+        return None
+    massless = [d for d in (system.damper_p, system.damper_g) if getattr(d, "M_inv", 0) is None]
+    if massless:
+        return (
+            "ring_inertia = false (the massless elastic ring) is not continued: its rate is the films' "
+            "balance (a linear solve at every stage, which the compiled ring loop does not carry) and it "
+            "is stiff (explicit RK4 steps would have to resolve the films' damping over the ring's "
+            "stiffness, far above the mesh frequency); continue with ring_inertia = true (the default), or "
+            "run the massless ring as a [sweep] on the inprocess backend, whose damper steps it implicitly"
+        )
+    return (
+        "an elastic ring on one journal only is not continued: the flow map of dampers with state is the "
+        "compiled loop of the gear pair and two elastic rings; give both dampers ring = 'elastic', or "
+        "both ring = 'kinematic'"
+    )
+
+
+def _ring_scales(system: CoupledSystem, length: float, frequency: float) -> np.ndarray:
+    """Scales of the dampers' own states (the elastic rings: node displacements by ``length`` m, node
+    velocities by ``length * frequency`` m/s), in the order of the state; empty without state."""
+    parts: list[np.ndarray] = []
+    for ring in (system.ring_p, system.ring_g):
+        if ring is not None:
+            nodes = (ring.stop - ring.start) // 2  # the ring with its mass: d, then ddot
+            parts += [np.full(nodes, length), np.full(nodes, length * frequency)]
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
 class GearOrbitModel(OrbitModel):
     """The coupled gear-damper system of a scenario as a function of one unit parameter.
 
@@ -143,6 +185,18 @@ class GearOrbitModel(OrbitModel):
     locate_switches : bool
         Split the RK4 steps where the teeth separate or close (:func:`gearcosim.native.loops.tangent_flow`);
         False: plain RK4, as the brute-force sweeps integrate.
+    parameter_range : tuple of float, optional
+        The continuation's bounds: with elastic rings, the RK4 sub-steps per step are fixed for the
+        whole range from the systems there (:attr:`ring_substeps`), so the flow map is one smooth
+        function of the parameter.
+
+    Attributes
+    ----------
+    n : int
+        16, plus the dampers' own states (``CoupledSystem.n_state``: 2 x 2 ``n_nodes`` with elastic
+        rings).
+    ring_substeps : int
+        RK4 sub-steps per step of the flow with elastic rings (1 without).
     """
 
     n = 16
@@ -156,6 +210,8 @@ class GearOrbitModel(OrbitModel):
         state_scale: float = 1e-6,
         reference_value: float | None = None,
         locate_switches: bool = True,
+        *,
+        parameter_range: tuple[float, float] | None = None,
     ) -> None:
         self.setup = setup
         self.locate_switches = bool(locate_switches)
@@ -173,9 +229,19 @@ class GearOrbitModel(OrbitModel):
 
         lp, lg, wm = packed[P_G + 3], packed[P_G + 7], packed[P_WM]
         pos = np.array([1.0, 1.0, 1.0, 1.0 / lp, 1.0, 1.0, 1.0, 1.0 / lg]) * state_scale
-        self.scales = np.concatenate([pos, pos * wm])
+        self.n = int(ref.n_state)
+        self.scales = np.concatenate([pos, pos * wm, _ring_scales(ref, state_scale, wm)])
         self.state_scale = float(state_scale)
         self.reference_frequency = float(wm)
+        self.ring_substeps = self._ring_substeps(ref, parameter_range)
+
+    def _ring_substeps(self, ref: CoupledSystem, parameter_range: tuple[float, float] | None) -> int:
+        """The RK4 sub-steps the rings need at the reference system and the range's ends (each at its
+        static equilibrium: :meth:`CoupledSystem.ring_substeps`, its margin 1.5); 1 without rings."""
+        if not ref.has_state:
+            return 1
+        systems = [ref, *(self.system(float(v)) for v in parameter_range or ())]
+        return max(s.ring_substeps(s.mesh_period / self.steps_per_period, s.equilibrium()) for s in systems)
 
     # -- systems ---------------------------------------------------------------------------------
     def _damper(self, params: Mapping[str, Any]) -> Any:
@@ -184,13 +250,7 @@ class GearOrbitModel(OrbitModel):
         if key not in self._dampers:
             unit = InProcessUnit("continuation", load_slave_class("ersfd_damper"))
             unit.initialize(0.0, None, dict(params))
-            kernel = unit.slave.kernel()
-            if getattr(kernel, "has_state", False):
-                raise ValueError(
-                    "ring = 'elastic': the continuation does not carry a damper's own state yet (its "
-                    "shooting and monodromy are over the gear pair's states); use ring = 'kinematic'"
-                )
-            self._dampers[key] = kernel
+            self._dampers[key] = unit.slave.kernel()
             while len(self._dampers) > 4:
                 self._dampers.popitem(last=False)
         return self._dampers[key]
@@ -226,6 +286,9 @@ class GearOrbitModel(OrbitModel):
         base = self._pairs.get((id(dp), id(dg)))
         if base is None or base[0] is not dp or base[1] is not dg:
             system = CoupledSystem(pair, dp, dg)
+            problem = ring_problem(system)
+            if problem:
+                raise SweepError(f"continuation: {problem}")
             self._pairs[(id(dp), id(dg))] = (dp, dg, system)
             while len(self._pairs) > 4:
                 self._pairs.popitem(last=False)
@@ -254,6 +317,11 @@ class GearOrbitModel(OrbitModel):
     def advance(self, y0: np.ndarray, mu: float, n_periods: int) -> np.ndarray:
         s = self.system(mu)
         spp = self.steps_per_period
+        dt = s.mesh_period / spp
+        if s.has_state:  # the rings' sub-steps (the shooting's flow map: :meth:`flow`)
+            return integrate_with_forces(s, 0.0, y0, dt, n_periods * spp, spp, self.ring_substeps)[1][
+                -1
+            ].copy()
         _, y, _, _ = integrate_with_forces(s, 0.0, y0, s.mesh_period / spp, n_periods * spp, spp)
         return y[-1].copy()
 
@@ -264,6 +332,8 @@ class GearOrbitModel(OrbitModel):
         n_steps = n_periods * spp
         y0 = np.ascontiguousarray(y0, dtype=float)
         Phi = None
+        if s.has_state:
+            return self._ring_flow(s, y0, mu, n_periods, tangents)
         if s.compiled_dampers() is not None:
             V0 = np.eye(16) if tangents else np.zeros((0, 16))
             ys, V, _ = tangent_flow(s, 0.0, y0, V0, dt, n_steps, locate_switches=self.locate_switches)
@@ -274,14 +344,70 @@ class GearOrbitModel(OrbitModel):
                 Phi = self.fd_monodromy(y0, mu, n_periods)
         return OrbitFlow(y=ys[-1].copy(), sections=ys[::spp].copy(), samples=ys[:, self.observable], Phi=Phi)
 
-    def fd_monodromy(self, y0: np.ndarray, mu: float, n_periods: int, step: float = FD_MONODROMY_STEP):
-        """Monodromy by central differences of the return map (the fallback without compiled dampers,
-        and the check of the tangent integration): step ``step`` times each state scale."""
-        Phi = np.empty((16, 16))
-        for j in range(16):
-            e = np.zeros(16)
+    def _ring_flow(
+        self, s: CoupledSystem, y0: np.ndarray, mu: float, n_periods: int, tangents: bool
+    ) -> OrbitFlow:
+        """:meth:`flow` of a system with elastic rings: the compiled ring loop (gear pair and rings as one
+        ODE, :attr:`ring_substeps` RK4 sub-steps per step), the monodromy by :data:`RING_FD_SCHEME`
+        differences of the return map (:meth:`fd_monodromy`, step :data:`RING_FD_STEP` of each scale).
+
+        A state a ring refuses (a film closing: :class:`ersfd.ContactError`) gives a flow of NaN, which
+        the Newton iteration and the corrector take as a failed step.
+        """
+        from ersfd import ContactError
+
+        spp = self.steps_per_period
+        dt = s.mesh_period / spp
+        try:
+            _, ys, _, _ = integrate_with_forces(s, 0.0, y0, dt, n_periods * spp, 1, self.ring_substeps)
+        except ContactError:
+            ys = np.full((n_periods * spp + 1, self.n), np.nan)
+            ys[0] = y0
+        Phi = None
+        if tangents:
+            Phi = self.fd_monodromy(y0, mu, n_periods, RING_FD_STEP, RING_FD_SCHEME, base=ys[-1])
+        return OrbitFlow(y=ys[-1].copy(), sections=ys[::spp].copy(), samples=ys[:, self.observable], Phi=Phi)
+
+    def fd_monodromy(
+        self,
+        y0: np.ndarray,
+        mu: float,
+        n_periods: int,
+        step: float = FD_MONODROMY_STEP,
+        scheme: str = "central",
+        base: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Monodromy (n, n) by finite differences of the return map: the fallback without compiled
+        dampers, the monodromy with elastic rings, and the check of the tangent integration.
+
+        Parameters
+        ----------
+        y0 : ndarray (n,)
+            State at the section (SI).
+        mu : float
+            Parameter value.
+        n_periods : int
+            Forcing periods of the map.
+        step : float
+            Step, relative to each state's scale (:attr:`scales`: m, rad, m/s, rad/s).
+        scheme : {"central", "forward"}
+            Central: 2 n maps, error ~step^2; forward: n maps (and ``base``), error ~step.
+        base : ndarray (n,), optional
+            The map of ``y0`` itself (forward; computed when not given).
+        """
+        if scheme not in ("central", "forward"):
+            raise ValueError(f"fd_monodromy: scheme 'central' or 'forward', got {scheme!r}")
+        n = self.n
+        if scheme == "forward" and base is None:
+            base = self.flow(y0, mu, n_periods, tangents=False).y
+        Phi = np.empty((n, n))
+        for j in range(n):
+            e = np.zeros(n)
             e[j] = step * self.scales[j]
             yp = self.flow(y0 + e, mu, n_periods, tangents=False).y
+            if base is not None and scheme == "forward":
+                Phi[:, j] = (yp - base) / e[j]
+                continue
             ym = self.flow(y0 - e, mu, n_periods, tangents=False).y
             Phi[:, j] = (yp - ym) / (2.0 * e[j])
         return Phi
@@ -298,15 +424,17 @@ class GearOrbitModel(OrbitModel):
         packed = self.system(mu).pair.packed
         phi = rigid_mode(packed)
         m = packed[:8]
-        R = np.zeros((16, 2))
+        R = np.zeros((self.n, 2))  # the rings' states (after the pair's 16) do not see the rotation
         R[:8, 0] = phi
-        R[8:, 1] = phi
-        L = np.zeros((2, 16))
+        R[8:16, 1] = phi
+        L = np.zeros((2, self.n))
         L[0, :8] = m * phi
-        L[1, 8:] = m * phi
+        L[1, 8:16] = m * phi
         return R, L
 
     def describe(self) -> dict[str, Any]:
+        if self.n != 16:
+            return self._ring_describe()
         return {
             "model": "coupled gear pair + 2 dampers (native engine)",
             "parameter": self.parameter,
@@ -317,4 +445,20 @@ class GearOrbitModel(OrbitModel):
             "monodromy": "tangent integration (compiled: J_gear v analytic, damper Jacobian by forward "
             "differences at every RK4 stage)",
             "backlash_switching": "located inside the RK4 steps" if self.locate_switches else "plain RK4",
+        }
+
+    def _ring_describe(self) -> dict[str, Any]:
+        """:meth:`describe` with elastic rings (their states in the unknowns and the monodromy)."""
+        return {
+            "model": "coupled gear pair + 2 elastic-ring dampers (native engine, the rings' states carried)",
+            "parameter": self.parameter,
+            "steps_per_period": self.steps_per_period,
+            "ring_substeps": self.ring_substeps,
+            "n_state": self.n,
+            "observable": self.observable,
+            "state_scale_m": self.state_scale,
+            "velocity_scale_frequency_rad_s": self.reference_frequency,
+            "monodromy": f"{RING_FD_SCHEME} differences of the return map (compiled ring loop), step "
+            f"{RING_FD_STEP:g} of each state scale",
+            "backlash_switching": "plain RK4",
         }
