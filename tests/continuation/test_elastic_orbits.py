@@ -98,8 +98,8 @@ def test_the_leading_multiplier_is_the_decay_of_a_shadow_trajectory(elastic):
     v = model.scales * (sh.reduction(MU)[0] @ V[:, lead].real)  # SI, off the rigid rotation
     ly = shadow_lyapunov(s, sh.y(ev.z), 32, 128, v0=v)
     expected = math.log(abs(w[lead]))
-    assert abs(ly.lam * s.mesh_period - expected) < 1e-3 * abs(expected), (ly.lam * s.mesh_period, expected)
-    # a generic offset decays no faster than the leading multiplier allows
+    assert abs(ly.lam * s.mesh_period - expected) < 1e-5 * abs(expected), (ly.lam * s.mesh_period, expected)
+    # a generic offset decays no slower than the leading multiplier (to the non-normal transient)
     generic = shadow_lyapunov(s, sh.y(ev.z), 32, 128)
     assert generic.lam * s.mesh_period <= expected + 1e-3
 
