@@ -114,7 +114,7 @@ def test_a_short_continuation_over_speed_carries_the_rings(elastic, tmp_path):
             "start": 5000.0,
             "directions": ["up"],
             "step": 40.0,
-            "max_step": 80.0,
+            "max_step": 40.0,
             "transient_periods": 100,
         }
     )
