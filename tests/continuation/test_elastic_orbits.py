@@ -12,13 +12,14 @@
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 from gearcosim.native import simulate
 from gearcosim.native.engine import shadow_lyapunov
-from gearcosim.scenario import load_scenario
+from gearcosim.scenario import ScenarioError, load_scenario
 from gearcosim.study.checks import TABLE_CHECKS as CHECKS
 from gearcosim.study.continuation import ContinuationError, Shooting, continue_orbits, load_continuation
 from gearcosim.study.continuation.driver import gear_model
@@ -126,6 +127,7 @@ def test_a_short_continuation_over_speed_carries_the_rings(elastic, tmp_path):
     assert out["coverage"] == pytest.approx(1.0) and not out["bifurcations"]
 
 
+@pytest.mark.slow  # validation initialises the elastic dampers (several seconds each on the 2-core machine)
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
@@ -140,7 +142,9 @@ def test_a_short_continuation_over_speed_carries_the_rings(elastic, tmp_path):
     ],
 )
 def test_what_the_elastic_continuation_refuses(overrides, message):
-    with pytest.raises(
-        ContinuationError, match="continuation: " + message.replace("(", r"\(").replace(")", r"\)")
-    ):
+    """Refused in validation (the parameters), and by the model built without it (the systems)."""
+    with pytest.raises(ScenarioError, match="units.damper_p.parameters: " + re.escape(message)):
         _model(ELASTIC, *overrides)
+    sc = load_scenario(REPO / "scenarios" / ELASTIC, list(overrides))
+    with pytest.raises(ContinuationError, match="continuation: " + re.escape(message)):
+        gear_model(sc, load_continuation(sc.data["continuation"]))

@@ -21,7 +21,7 @@ from gearcosim.native import CoupledSystem
 from gearcosim.native.loops import integrate_with_forces, tangent_flow
 from gearcosim.study.spec import NativeSetup, SweepError
 
-__all__ = ["GearOrbitModel", "OrbitFlow", "OrbitModel", "unbalance_problem"]
+__all__ = ["RING_REFUSALS", "GearOrbitModel", "OrbitFlow", "OrbitModel", "ring_problem", "unbalance_problem"]
 
 #: Central-difference step of the finite-difference monodromy (fallback), relative to each state scale.
 FD_MONODROMY_STEP = 1e-6
@@ -129,6 +129,23 @@ def unbalance_problem(gear_parameters: Mapping[str, Any]) -> str | None:
     return None
 
 
+#: Why the continuation refuses a system's rings (:func:`ring_problem`, and scenario validation).
+RING_REFUSALS = {
+    "massless": (
+        "ring_inertia = false (the massless elastic ring) is not continued: its rate is the films' "
+        "balance (a linear solve at every stage, which the compiled ring loop does not carry) and it "
+        "is stiff (explicit RK4 steps would have to resolve the films' damping over the ring's "
+        "stiffness, far above the mesh frequency); continue with ring_inertia = true (the default), or "
+        "run the massless ring as a [sweep] on the inprocess backend, whose damper steps it implicitly"
+    ),
+    "one-sided": (
+        "an elastic ring on one journal only is not continued: the flow map of dampers with state is the "
+        "compiled loop of the gear pair and two elastic rings; give both dampers ring = 'elastic', or "
+        "both ring = 'kinematic'"
+    ),
+}
+
+
 def ring_problem(system: CoupledSystem) -> str | None:
     """Why the continuation cannot carry the dampers' own states of ``system``, or None.
 
@@ -138,19 +155,7 @@ def ring_problem(system: CoupledSystem) -> str | None:
     if not system.has_state or system.compiled_rings() is not None:
         return None
     massless = [d for d in (system.damper_p, system.damper_g) if getattr(d, "M_inv", 0) is None]
-    if massless:
-        return (
-            "ring_inertia = false (the massless elastic ring) is not continued: its rate is the films' "
-            "balance (a linear solve at every stage, which the compiled ring loop does not carry) and it "
-            "is stiff (explicit RK4 steps would have to resolve the films' damping over the ring's "
-            "stiffness, far above the mesh frequency); continue with ring_inertia = true (the default), or "
-            "run the massless ring as a [sweep] on the inprocess backend, whose damper steps it implicitly"
-        )
-    return (
-        "an elastic ring on one journal only is not continued: the flow map of dampers with state is the "
-        "compiled loop of the gear pair and two elastic rings; give both dampers ring = 'elastic', or "
-        "both ring = 'kinematic'"
-    )
+    return RING_REFUSALS["massless" if massless else "one-sided"]
 
 
 def _ring_scales(system: CoupledSystem, length: float, frequency: float) -> np.ndarray:

@@ -21,7 +21,7 @@ from gearcosim.cosim.units import UnitError
 from gearcosim.scenario import UnitSpec, UnknownParameter, fmi_parameter_name, parameter_value
 from gearcosim.scenario.schema import key_unit
 from gearcosim.status import short
-from gearcosim.study.continuation.model import unbalance_problem
+from gearcosim.study.continuation.model import RING_REFUSALS, unbalance_problem
 
 __all__ = [
     "CONTINUATION_KEYS",
@@ -270,4 +270,17 @@ def continuation_problems(
     problem = unbalance_problem(gear.fmi_parameters)
     if problem:
         problems.append((f"units.{gear.name}.parameters", problem))
+    problems += _ring_problems([u for u in units.values() if u.builtin == "ersfd_damper"])
     return problems
+
+
+def _ring_problems(dampers: list[UnitSpec]) -> list[tuple[str, str]]:
+    """The dampers' rings the continuation refuses, from their parameters (the model refuses the same
+    systems when built: :func:`gearcosim.study.continuation.model.ring_problem`)."""
+    elastic = [u for u in dampers if str(u.fmi_parameters.get("ring", "kinematic")) == "elastic"]
+    massless = [u for u in elastic if u.fmi_parameters.get("ring_inertia", True) is False]
+    if massless:
+        return [(f"units.{massless[0].name}.parameters", RING_REFUSALS["massless"])]
+    if elastic and len(elastic) != len(dampers):
+        return [(f"units.{elastic[0].name}.parameters", RING_REFUSALS["one-sided"])]
+    return []
