@@ -1,5 +1,7 @@
 """The unit of an ``.fmu`` file, driven through fmpy's FMI 2.0 API (:class:`fmpy.fmi2.FMU2Slave`): any
-FMI 2.0 co-simulation FMU, not only ours (the interface: :mod:`gearcosim.cosim.units`)."""
+FMI 2.0 co-simulation FMU, not only ours (the interface: :mod:`gearcosim.cosim.units`).
+:func:`fmu_unit` opens either version: this for FMI 2.0, :class:`~gearcosim.cosim.fmu3_unit.FmuUnit3`
+for FMI 3.0."""
 
 from __future__ import annotations
 
@@ -12,7 +14,7 @@ from gearcosim.cosim.interface import Interface, UnitError, UnitTerminated, Vari
 from gearcosim.cosim.tempdirs import OwnedDir, unpack_fmu
 from gearcosim.cosim.units import Channel, Unit, fmi_text
 
-__all__ = ["FmuUnit"]
+__all__ = ["FmuUnit", "fmu_unit"]
 
 #: FMI 2.0 values (fmi2Status, fmi2StatusKind) used without importing fmpy at module load.
 _FMI2_DISCARD, _FMI2_TERMINATED = 2, 3
@@ -40,6 +42,11 @@ class FmuUnit(Unit):
     ) -> None:
         self.path = Path(path)
         super().__init__(name, interface or describe_fmu(self.path), memoryless)
+        if not self.interface.fmi_version.startswith("2."):
+            raise UnitError(
+                f"unit {name!r}: {self.path} is an FMI {self.interface.fmi_version} FMU: open it with "
+                "gearcosim.cosim.fmu_unit.fmu_unit (FmuUnit drives FMI 2.0 FMUs)"
+            )
         self._fmu: Any = None
         self._unzipdir: str | None = None
         self._unpacked: OwnedDir | None = None
@@ -263,3 +270,32 @@ class FmuUnit(Unit):
             self._unpacked.remove()
             self._unpacked = None
             self._unzipdir = None
+
+
+def fmu_unit(
+    name: str, path: str | Path, memoryless: bool = False, interface: Interface | None = None
+) -> Unit:
+    """The unit of an FMI 2.0 or 3.0 co-simulation FMU: :class:`FmuUnit` or
+    :class:`~gearcosim.cosim.fmu3_unit.FmuUnit3`, by the FMU's ``fmiVersion``.
+
+    Parameters
+    ----------
+    name : str
+        Instance name.
+    path : str or Path
+        The ``.fmu`` file.
+    memoryless : bool
+        See :class:`Unit`.
+    interface : Interface, optional
+        Already-read model description (:func:`describe_fmu`, which is called otherwise).
+
+    Raises
+    ------
+    UnitError
+        Not an FMI 2.0 or 3.0 co-simulation FMU, or one whose variables the master cannot exchange.
+    """
+    from gearcosim.cosim.fmu3_unit import FmuUnit3
+
+    interface = interface or describe_fmu(Path(path))
+    cls = FmuUnit3 if interface.fmi_version.startswith("3.") else FmuUnit
+    return cls(name, path, memoryless=memoryless, interface=interface)

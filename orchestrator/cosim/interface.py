@@ -83,6 +83,12 @@ class Variable:
         Enumeration items ``(value, name)``; empty for the other types.
     unit : str
         The declared unit (the variable's ``unit``, else its declared type's); ``""`` if none.
+    fmi_type : str
+        The FMI 3.0 type (``Float64``, ``Float32``, ``Int8`` ... ``UInt64``, ``Boolean``, ``String``,
+        ``Enumeration``) of a variable of an FMI 3.0 FMU; ``""`` for FMI 2.0 and in-process units,
+        where :attr:`type` is the FMI type. :attr:`type` is the master's value type either way
+        (FMI 3.0 floats are ``Real``, its integers ``Integer``:
+        :data:`gearcosim.cosim.fmi3_interface.FMI3_TYPES`).
     """
 
     name: str
@@ -96,6 +102,7 @@ class Variable:
     max: float | None = None
     items: tuple[tuple[int, str], ...] = ()
     unit: str = ""
+    fmi_type: str = ""
 
     @property
     def base_type(self) -> str:
@@ -104,7 +111,10 @@ class Variable:
 
     @property
     def label(self) -> str:
-        """``Real``, ``Integer``, ``Boolean``, ``String`` or ``Enumeration (an Integer)``, for messages."""
+        """``Real``, ``Integer``, ``Boolean``, ``String`` or ``Enumeration (an Integer)``, for messages;
+        an FMI 3.0 variable's own type with the master's (``Float32 (a Real)``, ``Int8 (an Integer)``)."""
+        if self.fmi_type and self.fmi_type != self.type and self.fmi_type not in ("Boolean", "String"):
+            return f"{self.fmi_type} ({'an' if self.base_type[0] in 'AEIOU' else 'a'} {self.base_type})"
         return "Enumeration (an Integer)" if self.type == "Enumeration" else self.type
 
 
@@ -143,12 +153,13 @@ class Interface:
 
 
 def describe_fmu(path: str | Path) -> Interface:
-    """Read an FMU's interface from its model description.
+    """Read an FMU's interface from its model description (FMI 2.0 or 3.0 co-simulation).
 
     Raises
     ------
     UnitError
-        If the file is not an FMI 2.0 co-simulation FMU.
+        If the file is not an FMI 2.0 or 3.0 co-simulation FMU, or an FMI 3.0 one with a variable the
+        master cannot exchange (:func:`gearcosim.cosim.fmi3_interface.describe_fmu3`).
     """
     from fmpy import read_model_description
 
@@ -157,8 +168,14 @@ def describe_fmu(path: str | Path) -> Interface:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # fmpy raises many kinds; the user needs the file and the reason
         raise UnitError(f"{path}: not a readable FMU ({exc})") from exc
+    if str(md.fmiVersion).startswith("3."):
+        from gearcosim.cosim.fmi3_interface import describe_fmu3
+
+        return describe_fmu3(path, md)
     if not str(md.fmiVersion).startswith("2."):
-        raise UnitError(f"{path}: FMI version {md.fmiVersion}, only FMI 2.0 is supported")
+        raise UnitError(
+            f"{path}: FMI version {md.fmiVersion}: only FMI 2.0 and 3.0 co-simulation FMUs run here"
+        )
     if md.coSimulation is None:
         raise UnitError(f"{path}: not a co-simulation FMU (model exchange only)")
     lies = description_problems(md.modelVariables)

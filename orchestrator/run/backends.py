@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 from gearcosim.builtin import builtin_fmu_path, is_fmu_only, load_slave_class
-from gearcosim.cosim.fmu_unit import FmuUnit
+from gearcosim.cosim.fmu_unit import fmu_unit
 from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.cosim.interface import UnitError
 from gearcosim.cosim.master import Master, NonConvergenceError, StepStats
@@ -137,7 +137,7 @@ def build_units(scenario: Scenario, backend: str | None = None) -> list[Unit]:
             path = spec.path
             if path is None:  # validated for another backend: build the built-in FMU now
                 path = builtin_fmu_path(spec.builtin)
-            units.append(FmuUnit(name, path, memoryless=spec.memoryless))
+            units.append(fmu_unit(name, path, memoryless=spec.memoryless))
     return units
 
 

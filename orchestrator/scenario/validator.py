@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any, cast
 
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_fmu_only, load_slave_class
-from gearcosim.cosim.fmu_unit import FmuUnit
+from gearcosim.cosim.fmu_unit import fmu_unit
 from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.cosim.interface import UnitError, describe_fmu, describe_slave
 from gearcosim.cosim.master import Connection, MasterSettings
@@ -670,7 +670,7 @@ class Validator:
                 unit = (
                     InProcessUnit(uname, load_slave_class(spec.builtin))
                     if spec.builtin and not is_fmu_only(spec.builtin)
-                    else FmuUnit(uname, cast(Path, spec.path), interface=spec.interface)  # None: in-process
+                    else fmu_unit(uname, cast(Path, spec.path), interface=spec.interface)  # None: in-process
                 )
             except Exception as exc:
                 self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")

@@ -20,6 +20,7 @@ import re
 from collections.abc import Callable, Mapping
 from typing import Any
 
+from gearcosim.cosim.fmi3_interface import FMI3_RANGES
 from gearcosim.cosim.interface import Variable
 
 __all__ = [
@@ -133,8 +134,12 @@ def _in_range(var: Variable, value: Any) -> Any:
             raise ValueError(f"{value!r} is not finite")
     elif var.base_type == "Integer":
         value = int(value)
-        if not INT32[0] <= value <= INT32[1]:
-            raise ValueError(f"{value} out of range: an FMI Integer has 32 bits ({INT32[0]}..{INT32[1]})")
+        lo, hi = FMI3_RANGES.get(var.fmi_type, INT32)
+        if not lo <= value <= hi:
+            kind = (
+                f"an FMI 3.0 {var.fmi_type}" if var.fmi_type in FMI3_RANGES else "an FMI Integer has 32 bits"
+            )
+            raise ValueError(f"{value} out of range: {kind} ({lo}..{hi})")
         if var.items and value not in {v for v, _ in var.items}:
             items = ", ".join(f"{v} = {n}" for v, n in var.items)
             raise ValueError(f"{value} is not an item of the enumeration {var.name!r} ({items})")

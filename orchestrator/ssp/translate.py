@@ -4,7 +4,9 @@ The data is validated by the same :class:`gearcosim.scenario.validator.Validator
 (:mod:`gearcosim.ssp.load`); this module refuses only what has no place in a scenario, naming the
 SSP element:
 
-- an FMU that is not FMI 2.0 (FMI 1.0 and 3.0 units are refused by name) or not co-simulation;
+- an FMU that is not FMI 2.0 or 3.0 (FMI 1.0 units are refused by name) or not co-simulation, and an
+  FMI 3.0 one with a Binary, Clock or array parameter, input or output
+  (:func:`gearcosim.cosim.fmi3_interface.describe_fmu3`);
 - a parameter binding naming no variable of the FMU (SSP would ignore it; we refuse it, as a
   misspelt scenario key is refused), a value of another type than the variable's (an Integer may
   set a Real), a start value of a connected input, of an output or of a local variable (a scenario
@@ -42,7 +44,7 @@ _BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 def fmu_units(root: Any) -> dict[str, UnitDef]:
-    """The ``UnitDefinitions`` of an FMI 2.0 model description (root element): the same base-unit
+    """The ``UnitDefinitions`` of an FMI 2.0 or 3.0 model description (root element): the same base-unit
     exponents, factor and offset as SSP's ``ssc:BaseUnit``; a definition it cannot read is left out."""
     out = {}
     for u in root.iterfind("UnitDefinitions/Unit"):
@@ -61,7 +63,7 @@ def fmu_units(root: Any) -> dict[str, UnitDef]:
 def fmu_interface(
     path: Path, element: str, bad: Refusals, units: dict[str, UnitDef] | None = None
 ) -> Interface | None:
-    """The interface of a component's FMU, or None after refusing it (FMI 1.0 or 3.0, unreadable);
+    """The interface of a component's FMU, or None after refusing it (FMI 1.0, unreadable...);
     ``units`` gets the FMU's unit definitions that it does not hold yet (the SSD's win)."""
     try:
         with zipfile.ZipFile(path) as z:
@@ -73,11 +75,11 @@ def fmu_interface(
         bad.add(element, f"{path.name}: not a readable FMU ({exc})")
         return None
     version = root.get("fmiVersion", "")
-    if not version.startswith("2."):
+    if not version.startswith(("2.", "3.")):
         bad.add(
             element,
-            f"{path.name} is an FMI {version or '(no version)'} FMU: only FMI 2.0 co-simulation FMUs run "
-            "here" + (" (FMI 3.0 units are not supported yet)" if version.startswith("3") else ""),
+            f"{path.name} is an FMI {version or '(no version)'} FMU: only FMI 2.0 and 3.0 co-simulation "
+            "FMUs run here",
         )
         return None
     for name, unit in fmu_units(root).items():

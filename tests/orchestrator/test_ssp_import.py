@@ -248,10 +248,17 @@ def test_a_nested_system_is_flattened_through_its_connectors(types_fmu, tmp_path
     assert "components here: a, sub.c" in reason
 
 
-def _fake_fmu(path: Path, version: str) -> None:
+def _fake_fmu(path: Path, version: str, body: str = "") -> None:
     with zipfile.ZipFile(path, "w") as z:
-        z.writestr("modelDescription.xml", f'<fmiModelDescription fmiVersion="{version}" modelName="x"/>')
+        z.writestr(
+            "modelDescription.xml",
+            f'<fmiModelDescription fmiVersion="{version}" modelName="x" instantiationToken="t">{body}'
+            "</fmiModelDescription>",
+        )
 
+
+#: An FMI 3.0 model description with model exchange only (refused by name; FMI 3.0 co-simulation runs).
+ME_ONLY = '<ModelExchange modelIdentifier="x"/><ModelVariables/><ModelStructure/>'
 
 REFUSED = (
     HEAD
@@ -313,12 +320,12 @@ REFUSED = (
 def test_what_cannot_be_represented_is_refused_by_element_all_at_once(types_fmu, tmp_path):
     ssd = _package(tmp_path, types_fmu, REFUSED.format(name="refused"))
     _fake_fmu(tmp_path / "old.fmu", "1.0")
-    _fake_fmu(tmp_path / "new.fmu", "3.0")
+    _fake_fmu(tmp_path / "new.fmu", "3.0", ME_ONLY)
     issues = _refused(ssd)
     text = "\n".join(f"{e}: {r}" for e, r in issues)
     for want in (
-        "component 'old': old.fmu is an FMI 1.0 FMU: only FMI 2.0 co-simulation FMUs run here",
-        "component 'new': new.fmu is an FMI 3.0 FMU: only FMI 2.0 co-simulation FMUs run here (FMI 3.0 units",
+        "component 'old': old.fmu is an FMI 1.0 FMU: only FMI 2.0 and 3.0 co-simulation FMUs run here",
+        "new.fmu: FMI 3.0 FMU without <CoSimulation> (it offers model exchange): only co-simulation FMUs",
         "component 'inner': type 'application/x-ssp-definition' is not supported",
         "ssd:SignalDictionaryReference 'dict' in ssd:System 'top': not supported",
         "component 'a': ssd:ParameterBinding 1: ssd:ParameterMapping is not supported",
