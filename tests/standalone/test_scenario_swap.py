@@ -72,3 +72,26 @@ def test_validation_reports_the_refused_parameters_per_unit(capsys):
     assert "units.damper_g.parameters" in text and "units.damper_p" not in text
     assert "no trained surrogate" in text and "h_boss: file" in text and "requested 0.0003" in text
     assert "Traceback" not in text
+
+
+@pytest.mark.slow
+@pytest.mark.fmu
+def test_the_fmi3_standalone_fmu_in_place_of_the_fmi2_one_gives_the_same_run_bit_for_bit(sa_fmus, tmp_path):
+    """ErsfdDamperStandalone3.fmu (FMI 3.0, by its path, ``memoryless = true`` as the built-in name
+    declares) in place of the built-in ``ersfd_damper_standalone`` (FMI 2.0): the same C damper behind
+    either API, so the same numbers to the last bit, and the same iterations."""
+    text = SWAPPED.read_text()
+    fmu3 = sa_fmus["ErsfdDamperStandalone3"]
+    swapped3 = tmp_path / "standalone_damper3.toml"
+    swapped3.write_text(
+        text.replace('fmu = "ersfd_damper_standalone"', f'fmu = "{fmu3}"\nmemoryless = true', 2)
+    )
+    assert swapped3.read_text().count(str(fmu3)) == 2
+    ref = _run(SWAPPED, tmp_path / "fmi2", "fmu")
+    got = _run(swapped3, tmp_path / "fmi3", "fmu")
+    assert got.sizes == ref.sizes and got.sizes["step"] == 40 * 32
+    names = [v for v in ref.data_vars if v.startswith(("gear.", "damper_"))]
+    assert len(names) == 18
+    for v in names:
+        np.testing.assert_array_equal(got[v].values, ref[v].values, err_msg=v)
+    np.testing.assert_array_equal(got["iterations"].values, ref["iterations"].values)
