@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, is_fmu_only, load_slave_class
+from gearcosim.cosim.fmi3_interface import FMI3_RANGES
 from gearcosim.cosim.interface import Interface, UnitError, Variable, describe_fmu, describe_slave
 from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.ranges import Bound, parameter_bound, parameter_problem
@@ -219,6 +220,8 @@ def _entry(builtin: str | None, var: Variable, names: Mapping[str, Any]) -> Para
     else:
         lo, hi, zero = var.min, var.max, False
         text_range = _range_text(lo, hi, unit, var.type in ("Integer", "Enumeration"))
+        if not text_range and var.fmi_type in FMI3_RANGES and var.type == "Integer":  # an FMI 3.0 integer
+            text_range = "{} {}..{}".format(var.fmi_type, *FMI3_RANGES[var.fmi_type])
     allowed: tuple[Any, ...] = ()
     if var.type == "Enumeration" and var.items:
         allowed = tuple(value for value, _ in var.items)

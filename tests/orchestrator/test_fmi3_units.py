@@ -271,3 +271,4 @@ def test_params_lists_an_fmi3_fmus_parameters_with_their_types(types3, capsys):
     assert code == 0, err
     for name in ("k", "t_end", "end_mode", "gain", "label", "seed"):
         assert name in out
+    assert "Int8 -128..127" in out and "UInt64 0..18446744073709551615" in out
