@@ -93,6 +93,7 @@ def test_the_interface_maps_each_fmi3_type_to_the_masters(types3):
         FmuUnit("u", types3)
 
 
+@pytest.mark.slow  # 4-6 s on the 2-core machine, most of it the first run's imports
 def test_every_type_crosses_a_scenario_run_between_two_fmi3_units(types3, tmp_path, capsys):
     code, _, err = cli(["run", _scenario(tmp_path, types3), "--out", tmp_path / "run"], capsys)
     assert code == 0, err
@@ -272,3 +273,40 @@ def test_params_lists_an_fmi3_fmus_parameters_with_their_types(types3, capsys):
     for name in ("k", "t_end", "end_mode", "gain", "label", "seed"):
         assert name in out
     assert "Int8 -128..127" in out and "UInt64 0..18446744073709551615" in out
+
+
+class _Killed(BaseException):
+    """Stands for SIGKILL: no handler of the run catches it."""
+
+
+def test_a_run_of_fmi3_units_stopped_at_a_checkpoint_resumes_to_the_same_results(
+    types3, tmp_path, monkeypatch
+):
+    """The resume file holds both units' serialized FMI 3.0 states (fmi3SerializeFMUState), read back
+    by new instances: the resumed run ends with the numbers of the run that was not stopped."""
+    from gearcosim.run import RunFolder, resume_run, run_scenario
+    from gearcosim.run.resume import RESUME_FILE
+    from gearcosim.scenario import load_scenario
+
+    scenario = load_scenario(_scenario(tmp_path, types3, "iterative"))
+    whole = run_scenario(scenario, tmp_path / "whole", progress=False, figures=False)
+    assert whole.status == "complete"
+    write = RunFolder.write_manifest
+
+    def write_then_die(self, **updates):
+        path = write(self, **updates)
+        if (updates.get("checkpoint") or {}).get("steps", 0) >= 4:
+            raise _Killed
+        return path
+
+    monkeypatch.setattr(RunFolder, "write_manifest", write_then_die)
+    with pytest.raises(_Killed):
+        run_scenario(scenario, tmp_path / "cut", progress=False, checkpoint_seconds=1e-9, figures=False)
+    monkeypatch.undo()
+    assert (tmp_path / "cut.partial" / RESUME_FILE).is_file()
+    outcome = resume_run(tmp_path / "cut", progress=False)
+    assert outcome.status == "complete"
+    assert (tmp_path / "cut" / "timeseries.csv").read_bytes() == (
+        tmp_path / "whole" / "timeseries.csv"
+    ).read_bytes()
+    assert [r["from_step"] for r in manifest(tmp_path / "cut")["resumed"]] == [4]
