@@ -9,7 +9,7 @@ What the master asks of it, and how FMI 3.0 gives it:
   Reference FMUs' BouncingBall and Stair do), ``fmi3EnterInitializationMode`` with the start and
   stop time, then ``fmi3DoStep`` over the master's communication points;
 - values of every scalar FMI 3.0 type except Binary and Clock (refused by name when the FMU is
-  described, :mod:`gearcosim.cosim.fmi3_interface`): a channel of one master type (Real, Integer,
+  described, :func:`gearcosim.cosim.interface.describe_fmu3`): a channel of one master type (Real, Integer,
   Boolean, String) is split into one group per FMI 3.0 type (``fmi3GetFloat32`` for its Float32
   variables, ``fmi3GetFloat64`` for its Float64 ones...), one C call per group; a channel of Float64
   only is one call into its own buffer, as the FMI 2.0 unit's Real path;
@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
-from gearcosim.cosim.fmi3_interface import FMI3_CTYPES, FMI3_RANGES
+from gearcosim.cosim.fmi3_types import FMI3_CTYPES, FMI3_RANGES
 from gearcosim.cosim.interface import Interface, UnitError, UnitTerminated, Variable, describe_fmu
 from gearcosim.cosim.tempdirs import OwnedDir, unpack_fmu
 from gearcosim.cosim.units import Channel, Unit, fmi_text

@@ -14,12 +14,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from gearcosim.cosim.fmi3_types import FMI3_RANGES, FMI3_TYPES
+
 __all__ = [
     "FMI_TYPES",
     "Interface",
     "UnitError",
     "Variable",
     "describe_fmu",
+    "describe_fmu3",
     "describe_slave",
     "description_problems",
     "physical_unit",
@@ -88,7 +91,7 @@ class Variable:
         ``Enumeration``) of a variable of an FMI 3.0 FMU; ``""`` for FMI 2.0 and in-process units,
         where :attr:`type` is the FMI type. :attr:`type` is the master's value type either way
         (FMI 3.0 floats are ``Real``, its integers ``Integer``:
-        :data:`gearcosim.cosim.fmi3_interface.FMI3_TYPES`).
+        :data:`gearcosim.cosim.fmi3_types.FMI3_TYPES`).
     """
 
     name: str
@@ -159,7 +162,7 @@ def describe_fmu(path: str | Path) -> Interface:
     ------
     UnitError
         If the file is not an FMI 2.0 or 3.0 co-simulation FMU, or an FMI 3.0 one with a variable the
-        master cannot exchange (:func:`gearcosim.cosim.fmi3_interface.describe_fmu3`).
+        master cannot exchange (:func:`describe_fmu3`).
     """
     from fmpy import read_model_description
 
@@ -169,8 +172,6 @@ def describe_fmu(path: str | Path) -> Interface:
     except Exception as exc:  # fmpy raises many kinds; the user needs the file and the reason
         raise UnitError(f"{path}: not a readable FMU ({exc})") from exc
     if str(md.fmiVersion).startswith("3."):
-        from gearcosim.cosim.fmi3_interface import describe_fmu3
-
         return describe_fmu3(path, md)
     if not str(md.fmiVersion).startswith("2."):
         raise UnitError(
@@ -298,6 +299,112 @@ def _parse_start(vtype: str, start: Any) -> Any:
             return int(start)
         if vtype == "Boolean":
             return str(start).lower() in ("true", "1")
+    except (TypeError, ValueError):
+        return start
+    return str(start)
+
+
+#: Causalities whose variables the master sets or reads.
+_EXCHANGED = ("parameter", "structuralParameter", "calculatedParameter", "input", "output")
+
+
+def describe_fmu3(path: Path, md: Any) -> Interface:
+    """The :class:`Interface` of an FMI 3.0 FMU from fmpy's model description ``md``.
+
+    Parameters
+    ----------
+    path : Path
+        The ``.fmu`` file (for messages).
+    md : fmpy.model_description.ModelDescription
+        Its model description, read with ``validate=False``.
+
+    Raises
+    ------
+    UnitError
+        No ``<CoSimulation>`` (the message says what the FMU offers), a Binary, Clock or array
+        variable that is a parameter, input or output, or a model description that contradicts itself.
+    """
+    cs = md.coSimulation
+    if cs is None:
+        offers = [
+            kind
+            for kind, element in (
+                ("model exchange", md.modelExchange),
+                ("scheduled execution", md.scheduledExecution),
+            )
+            if element is not None
+        ]
+        raise UnitError(
+            f"{path}: FMI 3.0 FMU without <CoSimulation> (it offers "
+            f"{' and '.join(offers) or 'no interface'}): only co-simulation FMUs run here (fixed step, "
+            "without event mode)"
+        )
+    refused = []
+    kept = []
+    for v in md.modelVariables:
+        exchanged = (v.causality or "local") in _EXCHANGED
+        why = None
+        if v.type not in FMI3_TYPES:
+            why = f"a {v.type} variable"
+        elif getattr(v, "dimensions", None) or getattr(v, "dimensionValueReferences", None):
+            why = f"an array ({v.type} with <Dimension>)"
+        if why is None:
+            kept.append(v)
+        elif exchanged:
+            refused.append(
+                f"{v.causality} {v.name!r} (line {v.sourceline}) is {why}: the master exchanges scalar "
+                "Float64/Float32, Int8..UInt64, Enumeration, Boolean and String variables only"
+            )
+    if refused:
+        raise UnitError(f"{path}: {'; '.join(refused)}")
+    lies = description_problems(kept)
+    if lies:
+        raise UnitError(f"{path}: its modelDescription.xml contradicts itself: {'; '.join(lies)}")
+    variables = {}
+    for v in kept:
+        declared = getattr(v, "declaredType", None)
+        vtype = FMI3_TYPES[v.type]
+        variables[v.name] = Variable(
+            name=v.name,
+            value_reference=int(v.valueReference),
+            causality=_causality3(v.causality),
+            variability=v.variability or ("continuous" if vtype == "Real" else "discrete"),
+            type=vtype,
+            start=_start3(v.type, v.start),
+            description=v.description or "",
+            min=_to_float(_declared(v, declared, "min")),
+            max=_to_float(_declared(v, declared, "max")),
+            items=_items(declared) if v.type == "Enumeration" else (),
+            unit=str(_declared(v, declared, "unit") or ""),
+            fmi_type=v.type,
+        )
+    return Interface(
+        model_name=md.modelName,
+        variables=variables,
+        can_get_and_set_state=bool(cs.canGetAndSetFMUstate),
+        can_serialize_state=bool(cs.canSerializeFMUstate),
+        fmi_version=str(md.fmiVersion),
+        generation_tool=str(getattr(md, "generationTool", None) or ""),
+    )
+
+
+def _causality3(causality: str | None) -> str:
+    """FMI 3.0's ``structuralParameter`` is set as a parameter is (before initialization)."""
+    return "parameter" if causality == "structuralParameter" else causality or "local"
+
+
+def _start3(fmi_type: str, start: Any) -> Any:
+    """A start value as the master's type (``None`` if absent or not one value)."""
+    if start is None:
+        return None
+    text = str(start).strip()
+    try:
+        if fmi_type.startswith("Float"):
+            return float(text)
+        if fmi_type in FMI3_RANGES:
+            return int(text)
+        if fmi_type == "Boolean":
+            return text.lower() in ("true", "1")
     except (TypeError, ValueError):
         return start
     return str(start)

@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, is_fmu_only, load_slave_class
-from gearcosim.cosim.fmi3_interface import FMI3_RANGES
+from gearcosim.cosim.fmi3_types import FMI3_RANGES
 from gearcosim.cosim.interface import Interface, UnitError, Variable, describe_fmu, describe_slave
 from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.ranges import Bound, parameter_bound, parameter_problem

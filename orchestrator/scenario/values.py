@@ -20,7 +20,7 @@ import re
 from collections.abc import Callable, Mapping
 from typing import Any
 
-from gearcosim.cosim.fmi3_interface import FMI3_RANGES
+from gearcosim.cosim.fmi3_types import FMI3_RANGES
 from gearcosim.cosim.interface import Variable
 
 __all__ = [

@@ -6,7 +6,7 @@ SSP element:
 
 - an FMU that is not FMI 2.0 or 3.0 (FMI 1.0 units are refused by name) or not co-simulation, and an
   FMI 3.0 one with a Binary, Clock or array parameter, input or output
-  (:func:`gearcosim.cosim.fmi3_interface.describe_fmu3`);
+  (:func:`gearcosim.cosim.interface.describe_fmu3`);
 - a parameter binding naming no variable of the FMU (SSP would ignore it; we refuse it, as a
   misspelt scenario key is refused), a value of another type than the variable's (an Integer may
   set a Real), a start value of a connected input, of an output or of a local variable (a scenario
