@@ -527,10 +527,15 @@ class Validator:
                 and not spec.memoryless
                 and not spec.interface.can_get_and_set_state
             ):
+                flag = (
+                    "canGetAndSetFMUState"
+                    if spec.interface.fmi_version.startswith("3.")
+                    else "canGetAndSetFMUstate"
+                )
                 self.fail(
                     f"units.{uname}.fmu",
                     (
-                        f"incompatible FMU {spec.fmu!r}: it cannot save its state (canGetAndSetFMUstate is "
+                        f"incompatible FMU {spec.fmu!r}: it cannot save its state ({flag} is "
                         "false) but takes part in the block iteration; set memoryless = true if its outputs "
                         'depend only on its current inputs, or master.mode = "explicit"'
                     ),

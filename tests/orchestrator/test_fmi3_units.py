@@ -310,3 +310,21 @@ def test_a_run_of_fmi3_units_stopped_at_a_checkpoint_resumes_to_the_same_results
         tmp_path / "whole" / "timeseries.csv"
     ).read_bytes()
     assert [r["from_step"] for r in manifest(tmp_path / "cut")["resumed"]] == [4]
+
+
+def test_an_fmi3_unit_without_fmu_state_in_the_block_iteration_is_refused(tmp_path, capsys):
+    from fmi3_testkit import C_FMUS
+    from gearcosim.builtin.c_fmu import build_c_fmu
+
+    fmu = build_c_fmu(
+        tmp_path / "GcsTypes3.fmu",
+        model_description=model_description(interfaces='<CoSimulation modelIdentifier="GcsTypes3"/>'),
+        model_identifier="GcsTypes3",
+        fmi_version="3.0",
+        sources=[C_FMUS / "gcs_types3.c", C_FMUS / "gcs_fmi3_stubs.c"],
+    )
+    code, out, err = cli(["validate", _scenario(tmp_path, fmu, "iterative")], capsys)
+    assert code != 0 and "units.a.fmu" in out + err
+    assert "it cannot save its state (canGetAndSetFMUState is false) but takes part in the block" in out + err
+    code, out, err = cli(["validate", _scenario(tmp_path, fmu, "explicit")], capsys)
+    assert code == 0, out + err
