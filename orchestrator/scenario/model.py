@@ -84,9 +84,9 @@ class UnitSpec:
 
     @property
     def elastic_ring(self) -> bool:
-        """A built-in ERSFD damper whose ring is the elastic one (given, or the default; the plain SFD,
-        ``model = "flsfd"``, has no ring)."""
-        damper = self.builtin == "ersfd_damper" and self.value("model") != "flsfd"
+        """A built-in ERSFD damper (the Python or the standalone C FMU) whose ring is the elastic one
+        (given, or the default; the plain SFD, ``model = "flsfd"``, has no ring)."""
+        damper = self.builtin in ("ersfd_damper", "ersfd_damper_standalone") and self.value("model") != "flsfd"
         return damper and self.value("ring") == "elastic"
 
 
