@@ -135,6 +135,20 @@ class RunResult:
                 self._dataset = ds.load()
         return self._dataset
 
+    def figures(self) -> dict[str, Any]:
+        """The run's figures, drawn from its folder (:func:`gearcosim.plots.run.run_figures`).
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``time_histories``, ``orbits``, ``spectrum``, ``convergence`` (those the run recorded
+            data for): a notebook shows one as a cell's value; ``fig.savefig(path)`` writes it. No
+            backend is selected and pyplot's state is left alone.
+        """
+        from gearcosim.plots.run import run_figures
+
+        return run_figures(self.folder)
+
     def __repr__(self) -> str:
         m = self.manifest
         sc = m.get("scenario", {})
@@ -185,6 +199,25 @@ class SweepResult:
         from gearcosim.study.storage import read_point
 
         return read_point(Path(path))
+
+    def figures(self, values: Sequence[float] | None = None) -> dict[str, Any]:
+        """The sweep's figures (:func:`gearcosim.study.figures.sweep_figures`).
+
+        Parameters
+        ----------
+        values : sequence of float, optional
+            Parameter values of the orbit / Poincaré / spectrum panels (default: three spread over
+            the swept range, as ``gearcosim plot SWEEP_DIR``).
+
+        Returns
+        -------
+        dict of str to matplotlib.figure.Figure
+            ``bifurcation_case<c>`` per case, ``amplitude``, ``points_at_speeds``; no backend is
+            selected and pyplot's state is left alone.
+        """
+        from gearcosim.study.figures import spread_values, sweep_figures
+
+        return sweep_figures(self.folder, spread_values(self.folder) if values is None else values)
 
     @property
     def failed(self) -> int:

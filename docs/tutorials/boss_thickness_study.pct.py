@@ -106,8 +106,9 @@ labels
 # `gearcosim.study.figures` draws the study's figures from a sweep folder (`gearcosim plot FOLDER`
 # writes them all). The bifurcation diagram plots the Poincaré values of pinion x against the speed,
 # with the class of every point as a colour band underneath; on five speeds it is a coarse view of
-# what the full study resolves at 50 rpm. The functions return matplotlib figures, shown here with
-# `display` (the first tutorial says why) and saved with `fig.savefig(...)`.
+# what the full study resolves at 50 rpm. The functions return matplotlib figures (made outside
+# pyplot: the notebook's backend is left alone), shown here with `display` and saved with
+# `fig.savefig(...)`; `r.figures()` returns the whole set by name.
 
 # %%
 display(figures.bifurcation_diagram(r.folder, case=1))

@@ -112,9 +112,9 @@ print(
 # Ten mesh periods are a fragment of the motion, which starts from the static equilibrium. For an
 # orbit, run longer: 400 mesh periods (about 8.5 pinion revolutions), keeping the last half.
 #
-# The figure is shown with `display(fig)`, not `plt.show()`: gearcosim draws its own figures with
-# matplotlib's file backend (Agg) and selects it when it does, after which `plt.show()` in a notebook
-# shows nothing; `display` shows a figure under any backend.
+# gearcosim draws its own figures as `matplotlib.figure.Figure` objects, outside pyplot, and never
+# selects a backend: after a run (figures written or not) the notebook's backend is the one it had,
+# so this figure of our own is drawn with pyplot and shown with `plt.show()` as usual.
 
 # %%
 r = gearcosim.run(
@@ -140,8 +140,15 @@ ax_e.set(
     xlabel="time (ms)", ylabel="eccentricity ratio (-)", title="Damper eccentricity, last 5 mesh periods"
 )
 ax_e.legend()
-plt.close(fig)  # drawn once, by display
-display(fig)
+plt.show()
+
+# %% [markdown]
+# The run's standard figures (those `gearcosim plot` writes) are at hand as figures too:
+# `r.figures()` returns them by name (`time_histories`, `orbits`, `spectrum`), each shown as a
+# cell's value or with `display`, and saved with `fig.savefig(...)`.
+
+# %%
+display(r.figures()["time_histories"])
 
 # %% [markdown]
 # At this operating point (500 N m, period-1 motion) the orbit is all but a straight line: the pinion

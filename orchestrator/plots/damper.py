@@ -1,24 +1,28 @@
-"""Figures of the damper films: force–eccentricity curves and pressure fields (matplotlib, Agg)."""
+"""Figures of the damper films: force–eccentricity curves and pressure fields.
+
+Each function returns its :class:`matplotlib.figure.Figure` and writes it to ``path`` when one is given
+(:mod:`gearcosim.plots.canvas`: no pyplot, no backend switch).
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from gearcosim.plots.canvas import new_figure
+from matplotlib.figure import Figure
 
 __all__ = ["plot_compare", "plot_curves", "plot_field"]
 
 
-def _save(fig, path: Path) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
+def _save(fig: Figure, path: str | Path | None) -> Figure:
+    """Write ``fig`` to ``path`` (its folder made) when a path is given; returns ``fig``."""
+    if path is not None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=130)
+    return fig
 
 
 #: Smallest y span of a force panel, as a share of the largest |F| of the figure: a component that
@@ -27,13 +31,14 @@ def _save(fig, path: Path) -> None:
 MIN_SPAN = 0.02
 
 
-def plot_curves(curves: dict[str, list[dict]], path: Path, title: str = "") -> None:
+def plot_curves(curves: dict[str, list[dict]], path: str | Path | None = None, title: str = "") -> Figure:
     """Fr, Ft and |F| (N) against eps for each named curve.
 
     Each panel spans at least :data:`MIN_SPAN` of the largest force of the figure, with plain tick
-    labels (no offset).
+    labels (no offset). Returns the figure, written to ``path`` when given.
     """
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+    fig = new_figure((13, 4), layout="constrained")
+    axes = fig.subplots(1, 3)
     keys = ("Fr", "Ft", "F")
     scale = max((abs(r[k]) for rows in curves.values() for r in rows for k in keys), default=0.0)
     for name, rows in curves.items():
@@ -47,7 +52,7 @@ def plot_curves(curves: dict[str, list[dict]], path: Path, title: str = "") -> N
         ax.legend()
         _at_least(ax, [r[key] for rows in curves.values() for r in rows], MIN_SPAN * scale)
     fig.suptitle(title)
-    _save(fig, path)
+    return _save(fig, path)
 
 
 def _at_least(ax, values: list[float], span: float) -> None:
@@ -62,10 +67,17 @@ def _at_least(ax, values: list[float], span: float) -> None:
 
 
 def plot_compare(
-    curves: dict[str, list[dict]], path: Path, title: str = "", measures: dict[str, float] | None = None
-) -> None:
-    """ERSFD vs FLSFD: |F| against eps (log scale) and |F| normalised by its value at eps = 0.5."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    curves: dict[str, list[dict]],
+    path: str | Path | None = None,
+    title: str = "",
+    measures: dict[str, float] | None = None,
+) -> Figure:
+    """ERSFD vs FLSFD: |F| against eps (log scale) and |F| normalised by its value at eps = 0.5.
+
+    Returns the figure, written to ``path`` when given.
+    """
+    fig = new_figure((12, 4.5), layout="constrained")
+    axes = fig.subplots(1, 2)
     for name, rows in curves.items():
         eps = np.array([r["eps"] for r in rows])
         F = np.array([r["F"] for r in rows])
@@ -83,7 +95,7 @@ def plot_compare(
     axes[1].set_ylabel("|F| / |F|(eps = 0.5)")
     axes[1].set_ylim(0, min(10, axes[1].get_ylim()[1]))
     fig.suptitle(title)
-    _save(fig, path)
+    return _save(fig, path)
 
 
 def _film_map(ax, film, label: str, vmax: float):
@@ -116,19 +128,19 @@ def _wraps(th_deg: np.ndarray) -> list[float]:
     return shifts
 
 
-def plot_field(field: Any, path: Path, title: str = "") -> None:
+def plot_field(field: Any, path: str | Path | None = None, title: str = "") -> Figure:
     """Pressure maps p(theta, z) of each film (kPa) and the mid-plane pressure against theta.
 
-    ``field`` is an :class:`ersfd.ERSFDField` (inner + outer) or an :class:`ersfd.FilmField`.
+    ``field`` is an :class:`ersfd.ERSFDField` (inner + outer) or an :class:`ersfd.FilmField`. Returns
+    the figure, written to ``path`` when given.
     """
     films = (
         [("inner film", field.inner), ("outer film", field.outer)]
         if hasattr(field, "inner")
         else [("film", field)]
     )
-    fig, axes = plt.subplots(
-        len(films) + 1, 1, figsize=(11, 2.6 * (len(films) + 1)), sharex=True, constrained_layout=True
-    )
+    fig = new_figure((11, 2.6 * (len(films) + 1)), layout="constrained")
+    axes = fig.subplots(len(films) + 1, 1, sharex=True)
     for ax, (name, film) in zip(axes, films, strict=False):
         vmax = max(float(np.abs(film.p).max()), 1e-12)
         mesh = _film_map(ax, film, f"{name}: p_max = {film.p.max() / 1e3:.4g} kPa", vmax)
@@ -151,4 +163,4 @@ def plot_field(field: Any, path: Path, title: str = "") -> None:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     fig.suptitle(title, fontsize=10)
-    _save(fig, path)
+    return _save(fig, path)

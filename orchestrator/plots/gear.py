@@ -1,20 +1,29 @@
-"""Campbell diagram of the gear pair (matplotlib, Agg backend)."""
+"""Campbell diagram of the gear pair (a :class:`matplotlib.figure.Figure`: :mod:`gearcosim.plots.canvas`)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from gearcosim.plots.canvas import new_figure
+from matplotlib.figure import Figure
+
+__all__ = ["campbell_figure", "plot_campbell"]
 
 
 def plot_campbell(
     data: dict, modal: Any, crits: list, path: str | Path, source_rpm: tuple[float, ...] = (2200.0, 4200.0)
 ) -> Path:
+    """Write the Campbell diagram (:func:`campbell_figure`) to ``path``; returns the path."""
+    path = Path(path)
+    campbell_figure(data, modal, crits, source_rpm).savefig(path)
+    return path
+
+
+def campbell_figure(
+    data: dict, modal: Any, crits: list, source_rpm: tuple[float, ...] = (2200.0, 4200.0)
+) -> Figure:
     """Draw the Campbell diagram: modes (solid: mesh-coupled, dashed: support modes the mesh cannot
     excite), mesh-order lines ``k z_p rpm / 60``, critical speeds (markers) and the source's criticals.
 
@@ -24,10 +33,15 @@ def plot_campbell(
         :func:`gearpair.campbell` output.
     modal : gearpair.ModalResult
     crits : list of gearpair.CriticalSpeed
-    path : path of the figure (format from the suffix).
+    source_rpm : tuple of float
+        The source's critical speeds (rpm), drawn as dotted lines.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
-    path = Path(path)
-    fig, ax = plt.subplots(figsize=(8, 5.5), dpi=120)
+    fig = new_figure((8, 5.5), dpi=120)
+    ax = fig.subplots()
     rpm = data["rpm"]
     ymax = 1.1 * max(data["modes_hz"].max(), 1.0)
     ax.set_xlim(rpm[0], rpm[-1])
@@ -66,6 +80,4 @@ def plot_campbell(
     ax.set_ylabel("frequency (Hz)")
     ax.set_title("Campbell diagram, 8-DOF spiral bevel pair (mesh at k_m, rigid mode excluded)", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
-    return path
+    return fig

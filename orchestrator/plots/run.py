@@ -1,7 +1,9 @@
 """Figures of one run folder: time histories, journal orbits, spectrum, convergence.
 
-Reads ``timeseries.nc`` (and ``manifest.json`` for the mesh period and the transient share) and writes
-PNG files into the folder, each atomically:
+Reads ``timeseries.nc`` (and ``manifest.json`` for the mesh period and the transient share);
+:func:`run_figures` returns the figures (:class:`matplotlib.figure.Figure`, no pyplot, no backend
+switch: :mod:`gearcosim.plots.canvas`) and :func:`plot_run` writes them as PNG files into the folder,
+each atomically:
 
 - ``time_histories.png``: up to six recorded variables against time;
 - ``orbits.png``: every recorded pair ``U.x_S`` / ``U.y_S`` (journal centre orbits), after the
@@ -18,14 +20,15 @@ every figure draws displacements (``m``) in um and velocities (``m/s``) in mm/s
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 from gearcosim.analysis.spectra import order_spectrum
 from gearcosim.files import write_atomic
+from gearcosim.plots.canvas import new_figure
+from matplotlib.figure import Figure
 
-__all__ = ["plot_run"]
+__all__ = ["plot_run", "run_figures"]
 
 #: Variables shown first in the time histories when recorded.
 PREFERRED = (
@@ -55,17 +58,7 @@ def _plain_ticks(ax) -> None:
     ax.ticklabel_format(axis="both", style="plain", useOffset=False)
 
 
-def _figure():
-    os.environ.setdefault("MPLBACKEND", "Agg")
-    import matplotlib
-
-    matplotlib.use("Agg", force=True)
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path) -> str:
+def _save(fig: Figure, path: Path) -> str:
     def write(tmp: Path) -> None:
         fig.savefig(tmp, format="png", dpi=110)
 
@@ -85,11 +78,28 @@ def _orbit_pairs(names: list[str]) -> list[tuple[str, str]]:
 
 
 def plot_run(folder: str | Path) -> list[str]:
-    """Write the figures of a run folder; returns the file names written."""
+    """Write the figures of a run folder (:func:`run_figures`) as PNG; returns the file names written."""
+    folder = Path(folder)
+    return [_save(fig, folder / f"{name}.png") for name, fig in run_figures(folder).items()]
+
+
+def run_figures(folder: str | Path) -> dict[str, Figure]:
+    """The figures of a run folder, by name (``time_histories``, ``orbits``, ``spectrum``,
+    ``convergence``: the module docstring), each drawn only when the run recorded what it shows.
+
+    Parameters
+    ----------
+    folder : path
+        A run folder (``timeseries.nc``, ``manifest.json``).
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        Shown by a notebook as they are; saved with ``fig.savefig``.
+    """
     import xarray as xr
 
     folder = Path(folder)
-    plt = _figure()
     manifest = (
         json.loads((folder / "manifest.json").read_text()) if (folder / "manifest.json").exists() else {}
     )
@@ -103,7 +113,7 @@ def plot_run(folder: str | Path) -> list[str]:
         (manifest.get("scenario") or {}).get("resolved", {}).get("outputs", {}).get("transient_fraction", 0.5)
     )
     keep = t >= t[0] + frac * (t[-1] - t[0])
-    files: list[str] = []
+    figs: dict[str, Figure] = {}
 
     def label(n: str) -> str:
         u = display_unit(ds[n].attrs.get("units", ""))[0]
@@ -117,9 +127,8 @@ def plot_run(folder: str | Path) -> list[str]:
     shown = [n for n in PREFERRED if n in names] + [n for n in names if n not in PREFERRED]
     shown = shown[:6]
     if shown:
-        fig, axes = plt.subplots(
-            len(shown), 1, figsize=(8, 1.6 * len(shown) + 0.8), sharex=True, squeeze=False
-        )
+        fig = new_figure((8, 1.6 * len(shown) + 0.8))
+        axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)
         for ax, n in zip(axes[:, 0], shown, strict=True):
             ax.plot(t * 1e3, values(n), lw=0.8)
             ax.set_ylabel(label(n), fontsize=7)
@@ -128,12 +137,12 @@ def plot_run(folder: str | Path) -> list[str]:
         axes[-1, 0].set_xlabel("time [ms]")
         fig.suptitle(f"{ds.attrs.get('scenario', folder.name)}: time histories", fontsize=10)
         fig.tight_layout()
-        files.append(_save(fig, folder / "time_histories.png"))
-        plt.close(fig)
+        figs["time_histories"] = fig
     # orbits
     pairs = _orbit_pairs(names)
     if pairs:
-        fig, axes = plt.subplots(1, len(pairs), figsize=(4 * len(pairs), 4), squeeze=False)
+        fig = new_figure((4 * len(pairs), 4))
+        axes = fig.subplots(1, len(pairs), squeeze=False)
         for ax, (nx, ny) in zip(axes[0], pairs, strict=True):
             ax.plot(values(nx)[keep], values(ny)[keep], lw=0.6)
             ax.set_xlabel(label(nx))
@@ -143,14 +152,14 @@ def plot_run(folder: str | Path) -> list[str]:
             _plain_ticks(ax)
         fig.suptitle(f"orbits (last {100 * (1 - frac):.0f} % of the run)", fontsize=10)
         fig.tight_layout()
-        files.append(_save(fig, folder / "orbits.png"))
-        plt.close(fig)
+        figs["orbits"] = fig
     # spectrum
     target = pairs[0][0] if pairs else (names[0] if names else None)
     if target is not None and keep.sum() >= 16:
         x = values(target)[keep]
         tk = t[keep]
-        fig, ax = plt.subplots(figsize=(8, 3.5))
+        fig = new_figure((8, 3.5))
+        ax = fig.subplots()
         if mesh_period:
             orders, amp = order_spectrum(tk, x - x.mean(), float(mesh_period))
             ax.semilogy(orders, np.maximum(amp, 1e-30), lw=0.8)
@@ -165,12 +174,12 @@ def plot_run(folder: str | Path) -> list[str]:
         ax.set_ylabel(f"amplitude of {label(target)}", fontsize=8)
         ax.grid(alpha=0.3, which="both")
         fig.tight_layout()
-        files.append(_save(fig, folder / "spectrum.png"))
-        plt.close(fig)
+        figs["spectrum"] = fig
     # convergence
     if "iterations" in ds:
         st = ds["step_time"].values
-        fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 4), sharex=True)
+        fig = new_figure((8, 4))
+        a1, a2 = fig.subplots(2, 1, sharex=True)
         a1.plot(st * 1e3, ds["iterations"].values, lw=0.8, drawstyle="steps-mid")
         a1.set_ylabel("iterations")
         a2.semilogy(st * 1e3, np.maximum(ds["residual_force"].values, 1e-30), lw=0.8)
@@ -179,6 +188,5 @@ def plot_run(folder: str | Path) -> list[str]:
         for a in (a1, a2):
             a.grid(alpha=0.3)
         fig.tight_layout()
-        files.append(_save(fig, folder / "convergence.png"))
-        plt.close(fig)
-    return files
+        figs["convergence"] = fig
+    return figs

@@ -1,7 +1,9 @@
 """Figures of a sweep: bifurcation diagram coloured by class, Poincaré maps, spectra, orbits, amplitudes.
 
 All functions read a sweep folder written by :func:`gearcosim.study.run_sweep` (``sweep.nc`` and the
-point files) and return a matplotlib Figure; :func:`study_figures` writes the whole set as PNG files.
+point files) and return a :class:`matplotlib.figure.Figure` (no pyplot, no backend switch:
+:mod:`gearcosim.plots.canvas`); :func:`sweep_figures` returns the whole set and :func:`study_figures`
+writes it as PNG files.
 
 Plotting decisions (also in ``docs/analysis.md``):
 
@@ -21,12 +23,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from gearcosim.analysis.measures import CLASSES
+from gearcosim.plots.canvas import new_figure
 from gearcosim.study.spec import AnalysisSettings
 from gearcosim.study.storage import read_point, reclassify
 from matplotlib.figure import Figure
@@ -39,6 +38,7 @@ __all__ = [
     "point_panels",
     "spread_values",
     "study_figures",
+    "sweep_figures",
 ]
 
 #: Colour of each class family in bands and legends.
@@ -90,9 +90,8 @@ def bifurcation_diagram(
     """
     ds = _open(Path(sweep_dir))
     v = ds["value"].values
-    fig, (ax, band) = plt.subplots(
-        2, 1, figsize=(10.5, 5.2), sharex=True, gridspec_kw={"height_ratios": [6, 1]}, layout="constrained"
-    )
+    fig = new_figure((10.5, 5.2), layout="constrained")
+    ax, band = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [6, 1]})
     colours = {"up": "#1f1f1f", "down": "#ff7f0e"}
     for di, d in enumerate(ds["direction"].values):
         pc = ds["poincare"].values[case, di] * scale  # (value, n)
@@ -154,7 +153,8 @@ def point_panels(
     # nearest swept values, each once (a coarse sweep may map several requested values to one)
     near = list(dict.fromkeys(float(ds["value"].values[_nearest(ds, val)]) for val in values))
     rows = [(val, c) for val in near for c in cases]
-    fig, axes = plt.subplots(len(rows), 3, figsize=(12, 2.6 * len(rows)), squeeze=False)
+    fig = new_figure((12, 2.6 * len(rows)))
+    axes = fig.subplots(len(rows), 3, squeeze=False)
     for r, (val, c) in enumerate(rows):
         i = _nearest(ds, val)
         chain = f"{c:03d}_{direction}"
@@ -212,7 +212,8 @@ def amplitude_vs_parameter(
     """Peak-to-peak of a stored coordinate against the parameter, every case on one plot."""
     ds = _open(Path(sweep_dir))
     v = ds["value"].values
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig = new_figure((9, 4.5))
+    ax = fig.subplots()
     styles = {"up": "-", "down": "--"}
     for c, name in enumerate(ds["case"].values):
         colour = f"C{c}"
@@ -243,10 +244,41 @@ def spread_values(sweep_dir: str | Path, n: int = 3) -> list[float]:
     return sorted({float(v[i]) for i in np.linspace(0, v.size - 1, min(n, v.size)).round().astype(int)})
 
 
+def sweep_figures(sweep_dir: str | Path, values: Sequence[float] = (2200, 5800, 7600)) -> dict[str, Figure]:
+    """Every study figure of a sweep, by name: ``bifurcation_case<c>`` for each case, ``amplitude``
+    and ``points_at_speeds``.
+
+    Parameters
+    ----------
+    sweep_dir : path
+        Sweep folder.
+    values : sequence of float
+        Parameter values (speeds, rpm) for the orbit / Poincaré / spectrum panels (source: 2200, 5800,
+        7600 rpm).
+
+    Returns
+    -------
+    dict of str to matplotlib.figure.Figure
+        Shown by a notebook as they are; saved with ``fig.savefig``.
+    """
+    sweep_dir = Path(sweep_dir)
+    figs = {
+        f"bifurcation_case{c}": bifurcation_diagram(sweep_dir, c)
+        for c in range(_open(sweep_dir).sizes["case"])
+    }
+    figs["amplitude"] = amplitude_vs_parameter(sweep_dir)
+    figs["points_at_speeds"] = point_panels(sweep_dir, values)
+    return figs
+
+
+#: Resolution of each written study figure (dpi); the point panels are the largest.
+_DPI = {"points_at_speeds": 110}
+
+
 def study_figures(
     sweep_dir: str | Path, out_dir: str | Path | None = None, values: Sequence[float] = (2200, 5800, 7600)
 ) -> dict[str, Any]:
-    """Write every study figure as PNG; returns name -> path.
+    """Write every study figure (:func:`sweep_figures`) as PNG; returns name -> path.
 
     Parameters
     ----------
@@ -261,22 +293,9 @@ def study_figures(
     sweep_dir = Path(sweep_dir)
     out = Path(out_dir) if out_dir is not None else sweep_dir / "figures"
     out.mkdir(parents=True, exist_ok=True)
-    ds = _open(sweep_dir)
     paths: dict[str, Any] = {}
-    for c in range(ds.sizes["case"]):
-        fig = bifurcation_diagram(sweep_dir, c)
-        p = out / f"bifurcation_case{c}.png"
-        fig.savefig(p, dpi=130)
-        plt.close(fig)
-        paths[f"bifurcation_case{c}"] = p
-    fig = amplitude_vs_parameter(sweep_dir)
-    p = out / "amplitude.png"
-    fig.savefig(p, dpi=130)
-    plt.close(fig)
-    paths["amplitude"] = p
-    fig = point_panels(sweep_dir, values)
-    p = out / "points_at_speeds.png"
-    fig.savefig(p, dpi=110)
-    plt.close(fig)
-    paths["points_at_speeds"] = p
+    for name, fig in sweep_figures(sweep_dir, values).items():
+        p = out / f"{name}.png"
+        fig.savefig(p, dpi=_DPI.get(name, 130))
+        paths[name] = p
     return paths

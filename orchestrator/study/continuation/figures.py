@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gearcosim.scenario.schema import key_unit
@@ -24,7 +24,10 @@ from gearcosim.study.continuation.spec import ContinuationError
 from gearcosim.study.continuation.storage import require_branch
 from gearcosim.study.spec import SweepSpec
 
-__all__ = ["branch_figure", "match_case", "observable"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["branch_figure", "branch_plot", "match_case", "observable"]
 
 PERIOD_COLOURS = {1: "#1f77b4", 2: "#2ca02c", 4: "#9467bd", 8: "#8c564b"}
 MARKERS = {"fold": "s", "branch-point": "X", "period-doubling": "D", "neimark-sacker": "o"}
@@ -83,7 +86,18 @@ def _runs(points: list[dict[str, Any]]) -> list[tuple[bool, list[dict[str, Any]]
 
 
 def branch_figure(out_dir: str | Path, over: str | Path | None = None, case: int | None = None) -> Path:
-    """Draw ``branch.png`` into a continuation folder; returns its path.
+    """Write ``branch.png`` (:func:`branch_plot`) into a continuation folder; returns its path.
+
+    Parameters and errors as :func:`branch_plot`.
+    """
+    path = Path(out_dir) / "branch.png"
+    branch_plot(out_dir, over=over, case=case).savefig(path, dpi=120)
+    return path
+
+
+def branch_plot(out_dir: str | Path, over: str | Path | None = None, case: int | None = None) -> Figure:
+    """The continuation figure of a folder (the module docstring), as a :class:`matplotlib.figure.Figure`
+    (no pyplot, no backend switch: :mod:`gearcosim.plots.canvas`).
 
     Parameters
     ----------
@@ -99,33 +113,18 @@ def branch_figure(out_dir: str | Path, over: str | Path | None = None, case: int
     ContinuationError
         No ``branch.json``; ``over`` is no sweep folder, sweeps another parameter or has no such case.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from gearcosim.plots.canvas import new_figure
     from gearcosim.study.figures import CLASS_COLOURS, class_legend
 
     out = Path(out_dir)
     br = require_branch(out)
     # the class band only over a sweep (without one it would stay empty); legends beside the axes
     if over is not None:
-        fig, (ax, band, amp) = plt.subplots(
-            3,
-            1,
-            figsize=(11.5, 7.5),
-            sharex=True,
-            gridspec_kw={"height_ratios": [5, 0.8, 3]},
-            layout="constrained",
-        )
+        fig = new_figure((11.5, 7.5), layout="constrained")
+        ax, band, amp = fig.subplots(3, 1, sharex=True, gridspec_kw={"height_ratios": [5, 0.8, 3]})
     else:
-        fig, (ax, amp) = plt.subplots(
-            2,
-            1,
-            figsize=(11.5, 6.8),
-            sharex=True,
-            gridspec_kw={"height_ratios": [5, 3]},
-            layout="constrained",
-        )
+        fig = new_figure((11.5, 6.8), layout="constrained")
+        ax, amp = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [5, 3]})
     title = f"Continuation, {br.get('scenario', {}).get('name', out.name)}"
     if over is not None:
         ds, c = _sweep(over, br["parameter"], case)
@@ -221,10 +220,7 @@ def branch_figure(out_dir: str | Path, over: str | Path | None = None, case: int
     unit = key_unit(br["parameter"])
     amp.set_xlabel("speed (rpm)" if br["parameter"].endswith("speed_rpm") else f"{br['parameter']} ({unit})")
     amp.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
-    path = out / "branch.png"
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return fig
 
 
 def _sweep(sweep_dir: str | Path, parameter: str, case: int | None) -> tuple[Any, int]:
