@@ -235,6 +235,24 @@ def test_examples_are_copied_with_their_layout(tmp_path, capsys):
     assert all(action == "unchanged" for _, action in copy_examples(out))  # again: nothing to do
 
 
+def test_examples_help_lists_exactly_the_files_it_copies(tmp_path, capsys):
+    """``gearcosim examples --help`` names every file the command copies and no other (issue 25: the
+    help listed fewer files than it copied); both come from ``example_files``."""
+    import re
+
+    with pytest.raises(SystemExit):
+        cli_main(["examples", "--help"])
+    help_text = capsys.readouterr().out
+    block = help_text.split("files copied (", 1)[1].split("\n\n", 1)[0]
+    count, body = block.split("):", 1)
+    listed = re.findall(r"[\w./-]+\.(?:toml|csv|py|c|xml)\b", body)
+    out = tmp_path / "ex"
+    assert cli_main(["examples", "--out", str(out)]) == 0
+    copied = sorted(p.relative_to(out).as_posix() for p in out.rglob("*") if p.is_file())
+    assert sorted(listed) == copied
+    assert int(count) == len(copied) == len(set(listed))
+
+
 def test_examples_never_overwrite_a_users_edit_unless_forced(tmp_path, capsys):
     out = tmp_path / "ex"
     copy_examples(out)
