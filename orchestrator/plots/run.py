@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from gearcosim.analysis.spectra import order_spectrum
 from gearcosim.files import write_atomic
-from gearcosim.plots.canvas import new_figure
-from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # matplotlib is imported by the first figure, not by a run that draws none
+    from matplotlib.figure import Figure
 
 __all__ = ["plot_run", "run_figures"]
 
@@ -98,6 +100,7 @@ def run_figures(folder: str | Path) -> dict[str, Figure]:
         Shown by a notebook as they are; saved with ``fig.savefig``.
     """
     import xarray as xr
+    from gearcosim.plots.canvas import new_figure
 
     folder = Path(folder)
     manifest = (

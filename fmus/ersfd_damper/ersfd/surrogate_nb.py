@@ -553,7 +553,12 @@ def forces_many_nb(X, model):  # pragma: no cover - compiled
     return res
 
 
-@nb.njit(cache=False)  # calls ersfd.ring (another file): not cached, so it never runs a stale ring
+# Cached like the package's other kernels, though it compiles in ersfd.ring (another file): numba checks
+# only this file, and a stale copy of the ring is ruled out by the package-wide key, which removes every
+# cached kernel of ersfd whose sources changed (drop_stale_kernels of fmus/common/gcs_fmu_env.py, run by
+# `import gearcosim` and by the FMUs' host, whose own cache folder is named by the package's hash).
+# Uncached, it compiled in every process that checked a film thickness (~1.5 s of a native run's start).
+@nb.njit(cache=True)
 def h_min_nb(x, y, geo):  # pragma: no cover - compiled
     """Smallest film thickness over the full model's grid angles at journal position ``(x, y)``, m.
 
@@ -598,7 +603,7 @@ def h_min_nb(x, y, geo):  # pragma: no cover - compiled
     return best
 
 
-@nb.njit(cache=False)  # calls h_min_nb (uncached, see there)
+@nb.njit(cache=True)  # calls h_min_nb (cached and keyed as there)
 def h_min_many_nb(xs, ys, geo):  # pragma: no cover - compiled
     """:func:`h_min_nb` over arrays of positions, m."""
     out = np.empty(xs.shape[0])

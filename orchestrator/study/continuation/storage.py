@@ -20,13 +20,12 @@ uninterrupted one (tested).
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.files import write_atomic
+from gearcosim.files import netcdf_bytes, write_atomic
 from gearcosim.run.outdir import read_run_manifest
 from gearcosim.study.continuation.spec import ContinuationError, ContinuationSpec
 
@@ -273,9 +272,8 @@ def _write_netcdf(path: Path, data: Mapping[str, Any]) -> None:
             "coverage": float(data["coverage"]),
         },
     )
-    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    os.replace(tmp, path)
+    nc = netcdf_bytes(ds)  # in memory first, without dask's scheduler (gearcosim.files)
+    write_atomic(path, lambda p: p.write_bytes(nc))
 
 
 def load_segments(out: Path) -> dict[str, dict[str, Any]]:
