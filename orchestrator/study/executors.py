@@ -15,7 +15,10 @@ computed again from the state of the point before it.
 Worker lifetime (``"local"``): each pool worker asks the kernel to kill it when its parent dies
 (``prctl(PR_SET_PDEATHSIG, SIGKILL)`` on Linux, and a thread that watches ``getppid()`` anywhere),
 and ignores SIGINT/SIGHUP, which the terminal sends to the whole process group: the parent decides.
-On SIGINT, SIGTERM or SIGHUP the parent stops polling, kills its workers and raises
+The parent knows its workers by what they report, not by the pool's private table: each worker's
+initializer (:func:`start_worker`) sends its pid on a queue, and on interruption the parent kills the
+live children of its own (``multiprocessing.active_children()``) whose pids were reported
+(:class:`WorkerPids`). On SIGINT, SIGTERM or SIGHUP the parent stops polling, kills its workers and raises
 :class:`~gearcosim.run.signals.RunInterrupted`; the points stored so far are kept and a resumed
 sweep computes the rest (a point being computed at that moment is computed again).
 """
@@ -46,7 +49,7 @@ from gearcosim.study.storage import (
     write_point,
 )
 
-__all__ = ["PROGRESS_POLL_S", "execute", "make_executor", "run_chain"]
+__all__ = ["PROGRESS_POLL_S", "WorkerPids", "execute", "make_executor", "run_chain", "start_worker"]
 
 
 def run_chain(spec: SweepSpec, c: int, direction: str, out_dir: str) -> dict[str, Any]:
@@ -158,6 +161,58 @@ def die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, name="gearcosim-parent-watch", daemon=True).start()
 
 
+def start_worker(parent: int, pids: Any) -> None:
+    """A pool worker's initializer: report this process's pid on ``pids`` (a queue of the parent's
+    :class:`WorkerPids`), then :func:`die_with_parent`.
+
+    Parameters
+    ----------
+    parent : int
+        The parent's pid.
+    pids : multiprocessing.SimpleQueue
+        Where the pid goes.
+    """
+    pids.put(os.getpid())
+    die_with_parent(parent)
+
+
+class WorkerPids:
+    """The worker processes of a local pool, known through public interfaces only.
+
+    Each worker reports its pid at start (:func:`start_worker` as the pool's initializer, with
+    :attr:`queue` among its arguments); :meth:`kill` kills the live children of this process
+    (``multiprocessing.active_children()``) whose pids were reported. ``concurrent.futures`` has no
+    public handle on a pool's processes (``ProcessPoolExecutor._processes`` is private); a pid that
+    was reported but whose process has ended (and might be reused) is not a live child, so no other
+    process is ever signalled.
+
+    Parameters
+    ----------
+    context : multiprocessing context
+        The pool's context (the queue must be one its workers inherit).
+    """
+
+    def __init__(self, context: Any) -> None:
+        self.queue = context.SimpleQueue()
+        self._seen: set[int] = set()
+
+    def reported(self) -> set[int]:
+        """Every pid reported so far."""
+        while not self.queue.empty():
+            self._seen.add(int(self.queue.get()))
+        return set(self._seen)
+
+    def kill(self) -> list[int]:
+        """SIGKILL the live reported workers; returns their pids."""
+        import multiprocessing as mp
+
+        pids = self.reported()
+        live = [proc for proc in mp.active_children() if proc.pid in pids]
+        for proc in live:
+            proc.kill()
+        return [int(proc.pid) for proc in live if proc.pid is not None]
+
+
 #: ``shutdown(kill)``: give the executor back; ``kill=True`` (interruption) ends running work at once.
 Shutdown = Callable[[bool], None]
 
@@ -173,17 +228,18 @@ def make_executor(spec: SweepSpec, executor: Any) -> tuple[Any, Shutdown, str]:
             import multiprocessing as mp
             from concurrent.futures import ProcessPoolExecutor
 
+            context = mp.get_context("fork")
+            workers = WorkerPids(context)
             pool = ProcessPoolExecutor(
                 max_workers=spec.workers,
-                mp_context=mp.get_context("fork"),
-                initializer=die_with_parent,
-                initargs=(os.getpid(),),
+                mp_context=context,
+                initializer=start_worker,
+                initargs=(os.getpid(), workers.queue),
             )
 
             def shutdown(kill: bool = False) -> None:
                 if kill:
-                    for proc in list(getattr(pool, "_processes", {}).values()):  # no public handle
-                        proc.kill()
+                    workers.kill()
                 pool.shutdown(wait=True, cancel_futures=kill)
 
             return pool, shutdown, "local"

@@ -232,3 +232,32 @@ def test_a_damaged_spec_file_is_refused_with_its_name(tmp_path, capsys):
     code, stdout, _ = cli(_run(scen, out, "--resume"), capsys)
     assert code == 0 and "0 points computed, 3 resumed" in stdout
     assert (out / "sweep.json.corrupt").read_text() == "[1, 2"
+
+
+def test_pool_workers_are_known_by_the_pids_they_report_and_killed_by_them():
+    """The local executor's workers, tracked without the pool's private process table: each reports
+    its pid from the initializer; ``kill`` ends exactly the live reported children."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, wait
+
+    from gearcosim.study.executors import WorkerPids, start_worker
+
+    context = mp.get_context("fork")
+    workers = WorkerPids(context)
+    pool = ProcessPoolExecutor(
+        2, mp_context=context, initializer=start_worker, initargs=(os.getpid(), workers.queue)
+    )
+    try:
+        seen = {f.result() for f in [pool.submit(os.getpid) for _ in range(6)]}
+        running = [pool.submit(time.sleep, 60) for _ in range(2)]
+        deadline = time.time() + 30  # the second worker may still be starting
+        while len(workers.reported()) < 2 and time.time() < deadline:
+            time.sleep(0.05)
+        assert workers.reported() >= seen and len(workers.reported()) == 2
+        assert sorted(workers.kill()) == sorted(workers.reported())
+        done, _ = wait(running, timeout=30)
+        assert len(done) == 2  # the sleeps ended by the kill, not after 60 s
+        assert all(_gone(pid) for pid in workers.reported())
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    assert workers.kill() == []  # nothing live is left to signal
