@@ -65,6 +65,7 @@ __all__ = [
     "enable_compile_cache",
     "guard_pythonfmu_teardown",
     "install_command",
+    "numba_locator_classes",
     "package_hash",
     "prepare_host",
     "read_requirements",
@@ -296,17 +297,38 @@ def enable_compile_cache(package: str | os.PathLike) -> Path | None:
         return None
     try:
         import numba
-        from numba.core import caching
+        import numba.core.caching  # what numba_locator_classes reads
     except Exception:
         return None  # check_host_python says what is missing
     package = Path(package).resolve()
     py = f"py{sys.version_info[0]}{sys.version_info[1]}"
     cache = root / f"numba-{numba.__version__}-{py}" / f"{package.name}-{package_hash(package)}"
     _CACHE_ROOTS[str(package) + os.sep] = str(cache)
-    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-    if PackageCacheLocator not in impl._locator_classes:
-        impl._locator_classes.insert(0, PackageCacheLocator)
+    classes = numba_locator_classes()
+    if PackageCacheLocator not in classes:
+        classes.insert(0, PackageCacheLocator)
     return cache
+
+
+def numba_locator_classes() -> list:
+    """numba's cache locator classes, the live list numba tries in order for every ``cache=True``
+    function: the FMUs' one reach into numba's private caching machinery (the adapter).
+
+    numba has no public way to add a cache locator: 0.59-0.69 keep the list as the class attribute
+    ``_locator_classes`` of ``numba.core.caching.CacheImpl`` (``_CacheImpl`` before 0.61). Its twin on
+    gearcosim's side is ``gearcosim.native.kernel_cache.numba_locator_classes``; this module cannot
+    import it, because it runs inside an FMU in any host's Python, where gearcosim is not installed.
+    Call only after numba imported (:func:`enable_compile_cache` checks that).
+
+    Returns
+    -------
+    list
+        numba's own list: insert into it to register a locator (first wins).
+    """
+    from numba.core import caching
+
+    impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+    return impl._locator_classes
 
 
 def _numba_cache_folders(package: Path) -> set[Path]:

@@ -1,7 +1,8 @@
 """The disk cache of the native kernels, kept in step with every source their compiled code comes from.
 
 The one place in ``gearcosim`` that talks to numba's cache machinery (numba's locator protocol,
-0.59-0.69): :func:`watch_sources` before a kernel module's first ``@numba.njit(cache=True)``.
+0.59-0.69): :func:`watch_sources` before a kernel module's first ``@numba.njit(cache=True)``; the list
+of locators numba consults is reached through :func:`numba_locator_classes` only.
 
 numba checks only the file of the cached function itself (its content hash in 0.68), yet a cached
 function carries the compiled code of every function it calls, from other files too (the native
@@ -20,7 +21,7 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-__all__ = ["SourceTreeStamp", "source_digest", "watch_sources"]
+__all__ = ["SourceTreeStamp", "numba_locator_classes", "source_digest", "watch_sources"]
 
 #: Watched kernel files (absolute paths) -> digest of the sources their compiled code depends on.
 _WATCHED: dict[str, str] = {}
@@ -57,7 +58,22 @@ def source_digest(paths: Iterable[str | os.PathLike]) -> str:
     return h.hexdigest()
 
 
-def _locator_classes() -> list[Any]:
+def numba_locator_classes() -> list[Any]:
+    """numba's cache locator classes, the live list numba tries in order for every ``cache=True``
+    function: gearcosim's one reach into numba's private caching machinery (the adapter).
+
+    numba has no public way to add a cache locator: 0.59-0.69 keep the list as the class attribute
+    ``_locator_classes`` of ``numba.core.caching.CacheImpl`` (``_CacheImpl`` before 0.61). A change of
+    numba there is mended here alone. Its twin is ``numba_locator_classes`` of
+    ``fmus/common/gcs_fmu_env.py``, the FMUs' runtime: that module runs inside an FMU in any host's
+    Python, where gearcosim is not installed, so it cannot import this one (standard library only at
+    its import), and gearcosim's kernels do not depend on the FMUs' runtime module.
+
+    Returns
+    -------
+    list
+        numba's own list: insert into it to register a locator (first wins).
+    """
     from numba.core import caching
 
     # numba before 0.61 names it _CacheImpl, which the installed numba's types no longer have
@@ -102,7 +118,7 @@ class SourceTreeStamp:
         digest = _WATCHED.get(os.path.abspath(py_file))
         if digest is None:
             return None
-        for other in _locator_classes():
+        for other in numba_locator_classes():
             if other is cls:
                 continue
             inner = other.from_function(py_func, py_file)
@@ -133,7 +149,7 @@ def watch_sources(kernel_file: str, sources: Iterable[str | os.PathLike]) -> str
     path = os.path.abspath(kernel_file)
     digest = source_digest([path, *sources])
     _WATCHED[path] = digest
-    classes = _locator_classes()
+    classes = numba_locator_classes()
     if SourceTreeStamp not in classes:
         classes.insert(0, SourceTreeStamp)
     return digest

@@ -144,3 +144,37 @@ def test_tangent_flow_refuses_the_series_support():
     series = CoupledSystem.from_scenario(s)[0]
     with pytest.raises(ValueError, match="parallel support only"):
         tangent_flow(series, 0.0, series.equilibrium(), np.zeros((0, 24)), 1e-6, 1)
+
+
+def test_numbas_locator_list_is_reached_through_one_adapter_per_side():
+    """numba's private ``_locator_classes`` (and ``_CacheImpl``) are read in exactly two functions, both
+    named ``numba_locator_classes``: gearcosim's (``native/kernel_cache.py``) and the FMU runtime's
+    (``fmus/common/gcs_fmu_env.py``, which cannot import gearcosim); both give numba's own list."""
+    import ast
+    import importlib.util
+
+    from gearcosim.builtin.catalog import REPO_ROOT
+
+    private = {"_locator_classes", "_CacheImpl"}
+    found = []
+    for root in ("orchestrator", "fmus"):
+        for path in sorted((REPO_ROOT / root).rglob("*.py")):
+            text = path.read_text(encoding="utf-8")
+            if not any(name in text for name in private):
+                continue
+            tree = ast.parse(text)
+            for fn in [n for n in ast.walk(tree) if isinstance(n, ast.FunctionDef | ast.AsyncFunctionDef)]:
+                for node in ast.walk(fn):
+                    if isinstance(node, ast.Attribute) and node.attr in private:
+                        found.append((path.relative_to(REPO_ROOT).as_posix(), fn.name))
+            reads = [n for n in ast.walk(tree) if isinstance(n, ast.Attribute) and n.attr in private]
+            inside = sum(1 for f, _ in found if f == path.relative_to(REPO_ROOT).as_posix())
+            assert len(reads) == inside, f"{path}: numba's locator list read outside a function"
+    assert set(found) == {
+        ("orchestrator/native/kernel_cache.py", "numba_locator_classes"),
+        ("fmus/common/gcs_fmu_env.py", "numba_locator_classes"),
+    }
+    spec = importlib.util.spec_from_file_location("gcs_env_probe", REPO_ROOT / "fmus/common/gcs_fmu_env.py")
+    env = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(env)
+    assert env.numba_locator_classes() is kernel_cache.numba_locator_classes()
