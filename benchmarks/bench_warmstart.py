@@ -12,8 +12,10 @@ warm-up of each (which fills numba's disk cache if a source changed since the la
   (:func:`gearcosim.study.native_point`, what a pool worker does first); the point's own time is
   reported beside the process's.
 
-Interleaved, ``REPEATS`` times each, medians; the ratio ``native / help`` (goal <= 2.0: compiling no
-kernel, the run costs at most one more start of the command line) and the point's time (goal < 3 s).
+Interleaved, ``REPEATS`` times each, medians of the wall time and, beside them, of the CPU time (user +
+system, which the load of the shared machine does not stretch); the ratios ``native / help`` of both
+(goal <= 2.0: compiling no kernel, the run costs at most one more start of the command line) and the
+point's time (goal < 3 s).
 Before the native kernels were cached (issue 23) every process compiled them: 16.0 s against 2.2 s
 (ratio 7.3) and a first point of 34 s. Writes ``benchmarks/results/warmstart.json``.
 """
@@ -23,6 +25,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import resource
 import shutil
 import statistics
 import subprocess
@@ -50,14 +53,25 @@ print(time.perf_counter() - t)
 """
 
 
-def _timed(cmd: list[str]) -> tuple[float, str]:
-    """Wall time (s) of a subprocess and its standard output; fails on a non-zero exit."""
+def _children_cpu() -> float:
+    """CPU time (user + system, s) of every finished child process so far."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _timed(cmd: list[str]) -> tuple[float, float, str]:
+    """Wall time and CPU time (s) of a subprocess and its standard output; fails on a non-zero exit.
+
+    The CPU time (user + system of the process and its children) is what the machine's load does not
+    stretch: on the shared 2-core machine a process waits for a core as long as it computes.
+    """
+    cpu = _children_cpu()
     t = time.perf_counter()
     out = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO)
     wall = time.perf_counter() - t
     if out.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} exited {out.returncode}:\n{out.stderr[-2000:]}")
-    return wall, out.stdout
+    return wall, _children_cpu() - cpu, out.stdout
 
 
 def _commands(tmp: Path) -> dict[str, list[str]]:
@@ -89,16 +103,19 @@ def main() -> dict:
         for cmd in cmds.values():  # warm-up: numba's disk cache filled, the OS's file cache warm
             _timed(cmd)
         walls: dict[str, list[float]] = {k: [] for k in cmds}
+        cpus: dict[str, list[float]] = {k: [] for k in cmds}
         point_s: list[float] = []
         for _ in range(REPEATS):  # interleaved so drifting machine load hits every command alike
             for name, cmd in cmds.items():
-                wall, stdout = _timed(cmd)
+                wall, cpu, stdout = _timed(cmd)
                 walls[name].append(wall)
+                cpus[name].append(cpu)
                 if name == "point":
                     point_s.append(float(stdout.strip().splitlines()[-1]))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     med = {k: statistics.median(v) for k, v in walls.items()}
+    med_cpu = {k: statistics.median(v) for k, v in cpus.items()}
     out = {
         "scenario": str(QUICKSTART.relative_to(REPO)),
         "mesh_periods": N_PERIODS,
@@ -106,20 +123,24 @@ def main() -> dict:
         "repeats": REPEATS,
         "median_s": med,
         "ratio_native_to_help": med["native"] / med["help"],
+        "cpu_median_s": med_cpu,
+        "ratio_native_to_help_cpu": med_cpu["native"] / med_cpu["help"],
         "ratio_goal": 2.0,
         "first_point_s": statistics.median(point_s),
         "first_point_process_s": med["point"],
         "first_point_goal_s": 3.0,
         "samples_s": {**walls, "first_point": point_s},
+        "cpu_samples_s": cpus,
         "load_average_1_5_15_min": list(os.getloadavg()),  # a shared machine: the ratio is the figure
         "machine": platform.platform(),
         "python": platform.python_version(),
     }
-    print(f"warm start, medians of {REPEATS} fresh processes each (after one warm-up):")
-    print(f"  gearcosim --help                 {med['help']:6.2f} s")
+    print(f"warm start, medians of {REPEATS} fresh processes each (after one warm-up), wall and CPU time:")
+    print(f"  gearcosim --help                 {med['help']:6.2f} s   cpu {med_cpu['help']:5.2f} s")
     print(
         f"  native quickstart, {N_PERIODS} periods    {med['native']:6.2f} s   "
-        f"x{out['ratio_native_to_help']:.2f} of --help (goal <= 2.0)"
+        f"cpu {med_cpu['native']:5.2f} s   x{out['ratio_native_to_help']:.2f} of --help "
+        f"(cpu x{out['ratio_native_to_help_cpu']:.2f}; goal <= 2.0)"
     )
     print(
         f"  sweep worker's first point       {out['first_point_s']:6.2f} s   (goal < 3 s; the whole process "
