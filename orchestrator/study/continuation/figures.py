@@ -108,6 +108,10 @@ def branch_plot(out_dir: str | Path, over: str | Path | None = None, case: int |
     case : int, optional
         Its case to draw (default: the only case, or 0).
 
+    Returns
+    -------
+    matplotlib.figure.Figure
+
     Raises
     ------
     ContinuationError
