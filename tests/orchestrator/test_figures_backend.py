@@ -9,6 +9,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 ORCHESTRATOR = Path(__file__).resolve().parents[2] / "orchestrator"
 
 #: Run in a fresh process whose backend is set by MPLBACKEND to one that is neither Agg nor gearcosim's
@@ -59,6 +61,7 @@ SCRIPT = textwrap.dedent(
 )
 
 
+@pytest.mark.slow  # a fresh interpreter imports xarray and matplotlib and draws four figures: ~5 s of CPU
 def test_importing_and_plotting_leaves_the_backend_unchanged(tmp_path):
     import json
 
