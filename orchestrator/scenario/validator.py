@@ -676,8 +676,11 @@ class Validator:
                 self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")
                 continue
             try:
-                # a first initialisation compiles the unit's numba kernels (cached on disk after)
-                with step(f"initialising unit {uname} (the first time: compiling its numba kernels, cached)"):
+                # a first initialisation compiles the unit's numba kernels (cached on disk after); said
+                # after a few seconds, which loading them from the cache can also take on a loaded machine
+                with step(
+                    f"initialising unit {uname} (compiling its numba kernels on their first use; cached)"
+                ):
                     unit.initialize(
                         0.0,
                         None,
