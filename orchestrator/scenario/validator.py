@@ -676,11 +676,8 @@ class Validator:
                 self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")
                 continue
             try:
-                # a first initialisation compiles the unit's numba kernels (cached on disk after); said
-                # after a few seconds, which loading them from the cache can also take on a loaded machine
-                with step(
-                    f"initialising unit {uname} (compiling its numba kernels on their first use; cached)"
-                ):
+                # said after a few seconds: first use compiles the kernels; a loaded machine may load them
+                with step(f"initialising unit {uname} (numba kernels: compiled on first use, then cached)"):
                     unit.initialize(
                         0.0,
                         None,
