@@ -212,6 +212,10 @@ class WorkerPids:
             proc.kill()
         return [int(proc.pid) for proc in live if proc.pid is not None]
 
+    def close(self) -> None:
+        """Close the queue (after the pool has shut down: no worker reports any more)."""
+        self.queue.close()
+
 
 #: ``shutdown(kill)``: give the executor back; ``kill=True`` (interruption) ends running work at once.
 Shutdown = Callable[[bool], None]
@@ -241,6 +245,7 @@ def make_executor(spec: SweepSpec, executor: Any) -> tuple[Any, Shutdown, str]:
                 if kill:
                     workers.kill()
                 pool.shutdown(wait=True, cancel_futures=kill)
+                workers.close()
 
             return pool, shutdown, "local"
         if executor == "dask":

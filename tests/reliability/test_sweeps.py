@@ -257,7 +257,11 @@ def test_pool_workers_are_known_by_the_pids_they_report_and_killed_by_them():
         assert sorted(workers.kill()) == sorted(workers.reported())
         done, _ = wait(running, timeout=30)
         assert len(done) == 2  # the sleeps ended by the kill, not after 60 s
+        deadline = time.time() + 10  # SIGKILL is delivered asynchronously
+        while not all(_gone(pid) for pid in workers.reported()) and time.time() < deadline:
+            time.sleep(0.05)
         assert all(_gone(pid) for pid in workers.reported())
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     assert workers.kill() == []  # nothing live is left to signal
+    workers.close()
