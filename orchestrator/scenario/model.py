@@ -86,7 +86,9 @@ class UnitSpec:
     def elastic_ring(self) -> bool:
         """A built-in ERSFD damper (the Python or the standalone C FMU) whose ring is the elastic one
         (given, or the default; the plain SFD, ``model = "flsfd"``, has no ring)."""
-        damper = self.builtin in ("ersfd_damper", "ersfd_damper_standalone") and self.value("model") != "flsfd"
+        damper = (
+            self.builtin in ("ersfd_damper", "ersfd_damper_standalone") and self.value("model") != "flsfd"
+        )
         return damper and self.value("ring") == "elastic"
 
 
