@@ -34,7 +34,7 @@ from __future__ import annotations
 import difflib
 import math
 import re
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any, cast
 
@@ -48,6 +48,7 @@ from gearcosim.cosim.signals import connection_problem
 from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
 from gearcosim.files import file_problem, unpacked_size_problem
 from gearcosim.scenario.dependents import root_causes_once, root_message
+from gearcosim.scenario.elastic_checks import elastic_ring_problems, elastic_ring_timing
 from gearcosim.scenario.fmufile import binary_problem
 from gearcosim.scenario.input_table import input_table_problems, span_problem
 from gearcosim.scenario.linear import linear_connections
@@ -165,7 +166,7 @@ class Validator:
         self.issues += linear
         settings = self.master(master_t)
         self.inputs_connected(units, connections)
-        self.elastic_ring_timing(units, connections)
+        elastic_ring_timing(units, connections)
         for key, reason in support_problems(units, connections):
             self.fail(key, reason)
         self.state_capability(units, settings)
@@ -293,52 +294,10 @@ class Validator:
                 continue
             self.parameters(spec)
             self.issues += surrogate_problems(spec)  # when it fits: passed on to the unit
-            self.elastic_ring(spec, u.get("memoryless"))
+            self.issues += elastic_ring_problems(spec, u.get("memoryless"))
             self.input_table(spec, u.get("input_table"))
             out[uname] = spec
         return out
-
-    def elastic_ring(self, spec: UnitSpec, memoryless: Any) -> None:
-        """The built-in damper with ``ring = "elastic"`` has state (its ring): it takes part in the
-        rollback of the block iteration (``memoryless`` false, its default there; true is refused) and
-        runs its exact model on the 2pi film (the elastic ring has no surrogate and takes the 2pi film
-        only). The ring is the elastic one where the scenario says so or leaves the default."""
-        key = f"units.{spec.name}"
-        if spec.parameters.get("ring") == "elastic" and spec.value("model") == "flsfd":
-            self.fail(f"{key}.parameters.ring", "'elastic' applies to model 'ersfd' (the plain SFD: no ring)")
-        if not spec.elastic_ring:
-            return
-        if memoryless is True:
-            self.fail(
-                f"{key}.memoryless",
-                "true, but ring = 'elastic' has state (the ring's deflection and velocity): the block "
-                "iteration must save and restore it; remove the key or set memoryless = false",
-            )
-        spec.memoryless = False
-        for name, allowed, why in (
-            ("backend", ("full", "auto"), "the elastic ring has no surrogate (its exact model runs)"),
-            ("film", ("2pi",), "the elastic ring takes the uncavitated film only (docs/ersfd.md)"),
-        ):
-            value = spec.value(name)
-            if value not in allowed:
-                self.fail(
-                    f"{key}.parameters.{name}",
-                    f"{value!r} with ring = 'elastic': {why}; allowed: "
-                    + " | ".join(repr(a) for a in allowed),
-                )
-
-    @staticmethod
-    def elastic_ring_timing(units: Mapping[str, UnitSpec], connections: Sequence[Connection]) -> None:
-        """A built-in damper with the elastic ring whose journal motion comes from another unit reads it
-        as this master sets it, the values at the step's end (``ring_inputs_at_step_end = true``, unless
-        the scenario says otherwise): the ring then follows the journal's cubic over the step instead of
-        a step behind. Fed from input tables (set at the step's start) it keeps the FMI 2.0 reading."""
-        fed = {c.target for c in connections}
-        for name, spec in units.items():
-            if not spec.elastic_ring:
-                continue
-            if any(f"{name}.{v}" in fed for v in ("x", "y", "vx", "vy")):
-                spec.fmi_parameters.setdefault("ring_inputs_at_step_end", True)
 
     def parameters(self, spec: UnitSpec) -> None:
         iface = spec.interface
