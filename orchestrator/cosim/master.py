@@ -88,6 +88,7 @@ from gearcosim.cosim.interface import UnitTerminated
 from gearcosim.cosim.recording import Recording, StepStats
 from gearcosim.cosim.settings import SETTING_CHOICES, SETTING_RANGES, MasterSettings
 from gearcosim.cosim.signals import StringTable, TimedInputs, by_type, connection_problem
+from gearcosim.cosim.step_size import step_to
 from gearcosim.cosim.units import Channel, Unit
 
 __all__ = [
@@ -606,7 +607,9 @@ class Master:
         """Step from the current time to ``stop_time`` with communication step ``h``.
 
         The number of steps is ``round((stop_time - t) / h)``; times are computed as
-        ``t0 + n h`` (no accumulated round-off). Outputs are recorded every ``record_every`` steps.
+        ``t0 + n h`` (no accumulated round-off), and the last step, of :func:`step_to` its end, ends
+        exactly at ``stop_time`` (``t + h`` of a constant ``h`` can round past it, and a unit may refuse a
+        step past the stop time it was given). Outputs are recorded every ``record_every`` steps.
         ``callback(t, stats)`` is called after every accepted step (progress bars).
 
         A master restored with :meth:`set_run_state` from a state saved during a run continues that
@@ -617,12 +620,15 @@ class Master:
         n_steps = round((stop_time - t0) / h)
         try:
             for n in range(done + 1, n_steps + 1):
+                t_n = t0 + n * h
+                if n == n_steps:  # the last step ends exactly at the stop time (gearcosim.cosim.step_size)
+                    t_n = stop_time if abs(stop_time - t_n) <= 1e-9 * h else t_n
                 try:
-                    stats = self.step(h)
+                    stats = self.step(h if n < n_steps else step_to(self.t, t_n))
                 except UnitTerminated as exc:
                     self._record_last(exc)
                     raise
-                self.t = t0 + n * h
+                self.t = t_n
                 self._segment = (t0, n)
                 if n % record_every == 0 or n == n_steps:
                     self._io.record(self.t)
