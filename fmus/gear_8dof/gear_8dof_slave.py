@@ -330,15 +330,10 @@ class Gear8Dof(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
         refusal = pair.substep_refusal(h, self.n_substeps)
         if refusal is not None:
             return Fmi2Status.discard, refusal
-        h_sub = h / self.n_substeps
-        if not self._substep_warned and h_sub > self._h_recommended * (1 + 1e-9):
+        advice = None if self._substep_warned else pair.substep_advice(h, self.n_substeps)
+        if advice is not None:
             self._substep_warned = True
-            self.log(
-                f"{self.instance_name}: RK4 sub-step h/n_substeps = {h_sub:.3g} s exceeds the recommended "
-                f"{self._h_recommended:.3g} s (1/128 mesh period, 1/20 fastest mode period); raise "
-                f"n_substeps to at least {math.ceil(h / self._h_recommended)} for accurate results",
-                Fmi2Status.warning,
-            )
+            self.log(f"{self.instance_name}: {advice}", Fmi2Status.warning)
         return None
 
     def kernel(self) -> GearPair:

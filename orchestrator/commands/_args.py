@@ -1,11 +1,16 @@
-"""Argument types shared by the subcommands: numbers that must be finite (argparse names the option)."""
+"""Arguments shared by the subcommands: numbers that must be finite (argparse names the option), and
+``--log-level``."""
 
 from __future__ import annotations
 
 import argparse
 import math
 
-__all__ = ["finite_float", "positive_int"]
+__all__ = ["LOG_LEVELS", "add_log_level", "finite_float", "positive_int"]
+
+#: ``--log-level`` choices, most verbose first: :data:`gearcosim.cosim.unit_log.LEVELS` (not imported:
+#: the command modules stay light to import; a test checks they agree).
+LOG_LEVELS = ("debug", "info", "warning", "error")
 
 
 def finite_float(text: str) -> float:
@@ -28,3 +33,15 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
     return value
+
+
+def add_log_level(parser: argparse.ArgumentParser) -> None:
+    """Add ``--log-level`` (the units' log messages shown: :mod:`gearcosim.cosim.unit_log`)."""
+    parser.add_argument(
+        "--log-level",
+        choices=LOG_LEVELS,
+        default="warning",
+        help="the units' log messages shown and kept (FMI statuses: error = error and fatal; warning "
+        "adds warning, discard and pending; info adds ok; debug adds ok messages of a debug category); "
+        "default warning",
+    )

@@ -12,7 +12,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from gearcosim.commands._args import finite_float
+from gearcosim.commands._args import add_log_level, finite_float
 from gearcosim.commands._scenario import load_for_command
 
 HELP = """\
@@ -36,6 +36,10 @@ that was not stopped.
 A scenario with a [sweep] table runs the sweep instead (gearcosim.study), and its report when
 the table asks for one (gearcosim.report); a folder holding a sweep needs --resume (continue it) or
 --overwrite (start again).
+
+Every log message of every unit (an FMU's logger, an in-process slave's log) is printed once at the
+end, with its unit, status, first time and a count ("gear [warning, t = 0 s] TEXT (x 640)"), and kept in
+the manifest (notes, unit_messages); --log-level chooses from which level (default warning).
 
 exit codes: 0 complete; 1 failed (or any sweep point failed); 2 refused before running (scenario,
 folder); 130 interrupted.
@@ -92,6 +96,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="S",
         help="write the data computed so far every S seconds of wall time (default 10)",
     )
+    add_log_level(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-figures", action="store_true", help="skip the figures")
     p.add_argument(
@@ -168,6 +173,7 @@ def _run(args: argparse.Namespace) -> int:
                     figures=False if args.no_figures else None,
                     checkpoint_seconds=args.checkpoint_seconds,
                     overwrite=args.overwrite,
+                    log_level=args.log_level,
                 )
             break
         except RunFolderError as exc:
@@ -209,6 +215,7 @@ def _resume(args: argparse.Namespace, out: Path, scenario: Any) -> int:
                 figures=False if args.no_figures else None,
                 checkpoint_seconds=args.checkpoint_seconds,
                 scenario=scenario,
+                log_level=args.log_level,
             )
     except RunFolderError as exc:
         _say(f"refused: {exc}")
@@ -218,8 +225,13 @@ def _resume(args: argparse.Namespace, out: Path, scenario: Any) -> int:
 
 def _report(outcome: Any) -> int:
     """The end of a run on the command line: notes, the failure or interruption, the folder, the code."""
+    from_units = {m.note() for m in outcome.unit_messages}
     for note in outcome.notes:
-        _say(f"warning: {note}")
+        if note not in from_units:
+            _say(f"warning: {note}")
+    for message in outcome.unit_messages:  # once each, with a count: "gear [warning, t = 0 s] ... (x 9)"
+        if message.message not in (outcome.message or ""):  # a failure's own message says it already
+            _say(message.line())
     if outcome.status == "failed":
         _say(f"failed: {outcome.message} (data and manifest in {outcome.folder})")
     elif outcome.status == "interrupted":

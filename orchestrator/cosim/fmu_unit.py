@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
+from gearcosim.cosim.fmi_logger import make_callbacks, release_callbacks
 from gearcosim.cosim.interface import Interface, UnitError, UnitTerminated, Variable, describe_fmu
 from gearcosim.cosim.tempdirs import OwnedDir, unpack_fmu
 from gearcosim.cosim.units import Channel, Unit, fmi_text
@@ -57,18 +58,15 @@ class FmuUnit(Unit):
             modelIdentifier=md.coSimulation.modelIdentifier,
             instanceName=self.name,
         )
-        from fmpy import fmi2 as _f
-
         self._messages: list[tuple[int, str]] = []
 
-        def logger(component: Any, instance: Any, status: int, category: Any, message: bytes) -> None:
+        def logger(status: int, category: str, text: str) -> None:
+            self._record(status, category, text)  # every message, for the user
             if status >= 1:  # warning and worse; pythonfmu sends them only with logging on
-                self._messages.append((int(status), message.decode("utf-8", "replace")))
+                self._messages.append((status, text))
+                del self._messages[:-100]  # the last ones say why a call failed: a bounded list
 
-        cb = _f.fmi2CallbackFunctions()
-        cb.logger = _f.fmi2CallbackLoggerTYPE(logger)
-        cb.allocateMemory = _f.fmi2CallbackAllocateMemoryTYPE(_f.calloc)
-        cb.freeMemory = _f.fmi2CallbackFreeMemoryTYPE(_f.free)
+        cb, self._log_key = make_callbacks(logger)  # formats the messages (gearcosim.cosim.fmi_logger)
         self._callbacks = cb  # keep the ctypes objects alive as long as the instance
         try:
             self._fmu.instantiate(callbacks=cb, loggingOn=True)
@@ -259,6 +257,7 @@ class FmuUnit(Unit):
                     call()
                 except Exception:
                     pass
+            release_callbacks(self._log_key)
         if self._unpacked is not None:
             self._unpacked.remove()
             self._unpacked = None

@@ -65,9 +65,13 @@ class InProcessUnit(Unit):
             )
 
     def _take_messages(self, min_status: int = 1) -> list[str]:
+        """The texts of the queued messages of at least ``min_status``; every queued message is
+        recorded in :attr:`log` and the queue emptied."""
         queue = getattr(self._slave, "log_queue", None)
         if not queue:
             return []
+        for m in queue:
+            self._record(int(m.status), m.category, str(m.msg))
         out = [m.msg for m in queue if int(m.status) >= min_status]
         queue.clear()
         return out
@@ -119,7 +123,7 @@ class InProcessUnit(Unit):
                 + (f" ({text})" if text else "")
             )
         if self._slave.log_queue:
-            self._slave.log_queue.clear()
+            self._take_messages()
         self.time = t + h
 
     def get_state(self) -> Any:
@@ -146,3 +150,4 @@ class InProcessUnit(Unit):
                 self._slave.terminate()
             except Exception:
                 pass
+            self._take_messages()

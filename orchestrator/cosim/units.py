@@ -53,6 +53,7 @@ from gearcosim.cosim.interface import (
     describe_fmu,
     describe_slave,
 )
+from gearcosim.cosim.unit_log import UnitLog
 from gearcosim.status import value_text
 
 __all__ = ["Channel", "Unit", "UnitError", "Variable", "describe_fmu", "describe_slave", "fmi_text"]
@@ -118,6 +119,9 @@ class Unit(ABC):
         self.interface = interface
         self.memoryless = memoryless
         self.time = math.nan
+        #: Every log message the unit sent (:mod:`gearcosim.cosim.unit_log`), counted per text.
+        self.log = UnitLog(name)
+        self._start_time = math.nan
 
     # -- description ------------------------------------------------------------------------------
     @property
@@ -171,6 +175,7 @@ class Unit(ABC):
             Called with this unit between entering and exiting initialization mode (set initial inputs,
             read initial outputs).
         """
+        self._start_time, self.time = start_time, math.nan  # messages before the first step: at the start
         self._instantiate()
         self._setup(start_time, stop_time)
         for pname, value in parameters.items():
@@ -180,6 +185,12 @@ class Unit(ABC):
             in_initialization(self)
         self._exit_init()
         self.time = start_time
+
+    def _record(self, status: int | str, category: str | None, message: str) -> None:
+        """Keep one log message the unit sent, at the time it has reached (the start time before the
+        first step)."""
+        t = self.time if math.isfinite(self.time) else self._start_time
+        self.log.add(t, status, category, message)
 
     def set_value(self, name: str, value: Any) -> None:
         """Set one variable of any type by name (parameters, start values)."""

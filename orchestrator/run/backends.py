@@ -28,6 +28,7 @@ from gearcosim.cosim.fmu_unit import FmuUnit
 from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.cosim.interface import UnitError
 from gearcosim.cosim.master import Master, NonConvergenceError, StepStats
+from gearcosim.cosim.unit_log import UnitLog, UnitMessage, merge
 from gearcosim.cosim.units import Unit
 from gearcosim.native import CoupledSystem, integrate_system, recorded_values
 from gearcosim.run.contact import ContactLimit, ContactWatch, damper_kernel
@@ -100,6 +101,15 @@ class Backend:
 
     def close(self) -> None:
         """Free what :meth:`setup` made (always called)."""
+
+    def unit_logs(self) -> list[UnitLog]:
+        """The log of each unit (the default: none)."""
+        return []
+
+    def unit_messages(self, level: str) -> tuple[list[UnitMessage], list[str]]:
+        """The units' log messages shown at ``level`` and the notes of dropped ones
+        (:func:`gearcosim.cosim.unit_log.merge`)."""
+        return merge(self.unit_logs(), level)
 
     def get_run_state(self) -> dict[str, np.ndarray]:
         """The engine's state after the last accepted step, as named arrays: everything the rest of
@@ -220,6 +230,9 @@ class CosimBackend(Backend):
     def close(self) -> None:
         self.master.terminate()
 
+    def unit_logs(self) -> list[UnitLog]:
+        return [u.log for u in self.master.units]
+
     def get_run_state(self) -> dict[str, np.ndarray]:
         """The master's run state with every unit's serialized FMU state
         (:meth:`~gearcosim.cosim.Master.get_run_state`), the steps done and the contact counters."""
@@ -271,6 +284,7 @@ class NativeBackend(Backend):
         self._ts: list[np.ndarray] = []
         self._ys: list[np.ndarray] = []
         self._values: list[np.ndarray] = []  # recorded variables of each chunk, computed once
+        self._gear_log: UnitLog | None = None
 
     def setup(self) -> None:
         tic = _time.perf_counter()
@@ -305,6 +319,7 @@ class NativeBackend(Backend):
         refusal = self.system.ring_step_refusal(s.step / self.n_substeps, self._ys[0][0])  # at the start
         if refusal is not None:
             raise IntegrationFailure(f"native backend: {refusal}")
+        self._advise_substeps()
         t0 = _time.perf_counter()
         try:
             while self.steps_done < n_total:
@@ -338,6 +353,21 @@ class NativeBackend(Backend):
                 on_step(self.t, self.steps_done, f"{n} steps/chunk")
         finally:
             self.t_sim = _time.perf_counter() - t0
+
+    def _advise_substeps(self) -> None:
+        """The gear kernel's warning of a sub-step beyond the recommended one, as the gear FMU logs it
+        (once, at the start of the run: the step is fixed)."""
+        assert self.system is not None  # set by setup()
+        if not self.HONOURS_SUBSTEPS:
+            return
+        gear = self.wiring["gear"]
+        self._gear_log = UnitLog(gear)
+        advice = self.system.pair.substep_advice(self.scenario.step, self.n_substeps)
+        if advice is not None:
+            self._gear_log.add(self.t, "warning", "logStatusWarning", f"{gear}: {advice}")
+
+    def unit_logs(self) -> list[UnitLog]:
+        return [self._gear_log] if self._gear_log is not None else []
 
     def _shorter_step(self) -> str:
         """What makes the native RK4 step shorter."""

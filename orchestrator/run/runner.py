@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 from gearcosim.cosim.interface import UnitTerminated, physical_unit
+from gearcosim.cosim.unit_log import DEFAULT_LEVEL, UnitMessage, check_level
 from gearcosim.plots.run import plot_run
 from gearcosim.run.backends import Backend, make_backend
 from gearcosim.run.data import RunData
@@ -84,6 +85,9 @@ class RunOutcome:
     resumable : bool
         An interrupted run that ``gearcosim run --resume`` (:func:`resume_run`) continues from the step
         it was interrupted at (its resume file is kept).
+    unit_messages : list of UnitMessage
+        The units' log messages shown at the run's log level, once each with a count
+        (:mod:`gearcosim.cosim.unit_log`); each is also one of ``notes``.
     """
 
     folder: Path
@@ -92,6 +96,7 @@ class RunOutcome:
     data: RunData
     notes: list[str] = field(default_factory=list)
     resumable: bool = False
+    unit_messages: list[UnitMessage] = field(default_factory=list)
 
     @property
     def arrays(self) -> dict[str, np.ndarray]:
@@ -170,6 +175,7 @@ def run_scenario(
     checkpoint_seconds: float = 10.0,
     figures: bool | None = None,
     overwrite: bool = False,
+    log_level: str = DEFAULT_LEVEL,
 ) -> RunOutcome:
     """Run a scenario and write its run folder.
 
@@ -188,6 +194,9 @@ def run_scenario(
     overwrite : bool
         Replace an earlier run in ``out_dir`` (it stays intact until this run ends). The default
         refuses it, as the command line does without ``--overwrite``.
+    log_level : str
+        The units' log messages kept in the outcome and the manifest: ``debug``, ``info``, ``warning``
+        (the default) or ``error`` (:mod:`gearcosim.cosim.unit_log`).
 
     Returns
     -------
@@ -203,6 +212,7 @@ def run_scenario(
     """
     if not (checkpoint_seconds > 0):
         raise ValueError(f"checkpoint_seconds must be > 0 s, got {checkpoint_seconds!r}")
+    check_level(log_level)
     target = claim_run_folder(out_dir, overwrite)
     try:
         folder = RunFolder(target.partial)
@@ -212,7 +222,7 @@ def run_scenario(
             target.discard()
             raise RunFolderError(describe_os_error(exc, f"cannot write the run folder {out_dir}")) from None
         with scratch_dir():
-            outcome = _execute(folder, scenario, progress, checkpoint_seconds, figures)
+            outcome = _execute(folder, scenario, progress, checkpoint_seconds, figures, log_level=log_level)
         return _commit(target, outcome, Path(out_dir))
     finally:
         target.release()
@@ -224,6 +234,7 @@ def resume_run(
     checkpoint_seconds: float = 10.0,
     figures: bool | None = None,
     scenario: Scenario | None = None,
+    log_level: str = DEFAULT_LEVEL,
 ) -> RunOutcome:
     """Continue a run killed before it ended from its last checkpoint (``gearcosim run --resume``).
 
@@ -245,6 +256,9 @@ def resume_run(
     scenario : Scenario, optional
         The scenario the caller means (``gearcosim run SCENARIO --out OUT --resume``): refused unless
         it is the run's own (text, overrides, backend); by default the run's own is used.
+    log_level : str
+        As for :func:`run_scenario` (the messages of the units from the checkpoint on: those before
+        it were in the killed process).
 
     Returns
     -------
@@ -259,6 +273,7 @@ def resume_run(
     """
     if not (checkpoint_seconds > 0):
         raise ValueError(f"checkpoint_seconds must be > 0 s, got {checkpoint_seconds!r}")
+    check_level(log_level)
     target, manifest = claim_resume_folder(out_dir)
     interrupted = manifest.get("status") == "interrupted"  # taken up from OUT: put back if refused
     original = dict(manifest)
@@ -276,7 +291,15 @@ def resume_run(
             figures = (manifest.get("resume") or {}).get("figures")
         try:
             with scratch_dir():
-                outcome = _execute(folder, scenario, progress, checkpoint_seconds, figures, resume=state[1])
+                outcome = _execute(
+                    folder,
+                    scenario,
+                    progress,
+                    checkpoint_seconds,
+                    figures,
+                    resume=state[1],
+                    log_level=log_level,
+                )
         except _NotRestored as exc:  # nothing ran: the folder is left as the kill left it
             raise ResumeError(str(exc), taken=True) from None
         return _commit(target, outcome, Path(out_dir))
@@ -352,9 +375,10 @@ def _execute(
     checkpoint_seconds: float,
     figures: bool | None,
     resume: dict[str, np.ndarray] | None = None,
+    log_level: str = DEFAULT_LEVEL,
 ) -> RunOutcome:
     """Steps 3 and 4 of the lifecycle, in the claimed folder; ``resume``: the engine state to continue
-    from (:func:`resume_run`)."""
+    from (:func:`resume_run`); ``log_level``: the units' messages kept."""
     info = _variable_info(scenario)
     backend: Backend | None = None
     status, message, detail = "complete", None, None
@@ -461,7 +485,8 @@ def _execute(
             except Exception as exc:  # a unit that fails to terminate does not hide the run's outcome
                 message = (message + "; " if message else "") + f"closing the units: {exc}"
     with interruptible():  # the data is written whole even if a signal arrives now (a second one stops)
-        return _finish(folder, scenario, backend, _Ending(status, message, detail, ended), write, figures)
+        ending = _Ending(status, message, detail, ended, log_level)
+        return _finish(folder, scenario, backend, ending, write, figures)
 
 
 class _NotRestored(Exception):
@@ -495,12 +520,15 @@ class _Ending:
     ended : dict or None
         A unit ended the simulation before ``time.stop`` (unit, time, reason): recorded as
         ``ended_by`` in the manifest and said in the notes.
+    log_level : str
+        The units' log messages kept in the notes (:mod:`gearcosim.cosim.unit_log`).
     """
 
     status: str
     message: str | None = None
     detail: str | None = None
     ended: dict[str, Any] | None = None
+    log_level: str = DEFAULT_LEVEL
 
 
 def _finish(
@@ -560,6 +588,9 @@ def _finish(
     if ended is not None:
         notes.append(f"{ended['reason']}; the results end there, before time.stop = {scenario.stop:.9g} s")
         extra["ended_by"] = ended
+    messages, dropped = backend.unit_messages(ending.log_level) if backend is not None else ([], [])
+    notes += [m.note() for m in messages] + dropped
+    extra["unit_messages"] = {"log_level": ending.log_level, "messages": [m.as_dict() for m in messages]}
     try:
         folder.write_manifest(
             status=status,
@@ -575,4 +606,4 @@ def _finish(
         status = "failed"
         extra_msg = describe_os_error(exc, "cannot write manifest.json (it still says 'running')")
         message = f"{message}; {extra_msg}" if message else extra_msg
-    return RunOutcome(folder.path, status, message, data, notes, resumable=resumable)
+    return RunOutcome(folder.path, status, message, data, notes, resumable=resumable, unit_messages=messages)

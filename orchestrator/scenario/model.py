@@ -9,6 +9,7 @@ from typing import Any
 
 from gearcosim.cosim.interface import Interface, physical_unit
 from gearcosim.cosim.master import Connection, MasterSettings
+from gearcosim.cosim.unit_log import UnitLog
 from gearcosim.scenario.input_table import InputTable
 from gearcosim.scenario.surrogate_file import SurrogateFile
 from gearcosim.status import value_text
@@ -98,6 +99,8 @@ class Scenario:
     transient_fraction: float
     sweep: dict[str, Any] | None
     overrides: list[str] = field(default_factory=list)
+    #: What each unit logged in the validator's dry initialisation (``gearcosim validate --log-level``).
+    unit_logs: list[UnitLog] = field(default_factory=list)
 
     def fixed_inputs(self) -> dict[str, Any]:
         """Constant inputs as ``{"unit.variable": value}``."""

@@ -33,21 +33,19 @@ from __future__ import annotations
 
 import difflib
 import math
-import re
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 from gearcosim.builtin import BUILTIN_UNITS, BuiltinError, builtin_fmu_path, is_fmu_only, load_slave_class
-from gearcosim.cosim.fmu_unit import FmuUnit
-from gearcosim.cosim.inprocess_unit import InProcessUnit
 from gearcosim.cosim.interface import UnitError, describe_fmu, describe_slave
 from gearcosim.cosim.master import Connection, MasterSettings
 from gearcosim.cosim.settings import SettingError
 from gearcosim.cosim.signals import connection_problem
-from gearcosim.cosim.tempdirs import FmuUnpackError, remove_stale
+from gearcosim.cosim.unit_log import UnitLog
 from gearcosim.files import file_problem, unpacked_size_problem
-from gearcosim.scenario.dependents import root_causes_once, root_message
+from gearcosim.scenario.dependents import root_causes_once
+from gearcosim.scenario.dry_init import dry_initialize
 from gearcosim.scenario.fmufile import binary_problem
 from gearcosim.scenario.input_table import input_table_problems, span_problem
 from gearcosim.scenario.linear import linear_connections
@@ -64,8 +62,7 @@ from gearcosim.scenario.schema import (
 )
 from gearcosim.scenario.support import gear_support, journal_sources, support_problems
 from gearcosim.scenario.surrogate_file import read_surrogate, surrogate_problems
-from gearcosim.scenario.values import causality_problem, checked_value, describe, input_setter
-from gearcosim.status import step
+from gearcosim.scenario.values import causality_problem, checked_value, describe
 
 __all__ = ["TableCheck", "Validator"]
 
@@ -108,6 +105,7 @@ class Validator:
         self.check_units = check_units
         self.table_checks = dict(table_checks or {})
         self.issues: list[tuple[str, str]] = []
+        self.unit_logs: list[UnitLog] = []
 
     def fail(self, key: str, reason: str) -> None:
         self.issues.append((key, reason))
@@ -192,7 +190,7 @@ class Validator:
                 for n, u in units.items()
                 if not any(k.startswith(f"units.{n}.") or k == f"units.{n}" for k, _ in self.issues)
             }
-            self.dry_initialize(clean)
+            self.unit_logs = dry_initialize(clean, self.fail)
         if self.issues:
             raise ScenarioError(self.path, root_causes_once(self.issues, self.data, units))
         return Scenario(
@@ -218,6 +216,7 @@ class Validator:
             transient_fraction=float(frac),
             sweep=sweep_t,
             overrides=self.overrides,
+            unit_logs=self.unit_logs,
         )
 
     # -- units -----------------------------------------------------------------------------------
@@ -656,45 +655,3 @@ class Validator:
                         "(the standard wiring)",
                     )
                     return
-
-    def dry_initialize(self, units: dict[str, UnitSpec]) -> None:
-        """Initialise each unit alone with its parameters; report what it refuses.
-
-        The FMUs unpacked here are removed when each unit terminates; those of a validation killed
-        before (``gcs-fmu-<pid>-*`` of a process that is gone) are removed first. An FMU that cannot be
-        unpacked (a full disk, too large) is reported under the unit's ``fmu`` key.
-        """
-        remove_stale()
-        for uname, spec in units.items():
-            try:
-                unit = (
-                    InProcessUnit(uname, load_slave_class(spec.builtin))
-                    if spec.builtin and not is_fmu_only(spec.builtin)
-                    else FmuUnit(uname, cast(Path, spec.path), interface=spec.interface)  # None: in-process
-                )
-            except Exception as exc:
-                self.fail(f"units.{uname}.fmu", f"cannot instantiate: {exc}")
-                continue
-            try:
-                # a first initialisation compiles the unit's numba kernels (cached on disk after)
-                with step(f"initialising unit {uname} (the first time: compiling its numba kernels, cached)"):
-                    unit.initialize(
-                        0.0,
-                        None,
-                        spec.fmi_parameters,
-                        in_initialization=input_setter(spec.inputs),
-                    )
-            except FmuUnpackError as exc:  # not the parameters: the FMU file or the disk
-                self.fail(f"units.{uname}.fmu", str(exc))
-            except Exception as exc:  # UnitError, or whatever else an FMU's library raises
-                message = root_message(exc)
-                # point at the parameter the unit names, when it names one of ours
-                named = [
-                    key
-                    for target, key in spec.param_keys.items()
-                    if re.search(rf"(?<![A-Za-z0-9_]){re.escape(target)}(?![A-Za-z0-9_])", message)
-                ]
-                where = f"units.{uname}.parameters" + (f".{named[0]}" if len(named) == 1 else "")
-                self.fail(where, f"refused by the unit: {message}")
-            finally:
-                unit.terminate()

@@ -181,5 +181,7 @@ def test_saturated_contact_is_counted_per_unit_warned_once_and_in_the_manifest(t
 def test_a_run_without_contact_records_zero_clamped_steps(tmp_path):
     o = run_scenario(load_scenario(QUICKSTART, SHORT, backend="native"), tmp_path / "ok", figures=False)
     c = manifest(o.folder)["contact"]
-    assert o.status == "complete" and o.notes == []
+    # the only notes: the gear's sub-step advice at 16 steps per mesh period (docs/orchestrator.md)
+    assert o.status == "complete" and o.notes == [m.note() for m in o.unit_messages]
+    assert [m.unit for m in o.unit_messages] == ["gear"] and "RK4 sub-step" in o.unit_messages[0].message
     assert {u: v["saturated_steps"] for u, v in c.items()} == {"damper_p": 0, "damper_g": 0}

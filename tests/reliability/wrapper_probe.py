@@ -4,7 +4,9 @@ Run as a script in its own process (a segmentation fault then ends this process,
 ``python wrapper_probe.py UNZIPDIR``. It instantiates the FMU with a logger that records every message,
 then runs each case of :data:`CASES` in order and prints one JSON line per case, flushed at once:
 ``{"case": name, "status": int, "log": [messages logged during the call], ...}``; the last line is
-``{"case": "done"}``. A crash shows as a missing ``done`` and the last case printed before it.
+``{"case": "done"}``. A crash shows as a missing ``done`` and the last case printed before it. The
+messages are formatted as FMI 2.0 says (a printf format and its arguments: fmpy's C proxy in front of
+the Python logger; the wrapper passes its text as the argument of ``"%s"``).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.logging import addLoggerProxy
 
 MESSAGES: list[str] = []
 
@@ -89,6 +92,7 @@ def main(unzipdir: Path) -> None:
     callbacks.logger = fmi2CallbackLoggerTYPE(_log)
     callbacks.allocateMemory = defaultCallbacks.allocateMemory
     callbacks.freeMemory = defaultCallbacks.freeMemory
+    addLoggerProxy(byref(callbacks))  # formats the message (this process has no other FMU)
     uri = (unzipdir / "resources").resolve().as_uri().encode()
     guid = md.guid.encode()
     name = b"probe"
@@ -98,6 +102,7 @@ def main(unzipdir: Path) -> None:
     no_alloc.logger = fmi2CallbackLoggerTYPE(_log)
     no_alloc.allocateMemory = fmi2CallbackAllocateMemoryTYPE(0)
     no_alloc.freeMemory = fmi2CallbackFreeMemoryTYPE(0)
+    addLoggerProxy(byref(no_alloc))
     for case, args in {
         "Instantiate(functions=NULL)": (name, 1, guid, uri, None),
         "Instantiate(instanceName=NULL)": (None, 1, guid, uri, byref(callbacks)),

@@ -164,6 +164,20 @@ class GearPair:
             "(the recommended sub-step) or shorten the communication step"
         )
 
+    def substep_advice(self, h: float, n_substeps: int) -> str | None:
+        """The warning for RK4 sub-steps of ``h / n_substeps`` (s) longer than the recommended one
+        (:meth:`rk4_step_limits`), with the ``n_substeps`` that meets it; None within it. The gear FMU
+        logs it once per model, the native engine reports it at the start."""
+        recommended = self.rk4_step_limits()[1]
+        h_sub = h / n_substeps
+        if not h_sub > recommended * (1 + 1e-9):
+            return None
+        return (
+            f"RK4 sub-step h/n_substeps = {h_sub:.3g} s exceeds the recommended {recommended:.3g} s "
+            f"(1/128 mesh period, 1/20 fastest mode period); raise n_substeps to at least "
+            f"{math.ceil(h / recommended)} for accurate results"
+        )
+
     # ---- kernels at Python level ----------------------------------------------------------------
     def rhs(self, t: float, y: np.ndarray, F: np.ndarray | None = None) -> np.ndarray:
         """dy/dt (n_state,) at time t (s) with damper forces F (4,) (N; zero if omitted)."""

@@ -38,8 +38,10 @@ protected:
     {
         // gearcosim: no logger, no message (FMI 2.0 asks for one, but a host without is not refused).
         if (f_.logger == nullptr) return;
+        // gearcosim: the message is a printf format for the logger (FMI 2.0): pass the text as the
+        // argument of "%s", so that a '%' in it (a user's string in a refusal) is printed as is.
         f_.logger(f_.componentEnvironment, instanceName_.c_str(),
-            s, category.empty() ? nullptr : category.c_str(), message.c_str());
+            s, category.empty() ? nullptr : category.c_str(), "%s", message.c_str());
     }
 
 private:
@@ -160,7 +162,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName,
         if (functions->logger != nullptr) {
             const std::string message = std::string("fmi2Instantiate: ") + missing + "; no instance created";
             functions->logger(functions->componentEnvironment, instanceName ? instanceName : "",
-                fmi2Error, "logStatusError", message.c_str());
+                fmi2Error, "logStatusError", "%s", message.c_str());  // gearcosim: the text as "%s"
         }
         return nullptr;
     }
