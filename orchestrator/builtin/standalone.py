@@ -112,6 +112,7 @@ _FMI2_VR = {"saturated": 33}
 
 #: The SI units of the variable descriptions (``[...]`` at their end), as FMI unit definitions.
 _UNITS: dict[str, tuple[str, dict[str, int]]] = {
+    "1": ("1", {}),  # dimensionless (eps, eps_limit), as the Python FMU declares it
     "m": ("m", {"m": 1}),
     "m/s": ("m/s", {"m": 1, "s": -1}),
     "N": ("N", {"kg": 1, "m": 1, "s": -2}),
@@ -136,7 +137,9 @@ _OVERRIDES = {
         "Reynolds solve) is refused here (ErsfdDamper.fmu runs it)"
     ),
 }
-_DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "0.01", "stepSize": "0.0001"}
+#: The Python FMU's (``ErsfdDamper.default_experiment``): 1e-5 s, the time scale of the coupled system
+#: (docs/standalone_fmu.md, "Metadata parity").
+_DEFAULT_EXPERIMENT = {"startTime": "0", "stopTime": "0.01", "stepSize": "1e-05"}
 
 # ------------------------------------------------------------------------------------------------
 # variables

@@ -66,7 +66,7 @@ def test_variables_are_the_python_damper_fmus(sa_fmus, name):
         assert w.initial == v.initial or (v.initial is None and w.initial is None), n
     units = {v.name: v.declaredType.unit if v.declaredType else v.unit for v in md.modelVariables}
     assert units["x"] == "m" and units["vx"] == "m/s" and units["Fx"] == "N" and units["p_max_inner"] == "Pa"
-    assert units["mu"] == "Pa.s" and units["beta"] == "rad" and units["eps"] is None
+    assert units["mu"] == "Pa.s" and units["beta"] == "rad" and units["eps"] == "1"  # as the Python FMU
     assert md.defaultExperiment is not None and float(md.defaultExperiment.stepSize) > 0
     cs = md.coSimulation
     assert cs.canGetAndSetFMUstate and cs.canSerializeFMUstate and not cs.canBeInstantiatedOnlyOncePerProcess
