@@ -25,6 +25,7 @@ algorithm (libcosim: fixed-step Jacobi). Recorded outputs are a host's choice, n
 
 from __future__ import annotations
 
+import math
 import os
 import zipfile
 from collections.abc import Mapping
@@ -38,7 +39,12 @@ from gearcosim.files import write_atomic
 from gearcosim.scenario import Scenario
 from gearcosim.scenario.surrogate_file import PARAMETER, bundled_value
 
-__all__ = ["SI_BASE_UNITS", "export_ssp", "system_structure"]
+__all__ = ["PARAMETER_SET", "SI_BASE_UNITS", "export_ssp", "host_step", "system_structure"]
+
+#: The name of every component's ``ssv:ParameterSet``: one set for the whole system, as hosts that
+#: apply one named set to every component take it (Ecos: ``init(parameter_set="initialValues")``;
+#: libcosim: the named set, or by default each component's first set).
+PARAMETER_SET = "initialValues"
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -161,7 +167,7 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
             bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
             binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
             pv = ET.SubElement(binding, _q("ssd", "ParameterValues"))
-            pset = ET.SubElement(pv, _q("ssv", "ParameterSet"), {"version": "1.0", "name": f"{name}_values"})
+            pset = ET.SubElement(pv, _q("ssv", "ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
             params = ET.SubElement(pset, _q("ssv", "Parameters"))
             for vname, value in values.items():
                 vtype = spec.interface.variables[vname].type
@@ -198,7 +204,7 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
     ann = ET.SubElement(annotations, _q("ssc", "Annotation"))
     ann.set("type", "com.opensimulationplatform")
     alg = ET.SubElement(ann, _q("osp", "Algorithm"))
-    ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": repr(float(scenario.step))})
+    ET.SubElement(alg, _q("osp", "FixedStepAlgorithm"), {"baseStepSize": host_step(scenario.step)[0]})
     ours = ET.SubElement(annotations, _q("ssc", "Annotation"), {"type": "org.gearcosim"})
     run = {"step": repr(float(scenario.step)), "recordEvery": str(scenario.record_every)}
     ours = ET.SubElement(ours, _q("gcs", "Experiment"), run)  # an annotation holds one element
@@ -214,6 +220,65 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
         ET.SubElement(outputs, _q("gcs", "Variable"), {"name": name})
     ET.indent(root)
     return ET.ElementTree(root)
+
+
+def _libcosim_ns(seconds: float) -> int:
+    """The nanoseconds libcosim makes of a step (``cosim::to_duration``: a ``duration_cast`` of the
+    seconds to integer nanoseconds, which truncates ``seconds * 1e9``)."""
+    return int(seconds * 1e9)
+
+
+def host_step(step: float) -> tuple[str, str | None]:
+    """The step as the OSP annotation gives it to other hosts, and a note when that is not ``step``.
+
+    libcosim keeps time in whole nanoseconds and truncates ``step * 1e9`` (the step of
+    ``steps_per_mesh_period = 32`` at 5000 rpm, ``7.978723404255319e-06``, runs as 7978 ns; even a
+    decimal of whole nanoseconds can fall one short: ``1.57e-05 * 1e9 = 15699.999999999998``). So:
+
+    - a step of whole nanoseconds that libcosim reads as such is written as the shortest decimal that
+      reads back as the same double (``8e-06`` for a step given as ``8e-6``): no note;
+    - a step of whole nanoseconds that libcosim would read one short is written one unit in the last
+      place above (``1.5700000000000002e-05``), with a note;
+    - any other step is rounded to the nearest nanosecond (``7.979e-06``), with a note.
+
+    Our own annotation keeps the exact step, so ``gearcosim run FILE.ssp`` runs the scenario's steps
+    bit for bit.
+
+    Parameters
+    ----------
+    step : float
+        The scenario's communication step (s), > 0.
+
+    Returns
+    -------
+    text : str
+        ``osp:FixedStepAlgorithm baseStepSize``.
+    note : str or None
+        Why ``text`` differs from ``step``, for the user.
+    """
+    whole = round(step * 1e9)
+    if whole < 1:
+        return repr(float(step)), (
+            f"the step {step!r} s is under a nanosecond: libcosim (time in whole nanoseconds) cannot run it"
+        )
+    exact = abs(step * 1e9 - whole) <= 1e-9 * whole
+    given = float(step) if exact else whole / 1e9
+    text = given
+    while _libcosim_ns(text) < whole:  # truncated one short: the next double up
+        text = math.nextafter(text, math.inf)
+    if exact and text == step:
+        return repr(float(step)), None
+    why = (
+        f"the step {step!r} s is not a whole number of nanoseconds: the SSP gives other hosts {text!r} s"
+        if not exact
+        else f"the step {step!r} s would be read by libcosim as {_libcosim_ns(step)} ns (it truncates "
+        f"step * 1e9 = {step * 1e9!r}): the SSP gives other hosts {text!r} s, {whole} ns there"
+    )
+    return repr(text), (
+        f"{why} (libcosim keeps time in whole nanoseconds and truncates), and 'gearcosim run' of the file "
+        "the exact step"
+        + ("" if exact else "; give --step in whole nanoseconds (e.g. --step 8e-6) for one step everywhere")
+    )
 
 
 def export_ssp(scenario: Scenario, out: str | os.PathLike) -> Path:

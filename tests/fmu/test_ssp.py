@@ -68,7 +68,11 @@ def test_the_exported_file_is_ssp_and_carries_the_scenario(tmp_path):
     exp = root.find("ssd:DefaultExperiment", NS)
     assert float(exp.get("startTime")) == 0.0 and float(exp.get("stopTime")) == scenario.stop
     step = exp.find("ssd:Annotations/ssc:Annotation/osp:Algorithm/osp:FixedStepAlgorithm", NS)
-    assert float(step.get("baseStepSize")) == scenario.step
+    # 32 steps per mesh period: 7978.72 ns, given to other hosts as whole nanoseconds that libcosim
+    # reads as 7979 ns (not truncated to 7978); our annotation keeps the exact step
+    assert step.get("baseStepSize") == "7.979000000000001e-06" and int(7.979000000000001e-06 * 1e9) == 7979
+    ours = exp.find("ssd:Annotations/ssc:Annotation/gcs:Experiment", NS)
+    assert float(ours.get("step")) == scenario.step
     fx = root.find(".//ssd:Component[@name='damper_p']/ssd:Connectors/ssd:Connector[@name='Fx']/ssc:Real", NS)
     assert fx.get("unit") == "N" and root.find("ssd:Units/ssc:Unit[@name='N']/ssc:BaseUnit", NS).attrib == {
         "kg": "1",

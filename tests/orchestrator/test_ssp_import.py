@@ -400,6 +400,7 @@ def test_our_export_round_trips_to_the_toml_run(tmp_path, capsys):
     back = load_ssp(ssp, check_units=False)
     assert back.master == toml.master and back.master.atol_force == 1e-3  # not the default 1e-6
     assert (back.order, back.outputs, back.record_every) == (toml.order, toml.outputs, toml.record_every)
+    assert (back.start, back.stop, back.step) == (toml.start, toml.stop, toml.step)  # bit for bit
     assert {n: u.memoryless for n, u in back.units.items()} == {
         n: u.memoryless for n, u in toml.units.items()
     }
