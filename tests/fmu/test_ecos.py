@@ -43,8 +43,8 @@ def _host(script: str, ssp: Path, n: int, out: Path, variables: list[str], step:
 @pytest.mark.fmu
 @pytest.mark.slow
 def test_the_exported_quickstart_runs_in_ecos_as_in_libcosim(tmp_path, capsys):
-    """64 steps of 8 us. The gear signals agree to rounding (measured 1.4e-15 of each signal's largest
-    value). The damper forces are the same numbers one step apart: Ecos reads a feedthrough output after
+    """64 steps of 8 us. The gear signals agree to rounding (measured: 1.4e-15 of each signal's largest
+    value at most). The damper forces are the same numbers one step apart (measured: 1.3e-14): Ecos reads a feedthrough output after
     it passed the step's new inputs on, libcosim's observer before (Fx in Ecos at step k is libcosim's
     at k + 1)."""
     ssp = tmp_path / "q8.ssp"
@@ -63,16 +63,25 @@ def test_the_exported_quickstart_runs_in_ecos_as_in_libcosim(tmp_path, capsys):
     assert np.all(np.max(np.abs(ecos[:-1, damper] - cosim[1:, damper]), axis=0) <= 1e-12 * scale)
 
 
+@pytest.fixture(scope="module")
+def standalone(tmp_path_factory) -> dict[str, Path]:
+    from gearcosim.builtin import build_standalone
+
+    return build_standalone(tmp_path_factory.mktemp("sa"))
+
+
 @pytest.mark.fmu
 @pytest.mark.slow
-def test_the_standalone_damper_gives_in_ecos_the_forces_it_gives_through_fmpy(tmp_path):
-    from gearcosim.builtin import build_standalone
+@pytest.mark.parametrize("name", ["ErsfdDamperStandalone", "ErsfdDamperStandalone3"])
+def test_the_standalone_damper_gives_in_ecos_the_forces_it_gives_through_fmpy(standalone, name):
+    """Both the FMI 2.0 and the FMI 3.0 build in Ecos, against the FMI 2.0 build through fmpy (our
+    FmuUnit): the same C code at the same inputs, the same bits."""
     from gearcosim.cosim.fmu_unit import FmuUnit
 
-    fmu = build_standalone(tmp_path, names=["ErsfdDamperStandalone"])["ErsfdDamperStandalone"]
+    fmu = standalone[name]
     states = [(1e-4 * np.cos(0.7 * k), 8e-5 * np.sin(0.5 * k), 0.04 * np.sin(k), 0.02) for k in range(20)]
     outputs = ["Fx", "Fy", "eps"]
-    unit = FmuUnit("d", fmu)
+    unit = FmuUnit("d", standalone["ErsfdDamperStandalone"])
     unit.initialize(0.0, None, {})
     inputs, outs = unit.channel(["x", "y", "vx", "vy"]), unit.channel(outputs)
     want = []
@@ -92,4 +101,4 @@ def test_the_standalone_damper_gives_in_ecos_the_forces_it_gives_through_fmpy(tm
                 sim.step()
                 got.append([sim.get_real(f"d::{n}") for n in outputs])
             sim.terminate()
-    assert np.array_equal(np.array(got), np.array(want))  # the same C code at the same inputs: the same bits
+    assert np.array_equal(np.array(got), np.array(want))

@@ -144,3 +144,16 @@ def test_the_quickstarts_own_step_is_within_the_recommended_substep():
     assert pair.substep_advice(pair.mesh_period / 32, 4) is None
     assert "raise n_substeps to at least 5" in str(pair.substep_advice(8e-6, 4))
     unit.terminate()
+
+
+@pytest.mark.slow
+def test_validate_prints_what_the_units_log_in_their_dry_initialisation(capsys):
+    """A damper without a surrogate for its settings under backend = "auto" warns that it runs the full
+    model: ``validate`` shows it from the default level, not at ``--log-level error``."""
+    args = ["validate", str(QUICKSTART), "--backend", "inprocess"]
+    args += ["--set", "damper_p.backend=auto", "--set", "damper_p.h_boss_mm=0.17"]
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "gearcosim validate: damper_p [warning, t = 0 s] no surrogate for these settings" in err
+    assert main([*args, "--log-level", "error"]) == 0
+    assert "no surrogate for these settings" not in capsys.readouterr().err
