@@ -44,9 +44,9 @@ def _host(script: str, ssp: Path, n: int, out: Path, variables: list[str], step:
 @pytest.mark.slow
 def test_the_exported_quickstart_runs_in_ecos_as_in_libcosim(tmp_path, capsys):
     """64 steps of 8 us. The gear signals agree to rounding (measured: 1.4e-15 of each signal's largest
-    value at most). The damper forces are the same numbers one step apart (measured: 1.3e-14): Ecos reads a feedthrough output after
-    it passed the step's new inputs on, libcosim's observer before (Fx in Ecos at step k is libcosim's
-    at k + 1)."""
+    value at most). The damper forces are the same numbers one step apart (measured: 1.3e-14): Ecos
+    reads a feedthrough output after it passed the step's new inputs on, libcosim's observer before
+    (Fx in Ecos at step k is libcosim's at k + 1)."""
     ssp = tmp_path / "q8.ssp"
     args = ["export-ssp", str(QUICKSTART), "--step", "8e-6", "--set", "time.stop=5.12e-4", "--out", str(ssp)]
     assert cli_main(args) == 0
