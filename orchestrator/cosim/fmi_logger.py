@@ -8,8 +8,10 @@ library: the last callbacks given to it win, for every FMU of the process (fmpy'
 callbacks included). So this module loads its own copy of that library (a copy of the file, so that
 the dynamic loader gives it its own statics) with one Python logger that passes each message on by
 the ``componentEnvironment`` of the callbacks, one number per unit: the messages of two units never
-mix, and fmpy's own logging is left as it was. Without the proxy (fmpy's library missing or not
-loadable), messages are passed on unformatted, as the format text.
+mix, and fmpy's own logging is left as it was. Where no copy can be loaded (a temporary folder
+mounted ``noexec``), fmpy's own proxy is used (the dispatch by ``componentEnvironment`` still keeps the
+units apart; fmpy's default callbacks then print nothing until fmpy installs them again); without any
+proxy (fmpy's library missing), messages are passed on unformatted, as the format text.
 """
 
 from __future__ import annotations
@@ -62,8 +64,13 @@ def _proxy() -> Callable[[Any], None] | None:
             add = library.addLoggerProxy
             add.argtypes, add.restype = [ctypes.c_void_p], None
             _state["library"], _state["proxy"] = library, add
-        except Exception:  # no proxy: messages unformatted (module docstring)
-            pass
+        except Exception:  # no private copy (a temporary folder that cannot hold a library): fmpy's
+            try:  # own proxy, shared with fmpy's default callbacks (module docstring)
+                from fmpy.logging import addLoggerProxy
+
+                _state["proxy"] = lambda address: addLoggerProxy(ctypes.c_void_p(address))
+            except Exception:  # no proxy at all: messages unformatted
+                pass
     return _state["proxy"]
 
 

@@ -607,9 +607,10 @@ class Master:
         """Step from the current time to ``stop_time`` with communication step ``h``.
 
         The number of steps is ``round((stop_time - t) / h)``; times are computed as
-        ``t0 + n h`` (no accumulated round-off), and the last step, of :func:`step_to` its end, ends
-        exactly at ``stop_time`` (``t + h`` of a constant ``h`` can round past it, and a unit may refuse a
-        step past the stop time it was given). Outputs are recorded every ``record_every`` steps.
+        ``t0 + n h`` (no accumulated round-off), and the last step ends exactly at ``stop_time``:
+        ``t + h`` of a constant ``h`` can round past it, and a unit may refuse a step past the stop time
+        it was given, so where it does the last step is :func:`step_to` its end (``h`` otherwise).
+        Outputs are recorded every ``record_every`` steps.
         ``callback(t, stats)`` is called after every accepted step (progress bars).
 
         A master restored with :meth:`set_run_state` from a state saved during a run continues that
@@ -623,8 +624,9 @@ class Master:
                 t_n = t0 + n * h
                 if n == n_steps:  # the last step ends exactly at the stop time (gearcosim.cosim.step_size)
                     t_n = stop_time if abs(stop_time - t_n) <= 1e-9 * h else t_n
+                last = n == n_steps and self.t + h != t_n  # h itself where it ends there (bit for bit)
                 try:
-                    stats = self.step(h if n < n_steps else step_to(self.t, t_n))
+                    stats = self.step(step_to(self.t, t_n) if last else h)
                 except UnitTerminated as exc:
                     self._record_last(exc)
                     raise
