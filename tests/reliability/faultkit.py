@@ -85,10 +85,22 @@ def digests(folder: Path) -> dict[str, str]:
 PROGRESS = re.compile(r"^gearcosim: .*( \.\.\.|: done in [0-9.]+ s)$")
 
 
+#: A unit's log message as ``gearcosim run`` prints it (``gearcosim.cosim.unit_log``): ``gearcosim run:
+#: gear [warning, t = 0 s] TEXT``; the quickstart at :data:`SHORT` has the gear's sub-step advice.
+UNIT_MESSAGE = re.compile(
+    r"^gearcosim (run|validate): \S+ \[(ok|warning|discard|error|fatal|pending), t = \S+ s\] "
+)
+
+
 def one_line(err: str) -> str:
     """The stderr of a refusal or failure: exactly one line, no traceback (besides the progress lines
-    of ``gearcosim.status``, :data:`PROGRESS`, which say what a slow step is doing)."""
-    lines = [line for line in err.splitlines() if line.strip() and not PROGRESS.match(line)]
+    of ``gearcosim.status``, :data:`PROGRESS`, which say what a slow step is doing, and the units' own
+    messages, :data:`UNIT_MESSAGE`)."""
+    lines = [
+        line
+        for line in err.splitlines()
+        if line.strip() and not PROGRESS.match(line) and not UNIT_MESSAGE.match(line)
+    ]
     assert "Traceback" not in err, err
     assert len(lines) == 1, err
     return lines[0]
