@@ -172,6 +172,7 @@ class FmuUnit(Unit):
         return channel._np_val.copy()
 
     def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
+        self._log_time = t  # the time of the messages of this step
         try:
             self._fmu.doStep(t, h, noSetFMUStatePriorToCurrentPoint=0 if rollback_possible else 1)
         except Exception as exc:

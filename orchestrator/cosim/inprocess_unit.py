@@ -112,6 +112,7 @@ class InProcessUnit(Unit):
         return np.array(self._slave.get_real(channel.value_references), dtype=np.float64)
 
     def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
+        self._log_time = t  # the time of the messages of this step
         try:
             ok = self._slave.do_step(t, h)
         except Exception as exc:

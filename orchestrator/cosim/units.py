@@ -122,6 +122,8 @@ class Unit(ABC):
         #: Every log message the unit sent (:mod:`gearcosim.cosim.unit_log`), counted per text.
         self.log = UnitLog(name)
         self._start_time = math.nan
+        #: The start of the step being taken (or last taken): the time of the messages sent then.
+        self._log_time = math.nan
 
     # -- description ------------------------------------------------------------------------------
     @property
@@ -176,6 +178,7 @@ class Unit(ABC):
             read initial outputs).
         """
         self._start_time, self.time = start_time, math.nan  # messages before the first step: at the start
+        self._log_time = math.nan
         self._instantiate()
         self._setup(start_time, stop_time)
         for pname, value in parameters.items():
@@ -187,9 +190,10 @@ class Unit(ABC):
         self.time = start_time
 
     def _record(self, status: int | str, category: str | None, message: str) -> None:
-        """Keep one log message the unit sent, at the time it has reached (the start time before the
-        first step)."""
-        t = self.time if math.isfinite(self.time) else self._start_time
+        """Keep one log message the unit sent, at the start of the step it came in (an implementation
+        sets ``_log_time`` in ``do_step``; a step taken again after a restored state has the same
+        start), the start time before the first step."""
+        t = self._log_time if math.isfinite(self._log_time) else self._start_time
         self.log.add(t, status, category, message)
 
     def set_value(self, name: str, value: Any) -> None:

@@ -59,7 +59,7 @@ def test_a_step_past_the_stop_time_is_refused_with_the_units_message(strict_fmu)
     finally:
         unit.terminate()
     (m,) = unit.log.messages()
-    assert (m.status, m.category, m.time) == ("error", "logStatusError", 0.0)
+    assert (m.status, m.category, m.time) == ("error", "logStatusError", 0.009)  # the step's start
 
 
 @pytest.mark.fmu
