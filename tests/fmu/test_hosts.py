@@ -182,6 +182,9 @@ def test_a_host_python_without_a_package_is_told_what_to_install(fmus, numba_cac
         callbacks.logger = fmi2CallbackLoggerTYPE(log)
         callbacks.allocateMemory = defaultCallbacks.allocateMemory
         callbacks.freeMemory = defaultCallbacks.freeMemory
+        from ctypes import byref
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(byref(callbacks))  # the message is a printf format (FMI 2.0)
         try:
             f.instantiate(callbacks=callbacks, loggingOn=True)
             print("INSTANTIATED")

@@ -20,10 +20,9 @@ from fmpy.fmi2 import (
     defaultCallbacks,
     fmi2CallbackAllocateMemoryTYPE,
     fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
 )
 from fmpy.fmi3 import FMU3Slave
+from gearcosim.cosim.fmi_logger import make_callbacks
 
 STATUS = {0: "ok", 1: "warning", 2: "discard", 3: "error", 4: "fatal", 5: "pending"}
 
@@ -98,8 +97,9 @@ class FmuDriver:
         if self.fmi3:
             self.fmu.instantiate(loggingOn=logging, logMessage=self._log3)
             return
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(self._log2)
+        # FMI 2.0's message is a printf format with arguments: formatted by the master's own logger
+        # callbacks (gearcosim.cosim.fmi_logger), routed to this instance
+        cb, self._log_key = make_callbacks(self._log_text)
         if count_memory:
             cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(self._alloc)
             cb.freeMemory = fmi2CallbackFreeMemoryTYPE(self._free)
@@ -120,8 +120,8 @@ class FmuDriver:
         """One item of :attr:`messages`."""
         return (status, category, text)
 
-    def _log2(self, env, name, status, category, message) -> None:
-        self._record(status, category, message)
+    def _log_text(self, status: int, category: str, text: str) -> None:
+        self._record(status, category.encode(), text.encode())
 
     def _log3(self, env, status, category, message) -> None:
         self._record(status, category, message)
