@@ -345,5 +345,7 @@ def test_fmi2_messages_are_printf_safe(sa_unzipped):
     d = Fmi2(sa_unzipped["ErsfdDamperStandalone"], "100%d")
     with pytest.raises(FMICallException):
         d.initialize(L=0.031)
-    assert d.texts("error")[0].startswith("100%%d initialisation:")  # the logger's message is a format
+    # the FMU doubles the '%' (the logger's message is a printf format); the host's formatting (the
+    # tests' driver formats as FMI 2.0 says) gives the instance name back as it was given
+    assert d.texts("error")[0].startswith("100%d initialisation:")
     d.free()
