@@ -148,8 +148,11 @@ class FmuUnit3(Unit):
         )
 
         def logger(env: Any, status: int, category: Any, message: bytes | None) -> None:
+            text = fmi_text(message)
+            self._record(int(status), fmi_text(category) if category else None, text)  # for the user
             if status >= 1:  # warnings and worse
-                self._messages.append((int(status), fmi_text(message)))
+                self._messages.append((int(status), text))
+                del self._messages[:-100]  # the last ones say why a call failed: a bounded list
 
         try:
             self._fmu.instantiate(
@@ -293,6 +296,7 @@ class FmuUnit3(Unit):
 
     # -- stepping ---------------------------------------------------------------------------------
     def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
+        self._log_time = t  # the time of the messages of this step
         event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
         last = ctypes.c_double(t)
         status = 0
