@@ -13,21 +13,41 @@
   ``_step``, ``_on_terminate``;
 - checked ``get_*`` / ``set_*`` for every type by value reference: one dict lookup per variable on the
   per-step path; a call in the wrong state, on the wrong type or on a variable that cannot be set there
-  (an output; a fixed parameter after initialisation) is refused with a message naming the variable;
+  (an output; a fixed parameter after initialisation) is refused (:class:`FmiRefusal`, nothing set)
+  with a message naming the variable;
 - the FMU state (``canGetAndSetFMUstate``, ``canSerializeFMUstate``): a copy of every registered
   variable, of the internal attributes in ``_STATE_ATTRS`` and of the state-machine state, in a byte
   format that cannot run code (``gcs_fmu_state``), accepted only by the FMU and version that wrote it;
-- the messages of a refused call (:meth:`~SlavePlumbing._log_problem`, :meth:`~SlavePlumbing._rejected`).
+- the refusals (:class:`FmiRefusal`) and the messages of a refused step or initialisation
+  (:meth:`~SlavePlumbing._log_problem`, :meth:`~SlavePlumbing._rejected`).
 
-Statuses (pythonfmu 0.7): ``do_step`` returning False is ``fmi2Discard``; every other call returns
-``fmi2OK`` unless Python raises, and pythonfmu turns an exception into ``fmi2Fatal`` *and* frees the
-Python instance (a host that calls the instance again may crash). ``fmi2Error`` cannot be produced
-from Python. So a refused call here never raises: ``do_step`` in the wrong state or with a bad step
-size returns ``fmi2Discard``; any other refused call returns ``fmi2OK``, has no effect, and logs an
-``fmi2Error`` message (category ``logStatusError``; pythonfmu forwards log messages only when the host
-instantiated with logging on). The same checks apply in-process (the class constructed directly), so
-both paths behave alike; attribute writes in-process (``slave.x = ...``) are the Python API and are not
-checked.
+Statuses. This file was first written for pythonfmu 0.7's own binary, which turned a Python exception
+into ``fmi2Fatal`` and freed the Python instance, so no call raised and a refused call returned
+``fmi2OK`` with a logged error. Our FMUs carry the wrapper built from PythonFMU's sources
+(``fmus/pythonfmu_export``), which returns ``fmi2Error`` for an exception, logs it and keeps the
+instance. So now:
+
+- ``do_step`` in the wrong state, with a bad step size, or a step the slave refuses, returns False:
+  ``fmi2Discard``, with a logged message (category ``logStatusError`` / ``logStatusDiscard``);
+- any other refused call raises :class:`FmiRefusal` *before* it changes anything: a life-cycle call in
+  the wrong state, a non-finite start time, a set of an output, of a fixed parameter after
+  initialisation, of anything after ``terminate``, a wrong type or unknown value reference (set or
+  get), a crafted, malformed or foreign FMU state (``_fmu_state_from_bytes``, ``_set_fmu_state``). The
+  binary returns ``fmi2Error`` and logs ``FmiRefusal: <message>`` (category ``logStatusError``,
+  whether or not the host turned logging on); the message names the instance, the call, the
+  variable and value or the state, and what is allowed. The slave logs nothing itself (a message it
+  queued would reach the host only with the next successful call).
+- After such an ``fmi2Error`` FMI 2.0 (section 2.1.3) lets a host only restore a state, reset or free
+  the instance. Ours allow more: nothing changed, so the instance stays in the state it was in and
+  every call allowed there still works (tested).
+- Rejected parameters at ``exitInitializationMode`` are not a refused call: the instance enters step
+  mode, logs the error, and every ``do_step`` is refused with the same message (``fmi2Discard``).
+
+Where pythonfmu's own binary is still used (the ``binaries/win64`` DLL, and Linux with
+``GEARCOSIM_PYTHONFMU_WRAPPER=pythonfmu``) a refusal is ``fmi2Fatal`` and frees the instance's Python
+objects: docs/fmus.md, "Known limits". In-process (the class constructed directly) the same checks
+raise the same :class:`FmiRefusal`, which ``InProcessUnit`` reports as a ``UnitError`` naming the unit
+and the call; attribute writes in-process (``slave.x = ...``) are the Python API and are not checked.
 
 Where it lives and how a slave finds it. The source is ``fmus/common/gcs_fmi_slave.py``; each slave
 module imports it (after ``gcs_fmu_env``, which checks the host's Python first):
@@ -58,7 +78,15 @@ import numpy as np
 from pythonfmu import Boolean, Fmi2Causality, Fmi2Initial, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Status
 
-__all__ = ["INITIALIZATION", "INSTANTIATED", "STEP", "TERMINATED", "Problem", "SlavePlumbing"]
+__all__ = [
+    "INITIALIZATION",
+    "INSTANTIATED",
+    "STEP",
+    "TERMINATED",
+    "FmiRefusal",
+    "Problem",
+    "SlavePlumbing",
+]
 
 #: Why a step or the initialisation is refused: the FMI status to log and the message.
 Problem = tuple[Fmi2Status, str]
@@ -70,6 +98,20 @@ INSTANTIATED, INITIALIZATION, STEP, TERMINATED = (
     "step mode",
     "terminated",
 )
+
+
+class FmiRefusal(RuntimeError):
+    """A refused FMI call: it had no effect, and the FMU's binary returns ``fmi2Error`` with the message.
+
+    The message names the instance, the FMI function, the variable or state and what is allowed. The
+    binary logs ``repr`` of the exception (``FmiRefusal: <message>``) after the name of the failed
+    Python call; in-process, :class:`gearcosim.cosim.inprocess_unit.InProcessUnit` turns it into a
+    ``UnitError`` naming the unit and the call.
+    """
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}: {self}"
+
 
 _TYPES = ((Real, "Real"), (Integer, "Integer"), (Boolean, "Boolean"), (String, "String"))
 _PYTHON_TYPE = {"Real": float, "Integer": int, "Boolean": bool, "String": str}
@@ -114,10 +156,6 @@ class StateCopier:
             for name, v in out.items():
                 out[name] = _copy_one(v)
         return out
-
-
-#: Returned for a variable that cannot be read (unknown value reference, wrong type), logged.
-_UNREADABLE = {"Real": math.nan, "Integer": 0, "Boolean": False, "String": ""}
 
 
 class SlavePlumbing:
@@ -255,42 +293,39 @@ class SlavePlumbing:
         self._mode_tables = tables
 
     # ------------------------------------------------------------------ FMI life cycle (checked)
-    def _refuse_call(self, call: str, allowed: str) -> None:
-        self.log(
+    def _refuse_call(self, call: str, allowed: str) -> FmiRefusal:
+        """The refusal of a life-cycle call in the wrong state (to raise)."""
+        return FmiRefusal(
             f"{self.instance_name} {call} is not allowed in state '{self._fmi_mode}' (allowed in: "
-            f"{allowed}); the call has no effect",
-            Fmi2Status.error,
+            f"{allowed}); the call has no effect"
         )
 
     def setup_experiment(
         self, start_time: float, stop_time: float | None = None, tolerance: float | None = None
     ) -> None:
-        """fmi2SetupExperiment: only right after instantiation; the slave's hook gets the values."""
+        """fmi2SetupExperiment: only right after instantiation, with a finite start time (else
+        :class:`FmiRefusal`); the slave's hook gets the values."""
         if self._fmi_mode != INSTANTIATED:
-            self._refuse_call("fmi2SetupExperiment", INSTANTIATED)
-            return
+            raise self._refuse_call("fmi2SetupExperiment", INSTANTIATED)
         if not math.isfinite(start_time):
-            self.log(
-                f"{self.instance_name} fmi2SetupExperiment: startTime = {start_time!r} is not finite; "
-                "ignored (0 is used)",
-                Fmi2Status.error,
+            raise FmiRefusal(
+                f"{self.instance_name} fmi2SetupExperiment: startTime = {start_time!r} refused: it must be "
+                "finite; the call has no effect"
             )
-            start_time = 0.0
         self._on_setup_experiment(float(start_time), stop_time, tolerance)
 
     def enter_initialization_mode(self) -> None:
-        """fmi2EnterInitializationMode: only from the instantiated state."""
+        """fmi2EnterInitializationMode: only from the instantiated state (else :class:`FmiRefusal`)."""
         if self._fmi_mode != INSTANTIATED:
-            self._refuse_call("fmi2EnterInitializationMode", INSTANTIATED)
-            return
+            raise self._refuse_call("fmi2EnterInitializationMode", INSTANTIATED)
         self._set_mode(INITIALIZATION)
         self._on_enter_initialization()
 
     def exit_initialization_mode(self) -> None:
-        """fmi2ExitInitializationMode: only from initialisation mode; runs the slave's initialisation."""
+        """fmi2ExitInitializationMode: only from initialisation mode (else :class:`FmiRefusal`); runs the
+        slave's initialisation."""
         if self._fmi_mode != INITIALIZATION:
-            self._refuse_call("fmi2ExitInitializationMode", INITIALIZATION)
-            return
+            raise self._refuse_call("fmi2ExitInitializationMode", INITIALIZATION)
         self._set_mode(STEP)
         self._on_exit_initialization()
 
@@ -319,7 +354,7 @@ class SlavePlumbing:
             return False
         try:
             problem = self._step(float(current_time), float(step_size))
-        except Exception as exc:  # never raise into pythonfmu (fmi2Fatal, dangling instance)
+        except Exception as exc:  # a failed step is a refused one (fmi2Discard), not fmi2Error
             problem = Fmi2Status.error, f"step failed: {type(exc).__name__}: {exc}"
         if problem is None:
             return True
@@ -327,10 +362,10 @@ class SlavePlumbing:
         return False
 
     def terminate(self) -> None:
-        """fmi2Terminate: only after initialisation; afterwards only reads are allowed."""
+        """fmi2Terminate: only after initialisation (else :class:`FmiRefusal`); afterwards only reads
+        are allowed."""
         if self._fmi_mode != STEP:
-            self._refuse_call("fmi2Terminate", STEP)
-            return
+            raise self._refuse_call("fmi2Terminate", STEP)
         self._set_mode(TERMINATED)
         self._on_terminate()
 
@@ -362,7 +397,8 @@ class SlavePlumbing:
         name, kind, causality, variability = info
         return f"{name} ({variability} {kind} {causality})"
 
-    def _refuse_set(self, call: str, kind: str, vr: int, value: Any) -> None:
+    def _refuse_set(self, call: str, kind: str, vr: int, value: Any) -> FmiRefusal:
+        """The refusal of setting ``vr`` to ``value`` (to raise): why, and what is allowed."""
         info = self._var_info.get(vr)
         if info is None:
             why = "no variable has this value reference"
@@ -377,21 +413,23 @@ class SlavePlumbing:
                 f"it is a fixed parameter: it can be set only before fmi2ExitInitializationMode; the "
                 f"FMU keeps {getattr(self, info[0])!r}"
             )
-        self.log(
+        return FmiRefusal(
             f"{self.instance_name} {call}: {self._describe_vr(vr)} = {value!r} refused in state "
-            f"'{self._fmi_mode}': {why}",
-            Fmi2Status.error,
+            f"'{self._fmi_mode}': {why}; nothing was set"
         )
 
-    def _refuse_get(self, call: str, kind: str, vr: int) -> Any:
+    def _refuse_get(self, call: str, kind: str, vr: int) -> FmiRefusal:
+        """The refusal of reading ``vr`` as ``kind`` (to raise)."""
         info = self._var_info.get(vr)
         why = "no variable has this value reference" if info is None else f"it is a {info[1]} variable"
-        self.log(
-            f"{self.instance_name} {call}: {self._describe_vr(vr)} cannot be read as {kind}: {why}; "
-            f"{_UNREADABLE[kind]!r} returned",
-            Fmi2Status.error,
+        return FmiRefusal(
+            f"{self.instance_name} {call}: {self._describe_vr(vr)} cannot be read as {kind}: {why}"
         )
-        return _UNREADABLE[kind]
+
+    @staticmethod
+    def _check_lengths(call: str, vrs: Sequence[int], values: Sequence[Any]) -> None:
+        if len(vrs) != len(values):
+            raise FmiRefusal(f"{call}: {len(vrs)} value references and {len(values)} values; nothing was set")
 
     def get_real(self, vrs: list[int]) -> list[float]:
         """Real values by value reference (one dict lookup per variable; all stored as float).
@@ -399,20 +437,24 @@ class SlavePlumbing:
         Parameters
         ----------
         vrs : list of int
-            Value references of Real variables (others: NaN, with a logged error).
+            Value references of Real variables.
 
         Returns
         -------
         list of float
             The values, in the variables' SI units.
+
+        Raises
+        ------
+        FmiRefusal
+            A value reference that is no Real variable (``fmi2Error``; nothing is returned).
         """
         d, names = self.__dict__, self._real_names
         try:
             return [d[names[vr]] for vr in vrs]
         except KeyError:
-            return [
-                d[names[vr]] if vr in names else self._refuse_get("fmi2GetReal", "Real", vr) for vr in vrs
-            ]
+            bad = next(vr for vr in vrs if vr not in names)
+            raise self._refuse_get("fmi2GetReal", "Real", bad) from None
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:
         """Set Real variables by value reference (values are checked later, in do_step / initialisation).
@@ -420,60 +462,68 @@ class SlavePlumbing:
         Parameters
         ----------
         vrs : list of int
-            Value references of Real inputs and parameters that may be set in the current state
-            (others are refused with a logged error, see the module docstring).
+            Value references of Real inputs and parameters that may be set in the current state.
         values : list of float
             New values, in the variables' SI units (stored as ``float``).
+
+        Raises
+        ------
+        FmiRefusal
+            One of the variables cannot be set in this state (see the module docstring): none is set.
         """
-        d, names = self.__dict__, self._real_settable
-        for vr, value in zip(vrs, values, strict=True):
-            name = names.get(vr)
-            if name is None:
-                self._refuse_set("fmi2SetReal", "Real", vr, value)
-            else:
-                d[name] = float(value)
+        self._check_lengths("fmi2SetReal", vrs, values)
+        names = self._real_settable
+        try:
+            keys = [names[vr] for vr in vrs]
+        except KeyError:
+            bad = next(i for i, vr in enumerate(vrs) if vr not in names)
+            raise self._refuse_set("fmi2SetReal", "Real", vrs[bad], values[bad]) from None
+        self.__dict__.update(zip(keys, [float(v) for v in values], strict=True))
 
     def _get_typed(self, call: str, kind: str, vrs: list[int]) -> list[Any]:
         out = []
         for vr in vrs:
             info = self._var_info.get(vr)
             if info is None or info[1] != kind:
-                out.append(self._refuse_get(call, kind, vr))
-            else:
-                out.append(_PYTHON_TYPE[kind](getattr(self, info[0])))
+                raise self._refuse_get(call, kind, vr)
+            out.append(_PYTHON_TYPE[kind](getattr(self, info[0])))
         return out
 
     def _set_typed(self, call: str, kind: str, vrs: list[int], values: list[Any]) -> None:
+        self._check_lengths(call, vrs, values)
         names = self._mode_tables[kind]
         for vr, value in zip(vrs, values, strict=True):
-            name = names.get(vr)
-            if name is None:
-                self._refuse_set(call, kind, vr, value)
-            else:
-                setattr(self, name, _PYTHON_TYPE[kind](value))
+            if vr not in names:
+                raise self._refuse_set(call, kind, vr, value)
+        converted = [_PYTHON_TYPE[kind](v) for v in values]
+        for vr, value in zip(vrs, converted, strict=True):
+            setattr(self, names[vr], value)
 
     def get_integer(self, vrs: list[int]) -> list[int]:
-        """Integer values by value reference (others: 0, with a logged error)."""
+        """Integer values by value reference (another variable: :class:`FmiRefusal`)."""
         return self._get_typed("fmi2GetInteger", "Integer", vrs)
 
     def get_boolean(self, vrs: list[int]) -> list[bool]:
-        """Boolean values by value reference (others: False, with a logged error)."""
+        """Boolean values by value reference (another variable: :class:`FmiRefusal`)."""
         return self._get_typed("fmi2GetBoolean", "Boolean", vrs)
 
     def get_string(self, vrs: list[int]) -> list[str]:
-        """String values by value reference (others: "", with a logged error)."""
+        """String values by value reference (another variable: :class:`FmiRefusal`)."""
         return self._get_typed("fmi2GetString", "String", vrs)
 
     def set_integer(self, vrs: list[int], values: list[int]) -> None:
-        """Set Integer inputs/parameters allowed in the current state (others refused, logged)."""
+        """Set Integer inputs/parameters allowed in the current state (else :class:`FmiRefusal`, none
+        set)."""
         self._set_typed("fmi2SetInteger", "Integer", vrs, values)
 
     def set_boolean(self, vrs: list[int], values: list[bool]) -> None:
-        """Set Boolean inputs/parameters allowed in the current state (others refused, logged)."""
+        """Set Boolean inputs/parameters allowed in the current state (else :class:`FmiRefusal`, none
+        set)."""
         self._set_typed("fmi2SetBoolean", "Boolean", vrs, values)
 
     def set_string(self, vrs: list[int], values: list[str]) -> None:
-        """Set String inputs/parameters allowed in the current state (others refused, logged)."""
+        """Set String inputs/parameters allowed in the current state (else :class:`FmiRefusal`, none
+        set)."""
         self._set_typed("fmi2SetString", "String", vrs, values)
 
     # ------------------------------------------------------------------ messages
@@ -564,21 +614,24 @@ class SlavePlumbing:
 
     def _set_fmu_state(self, state: Any) -> None:
         """Restore a state from :meth:`_get_fmu_state` (or decoded bytes); the saved object stays
-        untouched. A state of another FMU or version, or malformed bytes, is refused with a logged
-        error and changes nothing.
+        untouched.
 
         Parameters
         ----------
         state : gcs_fmu_state.FmuState
             A state from :meth:`_get_fmu_state` or :meth:`_fmu_state_from_bytes`.
+
+        Raises
+        ------
+        FmiRefusal
+            A state of another FMU or version, with other variables or values that do not fit (a
+            crafted state): nothing changed.
         """
         problem = self._state_problem(state)
         if problem is not None:
-            self.log(
-                f"{self.instance_name} fmi2SetFMUstate: state refused, nothing changed: {problem}",
-                Fmi2Status.error,
+            raise FmiRefusal(
+                f"{self.instance_name} fmi2SetFMUstate: state refused, nothing changed: {problem}"
             )
-            return
         values = self._state_access()[2](state.values)
         mode = values.pop("_fmi_mode")
         self.__dict__.update(values)
@@ -590,13 +643,39 @@ class SlavePlumbing:
 
     @staticmethod
     def _fmu_state_to_bytes(state: Any) -> bytes:
-        """Serialise a state from :meth:`_get_fmu_state` (``gcs_fmu_state`` format, no pickle)."""
+        """Serialise a state from :meth:`_get_fmu_state` (``gcs_fmu_state`` format, no pickle).
+
+        Raises
+        ------
+        FmiRefusal
+            ``state`` is not a gearcosim FMU state.
+        """
         if isinstance(state, gcs_fmu_state.FmuState):
             return gcs_fmu_state.encode(state)
-        return b"not a gearcosim FMU state"  # decodes to a refused state (never raise: fmi2Fatal)
+        raise FmiRefusal(
+            f"fmi2SerializeFMUstate: {type(state).__name__} is not an FMU state of a gearcosim FMU; "
+            "nothing serialised"
+        )
 
-    @staticmethod
-    def _fmu_state_from_bytes(state: bytes) -> gcs_fmu_state.FmuState | gcs_fmu_state.RefusedState:
-        """A state from serialised bytes; malformed or foreign bytes give a refused state (logged when
-        it is set), never an exception and never code execution."""
-        return gcs_fmu_state.decode(state)
+    @classmethod
+    def _fmu_state_from_bytes(cls, state: bytes) -> gcs_fmu_state.FmuState:
+        """A state from serialised bytes, never by running code (``gcs_fmu_state``). The bytes must be
+        a state of this FMU (model identifier and version); its variables and values are checked when
+        it is set (:meth:`_set_fmu_state`, which knows the instance).
+
+        Raises
+        ------
+        FmiRefusal
+            Malformed bytes, or a state of another FMU or version: no state is created.
+        """
+        decoded = gcs_fmu_state.decode(state)
+        model, version = cls.__name__, cls.version
+        if isinstance(decoded, gcs_fmu_state.RefusedState):
+            problem = decoded.reason
+        elif (decoded.model, decoded.version) != (model, version):
+            problem = (
+                f"a state of {decoded.model} version {decoded.version}; this is {model} version {version}"
+            )
+        else:
+            return decoded
+        raise FmiRefusal(f"{model} fmi2DeSerializeFMUstate: state refused, no state created: {problem}")

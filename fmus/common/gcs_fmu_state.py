@@ -13,9 +13,9 @@ The JSON header is ``{"model", "version", "schema", "values": {name: scalar | {"
 ``schema`` a hash of the saved names and their FMI types: a state is accepted only by the FMU and
 version that wrote it, with exactly the saved names (checked by the slave, which knows itself; see
 ``gcs_fmi_slave.SlavePlumbing._set_fmu_state``). Anything malformed decodes to a
-:class:`RefusedState` carrying the reason, never to an exception: pythonfmu 0.7 calls the decoder as a
-static method, with no instance to log to, and an exception there would end the instance
-(``fmi2Fatal``). The slave logs the reason when the host then sets that state.
+:class:`RefusedState` carrying the reason, never to an exception (whatever the bytes, the decoder's
+own failures are reasons too); the slave raises ``gcs_fmi_slave.FmiRefusal`` with that reason
+(``fmi2DeSerializeFMUstate`` returns ``fmi2Error``, no state created).
 """
 
 from __future__ import annotations

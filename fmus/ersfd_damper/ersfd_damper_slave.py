@@ -36,8 +36,8 @@ Decisions where the design is silent (also in docs/fmus.md):
   film and grid: otherwise the parameters are rejected naming the file and every differing parameter
   (no fallback to the full model; ``backend="full"``, ``model="flsfd"`` and ``ring="elastic"`` refuse
   it, they use no surrogate).
-- Statuses and the FMI state machine: :mod:`gcs_fmi_slave` (a refused ``doStep`` is ``fmi2Discard``,
-  any other refused call ``fmi2OK`` with a logged error; pythonfmu 0.7 cannot return ``fmi2Error``).
+- Statuses and the FMI state machine: :mod:`gcs_fmi_slave` (a refused ``doStep`` is ``fmi2Discard``;
+  any other refused call, a crafted FMU state too, raises ``FmiRefusal``: ``fmi2Error``, no effect).
   A bad input (NaN/inf) or a state at/past contact makes ``do_step`` log a ``logStatusError`` (bad
   value) or ``logStatusDiscard`` (contact: a smaller step may help) message naming the variable and
   value; the outputs keep their last valid values (never NaN). Out-of-range parameters are logged at
@@ -359,9 +359,9 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
     def _on_exit_initialization(self) -> None:
         """Build the kernel from the parameters and evaluate it at the start inputs.
 
-        Never raises (a Python exception becomes fmi2Fatal in pythonfmu and leaves the C wrapper with a
-        dangling instance, see docs/fmus.md): a rejected parameter is logged as an error and every
-        later ``do_step`` refuses with the same message.
+        Never raises (rejected parameters are not a refused call, :mod:`gcs_fmi_slave`): a rejected
+        parameter is logged as an error and every later ``do_step`` refuses with the same message
+        (``fmi2Discard``).
         """
         problem = self._ensure_model()
         if problem is None and isinstance(self._model, ersfd.ring_unit.RingUnit):
@@ -477,7 +477,7 @@ class ErsfdDamper(gcs_fmi_slave.SlavePlumbing, Fmi2Slave):
                 f"contact or outside the model's domain: inputs x = {self.x!r} m, y = {self.y!r} m "
                 f"({exc}); a smaller step may help"
             )
-        except Exception as exc:  # never let a kernel failure reach the host as fmi2Fatal
+        except Exception as exc:  # a kernel failure refuses the step (fmi2Discard), named
             return Fmi2Status.error, (
                 f"damper evaluation failed at x = {self.x!r}, y = {self.y!r}, vx = {self.vx!r}, "
                 f"vy = {self.vy!r}: {type(exc).__name__}: {exc}"

@@ -34,8 +34,8 @@ inputs and ``F_prev`` is the start input.
 
 Decisions where the design is silent (also in docs/fmus.md):
 
-- Statuses and the FMI state machine: :mod:`gcs_fmi_slave` (a refused ``doStep`` is ``fmi2Discard``,
-  any other refused call ``fmi2OK`` with a logged error; pythonfmu 0.7 cannot return ``fmi2Error``).
+- Statuses and the FMI state machine: :mod:`gcs_fmi_slave` (a refused ``doStep`` is ``fmi2Discard``;
+  any other refused call, a crafted FMU state too, raises ``FmiRefusal``: ``fmi2Error``, no effect).
   A non-finite input, or a step that would leave the state non-finite, logs a message naming the
   variable and value and returns ``fmi2Discard`` with the state unchanged (the master may retry with a
   smaller step); out-of-range parameters are logged (``logStatusError``) at ``exitInitializationMode``

@@ -2,7 +2,8 @@
 
 The previous format was pickle: ``fmi2DeSerializeFMUstate`` unpickled any bytes, and crafted bytes ran
 code in the host (the fact is shown below with ``pickle`` itself). Now crafted, truncated or foreign
-bytes decode to a refused state; setting it logs why and changes nothing.
+bytes are refused (``gcs_fmi_slave.FmiRefusal``: fmi2Error through the FMU) with the reason, and
+nothing changes; a genuine state still round-trips (issue 26).
 """
 
 from __future__ import annotations
@@ -15,7 +16,10 @@ import gcs_fmu_state
 import numpy as np
 import pytest
 from ersfd_damper_slave import ErsfdDamper
+from fmpy.fmi1 import FMICallException
+from fmpy_driver import FmuDriver
 from fmu_helpers import start
+from gcs_fmi_slave import FmiRefusal
 from gear_8dof_slave import Gear8Dof
 
 
@@ -40,19 +44,57 @@ def test_fact_pickled_state_bytes_run_code(tmp_path):
     assert marker.exists()  # what the old fmi2DeSerializeFMUstate did with these bytes
 
 
-def test_crafted_bytes_through_the_fmu_are_refused_and_run_nothing(make_fmu, tmp_path):
+def _error(d: FmuDriver, call, *args) -> str:
+    """``call``: fmi2Error, one message logged (``logStatusError``, by the binary); its text."""
+    before = len(d.messages)
+    with pytest.raises(FMICallException) as err:
+        call(*args)
+    assert err.value.status == 3  # fmi2Error
+    ((status, category, text),) = d.messages[before:]
+    assert (status, category) == ("error", "logStatusError") and "FmiRefusal: " in text
+    return text
+
+
+@pytest.mark.fmu
+def test_crafted_states_through_the_fmu_are_errors_run_nothing_and_a_genuine_one_round_trips(
+    unzipped, tmp_path
+):
     blob, marker = _crafted(tmp_path)
-    d = make_fmu("ErsfdDamper", "d", backend="full")
-    d.set(x=3e-5, vy=0.02)
-    d.step(1e-5)
-    before = d.get("Fx", "Fy", "x")
-    state = d.fmu.deSerializeFMUstate(blob)  # fmi2OK: the refusal is logged when it is set
-    d.fmu.setFMUstate(state)
-    d.fmu.freeFMUstate(state)
-    assert not marker.exists()
-    assert "state refused, nothing changed: not a gearcosim FMU state" in d.errors()[-1]
-    assert d.get("Fx", "Fy", "x") == before
-    d.step(1e-5)  # still usable
+    d = FmuDriver(unzipped["ErsfdDamper"], "d")  # logging on: FMI's default of a host, not required
+    try:
+        d.enter_init()
+        d.set(backend="full")
+        d.fmu.exitInitializationMode()
+        d.set(x=3e-5, vy=0.02)
+        d.step(1e-5)
+        names = ("Fx", "Fy", "p_max_inner", "x", "vy")
+        before = d.get(*names)
+        saved = d.fmu.getFMUstate()
+        genuine = d.fmu.serializeFMUstate(saved)
+        d.fmu.freeFMUstate(saved)
+
+        text = _error(d, d.fmu.deSerializeFMUstate, blob)  # pickled bytes: no state created
+        assert not marker.exists()
+        assert "fmi2DeSerializeFMUstate: state refused, no state created: not a gearcosim FMU state" in text
+        edited = _rewrite_header(genuine, lambda h: h["values"].update(h_boss="thick"))
+        state = d.fmu.deSerializeFMUstate(edited)  # well-formed bytes of this FMU: decoded ...
+        text = _error(d, d.fmu.setFMUstate, state)  # ... refused when set, values checked
+        d.fmu.freeFMUstate(state)
+        assert "fmi2SetFMUstate: state refused, nothing changed: state value h_boss = 'thick'" in text
+        assert d.get(*names) == before  # nothing changed
+
+        d.set(x=-2e-5, vy=-0.01)
+        d.step(1e-5)
+        assert d.get(*names) != before
+        state = d.fmu.deSerializeFMUstate(genuine)  # the genuine state still round-trips
+        d.fmu.setFMUstate(state)
+        d.fmu.freeFMUstate(state)
+        assert d.get(*names) == before
+        d.time = 1e-5
+        d.step(1e-5)
+        assert not d.errors()[2:]  # only the two refusals
+    finally:
+        d.free(terminate=True)
 
 
 def test_a_genuine_state_round_trips_bit_for_bit():
@@ -71,8 +113,7 @@ def test_a_genuine_state_round_trips_bit_for_bit():
         else:
             assert back.values[name] == value or (value != value and back.values[name] != back.values[name])
     other = start(Gear8Dof(instance_name="other"))
-    other._set_fmu_state(back)
-    assert not [m for m in other.log_queue if int(m.status) >= 3]
+    other._set_fmu_state(back)  # raises if refused
     for s in (g, other):
         s.Fpx = 10.0
         assert s.do_step(2e-5, 2e-5)
@@ -124,13 +165,17 @@ def test_malformed_or_foreign_state_bytes_are_refused(case, text):
         "array": lambda: _rewrite_header(blob, lambda h: h["values"].update(x={"array": 7})),
         "json": lambda: gcs_fmu_state.MAGIC + struct.pack("<II", 1, 3) + b"{x:",
     }[case]()
-    state = ErsfdDamper._fmu_state_from_bytes(bad)  # never raises (a static call: no instance to log to)
-    before = {n: getattr(d, n) for n in ("x", "h_boss", "Fx")}
-    d._set_fmu_state(state)
-    assert text in d.log_queue[-1].msg and "nothing changed" in d.log_queue[-1].msg
-    assert {n: getattr(d, n) for n in ("x", "h_boss", "Fx")} == before
+    before = {n: getattr(d, n) for n in ("x", "h_boss", "Fx", "_fmi_mode")}
+    with pytest.raises(FmiRefusal) as err:  # deserialising (bytes, model, version) or setting (values)
+        d._set_fmu_state(ErsfdDamper._fmu_state_from_bytes(bad))
+    assert text in str(err.value) and (
+        "nothing changed" in str(err.value) or "no state created" in str(err.value)
+    )
+    assert {n: getattr(d, n) for n in ("x", "h_boss", "Fx", "_fmi_mode")} == before
+    assert not d.log_queue
 
 
-def test_serialising_something_else_gives_bytes_that_are_refused():
-    blob = ErsfdDamper._fmu_state_to_bytes({"not": "a state"})
-    assert isinstance(gcs_fmu_state.decode(blob), gcs_fmu_state.RefusedState)
+def test_serialising_something_else_is_refused():
+    with pytest.raises(FmiRefusal, match="dict is not an FMU state of a gearcosim FMU"):
+        ErsfdDamper._fmu_state_to_bytes({"not": "a state"})
+    assert isinstance(gcs_fmu_state.decode(b"not a state"), gcs_fmu_state.RefusedState)

@@ -1,9 +1,9 @@
 """The FMI 2.0 state machine, enforced through the FMUs' C interface (fmpy) and in-process.
 
-pythonfmu 0.7 can only return fmi2OK, fmi2Discard (``do_step`` -> False) or fmi2Fatal (an exception,
-which also frees the Python instance). So a call in the wrong state: ``fmi2DoStep`` -> fmi2Discard;
-any other call -> fmi2OK, no effect, and a logged fmi2Error message naming the call, the state, the
-variable and the value (docs/fmus.md, "Errors").
+A call in the wrong state: ``fmi2DoStep`` -> fmi2Discard (``do_step`` -> False); any other refused call
+raises ``gcs_fmi_slave.FmiRefusal``, which the FMUs' binary returns as fmi2Error with one logged
+message naming the call, the state, the variable and the value; the call has no effect and the
+instance stays usable (docs/fmus.md, "Errors: statuses and messages").
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import pytest
 from ersfd_damper_slave import ErsfdDamper
 from fmpy.fmi1 import FMICallException
 from fmu_helpers import start
+from gcs_fmi_slave import FmiRefusal
 from gear_8dof_slave import Gear8Dof
 
 STATE = {"x": 4e-5, "y": -2e-5, "vx": 0.03, "vy": 0.01}
@@ -22,8 +23,19 @@ STATE = {"x": 4e-5, "y": -2e-5, "vx": 0.03, "vy": 0.01}
 def _refused_step(s, h=1e-5) -> str:
     with pytest.raises(FMICallException) as err:
         s.step(h)
-    assert err.value.status == 2  # fmi2Discard: pythonfmu cannot return fmi2Error
+    assert err.value.status == 2  # fmi2Discard: a refused step, the master may retry
     return s.messages[-1][1]
+
+
+def _refused(s, call, *args, **kwargs) -> str:
+    """Call ``call``: fmi2Error with one logged error, the refusal; its message."""
+    before = len(s.errors())
+    with pytest.raises(FMICallException) as err:
+        call(*args, **kwargs)
+    assert err.value.status == 3  # fmi2Error
+    (message,) = s.errors()[before:]  # logged once (by the binary), not also by the slave
+    assert "FmiRefusal: " in message
+    return message
 
 
 @pytest.mark.parametrize("name", ["ErsfdDamper", "Gear8Dof"])
@@ -41,21 +53,29 @@ def test_do_step_before_initialisation_is_refused(make_fmu, name):
 def test_exit_initialisation_without_enter_is_refused_and_nothing_steps(make_fmu):
     s = make_fmu("ErsfdDamper", "s", initialize=False)
     s.fmu.setupExperiment(startTime=0.0)
-    s.fmu.exitInitializationMode()  # fmi2OK (unavoidable), logged
-    assert any("fmi2ExitInitializationMode is not allowed in state 'instantiated'" in m for m in s.errors())
-    assert "fmi2DoStep is not allowed" in _refused_step(s)
+    message = _refused(s, s.fmu.exitInitializationMode)
+    assert "fmi2ExitInitializationMode is not allowed in state 'instantiated'" in message
+    assert "fmi2DoStep is not allowed in state 'instantiated'" in _refused_step(s)
+    s.fmu.enterInitializationMode()  # the instance is where it was: the life cycle goes on
+    s.fmu.exitInitializationMode()
+    s.step(1e-5)
 
 
 def test_calls_out_of_order_are_refused(make_fmu):
     s = make_fmu("Gear8Dof", "s")
-    before = len(s.errors())
-    s.fmu.setupExperiment(startTime=1.0)
-    s.fmu.enterInitializationMode()
-    errors = s.errors()[before:]
-    assert len(errors) == 2
-    assert "fmi2SetupExperiment is not allowed in state 'step mode'" in errors[0]
-    assert "fmi2EnterInitializationMode is not allowed in state 'step mode'" in errors[1]
+    message = _refused(s, lambda: s.fmu.setupExperiment(startTime=1.0))
+    assert "fmi2SetupExperiment is not allowed in state 'step mode'" in message
+    message = _refused(s, s.fmu.enterInitializationMode)
+    assert "fmi2EnterInitializationMode is not allowed in state 'step mode'" in message
     s.step(1e-5)  # still stepping
+
+
+def test_a_start_time_that_is_not_finite_is_refused(make_fmu):
+    s = make_fmu("Gear8Dof", "s", initialize=False)
+    message = _refused(s, lambda: s.fmu.setupExperiment(startTime=math.nan))
+    assert "fmi2SetupExperiment: startTime = nan refused: it must be finite" in message
+    s.initialize(start_time=0.5)  # still instantiated: set up again
+    s.step(1e-5)
 
 
 def test_after_terminate_only_reads(make_fmu):
@@ -65,11 +85,11 @@ def test_after_terminate_only_reads(make_fmu):
     forces = s.get("Fx", "Fy")
     s.fmu.terminate()
     assert "the instance is terminated" in _refused_step(s)
-    s.set(x=9e-5)
-    assert any("x (continuous Real input) = 9e-05 refused in state 'terminated'" in m for m in s.errors())
+    message = _refused(s, s.set, x=9e-5)
+    assert "x (continuous Real input) = 9e-05 refused in state 'terminated'" in message
     assert s.get("Fx", "Fy") == forces and s.get("x") == [STATE["x"]]
-    s.fmu.terminate()  # twice: refused, logged
-    assert "fmi2Terminate is not allowed in state 'terminated'" in s.errors()[-1]
+    message = _refused(s, s.fmu.terminate)  # twice
+    assert "fmi2Terminate is not allowed in state 'terminated'" in message
 
 
 def test_fixed_parameters_after_initialisation_are_refused_and_not_used(make_fmu):
@@ -77,12 +97,15 @@ def test_fixed_parameters_after_initialisation_are_refused_and_not_used(make_fmu
     s.set(**STATE)
     s.step(1e-5)
     forces = s.get("Fx", "Fy")
-    s.set(h_boss=0.25e-3)
-    assert "h_boss (fixed Real parameter) = 0.00025 refused in state 'step mode'" in s.errors()[-1]
-    assert "fixed parameter" in s.errors()[-1] and "keeps 0.0002" in s.errors()[-1]
-    s.set(model="nonsense")
-    assert "model (fixed String parameter) = 'nonsense' refused" in s.errors()[-1]
+    message = _refused(s, s.set, h_boss=0.25e-3)
+    assert "h_boss (fixed Real parameter) = 0.00025 refused in state 'step mode'" in message
+    assert "fixed parameter" in message and "keeps 0.0002" in message
+    message = _refused(s, s.set, model="nonsense")
+    assert "model (fixed String parameter) = 'nonsense' refused" in message
     assert s.get("h_boss") == [0.20e-3] and s.fmu.getString([s.vars["model"].valueReference]) == [b"ersfd"]
+    vrs = [s.vars[n].valueReference for n in ("vx", "h_boss")]
+    _refused(s, s.fmu.setReal, vrs, [0.5, 0.25e-3])  # an allowed input with a refused one
+    assert s.get("vx", "h_boss") == [STATE["vx"], 0.20e-3]  # neither was set
     s.step(1e-5)
     assert s.get("Fx", "Fy") == forces  # the model did not change
 
@@ -100,22 +123,25 @@ def test_outputs_cannot_be_set(make_fmu):
     s.set(**STATE)
     s.step(1e-5)
     fx = s.get("Fx")
-    s.set(Fx=123.0)
-    assert "Fx (continuous Real output) = 123.0 refused" in s.errors()[-1]
-    assert "it is an output (computed by the FMU)" in s.errors()[-1]
+    message = _refused(s, s.set, Fx=123.0)
+    assert "fmi2SetReal: Fx (continuous Real output) = 123.0 refused" in message
+    assert "it is an output (computed by the FMU); only inputs and parameters can be set" in message
     assert s.get("Fx") == fx
+    s.step(1e-5)
+    assert s.get("Fx") == fx  # the same inputs: the same force
 
 
 def test_wrong_types_and_unknown_value_references_are_refused(make_fmu):
     s = make_fmu("ErsfdDamper", "s", initialize=False)
     model_vr = s.vars["model"].valueReference
-    s.fmu.setReal([model_vr], [1.0])
-    assert "model (fixed String parameter) = 1.0 refused" in s.errors()[-1]
-    assert "it is a String variable, not Real" in s.errors()[-1]
-    (value,) = s.fmu.getReal([9999])
-    assert math.isnan(value) and "value reference 9999 (no such variable)" in s.errors()[-1]
-    assert s.fmu.getInteger([s.vars["x"].valueReference]) == [0]
-    assert "x (continuous Real input) cannot be read as Integer" in s.errors()[-1]
+    message = _refused(s, s.fmu.setReal, [model_vr], [1.0])
+    assert "model (fixed String parameter) = 1.0 refused" in message
+    assert "it is a String variable, not Real" in message
+    message = _refused(s, s.fmu.getReal, [9999])
+    assert "fmi2GetReal: value reference 9999 (no such variable) cannot be read as Real" in message
+    message = _refused(s, s.fmu.getInteger, [s.vars["x"].valueReference])
+    assert "x (continuous Real input) cannot be read as Integer: it is a Real variable" in message
+    assert s.fmu.getString([model_vr]) == [b"ersfd"]
 
 
 @pytest.mark.parametrize("h", [0.0, -1e-4, math.nan, math.inf])
@@ -163,12 +189,10 @@ def test_a_gear_state_is_refused_by_the_damper(make_fmu):
     assert "fmi2SetFMUstate: not an FMU state of this FMU" in d.errors()[-1]
     blob = g.fmu.serializeFMUstate(state)
     g.fmu.freeFMUstate(state)
-    restored = d.fmu.deSerializeFMUstate(blob)
-    d.fmu.setFMUstate(restored)  # fmi2OK (unavoidable), logged by the slave, nothing changed
-    d.fmu.freeFMUstate(restored)
+    message = _refused(d, d.fmu.deSerializeFMUstate, blob)  # the slave's: another FMU's bytes
     assert (
-        "state refused, nothing changed: a state of Gear8Dof version 2.0; this is ErsfdDamper"
-        in d.errors()[-1]
+        "ErsfdDamper fmi2DeSerializeFMUstate: state refused, no state created: a state of Gear8Dof "
+        "version 2.0; this is ErsfdDamper version 2.0" in message
     )
     assert d.get("Fx", "Fy", "x") == before
     d.step(1e-5)
@@ -177,13 +201,16 @@ def test_a_gear_state_is_refused_by_the_damper(make_fmu):
 def test_inprocess_slaves_enforce_the_same_state_machine():
     d = ErsfdDamper(instance_name="d")
     assert d.do_step(0.0, 1e-5) is False and "not allowed in state 'instantiated'" in d.log_queue[-1].msg
-    d.exit_initialization_mode()
-    assert "fmi2ExitInitializationMode is not allowed" in d.log_queue[-1].msg
+    d.log_queue.clear()
+    with pytest.raises(FmiRefusal, match="fmi2ExitInitializationMode is not allowed"):
+        d.exit_initialization_mode()
+    assert not d.log_queue  # raised, not logged: the binary logs it
     d.backend = "full"
     start(d)
     h_boss = next(vr for vr, v in d.vars.items() if v.name == "h_boss")
-    d.set_real([h_boss], [1e-3])
-    assert "h_boss (fixed Real parameter) = 0.001 refused" in d.log_queue[-1].msg
+    with pytest.raises(FmiRefusal, match=r"h_boss \(fixed Real parameter\) = 0.001 refused"):
+        d.set_real([h_boss], [1e-3])
+    assert d.h_boss == 0.20e-3
     g = start(Gear8Dof(instance_name="g"))
     g.terminate()
     assert g.do_step(0.0, 1e-5) is False and "terminated" in g.log_queue[-1].msg
