@@ -26,8 +26,10 @@ public:
         , f_(*f)
     { }
 
-    // gearcosim: an error of the wrapper itself (a refused argument), logged whether or not debug
-    // logging is on, as FMUs log their errors.
+    // gearcosim: an error of the wrapper itself (a refused argument), or of a failed call (a Python
+    // exception: a slave's refusal, FmiRefusal), logged whether or not debug logging is on, as FMUs log
+    // their errors, with the category logStatusError (pythonfmu logged an exception only with logging on
+    // and without a category, which a host's category filter dropped).
     void error(const std::string& message)
     {
         debugLog(fmi2Error, "logStatusError", message);
@@ -255,7 +257,7 @@ fmi2Status fmi2SetupExperiment(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -271,7 +273,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -287,7 +289,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -303,7 +305,7 @@ fmi2Status fmi2Terminate(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -319,7 +321,7 @@ fmi2Status fmi2Reset(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -341,7 +343,7 @@ fmi2Status fmi2GetReal(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -362,7 +364,7 @@ fmi2Status fmi2GetInteger(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -383,7 +385,7 @@ fmi2Status fmi2GetBoolean(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -404,7 +406,7 @@ fmi2Status fmi2GetString(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -426,7 +428,7 @@ fmi2Status fmi2SetReal(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -447,7 +449,7 @@ fmi2Status fmi2SetInteger(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -468,7 +470,7 @@ fmi2Status fmi2SetBoolean(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -493,7 +495,7 @@ fmi2Status fmi2SetString(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -523,7 +525,7 @@ fmi2Status fmi2GetFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -541,7 +543,7 @@ fmi2Status fmi2SetFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -564,7 +566,7 @@ fmi2Status fmi2FreeFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -585,7 +587,7 @@ fmi2Status fmi2SerializedFMUstateSize(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -608,7 +610,7 @@ fmi2Status fmi2SerializeFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -639,7 +641,7 @@ fmi2Status fmi2DeSerializeFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -717,7 +719,7 @@ fmi2Status fmi2DoStep(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
