@@ -109,7 +109,7 @@ class FmuUnit(Unit):
             raise UnitError(f"unit {self.name!r} ({self.path.name}): initialization: {'; '.join(errors)}")
 
     def _last_messages(self) -> str:
-        text = "; ".join(m for _, m in self._messages[-3:])
+        text = "; ".join(" ".join(m.split()) for _, m in self._messages[-3:])  # one line each
         self._messages.clear()
         return f" ({text})" if text else ""
 
@@ -117,7 +117,9 @@ class FmuUnit(Unit):
         try:
             return getattr(self._fmu, method)(*args)
         except Exception as exc:
-            raise UnitError(f"unit {self.name!r} ({self.path.name}): {method} failed: {exc}") from exc
+            raise UnitError(
+                f"unit {self.name!r} ({self.path.name}): {method} failed: {exc}{self._last_messages()}"
+            ) from exc
 
     def _set_typed(self, var: Variable, value: Any) -> None:
         vr = [var.value_reference]
@@ -164,13 +166,17 @@ class FmuUnit(Unit):
         try:
             self._set_real_fn(self._component, channel._c_vr, len(channel), channel._c_val)
         except Exception as exc:
-            raise UnitError(f"unit {self.name!r}: setReal {channel.names} failed: {exc}") from exc
+            raise UnitError(
+                f"unit {self.name!r}: setReal {channel.names} failed: {exc}{self._last_messages()}"
+            ) from exc
 
     def get_real(self, channel: Channel) -> np.ndarray:
         try:
             self._get_real_fn(self._component, channel._c_vr, len(channel), channel._c_val)
         except Exception as exc:
-            raise UnitError(f"unit {self.name!r}: getReal {channel.names} failed: {exc}") from exc
+            raise UnitError(
+                f"unit {self.name!r}: getReal {channel.names} failed: {exc}{self._last_messages()}"
+            ) from exc
         return channel._np_val.copy()
 
     def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
@@ -238,15 +244,22 @@ class FmuUnit(Unit):
         if not (self.interface.can_get_and_set_state and self.interface.can_serialize_state):
             super().restore_serialized_state(data)
         self._messages.clear()
-        state = self._call("deSerializeFMUstate", bytes(data))
-        try:
-            self.set_state(state)
-        finally:
-            self.free_state(state)
-        errors = [m for st, m in self._messages if st >= 3]  # a refused state is logged, not raised
+        try:  # our Python FMUs refuse foreign or damaged bytes with fmi2Error (deserialising or setting)
+            state = self._fmu.deSerializeFMUstate(bytes(data))
+            try:
+                self._fmu.setFMUstate(state)
+            finally:
+                self._fmu.freeFMUstate(state)
+        except Exception as exc:
+            why = str(exc) or type(exc).__name__
+        else:
+            why = ""
+        errors = [" ".join(m.split()) for st, m in self._messages if st >= 3]  # one line each
         self._messages.clear()
-        if errors:
-            raise UnitError(f"unit {self.name!r} ({self.path.name}): state refused: {'; '.join(errors)}")
+        if why or errors:
+            raise UnitError(
+                f"unit {self.name!r} ({self.path.name}): state refused: {'; '.join(errors) or why}"
+            )
 
     def terminate(self) -> None:
         fmu, self._fmu = self._fmu, None

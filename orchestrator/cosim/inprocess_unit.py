@@ -1,7 +1,13 @@
 """The unit of a pythonfmu ``Fmi2Slave`` subclass instantiated in this process, with the calls the
 pythonfmu C wrapper makes (``setup_experiment``, ``enter_initialization_mode``, ``do_step``,
 ``_get_fmu_state`` ...), so the FMU and the in-process path run the same code (the interface:
-:mod:`gearcosim.cosim.units`)."""
+:mod:`gearcosim.cosim.units`).
+
+A refused call raises in the slave (gearcosim's slaves: ``gcs_fmi_slave.FmiRefusal``, which the FMU's
+binary returns as ``fmi2Error``); here every exception of a slave's method becomes a
+:class:`~gearcosim.cosim.interface.UnitError` naming the unit and the call, the outcome the FMU path
+(:class:`~gearcosim.cosim.fmu_unit.FmuUnit`) gives for ``fmi2Error``. A refused step stays
+``do_step() == False`` (``fmi2Discard``)."""
 
 from __future__ import annotations
 
@@ -102,10 +108,17 @@ class InProcessUnit(Unit):
         return [str(v) for v in self._slave.get_string(vrs)]
 
     def set_real(self, channel: Channel, values: np.ndarray) -> None:
-        self._slave.set_real(channel.value_references, [float(v) for v in values])
+        try:
+            self._slave.set_real(channel.value_references, [float(v) for v in values])
+        except Exception as exc:  # a refusal (FmiRefusal): fmi2Error through the FMU
+            raise UnitError(f"unit {self.name!r}: setReal {channel.names} failed: {exc}") from exc
 
     def get_real(self, channel: Channel) -> np.ndarray:
-        return np.array(self._slave.get_real(channel.value_references), dtype=np.float64)
+        try:
+            values = self._slave.get_real(channel.value_references)
+        except Exception as exc:
+            raise UnitError(f"unit {self.name!r}: getReal {channel.names} failed: {exc}") from exc
+        return np.array(values, dtype=np.float64)
 
     def do_step(self, t: float, h: float, rollback_possible: bool = True) -> None:
         try:
@@ -133,8 +146,13 @@ class InProcessUnit(Unit):
 
     def restore_serialized_state(self, data: bytes) -> None:
         self._take_messages()
-        self.set_state(self._guard("_fmu_state_from_bytes", bytes(data)))
-        errors = self._take_messages(min_status=3)  # our slaves log a refused state, never raise
+        try:  # our slaves refuse foreign or damaged bytes with FmiRefusal, nothing changed
+            self._slave._set_fmu_state(self._slave._fmu_state_from_bytes(bytes(data)))
+        except Exception as exc:
+            raise UnitError(
+                f"unit {self.name!r} ({self.slave_class.__name__}): state refused: {exc}"
+            ) from exc
+        errors = self._take_messages(min_status=3)  # a slave that logs a refusal instead
         if errors:
             raise UnitError(
                 f"unit {self.name!r} ({self.slave_class.__name__}): state refused: {'; '.join(errors)}"
