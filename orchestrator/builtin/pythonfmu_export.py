@@ -9,8 +9,9 @@ instance still uses. Our FMUs carry instead the same wrapper compiled from its s
 0.7.0, MIT, vendored in ``fmus/pythonfmu_export/`` with its licence) with a small patch of ours: every
 pointer argument FMI 2.0 requires is checked (NULL -> fmi2Error and a message through the host's
 logger), the serialisation buffer's size is checked (too small -> fmi2Error, nothing written), FMU states
-are used only when this library handed them out and has not freed them, and a Python exception is
-fmi2Error with the instance kept. ``fmus/pythonfmu_export/README.md`` lists the changes.
+are used only when this library handed them out and has not freed them, and a Python exception (how
+the slaves refuse a call: ``gcs_fmi_slave.FmiRefusal``) is fmi2Error with the instance kept and the
+exception logged as ``logStatusError``. ``fmus/pythonfmu_export/README.md`` lists the changes.
 
 :func:`export_library` compiles it (``c++ -std=c++17 -shared``, Linux x86_64) against this Python's
 headers with the stable ABI of Python 3.11 (``Py_LIMITED_API``: one binary serves every Python >= 3.11,
@@ -22,7 +23,8 @@ machine and source change. :func:`wrapper_binaries` gives the archive entries th
 in an FMU.
 
 ``GEARCOSIM_PYTHONFMU_WRAPPER=pythonfmu`` keeps pythonfmu's prebuilt binary (for a machine without a
-C++ compiler; the FMUs then crash on the NULL arguments above), ``checked`` (the default) builds ours.
+C++ compiler; the FMUs then crash on the NULL arguments above, and a refused call is fmi2Fatal),
+``checked`` (the default) builds ours.
 """
 
 from __future__ import annotations
