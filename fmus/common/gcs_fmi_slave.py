@@ -45,7 +45,7 @@ instance. So now:
 
 Where pythonfmu's own binary is still used (the ``binaries/win64`` DLL, and Linux with
 ``GEARCOSIM_PYTHONFMU_WRAPPER=pythonfmu``) a refusal is ``fmi2Fatal`` and frees the instance's Python
-objects: docs/fmus.md, "Known limits". In-process (the class constructed directly) the same checks
+objects: docs/fmus.md, "Known limits of the statuses". In-process (the class constructed directly) the same checks
 raise the same :class:`FmiRefusal`, which ``InProcessUnit`` reports as a ``UnitError`` naming the unit
 and the call; attribute writes in-process (``slave.x = ...``) are the Python API and are not checked.
 
@@ -453,7 +453,9 @@ class SlavePlumbing:
         try:
             return [d[names[vr]] for vr in vrs]
         except KeyError:
-            bad = next(vr for vr in vrs if vr not in names)
+            bad = next((vr for vr in vrs if vr not in names), None)
+            if bad is None:  # a registered variable without its attribute: a slave's bug
+                raise
             raise self._refuse_get("fmi2GetReal", "Real", bad) from None
 
     def set_real(self, vrs: list[int], values: list[float]) -> None:

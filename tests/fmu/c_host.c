@@ -3,7 +3,8 @@
  * usage: c_host UNZIPPED_FMU_DIR MODEL_IDENTIFIER VR_IN0..VR_IN3 VR_OUT0 VR_OUT1 X Y VX VY VR_STR STR
  * Loads binaries/linux64/<id>.so, sets the String parameter VR_STR to STR in initialization mode,
  * sets the four inputs, does one step of 1e-4 s and prints the two
- * outputs ("out <v0> <v1>", %.17g), then "freed" after fmi2Terminate and fmi2FreeInstance. Exit codes:
+ * outputs ("out <v0> <v1>", %.17g), sets the first output (a refused call: "refused <status> unchanged"
+ * when the outputs read back the same), then "freed" after fmi2Terminate and fmi2FreeInstance. Exit codes:
  * 3 = the library does not load (dlerror on stderr), 4 = a missing symbol, 5 = instantiation failed,
  * 6 = an FMI call failed. It ends with a normal exit (library destructors run: pythonfmu finalizes
  * the embedded interpreter). With C_HOST_FAST_EXIT set it ends with _exit(0) instead, skipping them
@@ -66,6 +67,12 @@ int main(int argc, char** argv) {
     if (do_step(c, 0.0, 1e-4, fmi2True) > fmi2Warning) return 6;
     if (get_real(c, out, 2, y) > fmi2Warning) return 6;
     printf("out %.17g %.17g\n", y[0], y[1]);
+    fflush(stdout);
+    /* a refused call: setting an output is fmi2Error, changes nothing, and the instance goes on */
+    fmi2Real bogus = 123.0, again[2];
+    fmi2Status refused = set_real(c, out, 1, &bogus);
+    if (get_real(c, out, 2, again) > fmi2Warning) return 6;
+    printf("refused %d %s\n", (int)refused, again[0] == y[0] && again[1] == y[1] ? "unchanged" : "changed");
     fflush(stdout);
     if (terminate(c) > fmi2Warning) return 6;
     free_instance(c);

@@ -104,6 +104,9 @@ def test_c_host_with_preloaded_libpython_gives_the_inprocess_forces_and_exits_cl
         )
         assert r.returncode == 0, (r.returncode, r.stdout[-2000:], r.stderr[-2000:])
         assert "freed" in r.stdout.splitlines()  # terminate and free succeeded
+        assert "refused 3 unchanged" in r.stdout.splitlines()  # a set of an output: fmi2Error, no effect
+        assert "log [3] c_host logStatusError: Python exception: [setReal]" in r.stdout
+        assert "FmiRefusal: c_host fmi2SetReal: Fx (continuous Real output) = 123.0 refused" in r.stdout
         outs.add([ln for ln in r.stdout.splitlines() if ln.startswith("out ")][-1])
     (line,) = outs
     Fx, Fy = map(float, line.split()[1:])
