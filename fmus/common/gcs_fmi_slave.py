@@ -45,9 +45,10 @@ instance. So now:
 
 Where pythonfmu's own binary is still used (the ``binaries/win64`` DLL, and Linux with
 ``GEARCOSIM_PYTHONFMU_WRAPPER=pythonfmu``) a refusal is ``fmi2Fatal`` and frees the instance's Python
-objects: docs/fmus.md, "Known limits of the statuses". In-process (the class constructed directly) the same checks
-raise the same :class:`FmiRefusal`, which ``InProcessUnit`` reports as a ``UnitError`` naming the unit
-and the call; attribute writes in-process (``slave.x = ...``) are the Python API and are not checked.
+objects: docs/fmus.md, "Known limits of the statuses". In-process (the class constructed directly) the
+same checks raise the same :class:`FmiRefusal`, which ``InProcessUnit`` reports as a ``UnitError``
+naming the unit and the call; attribute writes in-process (``slave.x = ...``) are the Python API and
+are not checked.
 
 Where it lives and how a slave finds it. The source is ``fmus/common/gcs_fmi_slave.py``; each slave
 module imports it (after ``gcs_fmu_env``, which checks the host's Python first):

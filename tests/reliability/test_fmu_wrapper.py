@@ -201,3 +201,45 @@ def test_python_exception_is_an_error_and_the_instance_lives(tmp_path):
     assert lines["raising"] == "3"  # fmi2Error
     assert "raised on purpose" in r.stdout + r.stderr  # the exception, through fmpy's logger
     assert lines["after"] == "0" and lines["terminate"] == "0"  # the instance still works
+
+
+REFUSE = """
+import sys
+from fmpy_driver import FmuDriver
+
+d = FmuDriver(sys.argv[1], "d", raise_from=9)
+d.initialize(backend="full")
+print("refused", d.set(Fx=123.0), flush=True)
+print("logged", any("FmiRefusal: d fmi2SetReal: Fx" in m[-1] for m in d.messages), flush=True)
+"""
+
+
+@pytest.mark.slow  # two fresh hosts that start the damper (~10 s)
+@pytest.mark.parametrize("binary", ["ours", "pythonfmu"])
+def test_a_refusal_is_an_error_with_our_binary_and_fatal_with_pythonfmus(fmus, tmp_path, binary):
+    """The known limit of docs/fmus.md ("Known limits of the statuses"): with pythonfmu 0.7's own
+    binary (the win64 DLL, GEARCOSIM_PYTHONFMU_WRAPPER=pythonfmu) a refused call is fmi2Fatal."""
+    from fmpy import extract
+
+    fmu = tmp_path / "ErsfdDamper.fmu"
+    with zipfile.ZipFile(fmus["ErsfdDamper"]) as src, zipfile.ZipFile(fmu, "w") as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "binaries/linux64/ErsfdDamper.so" and binary == "pythonfmu":
+                data = _pythonfmu_binary()
+            dst.writestr(info.filename, data)
+    unzipdir = extract(str(fmu), str(tmp_path / "x"))
+    support = str(HERE.parent / "support")
+    r = subprocess.run(
+        [sys.executable, "-c", f"import sys; sys.path.insert(0, {support!r})\n" + REFUSE, unzipdir],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    lines = dict(line.split(" ", 1) for line in r.stdout.splitlines() if " " in line)
+    assert r.returncode == 0 and "refused" in lines, (r.returncode, r.stdout, r.stderr[-2000:])
+    if binary == "ours":
+        assert lines["refused"] == "3" and lines["logged"] == "True"  # fmi2Error, the message logged
+    else:
+        assert lines["refused"] == "4"  # fmi2Fatal (pythonfmu logs the exception without a category)

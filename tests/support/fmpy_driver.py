@@ -110,11 +110,10 @@ class FmuDriver:
         self.fmu.instantiate(callbacks=cb, loggingOn=logging)
 
     # ------------------------------------------------------------------ callbacks of the instance
-    def _record(self, status: int, category: bytes, message: bytes) -> None:
+    def _record(self, status: int, category: bytes | None, message: bytes | None) -> None:
         text = message.decode(errors="replace") if message is not None else ""
-        self.messages.append(
-            self._entry(STATUS.get(status, str(status)), category.decode(errors="replace"), text)
-        )
+        kind = category.decode(errors="replace") if category is not None else ""  # NULL: no category
+        self.messages.append(self._entry(STATUS.get(status, str(status)), kind, text))
 
     def _entry(self, status: str, category: str, text: str) -> tuple:
         """One item of :attr:`messages`."""
