@@ -381,7 +381,8 @@ class SlavePlumbing:
         mode (default: nothing; never raise)."""
 
     def _on_exit_initialization(self) -> None:
-        """Hook: compute the initial state and outputs (never raise; log a refusal instead)."""
+        """Hook: compute the initial state and outputs (never raise: log rejected parameters, and let
+        every later ``_step`` refuse, see the module docstring)."""
 
     def _step(self, t: float, h: float) -> Problem | None:
         """Hook: advance from ``t`` by ``h`` (both checked finite, ``h > 0``); a Problem refuses."""

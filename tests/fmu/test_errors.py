@@ -1,9 +1,8 @@
 """Bad inputs and parameters: a clear status and a message naming the variable and value, never NaN.
 
-pythonfmu 0.7 maps ``do_step() == False`` to ``fmi2Discard`` and any Python exception to ``fmi2Fatal``
-(after which pythonfmu frees the Python instance; fmi2Error is unreachable from Python, docs/fmus.md).
-So the slaves never raise: step-time problems discard the step (outputs and state unchanged);
-rejected parameters are logged as errors at exitInitializationMode and every step is then refused.
+``do_step() == False`` is ``fmi2Discard``: step-time problems discard the step (outputs and state
+unchanged); rejected parameters are logged as errors at exitInitializationMode and every step is then
+refused. (Refused calls other than a step are fmi2Error: tests/fmu/test_state_machine.py.)
 """
 
 from __future__ import annotations
