@@ -26,8 +26,10 @@ public:
         , f_(*f)
     { }
 
-    // gearcosim: an error of the wrapper itself (a refused argument), logged whether or not debug
-    // logging is on, as FMUs log their errors.
+    // gearcosim: an error of the wrapper itself (a refused argument), or of a failed call (a Python
+    // exception: a slave's refusal, FmiRefusal), logged whether or not debug logging is on, as FMUs log
+    // their errors, with the category logStatusError (pythonfmu logged an exception only with logging on
+    // and without a category, which a host's category filter dropped).
     void error(const std::string& message)
     {
         debugLog(fmi2Error, "logStatusError", message);
@@ -257,7 +259,7 @@ fmi2Status fmi2SetupExperiment(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -273,7 +275,7 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -289,7 +291,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -305,7 +307,7 @@ fmi2Status fmi2Terminate(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -321,7 +323,7 @@ fmi2Status fmi2Reset(fmi2Component c)
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -343,7 +345,7 @@ fmi2Status fmi2GetReal(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -364,7 +366,7 @@ fmi2Status fmi2GetInteger(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -385,7 +387,7 @@ fmi2Status fmi2GetBoolean(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -406,7 +408,7 @@ fmi2Status fmi2GetString(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -428,7 +430,7 @@ fmi2Status fmi2SetReal(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -449,7 +451,7 @@ fmi2Status fmi2SetInteger(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -470,7 +472,7 @@ fmi2Status fmi2SetBoolean(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -495,7 +497,7 @@ fmi2Status fmi2SetString(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -525,7 +527,7 @@ fmi2Status fmi2GetFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -543,7 +545,7 @@ fmi2Status fmi2SetFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -566,7 +568,7 @@ fmi2Status fmi2FreeFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -587,7 +589,7 @@ fmi2Status fmi2SerializedFMUstateSize(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -610,7 +612,7 @@ fmi2Status fmi2SerializeFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -641,7 +643,7 @@ fmi2Status fmi2DeSerializeFMUstate(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
@@ -719,7 +721,7 @@ fmi2Status fmi2DoStep(
         component->logger->log(fmi2Fatal, e.what());
         return fmi2Fatal;
     } catch (const std::exception& e) {
-        component->logger->log(fmi2Error, e.what());
+        component->logger->error(e.what()); // gearcosim: logged whatever the logging setting
         return fmi2Error;
     }
 }
