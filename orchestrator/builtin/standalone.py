@@ -56,6 +56,7 @@ __all__ = [
     "PackedSurrogate",
     "RingSet",
     "build_standalone",
+    "c_sources",
     "model_description",
     "pack_ring",
     "pack_surrogate",
@@ -74,12 +75,19 @@ _CORE = (
     "gcs_ersfd_library.c",
     "gcs_ersfd_ring.c",
     "gcs_ersfd_ring_library.c",
+    "gcs_fmi_core.c",
 )
-_HEADERS = ("gcs_ersfd_surrogate.h", "gcs_ersfd_damper.h", "gcs_ersfd_internal.h", "gcs_ersfd_ring.h")
+_HEADERS = (
+    "gcs_ersfd_surrogate.h",
+    "gcs_ersfd_damper.h",
+    "gcs_ersfd_internal.h",
+    "gcs_ersfd_ring.h",
+    "gcs_fmi_core.h",
+)
 #: The FMI interface sources and headers of each version.
 _INTERFACE = {
     "2.0": (("gcs_fmi2.c",), ()),
-    "3.0": (("gcs_fmi3.c", "gcs_fmi3_unsupported.c"), ("gcs_fmi3_internal.h",)),
+    "3.0": (("gcs_fmi3.c", "gcs_fmi3_unsupported.c"), ()),
 }
 
 #: FMU name -> (FMI version, model identifier).
@@ -539,6 +547,16 @@ def build_standalone(
     return result
 
 
+def c_sources(fmi_version: str) -> tuple[list[Path], list[Path]]:
+    """The C sources and headers of the standalone FMU of ``fmi_version`` ("2.0" or "3.0"), without the
+    generated ``gcs_config.h`` (:func:`config_header`) and the FMI headers."""
+    interface, interface_headers = _INTERFACE[fmi_version]
+    return (
+        [C_SOURCE_DIR / p for p in (*_CORE, *interface)],
+        [C_SOURCE_DIR / h for h in (*_HEADERS, *interface_headers)],
+    )
+
+
 def _compile(
     fmu: Path,
     name: str,
@@ -549,7 +567,7 @@ def _compile(
     rings: list[PackedSurrogate],
 ) -> Path:
     """Compile one standalone FMU (:func:`build_standalone`, which decided that it must be built)."""
-    interface, interface_headers = _INTERFACE[fmi_version]
+    sources, headers = c_sources(fmi_version)
     variables = standalone_variables()
     resources: dict[str, bytes | str | os.PathLike] = {p.name: p.data for p in packed}
     resources["surrogates.txt"] = "".join(f"{p.name}\n" for p in packed).encode()
@@ -559,14 +577,14 @@ def _compile(
     resources["rings.json"] = json.dumps([r.info for r in rings], indent=2).encode()
     extra: dict[str, bytes | str | os.PathLike] = {"sources/CMakeLists.txt": C_SOURCE_DIR / "CMakeLists.txt"}
     if fmi_version == "3.0":
-        extra["sources/buildDescription.xml"] = build_description(model_id, interface)
+        extra["sources/buildDescription.xml"] = build_description(model_id, _INTERFACE[fmi_version][0])
     return build_c_fmu(
         fmu,
         model_description=model_description(fmi_version, token, variables, packed, rings),
         model_identifier=model_id,
         fmi_version=fmi_version,
-        sources=[C_SOURCE_DIR / p for p in (*_CORE, *interface)],
-        headers=[C_SOURCE_DIR / h for h in (*_HEADERS, *interface_headers)],
+        sources=sources,
+        headers=headers,
         generated={"gcs_config.h": config_header(model_id, token, variables)},
         resources=resources,
         extra_files=extra,

@@ -13,7 +13,14 @@ from ersfd import surrogate
 from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from gearcosim.builtin import standalone
-from gearcosim.builtin.c_fmu import CBuildError, binary_dir, build_c_fmu, compile_shared_library, elf_needed
+from gearcosim.builtin.c_fmu import (
+    CBuildError,
+    binary_dir,
+    build_c_fmu,
+    compile_shared_library,
+    elf_needed,
+    fmi_headers_dir,
+)
 from gearcosim.builtin.standalone import build_standalone
 from gearcosim.cli import main as cli_main
 from sa_helpers import OUTPUTS, driver
@@ -166,3 +173,19 @@ def test_a_binary_needing_a_library_it_may_not_is_refused(tmp_path):
     assert {"modelDescription.xml", "binaries/x86_64-linux/M.so", "sources/m.c", "resources/a.txt"} <= names
     assert "sources/fmi3Functions.h" in names and not list(tmp_path.glob(".M.fmu.*"))
     assert oct(fmu.stat().st_mode & 0o777) != oct(0o600)  # an ordinary file, not mkstemp's private one
+
+
+@pytest.mark.parametrize("fmi_version", ["2.0", "3.0"])
+def test_c_sources_compile_clean_with_all_warnings(tmp_path, fmi_version):
+    """Every C source of a standalone FMU compiles without a warning under -Wall -Wextra (as errors), with
+    the generated gcs_config.h of a build."""
+    model_id = next(m for v, m in standalone.STANDALONE_FMUS.values() if v == fmi_version)
+    config = standalone.config_header(model_id, "{token}", standalone.standalone_variables())
+    (tmp_path / "gcs_config.h").write_bytes(config)
+    sources, _ = standalone.c_sources(fmi_version)
+    compile_shared_library(
+        sources,
+        tmp_path / f"{model_id}.so",
+        include_dirs=[tmp_path, standalone.C_SOURCE_DIR, fmi_headers_dir()],
+        flags=("-O2", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror"),
+    )

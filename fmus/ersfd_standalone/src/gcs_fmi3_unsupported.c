@@ -3,20 +3,21 @@
  * fmi3Error and a message saying what is missing (an empty get/set of a type without variables is OK). */
 #include <stdio.h>
 
-#include "gcs_fmi3_internal.h"
+#include "fmi3Functions.h"
+#include "gcs_fmi_core.h"
+
+#define CORE(c) ((GcsCore*)(c))
 
 /* Types this FMU has no variable of: OK for an empty call, else an error naming the value reference. */
-#define NO_VARIABLES(fn, T, CONST)                                                                          \
+#define NO_VARIABLES(fn, T, CONST)                                                                              \
     fmi3Status fn(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, CONST T values[], size_t nValues) { \
-        Instance* in = (Instance*)c;                                                                        \
-        char text[200];                                                                                     \
-        (void)values, (void)nValues;                                                                         \
-        if (!gcs3_allowed(c, #fn, S_ANY)) return fmi3Error;                                                      \
-        if (nvr == 0) return fmi3OK;                                                                        \
-        snprintf(text, sizeof text, "value reference %u is not a variable of this type (the FMU has none)", \
-                 vr ? (unsigned)vr[0] : 0u);                                                                \
-        gcs3_fail(in, #fn, text);                                                                                \
-        return fmi3Error;                                                                                   \
+        char text[200];                                                                                         \
+        (void)values, (void)nValues;                                                                            \
+        if (!gcs_core_allowed(CORE(c), #fn, GCS_S_ANY)) return fmi3Error;                                       \
+        if (nvr == 0) return fmi3OK;                                                                            \
+        snprintf(text, sizeof text, "value reference %u is not a variable of this type (the FMU has none)",     \
+                 vr ? (unsigned)vr[0] : 0u);                                                                    \
+        return (fmi3Status)gcs_core_refuse(CORE(c), #fn, text);                                                 \
     }
 
 NO_VARIABLES(fmi3GetFloat32, fmi3Float32, )
@@ -39,25 +40,21 @@ NO_VARIABLES(fmi3SetUInt64, fmi3UInt64, const)
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, size_t valueSizes[],
                          fmi3Binary values[], size_t nValues) {
     (void)valueSizes, (void)values, (void)nValues, (void)vr;
-    if (!gcs3_allowed(c, "fmi3GetBinary", S_ANY)) return fmi3Error;
+    if (!gcs_core_allowed(CORE(c), "fmi3GetBinary", GCS_S_ANY)) return fmi3Error;
     if (nvr == 0) return fmi3OK;
-    gcs3_fail((Instance*)c, "fmi3GetBinary", "the FMU has no Binary variable");
-    return fmi3Error;
+    return (fmi3Status)gcs_core_refuse(CORE(c), "fmi3GetBinary", "the FMU has no Binary variable");
 }
 
 fmi3Status fmi3SetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const size_t valueSizes[],
                          const fmi3Binary values[], size_t nValues) {
     (void)valueSizes, (void)values, (void)nValues, (void)vr;
-    if (!gcs3_allowed(c, "fmi3SetBinary", S_ANY)) return fmi3Error;
+    if (!gcs_core_allowed(CORE(c), "fmi3SetBinary", GCS_S_ANY)) return fmi3Error;
     if (nvr == 0) return fmi3OK;
-    gcs3_fail((Instance*)c, "fmi3SetBinary", "the FMU has no Binary variable");
-    return fmi3Error;
+    return (fmi3Status)gcs_core_refuse(CORE(c), "fmi3SetBinary", "the FMU has no Binary variable");
 }
 
 /* ------------------------------------------------------------------ not provided at all */
-#define NOT_PROVIDED(fn, why)      \
-    if (c) gcs3_fail((Instance*)c, fn, why); \
-    return fmi3Error
+#define NOT_PROVIDED(fn, why) return (fmi3Status)gcs_core_refuse(CORE(c), fn, why)
 
 #define NO_ME "this FMU is co-simulation only (no Model Exchange)"
 #define NO_CLOCKS "the FMU has no clocks"
