@@ -75,6 +75,8 @@ _CORE = (
     "gcs_ersfd_library.c",
     "gcs_ersfd_ring.c",
     "gcs_ersfd_ring_library.c",
+    "gcs_ersfd_resource.c",
+    "gcs_ersfd_common.c",
     "gcs_fmi_core.c",
 )
 _HEADERS = (
@@ -82,6 +84,7 @@ _HEADERS = (
     "gcs_ersfd_damper.h",
     "gcs_ersfd_internal.h",
     "gcs_ersfd_ring.h",
+    "gcs_ersfd_resource.h",
     "gcs_fmi_core.h",
 )
 #: The FMI interface sources and headers of each version.

@@ -1,7 +1,10 @@
 /* The standalone ERSFD damper instance (see gcs_ersfd_damper.h and docs/standalone_fmu.md).
  *
- * The instance: variables, evaluation of the loaded surrogate with the checks of the Python slave, FMU
- * state and its serialised form. The surrogates in the resources: gcs_ersfd_library.c.
+ * The instance: evaluation of the loaded surrogate or elastic ring with the checks of the Python slave, the
+ * step, FMU state and its serialised form. It calls down to the libraries that load what the parameters ask
+ * for (gcs_ersfd_library.c: the surrogates, gcs_ersfd_ring_library.c: the packed elastic rings), the kernels
+ * that evaluate it, and gcs_ersfd_common.c (the variable table, parameters, message text); none of them calls
+ * back.
  */
 #include "gcs_ersfd_internal.h"
 
@@ -11,79 +14,6 @@
 #include <string.h>
 
 #include "gcs_config.h"
-
-/* ------------------------------------------------------------------ variables (read-only tables) */
-typedef struct {
-    const char* name;
-    unsigned char type, causality, slot;
-} VarInfo;
-
-#define RING_OUT_VARS(side, base)                                                                           \
-    {"ring_" side "_0", GCS_T_REAL, GCS_C_OUTPUT, base}, {"ring_" side "_1", GCS_T_REAL, GCS_C_OUTPUT, base + 1}, \
-        {"ring_" side "_2", GCS_T_REAL, GCS_C_OUTPUT, base + 2}, {"ring_" side "_3", GCS_T_REAL, GCS_C_OUTPUT, base + 3}, \
-        {"ring_" side "_4", GCS_T_REAL, GCS_C_OUTPUT, base + 4}, {"ring_" side "_5", GCS_T_REAL, GCS_C_OUTPUT, base + 5}, \
-        {"ring_" side "_6", GCS_T_REAL, GCS_C_OUTPUT, base + 6}, {"ring_" side "_7", GCS_T_REAL, GCS_C_OUTPUT, base + 7}
-
-static const VarInfo VARS[GCS_N_VR] = {
-    {"x", GCS_T_REAL, GCS_C_INPUT, 0},
-    {"y", GCS_T_REAL, GCS_C_INPUT, 1},
-    {"vx", GCS_T_REAL, GCS_C_INPUT, 2},
-    {"vy", GCS_T_REAL, GCS_C_INPUT, 3},
-    {"L", GCS_T_REAL, GCS_C_PARAMETER, 4},
-    {"mu", GCS_T_REAL, GCS_C_PARAMETER, 5},
-    {"h_boss", GCS_T_REAL, GCS_C_PARAMETER, 6},
-    {"c1", GCS_T_REAL, GCS_C_PARAMETER, 7},
-    {"c2", GCS_T_REAL, GCS_C_PARAMETER, 8},
-    {"boss_width", GCS_T_REAL, GCS_C_PARAMETER, 9},
-    {"Rj", GCS_T_REAL, GCS_C_PARAMETER, 10},
-    {"t", GCS_T_REAL, GCS_C_PARAMETER, 11},
-    {"E", GCS_T_REAL, GCS_C_PARAMETER, 12},
-    {"theta0", GCS_T_REAL, GCS_C_PARAMETER, 13},
-    {"eps_limit", GCS_T_REAL, GCS_C_PARAMETER, 14},
-    {"n_boss", GCS_T_INTEGER, GCS_C_PARAMETER, 0},
-    {"n_theta", GCS_T_INTEGER, GCS_C_PARAMETER, 1},
-    {"n_z", GCS_T_INTEGER, GCS_C_PARAMETER, 2},
-    {"model", GCS_T_STRING, GCS_C_PARAMETER, 0},
-    {"backend", GCS_T_STRING, GCS_C_PARAMETER, 1},
-    {"film", GCS_T_STRING, GCS_C_PARAMETER, 2},
-    {"journal_force", GCS_T_STRING, GCS_C_PARAMETER, 3},
-    {"contact", GCS_T_STRING, GCS_C_PARAMETER, 4},
-    {"feed_holes", GCS_T_STRING, GCS_C_PARAMETER, 5},
-    {"Fx", GCS_T_REAL, GCS_C_OUTPUT, 24},
-    {"Fy", GCS_T_REAL, GCS_C_OUTPUT, 25},
-    {"eps", GCS_T_REAL, GCS_C_OUTPUT, 26},
-    {"beta", GCS_T_REAL, GCS_C_OUTPUT, 27},
-    {"h_min", GCS_T_REAL, GCS_C_OUTPUT, 28},
-    {"p_max_inner", GCS_T_REAL, GCS_C_OUTPUT, 29},
-    {"p_max_outer", GCS_T_REAL, GCS_C_OUTPUT, 30},
-    {"Fx_outer", GCS_T_REAL, GCS_C_OUTPUT, 31},
-    {"Fy_outer", GCS_T_REAL, GCS_C_OUTPUT, 32},
-    {"ring", GCS_T_STRING, GCS_C_PARAMETER, 6},
-    {"k_contact", GCS_T_REAL, GCS_C_PARAMETER, 34},
-    {"interference", GCS_T_REAL, GCS_C_PARAMETER, 35},
-    {"n_per", GCS_T_INTEGER, GCS_C_PARAMETER, 3},
-    {"ring_inertia", GCS_T_BOOLEAN, GCS_C_PARAMETER, GCS_BOOL_RING_INERTIA},
-    {"ring_inputs_at_step_end", GCS_T_BOOLEAN, GCS_C_PARAMETER, GCS_BOOL_STEP_END},
-    RING_OUT_VARS("in", 39),
-    RING_OUT_VARS("out", 47),
-    {"ring_max_step", GCS_T_REAL, GCS_C_PARAMETER, 55},
-    {"?", GCS_T_NONE, GCS_C_INPUT, 0}, /* the Python FMU's surrogate_file: no variable here */
-    {"saturated", GCS_T_BOOLEAN, GCS_C_OUTPUT, GCS_BOOL_SATURATED},
-    {"time", GCS_T_REAL, GCS_C_INDEPENDENT, 58},
-};
-
-/* Start values and allowed values of the parameters: generated into gcs_config.h from the Python slave's
- * tables (ersfd_damper_slave.REAL_PARAMS, INT_PARAMS, STRING_PARAMS), so both FMUs start alike. */
-static const double REAL_START[GCS_N_REAL_PARAMS] = {GCS_REAL_START_VALUES};
-static const int32_t INT_START[GCS_N_INT_PARAMS] = {GCS_INT_START_VALUES};
-static const char* const STRING_START[GCS_N_STRING_PARAMS] = {GCS_STRING_START_VALUES};
-static const int32_t BOOL_START[GCS_N_BOOL_PARAMS] = {GCS_BOOL_START_VALUES};
-
-GcsType gcs_var_type(unsigned vr) { return vr < GCS_N_VR ? (GcsType)VARS[vr].type : GCS_T_NONE; }
-GcsCausality gcs_var_causality(unsigned vr) { return vr < GCS_N_VR ? (GcsCausality)VARS[vr].causality : GCS_C_INPUT; }
-const char* gcs_var_name(unsigned vr) { return vr < GCS_N_VR ? VARS[vr].name : "?"; }
-int gcs_var_slot(unsigned vr) { return vr < GCS_N_VR ? (int)VARS[vr].slot : 0; }
-unsigned gcs_string_vr(int i) { return i < 6 ? (unsigned)(GCS_VR_MODEL + i) : (unsigned)GCS_VR_RING; }
 
 static const char* category_of(GcsStatus s) {
     switch (s) {
@@ -101,29 +31,7 @@ void gcs_damper_log(GcsDamper* d, GcsStatus status, const char* message) {
 
 const char* gcs_damper_instance_name(const GcsDamper* d) { return d->instance; }
 
-void gcs_i_copy_string(char* dst, size_t cap, const char* src) {
-    size_t n = src ? strlen(src) : 0;
-    if (n >= cap) n = cap - 1;
-    if (n) memcpy(dst, src, n);
-    dst[n] = '\0';
-}
-
-static void start_values(GcsValues* v) {
-    unsigned vr;
-    int r = 0, k = 0, b = 0, i;
-    memset(v, 0, sizeof *v);
-    for (vr = 0; vr < GCS_N_VR; ++vr) { /* the generated start values are in value-reference order */
-        if (VARS[vr].causality != GCS_C_PARAMETER) continue;
-        if (VARS[vr].type == GCS_T_REAL) v->real[vr] = REAL_START[r++];
-        else if (VARS[vr].type == GCS_T_INTEGER) v->integer[VARS[vr].slot] = INT_START[k++];
-        else if (VARS[vr].type == GCS_T_BOOLEAN) v->boolean[VARS[vr].slot] = BOOL_START[b++];
-    }
-    for (i = 0; i < GCS_N_STRING_PARAMS; ++i) gcs_i_copy_string(v->string[i], GCS_STRING_MAX, STRING_START[i]);
-    /* the centred journal at rest: zero force and pressure, h_min = min(c1, c2) of the start values */
-    v->real[GCS_VR_H_MIN] = GCS_H_MIN_START;
-}
-
-void gcs_i_unload(GcsDamper* d) {
+static void unload(GcsDamper* d) {
     if (d->model) d->host.release(d->host.env, d->model);
     if (d->geo) d->host.release(d->host.env, d->geo);
     if (d->work) d->host.release(d->host.env, d->work);
@@ -151,19 +59,19 @@ GcsDamper* gcs_damper_new(const GcsHost* host, const char* instance_name, const 
     d->host = *host;
     gcs_i_copy_string(d->instance, sizeof d->instance, instance_name);
     gcs_i_copy_string(d->resources, sizeof d->resources, resource_dir);
-    start_values(&d->v);
+    gcs_i_start_values(&d->v);
     return d;
 }
 
 void gcs_damper_free(GcsDamper* d) {
     if (!d) return;
-    gcs_i_unload(d);
+    unload(d);
     d->host.release(d->host.env, d);
 }
 
 void gcs_damper_reset(GcsDamper* d) {
-    gcs_i_unload(d);
-    start_values(&d->v);
+    unload(d);
+    gcs_i_start_values(&d->v);
 }
 
 GcsValues* gcs_damper_values(GcsDamper* d) { return &d->v; }
@@ -178,45 +86,6 @@ int gcs_damper_set_string(GcsDamper* d, unsigned vr, const char* value) {
     }
     gcs_i_copy_string(d->v.string[gcs_var_slot(vr)], GCS_STRING_MAX, s);
     return 1;
-}
-
-/* ------------------------------------------------------------------ formatting as Python's repr */
-static void repr_double(char* buf, size_t cap, double v) {
-    int p;
-    if (isnan(v)) {
-        gcs_i_copy_string(buf, cap, "nan");
-        return;
-    }
-    if (isinf(v)) {
-        gcs_i_copy_string(buf, cap, v > 0 ? "inf" : "-inf");
-        return;
-    }
-    for (p = 1; p <= 17; ++p) { /* the shortest %g that reads back to v */
-        snprintf(buf, cap, "%.*g", p, v);
-        if (strtod(buf, NULL) == v) break;
-    }
-    if (!strpbrk(buf, ".en")) { /* 2 -> 2.0 */
-        size_t n = strlen(buf);
-        if (n + 2 < cap) memcpy(buf + n, ".0", 3);
-    }
-}
-
-/* Append printf-style text to d->msg (truncating safely). */
-void gcs_i_append(GcsDamper* d, const char* text) {
-    size_t n = strlen(d->msg);
-    if (n + 1 < sizeof d->msg) gcs_i_copy_string(d->msg + n, sizeof d->msg - n, text);
-}
-
-void gcs_i_append_value(GcsDamper* d, double v) {
-    char num[40];
-    repr_double(num, sizeof num, v);
-    gcs_i_append(d, num);
-}
-
-void gcs_i_append_quoted(GcsDamper* d, const char* s) {
-    gcs_i_append(d, "'");
-    gcs_i_append(d, s);
-    gcs_i_append(d, "'");
 }
 
 /* ------------------------------------------------------------------ evaluation */
@@ -369,8 +238,18 @@ static void log_problem(GcsDamper* d, const char* where, GcsStatus status) {
 /* Load what the parameters ask for: the packed elastic ring (ring = "elastic") or the surrogate. */
 static int choose(GcsDamper* d) {
     if (!gcs_i_check_common(d)) return 0;
-    if (strcmp(gcs_i_sparam(&d->v, GCS_VR_RING), "elastic") == 0) return gcs_i_choose_ring(d);
-    return gcs_i_choose_surrogate(d);
+    if (strcmp(gcs_i_sparam(&d->v, GCS_VR_RING), "elastic") != 0) {
+        if (gcs_i_choose_surrogate(d)) return 1;
+    } else if (gcs_i_choose_ring(d)) {
+        if (strcmp(gcs_i_sparam(&d->v, GCS_VR_BACKEND), "auto") == 0) {
+            char text[GCS_NAME_MAX + 200];
+            snprintf(text, sizeof text, "%s: ring = 'elastic' has no surrogate yet: the full model is used", d->instance);
+            gcs_damper_log(d, GCS_WARNING, text);
+        }
+        return 1;
+    }
+    unload(d); /* what a library allocated before it failed */
+    return 0;
 }
 
 /* The elastic ring at rest in static equilibrium with the journal at the start inputs
@@ -391,7 +270,7 @@ static GcsStatus start_ring(GcsDamper* d) {
 GcsStatus gcs_damper_initialize(GcsDamper* d) {
     GcsStatus s;
     if (!d->loaded || !gcs_i_params_equal(&d->loaded_for, &d->v)) {
-        gcs_i_unload(d);
+        unload(d);
         if (!choose(d)) {
             gcs_i_append(d, " (the instance cannot step with these parameters)");
             log_problem(d, "initialisation", GCS_ERROR);
@@ -432,7 +311,7 @@ static GcsStatus step_ring(GcsDamper* d, double h) {
     rs = gcs_ring_advance(&d->ring, d->ring_z, h, &J, d->v.real[GCS_VR_RING_MAX_STEP]);
     if (rs != GCS_RING_OK) {
         char num[40];
-        repr_double(num, sizeof num, h);
+        gcs_i_repr_double(num, sizeof num, h);
         d->msg[0] = '\0';
         if (rs == GCS_RING_CONTACT) {
             gcs_i_append(d, "contact during the ring's step of ");
@@ -487,7 +366,7 @@ GcsStatus gcs_damper_restore(GcsDamper* d, const GcsValues* state, int initializ
     d->v = *state;
     d->stale = 1; /* a state saved between a set and a get holds outputs of older inputs */
     if (initialized && !(d->loaded && gcs_i_params_equal(&d->loaded_for, &d->v))) {
-        gcs_i_unload(d);
+        unload(d);
         if (!choose(d)) {
             gcs_i_append(d, " (restored FMU state)");
             log_problem(d, "setFMUstate", GCS_ERROR);
@@ -543,7 +422,7 @@ void gcs_state_serialize(const GcsValues* s, const char* token, unsigned char* b
     p += 4;
     for (i = 0; i < GCS_RING_STATE_MAX; ++i) p = put_double(p, s->ring_d[i]);
     for (i = 0; i < 4; ++i) p = put_double(p, s->u_prev[i]);
-    put_u32(p, gcs_i_crc32_update(0u, b, (size_t)(p - b)));
+    put_u32(p, gcs_res_crc32(0u, b, (size_t)(p - b)));
 }
 
 const char* gcs_state_deserialize(const unsigned char* b, size_t size, const char* token, GcsValues* s) {
@@ -551,26 +430,26 @@ const char* gcs_state_deserialize(const unsigned char* b, size_t size, const cha
     char tok[GCS_TOKEN_BYTES];
     int i;
     if (size < 16 || memcmp(b, GCS_STATE_MAGIC, 8) != 0) return "not a serialised ErsfdDamperStandalone state";
-    if (gcs_i_le_u32(b + 8) != GCS_STATE_VERSION) return "serialised state of another format version";
-    if (size != GCS_STATE_SIZE || gcs_i_le_u32(b + 12) != GCS_STATE_PAYLOAD) return "serialised state of the wrong size";
-    if (gcs_i_le_u32(b + GCS_STATE_SIZE - 4) != gcs_i_crc32_update(0u, b, GCS_STATE_SIZE - 4))
+    if (gcs_res_le_u32(b + 8) != GCS_STATE_VERSION) return "serialised state of another format version";
+    if (size != GCS_STATE_SIZE || gcs_res_le_u32(b + 12) != GCS_STATE_PAYLOAD) return "serialised state of the wrong size";
+    if (gcs_res_le_u32(b + GCS_STATE_SIZE - 4) != gcs_res_crc32(0u, b, GCS_STATE_SIZE - 4))
         return "serialised state is corrupt (checksum mismatch)";
     memcpy(tok, b + 16, GCS_TOKEN_BYTES);
     tok[GCS_TOKEN_BYTES - 1] = '\0';
     if (strcmp(tok, token) != 0) return "serialised state of another FMU (instantiation token differs)";
     p += 16 + GCS_TOKEN_BYTES;
     memset(s, 0, sizeof *s);
-    for (i = 0; i < GCS_N_VR; ++i, p += 8) s->real[i] = gcs_i_le_double(p);
-    for (i = 0; i < GCS_N_INT_PARAMS; ++i, p += 4) s->integer[i] = (int32_t)gcs_i_le_u32(p);
+    for (i = 0; i < GCS_N_VR; ++i, p += 8) s->real[i] = gcs_res_le_double(p);
+    for (i = 0; i < GCS_N_INT_PARAMS; ++i, p += 4) s->integer[i] = (int32_t)gcs_res_le_u32(p);
     for (i = 0; i < GCS_N_STRING_PARAMS; ++i, p += GCS_STRING_MAX) {
         if (p[GCS_STRING_MAX - 1] != '\0') return "serialised state holds an unterminated string";
         memcpy(s->string[i], p, GCS_STRING_MAX);
     }
-    for (i = 0; i < GCS_N_BOOLEANS; ++i, p += 4) s->boolean[i] = (int32_t)gcs_i_le_u32(p) != 0;
-    s->ring_n = (int32_t)gcs_i_le_u32(p);
+    for (i = 0; i < GCS_N_BOOLEANS; ++i, p += 4) s->boolean[i] = (int32_t)gcs_res_le_u32(p) != 0;
+    s->ring_n = (int32_t)gcs_res_le_u32(p);
     p += 4;
     if (s->ring_n < 0 || s->ring_n > GCS_RING_STATE_MAX) return "serialised state holds a ring state of a wrong size";
-    for (i = 0; i < GCS_RING_STATE_MAX; ++i, p += 8) s->ring_d[i] = gcs_i_le_double(p);
-    for (i = 0; i < 4; ++i, p += 8) s->u_prev[i] = gcs_i_le_double(p);
+    for (i = 0; i < GCS_RING_STATE_MAX; ++i, p += 8) s->ring_d[i] = gcs_res_le_double(p);
+    for (i = 0; i < 4; ++i, p += 8) s->u_prev[i] = gcs_res_le_double(p);
     return NULL;
 }

@@ -1,21 +1,21 @@
-/* Internals of the standalone damper instance shared by gcs_ersfd_damper.c (the instance, evaluation, FMU
- * state) and gcs_ersfd_library.c (the surrogates in the FMU's resources). Not part of any interface: the
- * FMI wrappers use gcs_ersfd_damper.h only. */
+/* Internals of the standalone damper shared by gcs_ersfd_damper.c (the instance, evaluation, FMU state), the
+ * libraries gcs_ersfd_library.c (the surrogates in the FMU's resources) and gcs_ersfd_ring_library.c (the
+ * packed elastic rings), and gcs_ersfd_common.c below them all. Calls go one way: the instance calls the
+ * libraries, the libraries the resource reader (gcs_ersfd_resource.h) and the kernels, and each of them
+ * gcs_ersfd_common.c. Not part of any interface: the FMI core uses gcs_ersfd_damper.h only. */
 #ifndef GCS_ERSFD_INTERNAL_H
 #define GCS_ERSFD_INTERNAL_H
 
 #include <stdint.h>
 
 #include "gcs_ersfd_damper.h"
+#include "gcs_ersfd_resource.h"
 #include "gcs_ersfd_ring.h"
 
 #define GCS_SUR_MAGIC "GCSSUR1"
 #define GCS_SUR_VERSION 1u
 #define GCS_SUR_HEADER 144
 #define GCS_N_META 15
-#define GCS_MAX_CANDIDATES 4096 /* surrogates read from the index at most */
-#define GCS_NAME_MAX 128
-#define GCS_PATH_MAX 4096
 #define GCS_MSG_MAX 4096
 
 
@@ -53,31 +53,27 @@ struct GcsDamper {
     char msg[GCS_MSG_MAX];
 };
 
-/* shared helpers (gcs_ersfd_damper.c) */
+/* the bottom (gcs_ersfd_common.c): start values, text of messages into d->msg, parameters */
+void gcs_i_start_values(GcsValues* v);
 void gcs_i_copy_string(char* dst, size_t cap, const char* src);
+/* v as Python's repr (the shortest text that reads back to v; 2 -> "2.0") */
+void gcs_i_repr_double(char* buf, size_t cap, double v);
 void gcs_i_append(GcsDamper* d, const char* text);
 void gcs_i_append_value(GcsDamper* d, double v);
 void gcs_i_append_quoted(GcsDamper* d, const char* s);
-void gcs_i_unload(GcsDamper* d);
-
-/* the surrogate library (gcs_ersfd_library.c) */
 const char* gcs_i_sparam(const GcsValues* v, unsigned vr);
 /* The ERSFDParams and grid requested (L, mu, h_boss, c1, c2, boss_width, Rj, t, E, theta0, eps_limit, n_boss,
  * n_theta, n_z; c1, c2 and the grid resolved) into meta[14]. */
 void gcs_i_wanted_meta(const GcsValues* v, double* meta);
-void gcs_i_resource_path(const GcsDamper* d, const char* name, char* out, size_t cap);
+int gcs_i_params_equal(const GcsValues* a, const GcsValues* b);
 /* Check the parameters the surrogates and the rings share (allowed String values, c1, c2, ring_max_step);
  * 0 with the reason in d->msg. */
 int gcs_i_check_common(GcsDamper* d);
-int gcs_i_params_equal(const GcsValues* a, const GcsValues* b);
-/* Check the parameters and load the surrogate trained for them; 0 with the reason in d->msg. */
+
+/* the libraries: check the parameters and load the surrogate trained for them (gcs_ersfd_library.c) or the
+ * elastic ring packed for them (gcs_ersfd_ring_library.c); 0 with the reason in d->msg, and whatever was
+ * allocated left for the caller to free (gcs_damper_reset frees it) */
 int gcs_i_choose_surrogate(GcsDamper* d);
-/* the packed elastic rings (gcs_ersfd_ring_library.c): check the ring's parameters and load the ring
- * packed for them; 0 with the reason in d->msg */
 int gcs_i_choose_ring(GcsDamper* d);
-uint32_t gcs_i_crc32_update(uint32_t crc, const unsigned char* p, size_t n);
-uint32_t gcs_i_le_u32(const unsigned char* p);
-uint64_t gcs_i_le_u64(const unsigned char* p);
-double gcs_i_le_double(const unsigned char* p);
 
 #endif

@@ -33,61 +33,18 @@
 #define RING_INDEX "rings.txt"
 #define RING_MATCHED 15 /* meta entries an instance must match: the ERSFDParams, the grid, n_per */
 
-typedef struct {
-    char name[GCS_NAME_MAX];
-    double meta[RING_N_META];
-    char film[16];
-    char feed_holes[16];
-    uint64_t n_packed, n_extra;
-} RingFile;
+/* A ring file's identity (from its header): n_a doubles of the packed ring, n_b of the extra block. */
+typedef GcsResFile RingFile;
+
+/* The .gcsring format. */
+static const GcsFormat FORMAT = {RING_MAGIC, RING_VERSION, RING_N_META, RING_HEADER, RING_INDEX, "elastic ring",
+                                 ".gcsring elastic ring file", "ring file format", GCS_RING_HEADER,
+                                 GCS_RING_EXTRA_HEADER};
 
 static const char* const NAMES[RING_MATCHED] = {"L", "mu", "h_boss", "c1", "c2", "boss_width", "Rj", "t", "E",
                                                 "theta0", "eps_limit", "n_boss", "n_theta", "n_z", "n_per"};
 /* The order of the Python FMU's messages (ERSFDParams fields, feed_holes = -1), then the grid and n_per. */
 static const int ORDER[13] = {0, 1, 2, 3, 4, 11, 5, 6, 7, 8, 9, -1, 10};
-
-static int read_ring_header(GcsDamper* d, FILE* f, RingFile* c, uint32_t* checksum) {
-    unsigned char head[RING_HEADER], meta[8 * RING_N_META];
-    int i;
-    if (fread(head, 1, sizeof head, f) != sizeof head || memcmp(head, RING_MAGIC, 8) != 0) {
-        snprintf(d->msg, sizeof d->msg, "resource %s is not a .gcsring elastic ring file (bad magic)", c->name);
-        return 0;
-    }
-    if (gcs_i_le_u32(head + 8) != RING_VERSION || gcs_i_le_u32(head + 12) != RING_N_META) {
-        snprintf(d->msg, sizeof d->msg,
-                 "resource %s has ring file format %u with %u meta values; this binary reads format %u with %d "
-                 "(rebuild the FMU: gearcosim build-fmus --force)",
-                 c->name, (unsigned)gcs_i_le_u32(head + 8), (unsigned)gcs_i_le_u32(head + 12), RING_VERSION, RING_N_META);
-        return 0;
-    }
-    if (fread(meta, 1, sizeof meta, f) != sizeof meta) {
-        snprintf(d->msg, sizeof d->msg, "resource %s is truncated (meta block)", c->name);
-        return 0;
-    }
-    c->n_packed = gcs_i_le_u64(head + 16);
-    c->n_extra = gcs_i_le_u64(head + 24);
-    memcpy(c->film, head + 32, 16);
-    c->film[15] = '\0';
-    memcpy(c->feed_holes, head + 48, 16);
-    c->feed_holes[15] = '\0';
-    for (i = 0; i < RING_N_META; ++i) c->meta[i] = gcs_i_le_double(meta + 8 * i);
-    *checksum = gcs_i_crc32_update(gcs_i_crc32_update(0u, head, sizeof head), meta, sizeof meta);
-    return 1;
-}
-
-static int read_doubles(FILE* f, double* dst, uint64_t n, uint32_t* checksum) {
-    unsigned char buf[8 * 512];
-    uint64_t done = 0;
-    while (done < n) {
-        const size_t chunk = (size_t)((n - done) < 512 ? (n - done) : 512);
-        size_t i;
-        if (fread(buf, 8, chunk, f) != chunk) return 0;
-        *checksum = gcs_i_crc32_update(*checksum, buf, 8 * chunk);
-        for (i = 0; i < chunk; ++i) dst[done + i] = gcs_i_le_double(buf + 8 * i);
-        done += chunk;
-    }
-    return 1;
-}
 
 /* Differences between a ring file and the request (wanted: RING_MATCHED values); appended to d->msg with
  * describe (as "name: file v, requested w"), or as "name=w" with suggest (the build option's value). */
@@ -144,45 +101,13 @@ static int refuse_value(GcsDamper* d, const char* text_before, double v, const c
     return 0;
 }
 
-/* Load the arrays of the chosen file (re-opened), checked; 0 with d->msg on failure. */
+/* Load the arrays of the chosen file, checked; 0 with d->msg on failure (the caller unloads). */
 static int load_ring(GcsDamper* d, const RingFile* c) {
-    char path[GCS_PATH_MAX + GCS_NAME_MAX];
-    unsigned char tail[4];
-    uint32_t checksum;
-    RingFile again;
     const char* problem;
-    FILE* f;
-    int ok = 0;
-    gcs_i_resource_path(d, c->name, path, sizeof path);
-    f = fopen(path, "rb");
-    if (!f) {
-        snprintf(d->msg, sizeof d->msg, "cannot open the resource file %.2048s", path);
+    if (!gcs_res_load(&FORMAT, d->resources, c, &d->host, &d->ring_data, &d->ring_extra, d->msg, sizeof d->msg))
         return 0;
-    }
-    memcpy(again.name, c->name, sizeof again.name);
-    if (!read_ring_header(d, f, &again, &checksum)) goto done;
-    if (c->n_packed < GCS_RING_HEADER || c->n_packed > 100000000u || c->n_extra < GCS_RING_EXTRA_HEADER ||
-        c->n_extra > 100000000u) {
-        snprintf(d->msg, sizeof d->msg, "resource %s declares array sizes out of range", c->name);
-        goto done;
-    }
-    d->n_ring_data = (size_t)c->n_packed;
-    d->n_ring_extra = (size_t)c->n_extra;
-    d->ring_data = (double*)d->host.alloc(d->host.env, d->n_ring_data, sizeof(double));
-    d->ring_extra = (double*)d->host.alloc(d->host.env, d->n_ring_extra, sizeof(double));
-    if (!d->ring_data || !d->ring_extra) {
-        snprintf(d->msg, sizeof d->msg, "out of memory loading %s", c->name);
-        goto done;
-    }
-    if (!read_doubles(f, d->ring_data, c->n_packed, &checksum) || !read_doubles(f, d->ring_extra, c->n_extra, &checksum) ||
-        fread(tail, 1, 4, f) != 4) {
-        snprintf(d->msg, sizeof d->msg, "resource %s is truncated", c->name);
-        goto done;
-    }
-    if (gcs_i_le_u32(tail) != checksum) {
-        snprintf(d->msg, sizeof d->msg, "resource %s is corrupt (checksum mismatch)", c->name);
-        goto done;
-    }
+    d->n_ring_data = (size_t)c->n_a;
+    d->n_ring_extra = (size_t)c->n_b;
     problem = gcs_ring_problem(d->ring_data, d->n_ring_data, d->ring_extra, d->n_ring_extra);
     if (!problem && (d->ring_data[GCS_RH_C1] != c->meta[3] || d->ring_data[GCS_RH_C2] != c->meta[4] ||
                      d->ring_data[GCS_RH_NB] != c->meta[11] || d->ring_data[GCS_RH_EPSLIM] != c->meta[10]))
@@ -191,32 +116,27 @@ static int load_ring(GcsDamper* d, const RingFile* c) {
         problem = "more ring nodes than an FMU state holds (256)";
     if (problem) {
         snprintf(d->msg, sizeof d->msg, "resource %s is not a usable elastic ring: %s", c->name, problem);
-        goto done;
+        return 0;
     }
     d->ring_work = (double*)d->host.alloc(d->host.env, gcs_ring_work_size(d->ring_data, d->ring_extra), sizeof(double));
     if (!d->ring_work) {
         snprintf(d->msg, sizeof d->msg, "out of memory loading %s", c->name);
-        goto done;
+        return 0;
     }
     gcs_ring_init(&d->ring, d->ring_data, d->ring_extra, d->ring_work, d->v.real[GCS_VR_K_CONTACT],
                   d->v.real[GCS_VR_INTERFERENCE], strcmp(gcs_i_sparam(&d->v, GCS_VR_CONTACT), "saturate") == 0,
                   strcmp(gcs_i_sparam(&d->v, GCS_VR_JOURNAL_FORCE), "total") == 0);
-    ok = 1;
-done:
-    fclose(f);
-    if (!ok) gcs_i_unload(d);
-    return ok;
+    return 1;
 }
 
 int gcs_i_choose_ring(GcsDamper* d) {
-    char path[GCS_PATH_MAX + GCS_NAME_MAX], line[GCS_NAME_MAX + 2];
     RingFile cand, closest;
     double wanted[RING_MATCHED];
     const char* feed_holes = gcs_i_sparam(&d->v, GCS_VR_FEED_HOLES);
     const double kc = d->v.real[GCS_VR_K_CONTACT], interf = d->v.real[GCS_VR_INTERFERENCE];
     const int n_per = d->v.integer[gcs_var_slot(GCS_VR_N_PER)];
-    int n_cand = 0, best = -1, best_n = 1 << 30, i, j;
-    FILE* idx;
+    int best = -1, best_n = 1 << 30, i, j;
+    GcsResIndex idx;
     d->msg[0] = '\0';
     /* as ersfd_damper_slave.make_damper, ElasticRingParams and ElasticERSFD check them */
     if (strcmp(gcs_i_sparam(&d->v, GCS_VR_MODEL), "flsfd") == 0) {
@@ -248,47 +168,19 @@ int gcs_i_choose_ring(GcsDamper* d) {
     }
     gcs_i_wanted_meta(&d->v, wanted);
     wanted[14] = (double)n_per;
-    gcs_i_resource_path(d, RING_INDEX, path, sizeof path);
-    idx = fopen(path, "r");
-    if (!idx) {
-        snprintf(d->msg, sizeof d->msg, "cannot open the elastic ring index %.2048s (is the FMU's resources folder there?)",
-                 path);
-        return 0;
-    }
-    while (n_cand < GCS_MAX_CANDIDATES && fgets(line, sizeof line, idx)) {
-        char* s = line;
-        size_t n;
-        FILE* f;
-        uint32_t checksum;
-        while (*s == ' ' || *s == '\t') ++s;
-        n = strlen(s);
-        while (n && (s[n - 1] == '\n' || s[n - 1] == '\r' || s[n - 1] == ' ')) s[--n] = '\0';
-        if (!n || s[0] == '#') continue;
-        gcs_i_copy_string(cand.name, GCS_NAME_MAX, s);
-        gcs_i_resource_path(d, s, path, sizeof path);
-        f = fopen(path, "rb");
-        if (!f) {
-            fclose(idx);
-            snprintf(d->msg, sizeof d->msg, "the elastic ring index lists %.2048s, which cannot be opened", path);
-            return 0;
-        }
-        i = read_ring_header(d, f, &cand, &checksum);
-        fclose(f);
-        if (!i) {
-            fclose(idx);
-            return 0;
-        }
+    if (!gcs_res_open(&idx, &FORMAT, d->resources, d->msg, sizeof d->msg)) return 0;
+    while ((i = gcs_res_next(&idx, &cand)) > 0) {
         j = differences(d, &cand, wanted, feed_holes, 0, 0);
         if (cand.meta[16] != 1.0 || strcmp(cand.film, "2pi") != 0) j += 100; /* not a ring this binary steps */
         if (j < best_n) {
             best_n = j;
-            best = n_cand;
+            best = idx.n - 1;
             closest = cand;
         }
-        ++n_cand;
         if (j == 0) break;
     }
-    fclose(idx);
+    gcs_res_close(&idx);
+    if (i < 0) return 0;
     if (best >= 0 && best_n == 0) {
         if (!load_ring(d, &closest)) return 0;
         gcs_i_copy_string(d->loaded_name, sizeof d->loaded_name, closest.name);
@@ -297,15 +189,10 @@ int gcs_i_choose_ring(GcsDamper* d) {
         d->elastic = 1;
         d->c1 = closest.meta[3];
         d->saturate = d->ring.saturate;
-        if (strcmp(gcs_i_sparam(&d->v, GCS_VR_BACKEND), "auto") == 0) {
-            char text[GCS_NAME_MAX + 200];
-            snprintf(text, sizeof text, "%s: ring = 'elastic' has no surrogate yet: the full model is used", d->instance);
-            gcs_damper_log(d, GCS_WARNING, text);
-        }
         return 1;
     }
     snprintf(d->msg, sizeof d->msg, "no packed elastic ring for these damper settings in this FMU's resources (%d "
-             "shipped)", n_cand);
+             "shipped)", idx.n);
     if (best >= 0) {
         gcs_i_append(d, ". Closest shipped ring ");
         gcs_i_append(d, closest.name);
