@@ -117,6 +117,28 @@ static GcsStatus non_finite(GcsDamper* d, const double* out) {
     return GCS_ERROR;
 }
 
+/* The film's outputs (Fx .. Fy_outer) and saturated into the values: 1, or 0 with d->msg when an output is
+ * not finite (nothing stored). */
+static int store_outputs(GcsDamper* d, const double* out, int saturated) {
+    int i;
+    if (!isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7] + out[8])) {
+        non_finite(d, out);
+        return 0;
+    }
+    for (i = 0; i < GCS_N_OUTPUTS; ++i) d->v.real[GCS_VR_FX + i] = out[i];
+    d->v.boolean[GCS_BOOL_SATURATED] = saturated;
+    return 1;
+}
+
+/* d->msg: "contact or outside the model's domain: inputs x = <x> m, y = <y> m" */
+static void contact_at(GcsDamper* d, double x, double y) {
+    d->msg[0] = '\0';
+    gcs_i_append(d, "contact or outside the model's domain: inputs x = ");
+    gcs_i_append_value(d, x);
+    gcs_i_append(d, " m, y = ");
+    gcs_i_append_value(d, y);
+}
+
 /* The kinematic ring's deflections at the bosses (ersfd_damper_slave._boss_outputs): max(0, x cos + y sin)
  * at inner boss k (theta0 + 2 pi k / n_boss), 0 at the outer ones. */
 static void kinematic_boss_outputs(GcsDamper* d) {
@@ -141,17 +163,12 @@ static GcsStatus evaluate_surrogate(GcsDamper* d) {
     const double vx = d->v.real[GCS_VR_VX], vy = d->v.real[GCS_VR_VY];
     GcsSurrogateResult r;
     double out[GCS_N_OUTPUTS];
-    int i;
     if (!isfinite(x + y + vx + vy) && bad_input(d) != GCS_OK) return GCS_ERROR; /* a finite sum: all finite */
     if (!d->saturate) {
         const double eps = hypot(x, y) / d->c1;
         if (eps > d->eps_max) {
             char num[40];
-            d->msg[0] = '\0';
-            gcs_i_append(d, "contact or outside the model's domain: inputs x = ");
-            gcs_i_append_value(d, x);
-            gcs_i_append(d, " m, y = ");
-            gcs_i_append_value(d, y);
+            contact_at(d, x, y);
             snprintf(num, sizeof num, "%.6g", eps);
             gcs_i_append(d, " m (journal at eps = e/c1 = ");
             gcs_i_append(d, num);
@@ -171,10 +188,7 @@ static GcsStatus evaluate_surrogate(GcsDamper* d) {
     out[6] = r.p_max_outer;
     out[7] = r.Fx_outer;
     out[8] = r.Fy_outer;
-    if (!isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7] + out[8]))
-        return non_finite(d, out);
-    for (i = 0; i < GCS_N_OUTPUTS; ++i) d->v.real[GCS_VR_FX + i] = out[i];
-    d->v.boolean[GCS_BOOL_SATURATED] = r.saturated != 0.0;
+    if (!store_outputs(d, out, r.saturated != 0.0)) return GCS_ERROR;
     kinematic_boss_outputs(d);
     d->stale = 0;
     return GCS_OK;
@@ -194,11 +208,7 @@ static GcsStatus evaluate_ring(GcsDamper* d, const double* z) {
         return GCS_ERROR;
     }
     if (gcs_ring_rate(&d->ring, x, y, vx, vy, z, d->ring.k1, NULL, &r) != GCS_RING_OK) {
-        d->msg[0] = '\0';
-        gcs_i_append(d, "contact or outside the model's domain: inputs x = ");
-        gcs_i_append_value(d, x);
-        gcs_i_append(d, " m, y = ");
-        gcs_i_append_value(d, y);
+        contact_at(d, x, y);
         gcs_i_append(d, " m (");
         gcs_i_append(d, d->ring.reason);
         gcs_i_append(d, "); a smaller step may help");
@@ -213,10 +223,7 @@ static GcsStatus evaluate_ring(GcsDamper* d, const double* z) {
     out[6] = r.p_max_outer;
     out[7] = r.Fx_outer;
     out[8] = r.Fy_outer;
-    if (!isfinite(out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7] + out[8]))
-        return non_finite(d, out);
-    for (i = 0; i < GCS_N_OUTPUTS; ++i) d->v.real[GCS_VR_FX + i] = out[i];
-    d->v.boolean[GCS_BOOL_SATURATED] = r.saturated;
+    if (!store_outputs(d, out, r.saturated)) return GCS_ERROR;
     n = d->ring.nb < GCS_N_BOSS_OUTPUTS ? d->ring.nb : GCS_N_BOSS_OUTPUTS;
     for (i = 0; i < GCS_N_BOSS_OUTPUTS; ++i) {
         d->v.real[GCS_VR_RING_IN0 + i] = i < n ? z[(int)d->ring.inner[i]] : 0.0;
@@ -235,12 +242,20 @@ static void log_problem(GcsDamper* d, const char* where, GcsStatus status) {
     gcs_damper_log(d, status, text);
 }
 
+/* A library loaded what the parameters ask for: 1. */
+static int loaded(GcsDamper* d) {
+    d->loaded_for = d->v;
+    d->loaded = 1;
+    return 1;
+}
+
 /* Load what the parameters ask for: the packed elastic ring (ring = "elastic") or the surrogate. */
 static int choose(GcsDamper* d) {
     if (!gcs_i_check_common(d)) return 0;
     if (strcmp(gcs_i_sparam(&d->v, GCS_VR_RING), "elastic") != 0) {
-        if (gcs_i_choose_surrogate(d)) return 1;
+        if (gcs_i_choose_surrogate(d)) return loaded(d);
     } else if (gcs_i_choose_ring(d)) {
+        loaded(d);
         if (strcmp(gcs_i_sparam(&d->v, GCS_VR_BACKEND), "auto") == 0) {
             char text[GCS_NAME_MAX + 200];
             snprintf(text, sizeof text, "%s: ring = 'elastic' has no surrogate yet: the full model is used", d->instance);

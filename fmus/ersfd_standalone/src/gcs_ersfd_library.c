@@ -54,6 +54,16 @@ static const char* const META_NAMES[GCS_N_META] = {"L", "mu", "h_boss", "c1", "c
                                                    "E", "theta0", "eps_limit", "n_boss", "n_theta", "n_z",
                                                    "eps_max"};
 
+/* "[; ]<name>: file '<file>', requested '<requested>'" appended to d->msg (n: differences before it). */
+static void describe_text(GcsDamper* d, int n, const char* name, const char* file, const char* requested) {
+    gcs_i_append(d, n ? "; " : "");
+    gcs_i_append(d, name);
+    gcs_i_append(d, ": file ");
+    gcs_i_append_quoted(d, file);
+    gcs_i_append(d, ", requested ");
+    gcs_i_append_quoted(d, requested);
+}
+
 /* Number of differences between a candidate and the request; with describe, appended to d->msg. */
 static int differences(GcsDamper* d, const Candidate* c, const Wanted* w, int describe) {
     int n = 0, k;
@@ -61,13 +71,7 @@ static int differences(GcsDamper* d, const Candidate* c, const Wanted* w, int de
         const int i = DIFF_ORDER[k];
         if (i < 0) {
             if (strcmp(c->feed_holes, w->feed_holes) != 0) {
-                if (describe) {
-                    gcs_i_append(d, n ? "; " : "");
-                    gcs_i_append(d, "feed_holes: file ");
-                    gcs_i_append_quoted(d, c->feed_holes);
-                    gcs_i_append(d, ", requested ");
-                    gcs_i_append_quoted(d, w->feed_holes);
-                }
+                if (describe) describe_text(d, n, "feed_holes", c->feed_holes, w->feed_holes);
                 ++n;
             }
         } else if (!(c->meta[i] == w->meta[i])) {
@@ -89,13 +93,7 @@ static int differences(GcsDamper* d, const Candidate* c, const Wanted* w, int de
         }
     }
     if (strcmp(c->film, w->film) != 0) {
-        if (describe) {
-            gcs_i_append(d, n ? "; " : "");
-            gcs_i_append(d, "film: file ");
-            gcs_i_append_quoted(d, c->film);
-            gcs_i_append(d, ", requested ");
-            gcs_i_append_quoted(d, w->film);
-        }
+        if (describe) describe_text(d, n, "film", c->film, w->film);
         ++n;
     }
     if (!(c->meta[12] == w->meta[12] && c->meta[13] == w->meta[13])) {
@@ -150,10 +148,11 @@ static int load_candidate(GcsDamper* d, const Candidate* c) {
     return 1;
 }
 
-/* Check the parameters and load the surrogate trained for them; 0 with the reason in d->msg. */
+/* Check the parameters and load the surrogate trained for them (d->loaded_name: its file); 0 with the reason
+ * in d->msg. */
 int gcs_i_choose_surrogate(GcsDamper* d) {
-    Candidate cand, closest; /* the one read now, the closest so far */
-    int best = -1, best_n = 1 << 30, i, j;
+    Candidate cand;
+    int i;
     Wanted w;
     GcsResIndex idx;
     d->msg[0] = '\0';
@@ -169,22 +168,13 @@ int gcs_i_choose_surrogate(GcsDamper* d) {
     }
     wanted_of(&d->v, &w);
     if (!gcs_res_open(&idx, &FORMAT, d->resources, d->msg, sizeof d->msg)) return 0;
-    while ((i = gcs_res_next(&idx, &cand)) > 0) {
-        j = differences(d, &cand, &w, 0);
-        if (j < best_n) {
-            best_n = j;
-            best = idx.n - 1;
-            closest = cand;
-        }
-        if (j == 0) break;
-    }
+    while ((i = gcs_res_next(&idx, &cand)) > 0)
+        if (gcs_res_closer(&idx, &cand, differences(d, &cand, &w, 0))) break;
     gcs_res_close(&idx);
     if (i < 0) return 0;
-    if (best >= 0 && best_n == 0) {
-        if (!load_candidate(d, &closest)) return 0;
-        gcs_i_copy_string(d->loaded_name, sizeof d->loaded_name, closest.name);
-        d->loaded_for = d->v;
-        d->loaded = 1;
+    if (idx.n_closest == 0) {
+        if (!load_candidate(d, &idx.closest)) return 0;
+        gcs_i_copy_string(d->loaded_name, sizeof d->loaded_name, idx.closest.name);
         d->c1 = d->model[GCS_H_C1];
         d->eps_max = d->model[GCS_H_EPSMAX];
         d->model[GCS_H_TOTAL] = strcmp(gcs_i_sparam(&d->v, GCS_VR_JOURNAL_FORCE), "total") == 0 ? 1.0 : 0.0;
@@ -194,11 +184,11 @@ int gcs_i_choose_surrogate(GcsDamper* d) {
     }
     snprintf(d->msg, sizeof d->msg, "no trained surrogate for these damper settings in this FMU's resources (%d "
              "shipped)", idx.n);
-    if (best >= 0) {
+    if (idx.n_closest > 0) {
         gcs_i_append(d, ". Closest shipped surrogate ");
-        gcs_i_append(d, closest.name);
+        gcs_i_append(d, idx.closest.name);
         gcs_i_append(d, " differs in: ");
-        differences(d, &closest, &w, 1);
+        differences(d, &idx.closest, &w, 1);
     }
     if (strcmp(gcs_i_sparam(&d->v, GCS_VR_BACKEND), "auto") == 0)
         gcs_i_append(d, ". backend 'auto' would fall back to the full model, which the standalone FMU does not contain");

@@ -140,6 +140,7 @@ int gcs_res_open(GcsResIndex* it, const GcsFormat* fmt, const char* dir, char* m
     it->msg = msg;
     it->cap = cap;
     it->n = 0;
+    it->n_closest = -1;
     gcs_res_path(dir, fmt->index, path, sizeof path);
     it->idx = fopen(path, "r");
     if (it->idx) return 1;
@@ -175,6 +176,14 @@ int gcs_res_next(GcsResIndex* it, GcsResFile* file) {
         return 1;
     }
     return 0;
+}
+
+int gcs_res_closer(GcsResIndex* it, const GcsResFile* file, int n) {
+    if (it->n_closest < 0 || n < it->n_closest) {
+        it->closest = *file;
+        it->n_closest = n;
+    }
+    return n == 0;
 }
 
 void gcs_res_close(GcsResIndex* it) {

@@ -61,7 +61,9 @@ typedef struct {
     FILE* idx;
     char* msg;
     size_t cap;
-    int n; /* files read so far */
+    int n;              /* files read so far */
+    GcsResFile closest; /* of those, the closest to the request (gcs_res_closer) */
+    int n_closest;      /* its differences; -1: none */
 } GcsResIndex;
 
 /* 0 with the reason in msg when the index cannot be opened. */
@@ -70,6 +72,10 @@ int gcs_res_open(GcsResIndex* it, const GcsFormat* fmt, const char* dir, char* m
  * with the reason in msg when it cannot be opened or read. */
 int gcs_res_next(GcsResIndex* it, GcsResFile* file);
 void gcs_res_close(GcsResIndex* it);
+
+/* Keep file as the walk's closest if it differs in fewer ways (n) from the request than the closest so far;
+ * 1 when it matches (n == 0: the walk can stop). */
+int gcs_res_closer(GcsResIndex* it, const GcsResFile* file, int n);
 
 /* Read the arrays of file (opened again, its header read again), checked against the sizes its header
  * declared and the CRC-32: 1, or 0 with the reason in msg. *a and *b are set as soon as allocated (from

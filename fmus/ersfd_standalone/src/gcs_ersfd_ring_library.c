@@ -130,12 +130,12 @@ static int load_ring(GcsDamper* d, const RingFile* c) {
 }
 
 int gcs_i_choose_ring(GcsDamper* d) {
-    RingFile cand, closest;
+    RingFile cand;
     double wanted[RING_MATCHED];
     const char* feed_holes = gcs_i_sparam(&d->v, GCS_VR_FEED_HOLES);
     const double kc = d->v.real[GCS_VR_K_CONTACT], interf = d->v.real[GCS_VR_INTERFERENCE];
     const int n_per = d->v.integer[gcs_var_slot(GCS_VR_N_PER)];
-    int best = -1, best_n = 1 << 30, i, j;
+    int i, j;
     GcsResIndex idx;
     d->msg[0] = '\0';
     /* as ersfd_damper_slave.make_damper, ElasticRingParams and ElasticERSFD check them */
@@ -172,34 +172,27 @@ int gcs_i_choose_ring(GcsDamper* d) {
     while ((i = gcs_res_next(&idx, &cand)) > 0) {
         j = differences(d, &cand, wanted, feed_holes, 0, 0);
         if (cand.meta[16] != 1.0 || strcmp(cand.film, "2pi") != 0) j += 100; /* not a ring this binary steps */
-        if (j < best_n) {
-            best_n = j;
-            best = idx.n - 1;
-            closest = cand;
-        }
-        if (j == 0) break;
+        if (gcs_res_closer(&idx, &cand, j)) break;
     }
     gcs_res_close(&idx);
     if (i < 0) return 0;
-    if (best >= 0 && best_n == 0) {
-        if (!load_ring(d, &closest)) return 0;
-        gcs_i_copy_string(d->loaded_name, sizeof d->loaded_name, closest.name);
-        d->loaded_for = d->v;
-        d->loaded = 1;
+    if (idx.n_closest == 0) {
+        if (!load_ring(d, &idx.closest)) return 0;
+        gcs_i_copy_string(d->loaded_name, sizeof d->loaded_name, idx.closest.name);
         d->elastic = 1;
-        d->c1 = closest.meta[3];
+        d->c1 = idx.closest.meta[3];
         d->saturate = d->ring.saturate;
         return 1;
     }
     snprintf(d->msg, sizeof d->msg, "no packed elastic ring for these damper settings in this FMU's resources (%d "
              "shipped)", idx.n);
-    if (best >= 0) {
+    if (idx.n_closest > 0) {
         gcs_i_append(d, ". Closest shipped ring ");
-        gcs_i_append(d, closest.name);
+        gcs_i_append(d, idx.closest.name);
         gcs_i_append(d, " differs in: ");
-        differences(d, &closest, wanted, feed_holes, 1, 0);
+        differences(d, &idx.closest, wanted, feed_holes, 1, 0);
         gcs_i_append(d, ". Build the FMU with a ring packed for them: gearcosim build-fmus --ring ");
-        differences(d, &closest, wanted, feed_holes, 0, 1);
+        differences(d, &idx.closest, wanted, feed_holes, 0, 1);
     }
     gcs_i_append(d, " (docs/standalone_fmu.md), or use ErsfdDamper.fmu");
     return 0;

@@ -228,12 +228,22 @@ GcsStatus gcs_core_do_step(GcsCore* c, const char* fn, double t, double h) {
 double gcs_core_time(const GcsCore* c) { return gcs_damper_values(c->d)->real[GCS_VR_TIME]; }
 
 /* ------------------------------------------------------------------ variables */
+/* The checks of a getter (setter: 0) or setter (1): state, arrays, the variables' types and causalities. */
+static int check_access(GcsCore* c, const char* fn, int setter, GcsType t, const uint32_t* vr, size_t nvr,
+                        const void* values, size_t n_values) {
+    size_t i;
+    if (!gcs_core_allowed(c, fn, setter ? S_SET : S_GET) || !check_arrays(c, fn, vr, nvr, values, n_values))
+        return 0;
+    for (i = 0; i < nvr; ++i) {
+        const uint32_t v = t == GCS_T_BOOLEAN ? bool_vr(c, vr[i]) : vr[i];
+        if (!(setter ? settable(c, fn, v, t) : of_type(c, fn, v, t))) return 0;
+    }
+    return 1;
+}
+
 GcsStatus gcs_core_get_check(GcsCore* c, const char* fn, GcsType t, const uint32_t* vr, size_t nvr,
                              const void* values, size_t n_values) {
-    size_t i;
-    if (!gcs_core_allowed(c, fn, S_GET) || !check_arrays(c, fn, vr, nvr, values, n_values)) return GCS_ERROR;
-    for (i = 0; i < nvr; ++i)
-        if (!of_type(c, fn, t == GCS_T_BOOLEAN ? bool_vr(c, vr[i]) : vr[i], t)) return GCS_ERROR;
+    if (!check_access(c, fn, 0, t, vr, nvr, values, n_values)) return GCS_ERROR;
     /* direct feedthrough: after initialisation a getter of outputs sees those of the current inputs */
     if ((t == GCS_T_REAL || t == GCS_T_BOOLEAN) && c->state == GCS_S_STEP && gcs_damper_refresh(c->d, fn) != GCS_OK)
         return GCS_WARNING;
@@ -242,11 +252,7 @@ GcsStatus gcs_core_get_check(GcsCore* c, const char* fn, GcsType t, const uint32
 
 GcsStatus gcs_core_set_check(GcsCore* c, const char* fn, GcsType t, const uint32_t* vr, size_t nvr,
                              const void* values, size_t n_values) {
-    size_t i;
-    if (!gcs_core_allowed(c, fn, S_SET) || !check_arrays(c, fn, vr, nvr, values, n_values)) return GCS_ERROR;
-    for (i = 0; i < nvr; ++i)
-        if (!settable(c, fn, t == GCS_T_BOOLEAN ? bool_vr(c, vr[i]) : vr[i], t)) return GCS_ERROR;
-    return GCS_OK;
+    return check_access(c, fn, 1, t, vr, nvr, values, n_values) ? GCS_OK : GCS_ERROR;
 }
 
 int gcs_core_boolean(GcsCore* c, uint32_t vr) {
