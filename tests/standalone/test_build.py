@@ -4,6 +4,8 @@ command line, and the failure paths of the C build helper (gearcosim.builtin.c_f
 from __future__ import annotations
 
 import os
+import shutil
+import subprocess
 import zipfile
 
 import ersfd
@@ -17,6 +19,7 @@ from gearcosim.builtin.c_fmu import (
     CBuildError,
     binary_dir,
     build_c_fmu,
+    c_compiler,
     compile_shared_library,
     elf_needed,
     fmi_headers_dir,
@@ -175,17 +178,48 @@ def test_a_binary_needing_a_library_it_may_not_is_refused(tmp_path):
     assert oct(fmu.stat().st_mode & 0o777) != oct(0o600)  # an ordinary file, not mkstemp's private one
 
 
+#: The layers of the C sources, top first (docs/standalone_fmu.md, "Source layout"): a file calls only
+#: files of the layers below its own.
+C_LAYERS = (
+    ("gcs_fmi2", "gcs_fmi3", "gcs_fmi3_unsupported"),
+    ("gcs_fmi_core",),
+    ("gcs_ersfd_damper",),
+    ("gcs_ersfd_library", "gcs_ersfd_ring_library"),
+    ("gcs_ersfd_resource", "gcs_ersfd_surrogate", "gcs_ersfd_hmin", "gcs_ersfd_ring"),
+    ("gcs_ersfd_common",),
+)
+
+
 @pytest.mark.parametrize("fmi_version", ["2.0", "3.0"])
-def test_c_sources_compile_clean_with_all_warnings(tmp_path, fmi_version):
+def test_c_sources_compile_clean_with_all_warnings_and_call_one_way(tmp_path, fmi_version):
     """Every C source of a standalone FMU compiles without a warning under -Wall -Wextra (as errors), with
-    the generated gcs_config.h of a build."""
+    the generated gcs_config.h of a build, and calls only functions of the files of a lower layer (nm: the
+    symbols each object needs from another)."""
     model_id = next(m for v, m in standalone.STANDALONE_FMUS.values() if v == fmi_version)
     config = standalone.config_header(model_id, "{token}", standalone.standalone_variables())
     (tmp_path / "gcs_config.h").write_bytes(config)
     sources, _ = standalone.c_sources(fmi_version)
-    compile_shared_library(
-        sources,
-        tmp_path / f"{model_id}.so",
-        include_dirs=[tmp_path, standalone.C_SOURCE_DIR, fmi_headers_dir()],
-        flags=("-O2", "-fvisibility=hidden", "-Wall", "-Wextra", "-Werror"),
-    )
+    includes = [f"-I{d}" for d in (tmp_path, standalone.C_SOURCE_DIR, fmi_headers_dir())]
+    flags = ["-std=c99", "-O2", "-fPIC", "-Wall", "-Wextra", "-Werror", "-c"]
+    for src in sources:
+        r = subprocess.run(
+            [c_compiler(), *flags, *includes, str(src), "-o", str(tmp_path / f"{src.stem}.o")],
+            capture_output=True,
+            text=True,
+        )
+        assert r.returncode == 0, r.stderr
+    layer = {name: k for k, names in enumerate(C_LAYERS) for name in names}
+    assert {s.stem for s in sources} <= set(layer)
+    if not shutil.which("nm"):
+        pytest.skip("nm (binutils) not installed")
+    defined, needed = {}, {}
+    for src in sources:
+        table = subprocess.run(
+            ["nm", str(tmp_path / f"{src.stem}.o")], capture_output=True, text=True, check=True
+        )
+        rows = [line.split() for line in table.stdout.splitlines() if line.strip()]
+        defined[src.stem] = {r[-1] for r in rows if len(r) == 3 and r[1] in "TDRB"}
+        needed[src.stem] = {r[-1] for r in rows if r[0] == "U"}
+    calls = {(a, b) for a in defined for b in defined if a != b and needed[a] & defined[b]}
+    upward = sorted((a, b) for a, b in calls if layer[b] <= layer[a])
+    assert not upward, upward
