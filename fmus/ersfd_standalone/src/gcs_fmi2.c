@@ -18,18 +18,20 @@ typedef struct {
 } Instance;
 
 static const GcsFmiVersion FMI2 = {
-    "FMI 2.0",
-    {"instantiated", "initialization mode", "stepComplete", "stepFailed", "terminated", "error"},
-    "nvr",
-    0,
-    0,
-    GCS_FMI2_VR_SATURATED,
-    "fmi2ExitInitializationMode",
-    "fmi2SerializedFMUstateSize",
-    "FMUstate",
-    "in state error only an FMU state taken before the error restarts the simulation (FMI 2.0 section 2.1.3); "
-    "this one was taken in state error: restore an earlier one, or call fmi2Reset",
-    0x47435346u,
+    .standard = "FMI 2.0",
+    .state_names = {"instantiated", "initialization mode", "stepComplete", "stepFailed", "terminated",
+                    "error"},
+    .n_vr = "nvr",
+    .checks_n_values = 0,
+    .time_is_variable = 0,
+    .bool_saturated_vr = GCS_FMI2_VR_SATURATED,
+    .exit_init = "fmi2ExitInitializationMode",
+    .size_fn = "fmi2SerializedFMUstateSize",
+    .state_arg = "FMUstate",
+    .restore_in_error = "in state error only an FMU state taken before the error restarts the simulation "
+                        "(FMI 2.0 section 2.1.3); this one was taken in state error: restore an earlier one, "
+                        "or call fmi2Reset",
+    .state_magic = 0x47435346u,
 };
 
 #define CORE(c) ((GcsCore*)(c))

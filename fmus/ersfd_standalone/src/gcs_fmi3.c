@@ -23,18 +23,19 @@ typedef struct {
 } Instance;
 
 static const GcsFmiVersion FMI3 = {
-    "FMI 3.0",
-    {"Instantiated", "Initialization Mode", "Step Mode", "Step Mode after a discarded step", "Terminated", "error"},
-    "nValueReferences",
-    1,
-    1,
-    GCS_VR_SATURATED,
-    "fmi3ExitInitializationMode",
-    "fmi3SerializedFMUStateSize",
-    "FMUState",
-    "in the error state only an FMU state taken before the error restores the instance; this one was taken in "
-    "the error state: restore an earlier one, or call fmi3Reset",
-    0x47435333u,
+    .standard = "FMI 3.0",
+    .state_names = {"Instantiated", "Initialization Mode", "Step Mode", "Step Mode after a discarded step",
+                    "Terminated", "error"},
+    .n_vr = "nValueReferences",
+    .checks_n_values = 1,
+    .time_is_variable = 1,
+    .bool_saturated_vr = GCS_VR_SATURATED,
+    .exit_init = "fmi3ExitInitializationMode",
+    .size_fn = "fmi3SerializedFMUStateSize",
+    .state_arg = "FMUState",
+    .restore_in_error = "in the error state only an FMU state taken before the error restores the instance; "
+                        "this one was taken in the error state: restore an earlier one, or call fmi3Reset",
+    .state_magic = 0x47435333u,
 };
 
 #define CORE(c) ((GcsCore*)(c))
