@@ -1,8 +1,8 @@
 """Measured: the elastic ring's force continuity through the damper FMU, driven by fmpy.
 
 Run: ``.venv/bin/python -m benchmarks.elastic_ring_fmu_continuity [--orbit circle|line|both]``. The
-built ``ErsfdDamper.fmu`` with ``ring = "elastic"``, ``backend = "full"``, ``film = "2pi"`` and the
-other parameters at their defaults, run by fmpy's ``simulate_fmu`` at 20 000 steps a turn (5000 rpm,
+built ``ErsfdDamper.fmu`` with every parameter at its default (the elastic ring, ``backend = "auto"``:
+its exact model, ``film = "2pi"``), run by fmpy's ``simulate_fmu`` at 20 000 steps a turn (5000 rpm,
 eps 0.5) with the orbit as its input signal (FMI 2.0 input timing: the inputs at each step's start).
 The circle: from the centred ring at rest through half a turn, then the eighth of a turn measured;
 the line through the centre: from its turning point (at rest) to 1/80 turn past the centre, the last
@@ -21,7 +21,7 @@ from fmpy import simulate_fmu
 from gearcosim.builtin import build_all
 
 RPM, EPS, C1, PER_TURN = 5000.0, 0.5, 2e-4, 20000
-PARAMS = {"ring": "elastic", "backend": "full", "film": "2pi"}
+PARAMS: dict[str, object] = {}  # the FMU's defaults: the elastic ring
 
 
 def _signal(orbit, t: np.ndarray) -> np.ndarray:

@@ -60,7 +60,9 @@ SIMULATE = textwrap.dedent(
     from fmpy.validation import validate_fmu
     fmu, start = sys.argv[1], json.loads(sys.argv[2])
     outputs = ["Fx", "Fy", "eps", "beta", "h_min", "p_max_inner", "p_max_outer", "Fx_outer", "Fy_outer"]
-    r = simulate_fmu(fmu, stop_time=1e-3, step_size=1e-4, start_values=start, output=outputs)
+    r = simulate_fmu(
+        fmu, stop_time=1e-3, step_size=1e-4, output_interval=1e-4, start_values=start, output=outputs
+    )
     print(json.dumps({"present": absent, "problems": validate_fmu(fmu), "rows": len(r),
                       "last": [float(r[n][-1]) for n in outputs], "sys_path": sys.path}))
     """

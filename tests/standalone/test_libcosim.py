@@ -37,8 +37,10 @@ class Cosim:
         idx = self.ex.add_local_slave(slave)
         assert idx >= 0, f"libcosim could not load {fmu}"
         self.vr[idx] = {v.name.decode(): v.reference for v in self.ex.slave_variables(idx)}
-        for n, text in SOURCE_RING.items():  # the source's memoryless ring, as the reference
-            assert self.ex.string_initial_value(idx, self.vr[idx][n], text)
+        for n, text in SOURCE_RING.items() if "ring" in self.vr[idx] else ():  # a damper: the source's
+            assert self.ex.string_initial_value(
+                idx, self.vr[idx][n], text
+            )  # memoryless ring, as the reference
         return idx
 
     def get(self, idx: int, *names: str) -> list[float]:
