@@ -35,9 +35,10 @@ from typing import Any, cast
 
 import numpy as np
 from gearcosim.cosim.fmi3_types import FMI3_CTYPES, FMI3_RANGES
+from gearcosim.cosim.fmu_states import FmuStateUnit
 from gearcosim.cosim.interface import Interface, UnitError, UnitTerminated, Variable, describe_fmu
 from gearcosim.cosim.tempdirs import OwnedDir, unpack_fmu
-from gearcosim.cosim.units import Channel, Unit, fmi_text
+from gearcosim.cosim.units import Channel, fmi_text
 
 __all__ = ["Channel3", "FmuUnit3"]
 
@@ -99,7 +100,7 @@ class Channel3(Channel):
         self.float64_only = type == "Real" and set(by_type) <= {"Float64"}
 
 
-class FmuUnit3(Unit):
+class FmuUnit3(FmuStateUnit):
     """A unit driven through fmpy's FMI 3.0 co-simulation API.
 
     Parameters
@@ -113,6 +114,8 @@ class FmuUnit3(Unit):
     interface : Interface, optional
         Already-read model description (saves re-reading it).
     """
+
+    STATE_WORD = "FMUState"
 
     def __init__(
         self, name: str, path: str | Path, memoryless: bool = False, interface: Interface | None = None
@@ -343,26 +346,6 @@ class FmuUnit3(Unit):
         self.time = t + h
 
     # -- state ------------------------------------------------------------------------------------
-    def get_state(self) -> Any:
-        if not self.interface.can_get_and_set_state:
-            raise UnitError(f"unit {self.name!r} ({self.path}) cannot save its state (canGetAndSetFMUState)")
-        return self._call("getFMUState")
-
-    def set_state(self, state: Any) -> None:
-        self._call("setFMUState", state)
-
-    def free_state(self, state: Any) -> None:
-        self._call("freeFMUState", state)
-
-    def serialize_state(self) -> bytes:
-        if not (self.interface.can_get_and_set_state and self.interface.can_serialize_state):
-            return super().serialize_state()  # refused with the reason
-        state = self.get_state()
-        try:
-            return bytes(self._call("serializeFMUState", state))
-        finally:
-            self.free_state(state)
-
     def restore_serialized_state(self, data: bytes) -> None:
         if not (self.interface.can_get_and_set_state and self.interface.can_serialize_state):
             super().restore_serialized_state(data)

@@ -11,6 +11,7 @@ from typing import Any, cast
 
 import numpy as np
 from gearcosim.cosim.fmi_logger import make_callbacks, release_callbacks
+from gearcosim.cosim.fmu_states import FmuStateUnit
 from gearcosim.cosim.interface import Interface, UnitError, UnitTerminated, Variable, describe_fmu
 from gearcosim.cosim.tempdirs import OwnedDir, unpack_fmu
 from gearcosim.cosim.units import Channel, Unit, fmi_text
@@ -23,7 +24,7 @@ _FMI2_DISCARD, _FMI2_TERMINATED = 2, 3
 _FMI2_LAST_SUCCESSFUL_TIME = 2
 
 
-class FmuUnit(Unit):
+class FmuUnit(FmuStateUnit):
     """A unit driven through fmpy's FMI 2.0 co-simulation API.
 
     Parameters
@@ -225,26 +226,6 @@ class FmuUnit(Unit):
             return bool(self._fmu.getBooleanStatus(_FMI2_TERMINATED))
         except Exception:  # an FMU without the status function, or one that refuses the query
             return False
-
-    def get_state(self) -> Any:
-        if not self.interface.can_get_and_set_state:
-            raise UnitError(f"unit {self.name!r} ({self.path}) cannot save its state (canGetAndSetFMUstate)")
-        return self._call("getFMUstate")
-
-    def set_state(self, state: Any) -> None:
-        self._call("setFMUstate", state)
-
-    def free_state(self, state: Any) -> None:
-        self._call("freeFMUstate", state)
-
-    def serialize_state(self) -> bytes:
-        if not (self.interface.can_get_and_set_state and self.interface.can_serialize_state):
-            return super().serialize_state()  # refused with the reason
-        state = self.get_state()
-        try:
-            return bytes(self._call("serializeFMUstate", state))
-        finally:
-            self.free_state(state)
 
     def restore_serialized_state(self, data: bytes) -> None:
         if not (self.interface.can_get_and_set_state and self.interface.can_serialize_state):
