@@ -21,8 +21,14 @@
 
 static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status, fmi2String category,
                    fmi2String message, ...) {
+    /* FMI 2.0: the message is a printf format with its arguments */
+    char text[4096];
+    va_list args;
     (void)env;
-    printf("log [%d] %s %s: %s\n", (int)status, name, category ? category : "", message);
+    va_start(args, message);
+    vsnprintf(text, sizeof text, message, args);
+    va_end(args);
+    printf("log [%d] %s %s: %s\n", (int)status, name, category ? category : "", text);
 }
 
 #define LOAD(var, type, name)                                        \

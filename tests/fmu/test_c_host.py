@@ -22,11 +22,10 @@ from pathlib import Path
 import fmpy
 import pytest
 from fmu_helpers import FmpySlave, start
-from source_damper import source_damper
 
 HERE = Path(__file__).parent
 STATE = (4e-5, -2.5e-5, 0.03, 0.01)
-BACKEND = "auto"  # the shipped surrogate when there is one for the defaults, else the full model
+BACKEND = "auto"  # the defaults: the elastic ring's exact model
 
 
 def libpython() -> Path:
@@ -110,7 +109,9 @@ def test_c_host_with_preloaded_libpython_gives_the_inprocess_forces_and_exits_cl
         outs.add([ln for ln in r.stdout.splitlines() if ln.startswith("out ")][-1])
     (line,) = outs
     Fx, Fy = map(float, line.split()[1:])
-    ref = source_damper("ref")
+    from ersfd_damper_slave import ErsfdDamper
+
+    ref = ErsfdDamper(instance_name="ref")  # the FMU's defaults (the elastic ring), as the host leaves them
     ref.backend = BACKEND
     start(ref)
     ref.x, ref.y, ref.vx, ref.vy = STATE
