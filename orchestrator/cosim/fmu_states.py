@@ -1,5 +1,6 @@
-"""The FMU state calls of the FMI 2.0 and 3.0 units through fmpy: one implementation, the standard's
-spelling of the calls (``getFMUstate`` in FMI 2.0, ``getFMUState`` in 3.0) a class attribute."""
+"""What the FMI 2.0 and 3.0 units through fmpy share: a call of the fmpy slave that names unit and call
+when it fails, and the FMU state calls (the standard's spelling, ``getFMUstate`` in FMI 2.0,
+``getFMUState`` in 3.0, a class attribute)."""
 
 from __future__ import annotations
 
@@ -19,10 +20,21 @@ class FmuStateUnit(Unit):
     #: The standard's spelling of "FMUstate" in fmpy's method names (FMI 3.0: ``"FMUState"``).
     STATE_WORD = "FMUstate"
     path: Path
+    #: The fmpy slave (``FMU2Slave`` or ``FMU3Slave``; None once terminated).
+    _fmu: Any
 
     @abstractmethod
+    def _last_messages(self) -> str:
+        """The last messages the FMU logged, as `` (text)`` to append to an error ("" if none)."""
+
     def _call(self, method: str, *args: Any) -> Any:
         """Call one of fmpy's slave methods; a failure is a :class:`UnitError` naming unit and call."""
+        try:
+            return getattr(self._fmu, method)(*args)
+        except Exception as exc:
+            raise UnitError(
+                f"unit {self.name!r} ({self.path.name}): {method} failed: {exc}{self._last_messages()}"
+            ) from exc
 
     def get_state(self) -> Any:
         if not self.interface.can_get_and_set_state:

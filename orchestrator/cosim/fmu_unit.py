@@ -119,14 +119,6 @@ class FmuUnit(FmuStateUnit):
         self._messages.clear()
         return f" ({text})" if text else ""
 
-    def _call(self, method: str, *args: Any) -> Any:
-        try:
-            return getattr(self._fmu, method)(*args)
-        except Exception as exc:
-            raise UnitError(
-                f"unit {self.name!r} ({self.path.name}): {method} failed: {exc}{self._last_messages()}"
-            ) from exc
-
     def _set_typed(self, var: Variable, value: Any) -> None:
         vr = [var.value_reference]
         if var.type == "Real":
