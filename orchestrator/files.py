@@ -6,7 +6,7 @@ file. A write that fails (a full disk: ``OSError`` ENOSPC) removes the temporary
 The file gets the mode ``open`` would give it (:func:`file_mode`: the umask decides, ``0o644``
 under umask 022), not the private ``0o600`` of :func:`tempfile.mkstemp`.
 
-NetCDF files are built in memory first (:func:`netcdf_bytes`) and then written as bytes: HDF5
+NetCDF files are built in memory first (:func:`gearcosim.netcdf.netcdf_bytes`) and then written as bytes: HDF5
 writing straight to a full disk does not raise a clean error but can crash the process
 (h5py 3.16, h5netcdf 1.8: "file write failed ... No space left on device", then a segmentation
 fault), while a plain write raises ``OSError`` and leaves nothing behind.
@@ -29,7 +29,6 @@ __all__ = [
     "file_problem",
     "fmu_archive_problem",
     "json_default",
-    "netcdf_bytes",
     "unpacked_size_problem",
     "write_atomic",
     "write_atomic_group",
@@ -126,49 +125,6 @@ _SPECIAL = (
     (stat.S_ISBLK, "a block device"),
     (stat.S_ISSOCK, "a socket"),
 )
-
-
-def netcdf_bytes(ds: Any) -> memoryview:
-    """An xarray Dataset of in-memory (numpy) variables as the bytes of a NetCDF4 file (h5netcdf),
-    built in memory; the same bytes as ``ds.to_netcdf(engine="h5netcdf")`` (tested).
-
-    Not through ``Dataset.to_netcdf``: that asks dask for its scheduler twice (whether to close the
-    file after each chunk, and which write lock to take), and with dask installed the question imports
-    ``dask.distributed``, ~1.2 s of every process that writes a run (issue 23). A dataset of numpy
-    arrays has no chunk to schedule, so the store is opened with HDF5's own lock given (no scheduler
-    lock is looked up) and the dataset is dumped into it: ``dump_to_store`` is what ``to_netcdf`` runs
-    between those two questions, and a numpy variable is written as it is stored.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        Variables held as numpy arrays (a run's or a sweep's records); a dask-backed one is refused.
-
-    Returns
-    -------
-    memoryview
-        The file's bytes.
-
-    Raises
-    ------
-    ValueError
-        A variable is a chunked (dask) array.
-    """
-    import io
-
-    from xarray.backends import H5NetCDFStore
-    from xarray.backends.locks import HDF5_LOCK
-
-    chunked = [str(name) for name, v in ds.variables.items() if v.chunks is not None]
-    if chunked:
-        raise ValueError(f"netcdf_bytes: chunked (dask) variables {chunked}; load() the dataset first")
-    buffer = io.BytesIO()
-    store = H5NetCDFStore.open(buffer, mode="w", format="NETCDF4", lock=HDF5_LOCK)
-    try:
-        ds.dump_to_store(store)
-    finally:
-        store.close()
-    return buffer.getbuffer()
 
 
 def json_default(obj: Any) -> Any:

@@ -1,4 +1,4 @@
-"""Run folders: manifest, time series (NetCDF via xarray/h5netcdf, and CSV), atomic writes, interruption.
+"""Run folders: manifest, time series (NetCDF via h5netcdf, and CSV), atomic writes, interruption.
 
 One folder per run::
 
@@ -35,7 +35,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.files import json_default, netcdf_bytes, write_atomic, write_atomic_group
+from gearcosim.files import json_default, write_atomic, write_atomic_group
+from gearcosim.netcdf import netcdf_bytes
 from gearcosim.run.data import RunData
 
 __all__ = ["RunFolder", "read_manifest"]
@@ -88,8 +89,6 @@ class RunFolder:
             Further files of the folder written in the same group (a checkpoint's resume file,
             :mod:`gearcosim.run.resume`): ``write(path)`` writes one to ``path``.
         """
-        import xarray as xr
-
         names, t, values, types, steps = data.names, data.t, data.values, data.types, data.steps
         columns = [_column(types[j], values[:, j], data.text, j) for j in range(len(names))]
         data_vars: dict[str, Any] = {}
@@ -126,8 +125,8 @@ class RunFolder:
             for k, v in attrs.items()
             if v is not None
         }
-        ds = xr.Dataset(data_vars, coords=coords, attrs=clean_attrs)
-        nc_bytes = netcdf_bytes(ds)  # in memory first: HDF5 on a full disk can crash (gearcosim.files)
+        # in memory first: HDF5 on a full disk can crash (gearcosim.files)
+        nc_bytes = netcdf_bytes(data_vars, coords=coords, attrs=clean_attrs)
         group: list[tuple[Path, Any]] = [(self.path / "timeseries.nc", lambda p: p.write_bytes(nc_bytes))]
         if csv:
             header = ",".join(["time", *names])

@@ -28,7 +28,8 @@ from typing import Any
 
 import numpy as np
 from gearcosim.analysis.measures import PeriodResult, classify
-from gearcosim.files import netcdf_bytes, write_atomic
+from gearcosim.files import write_atomic
+from gearcosim.netcdf import netcdf_bytes
 from gearcosim.study.spec import AnalysisSettings, SweepError, SweepSpec
 
 __all__ = [
@@ -321,8 +322,6 @@ def write_index(spec: SweepSpec, out: Path) -> Path:
 
 def write_dataset(spec: SweepSpec, out: Path) -> Path:
     """Combined xarray dataset of the sweep (``sweep.nc``): scalars and Poincaré points of the observable."""
-    import xarray as xr
-
     nc, nd, nv = len(spec.cases), len(spec.directions), len(spec.values)
     npc = spec.analysis.record_periods
     ncoord = len(spec.analysis.poincare_coords)
@@ -359,7 +358,7 @@ def write_dataset(spec: SweepSpec, out: Path) -> Path:
                 ptp[c, di, i] = s["ptp"]
                 pts = z["poincare"][:, obs_col]
                 pc[c, di, i, : min(npc, pts.size)] = pts[:npc]
-    ds = xr.Dataset(
+    data = netcdf_bytes(  # in memory first: HDF5 on a full disk can crash (gearcosim.files)
         {
             "label": (("case", "direction", "value"), label.astype(str)),
             "lam_T": (("case", "direction", "value"), lam, {"long_name": "largest Lyapunov exponent x T"}),
@@ -378,5 +377,4 @@ def write_dataset(spec: SweepSpec, out: Path) -> Path:
         },
         attrs={"parameter": spec.parameter, "observable": spec.analysis.observable},
     )
-    data = netcdf_bytes(ds)  # in memory first: HDF5 on a full disk can crash (gearcosim.files)
     return write_atomic(out / "sweep.nc", lambda p: p.write_bytes(data))

@@ -25,7 +25,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.files import netcdf_bytes, write_atomic
+from gearcosim.files import write_atomic
+from gearcosim.netcdf import netcdf_bytes
 from gearcosim.run.outdir import read_run_manifest
 from gearcosim.study.continuation.spec import ContinuationError, ContinuationSpec
 
@@ -232,8 +233,6 @@ def write_branch(out: Path, summary: dict[str, Any], segments: list[dict[str, An
 def _write_netcdf(path: Path, data: Mapping[str, Any]) -> None:
     """The NetCDF copy: dimension ``point`` (multipliers over ``multiplier``, Poincaré values over
     ``section``) and dimension ``bifurcation``."""
-    import xarray as xr
-
     pts = data["points"]
     n_mult = max((len(p["multipliers"]) for p in pts), default=0)
     n_sec = max((len(p["poincare"]) for p in pts), default=0)
@@ -245,7 +244,7 @@ def _write_netcdf(path: Path, data: Mapping[str, Any]) -> None:
         mre[i, : len(m)], mim[i, : len(m)] = m[:, 0], m[:, 1]
         pc[i, : len(p["poincare"])] = p["poincare"]
     bifs = data["bifurcations"]
-    ds = xr.Dataset(
+    nc = netcdf_bytes(  # in memory first (gearcosim.files), without xarray (gearcosim.netcdf)
         {
             "segment": ("point", np.array([p["segment"] for p in pts], dtype=str)),
             "period": ("point", np.array([p["period"] for p in pts], dtype=np.int64)),
@@ -272,7 +271,6 @@ def _write_netcdf(path: Path, data: Mapping[str, Any]) -> None:
             "coverage": float(data["coverage"]),
         },
     )
-    nc = netcdf_bytes(ds)  # in memory first, without dask's scheduler (gearcosim.files)
     write_atomic(path, lambda p: p.write_bytes(nc))
 
 
