@@ -25,7 +25,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from .linear import matrices, rigid_mode
 
@@ -138,6 +137,8 @@ def modal_analysis(
     # M-orthonormal basis of the complement of the rigid mode.
     L = np.sqrt(np.diag(M))
     u = L * phi_r  # unit vector in mass-weighted coordinates
+    import scipy.linalg  # here: a run that never asks for modes does not import it (start-up time)
+
     Q = scipy.linalg.null_space(u[None, :])  # (n, n - 1), orthonormal
     T = Q / L[:, None]  # q = T r, T^T M T = I
     Kr, Cr = T.T @ K @ T, T.T @ C @ T
