@@ -16,7 +16,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from gearcosim.builtin.c_fmu import compile_shared_library
 from gearcosim.builtin.standalone import C_SOURCE_DIR, RingSet, pack_ring
-from sa_helpers import INPUTS, OUTPUTS, driver
+from sa_helpers import INPUTS, OUTPUTS, close, driver
 
 SA = ("ErsfdDamperStandalone", "ErsfdDamperStandalone3")
 C1 = 2e-4
@@ -256,6 +256,34 @@ def test_contact_is_a_discard_with_the_state_unchanged(sa_unzipped, name):
     assert d.step(h) == 0
     f.freeFMUState(state) if d.fmi3 else f.freeFMUstate(state)
     d.free()
+
+
+def test_after_a_refused_step_the_outputs_are_those_of_the_current_inputs(sa_unzipped):
+    """A step refused by contact during the ring's step (the film at the inputs themselves is admissible):
+    the outputs read afterwards are the feedthrough of the current inputs at the unchanged ring state,
+    whether or not the host read them between the set and the step (fmusim does not; the C FMUs then
+    returned the outputs of the previous inputs), and the Python damper FMU's."""
+    h = 1e-5
+    got = {}
+    for name in (*SA, "ErsfdDamper"):
+        for read_before in (True, False):
+            d = driver(sa_unzipped[name], "d")
+            d.initialize(**ELASTIC)
+            d.set_inputs((0.75 * C1, 0.0, 3.0, 0.0))
+            assert d.step(h) == 0
+            previous = d.outputs()
+            d.set_inputs((0.9 * C1, 0.0, 3.0, 0.0))  # 3 m/s: the ring reaches contact within the step
+            at_set = d.outputs() if read_before else None
+            assert d.step(h) == 2, d.texts()
+            assert any("contact during the ring's step" in m for m in d.texts("discard")), d.texts()
+            got[name, read_before] = d.outputs()
+            if read_before:
+                assert got[name, True] == at_set
+            d.free()
+        assert got[name, False] == got[name, True]
+        assert abs(got[name, False][0] - previous[0]) > 100.0  # not the outputs of the previous inputs
+    assert got[SA[0], False] == got[SA[1], False]
+    assert close(got[SA[0], False], got["ErsfdDamper", False])
 
 
 REFUSED = [

@@ -354,6 +354,15 @@ GcsStatus gcs_damper_step(GcsDamper* d, double t, double h) {
     if (s == GCS_OK) return GCS_OK;
     snprintf(where, sizeof where, "t=%.9g s", t + h);
     log_problem(d, where, s); /* a bad input is an error message, contact a discard one */
+    if (d->elastic && d->stale) {
+        /* the outputs after a refused ring step are the feedthrough of the current inputs at the unchanged
+         * ring state, as a getter before the step would have read them (getters do not evaluate in
+         * stepFailed); inputs the film refuses keep the last outputs. The step's message stays. */
+        char msg[sizeof d->msg];
+        memcpy(msg, d->msg, sizeof msg);
+        (void)evaluate(d);
+        memcpy(d->msg, msg, sizeof msg);
+    }
     return GCS_DISCARD;
 }
 
