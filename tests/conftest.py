@@ -13,6 +13,7 @@ a build command) carries ``@pytest.mark.fmu``. ``pytest -m "not slow and not fmu
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import gearcosim  # noqa: F401  (first: removes numba's cached kernels of changed sources)
@@ -25,6 +26,12 @@ FMU_FIXTURES = frozenset(
     | {"rotor_fmu", "rotor_dir"}
 )
 os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(SUPPORT), os.environ.get("PYTHONPATH")) if p)
+# The signal tests send SIGINT as Ctrl-C at a terminal does. A suite started as a background job of a
+# script (`cmd &`, nohup) inherits SIGINT ignored, and so would every process it starts (an ignored
+# signal stays ignored across exec, and gearcosim rightly leaves it so): give the processes the tests
+# start the terminal's disposition (a Python handler is reset to the default at exec).
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture(scope="session", autouse=True)
