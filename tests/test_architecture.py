@@ -34,7 +34,7 @@ LAYERS = (
     ("cosim",),
     ("analysis",),
     ("builtin",),
-    ("files", "damper_orbits", "intervals", "status", "__init__"),
+    ("files", "netcdf", "damper_orbits", "intervals", "status", "__init__"),
 )
 
 

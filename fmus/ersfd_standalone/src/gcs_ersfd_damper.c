@@ -235,9 +235,9 @@ static GcsStatus evaluate_ring(GcsDamper* d, const double* z) {
 
 static GcsStatus evaluate(GcsDamper* d) { return d->elastic ? evaluate_ring(d, d->v.ring_d) : evaluate_surrogate(d); }
 
-/* Log "<where>: <d->msg>" with status. */
+/* Log "<instance> <where>: <d->msg>" with status; room for the whole of a 64-byte where (as the callers'). */
 static void log_problem(GcsDamper* d, const char* where, GcsStatus status) {
-    char text[GCS_MSG_MAX + GCS_NAME_MAX + 64];
+    char text[GCS_NAME_MAX + 64 + GCS_MSG_MAX + 8];
     snprintf(text, sizeof text, "%s %s: %s", d->instance, where, d->msg);
     gcs_damper_log(d, status, text);
 }
