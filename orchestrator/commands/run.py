@@ -266,6 +266,8 @@ def _sweep(args: argparse.Namespace, scenario: Any, out: Path) -> int:
     failed, reasons = _failures(summary, out)
     for moved in summary.get("moved_aside", []):
         _say(f"warning: a damaged point file was moved aside and computed again: {moved}")
+    for line in fmu_check_messages(summary):
+        _say(line)
     contact = summary.get("contact") or {}
     if contact.get("points"):
         _say(
@@ -286,6 +288,16 @@ def _sweep(args: argparse.Namespace, scenario: Any, out: Path) -> int:
         )
         return 1
     return 0
+
+
+def fmu_check_messages(summary: dict[str, Any]) -> list[str]:
+    """The units' log messages of a sweep's FMU check runs (``sweep.json``'s ``fmu_check``), a line each
+    with the point they came from."""
+    return [
+        f"fmu check ({check['case']}, {summary['parameter']} = {check['value']:g}): {note}"
+        for check in (summary.get("fmu_check") or {}).get("points", [])
+        for note in check.get("unit_messages", [])
+    ]
 
 
 def _failures(summary: dict[str, Any], out: Path) -> tuple[int, dict[str, int]]:

@@ -22,7 +22,9 @@ def _sweep(table: Any, data: Mapping[str, Any], units: Mapping[str, UnitSpec]) -
     return sweep_problems(table, data, units)
 
 
-def _continuation(table: Any, data: Mapping[str, Any], units: Mapping[str, UnitSpec]) -> list[tuple[str, str]]:
+def _continuation(
+    table: Any, data: Mapping[str, Any], units: Mapping[str, UnitSpec]
+) -> list[tuple[str, str]]:
     """:func:`gearcosim.study.continuation.continuation_problems`."""
     from gearcosim.study.continuation import continuation_problems
 

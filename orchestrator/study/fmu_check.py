@@ -29,7 +29,9 @@ def fmu_check(spec: SweepSpec, out: Path, n_mesh_periods: int = FMU_CHECK_MESH_P
     (relative to the same peak-to-peak), the co-simulation error before a chaotic motion could
     separate the two orbits. Co-simulation run folders go to ``fmu_check/<i>/`` (replaced each time).
     A point the FMU co-simulation refuses (``refused``: the scenario or its folder) or does not finish
-    (``failed``, ``interrupted``) is recorded with its ``message``, the reason the report prints.
+    (``failed``, ``interrupted``) is recorded with its ``message``, the reason the report prints. The
+    units' log messages of a check run (at the default log level, :mod:`gearcosim.cosim.unit_log`) are
+    its ``unit_messages`` (the manifest notes' form), which ``gearcosim run`` prints for a sweep.
     """
     t0 = time.perf_counter()
     idx = np.unique(np.linspace(0, len(spec.values) - 1, spec.fmu_check_points + 2).round().astype(int)[1:-1])
@@ -58,6 +60,8 @@ def fmu_check(spec: SweepSpec, out: Path, n_mesh_periods: int = FMU_CHECK_MESH_P
         except RunFolderError as exc:
             rows.append({**row, "status": "refused", "message": _one_line(exc)})
             continue
+        if res.unit_messages:  # the units' log (unit, status, category, time): shown by the command line
+            row["unit_messages"] = [m.note() for m in res.unit_messages]
         if res.status != "complete":  # failed or interrupted: say why, compare nothing
             rows.append({**row, "status": res.status, "message": _one_line(res.message or "no message")})
             continue

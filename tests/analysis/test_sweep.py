@@ -254,6 +254,31 @@ def test_fmu_cross_check_of_native_sweep_points_agrees(tmp_path):
     assert (tmp_path / "fmu_check" / "0" / "manifest.json").exists()
 
 
+@pytest.mark.slow
+@pytest.mark.fmu
+def test_the_fmu_check_runs_keep_their_units_messages_and_the_command_line_prints_them(tmp_path):
+    """A check run at a communication step longer than the gear's recommended RK4 sub-step (1/100 of
+    the mesh period, one sub-step): the gear FMU's warning is in the check row, with unit and status,
+    and ``gearcosim run`` prints it for the sweep."""
+    import tomllib
+
+    from gearcosim.commands.run import fmu_check_messages
+    from gearcosim.study.fmu_check import fmu_check as _fmu_check
+
+    root = Path(__file__).resolve().parents[2]
+    data = tomllib.loads((root / "scenarios" / "paper_boss_thickness.toml").read_text())
+    data["sweep"].update(values=[3000.0, 5000.0, 7000.0], fmu_check_points=1, fmu_check_mesh_periods=2)
+    data["time"]["steps_per_mesh_period"] = 100
+    data["units"]["gear"]["parameters"]["n_substeps"] = 1
+    spec = load_sweep(data["sweep"], base=data)
+    row = _fmu_check(spec, tmp_path, spec.fmu_check_mesh_periods)["points"][0]
+    assert row["status"] == "complete", row
+    notes = row["unit_messages"]
+    assert any(n.startswith("gear [warning") and "raise n_substeps" in n for n in notes), notes
+    lines = fmu_check_messages({"parameter": spec.parameter, "fmu_check": {"points": [row]}})
+    assert lines == [f"fmu check (h_boss = 0.15 mm, gear.speed_rpm = 5000): {n}" for n in notes]
+
+
 def failing_point(spec, case, value, state):
     """A point function that fails at one value (a contact, say) and counts how it was started."""
     from duffing_standin import duffing_point
