@@ -5,6 +5,8 @@ Run: ``.venv/bin/python -m benchmarks warmstart``. One run times, each in a fres
 warm-up of each (which fills numba's disk cache if a source changed since the last run):
 
 - ``help``: ``gearcosim --help`` (the interpreter, the imports of the command line, argparse);
+- ``floor``: numpy and numba imported and one trivial cached kernel loaded and called (:data:`FLOOR_SCRIPT`),
+  what any process that runs a compiled kernel pays before its own work;
 - ``native``: ``gearcosim run scenarios/quickstart.toml --backend native`` over ``N_PERIODS`` mesh
   periods, no figures, no progress bar (validation, the run, the NetCDF/CSV files and manifest);
 - ``point``: the first point of a sweep worker: a new process builds the study's sweep
@@ -14,7 +16,9 @@ warm-up of each (which fills numba's disk cache if a source changed since the la
 
 Interleaved, ``REPEATS`` times each, medians of the wall time and, beside them, of the CPU time (user +
 system, which the load of the shared machine does not stretch); the ratios ``native / help`` of both
-(goal <= 2.0: compiling no kernel, the run costs at most one more start of the command line) and the
+(goal <= 2.0: compiling no kernel, the run costs at most one more start of the command line), of
+``floor / help`` (above 2.0 the goal is out of reach of any process with a numba kernel) and of
+``native / floor`` (what gearcosim adds to that floor: validation, units, the run, its files), and the
 point's time (goal < 3 s).
 Before the native kernels were cached (issue 23) every process compiled them: 16.0 s against 2.2 s
 (ratio 7.3) and a first point of 34 s. Writes ``benchmarks/results/warmstart.json``.
@@ -50,6 +54,17 @@ spec = load_sweep(data["sweep"], base=data)
 t = time.perf_counter()
 native_point(spec, spec.cases[0], spec.values[0], None)
 print(time.perf_counter() - t)
+"""
+
+#: The floor of any process that runs a compiled kernel: numpy and numba imported and one trivial
+#: ``cache=True`` function loaded from numba's disk cache and called (numba's first cache load starts
+#: LLVM). A native run cannot start faster than this, whatever gearcosim does.
+FLOOR_SCRIPT = """
+import numpy as np, numba
+@numba.njit(cache=True)
+def gearcosim_warmstart_floor(x):
+    return x.sum()
+gearcosim_warmstart_floor(np.zeros(3))
 """
 
 
@@ -91,6 +106,7 @@ def _commands(tmp: Path) -> dict[str, list[str]]:
     ]
     return {
         "help": [str(GEARCOSIM), "--help"],
+        "floor": [sys.executable, str(tmp / "floor.py")],
         "native": native,
         "point": [sys.executable, "-c", POINT_SCRIPT, str(STUDY)],
     }
@@ -100,6 +116,7 @@ def main() -> dict:
     tmp = Path(tempfile.mkdtemp(prefix="bench_warmstart_"))
     try:
         cmds = _commands(tmp)
+        (tmp / "floor.py").write_text(FLOOR_SCRIPT)  # a file: numba caches functions of files only
         for cmd in cmds.values():  # warm-up: numba's disk cache filled, the OS's file cache warm
             _timed(cmd)
         walls: dict[str, list[float]] = {k: [] for k in cmds}
@@ -126,6 +143,8 @@ def main() -> dict:
         "cpu_median_s": med_cpu,
         "ratio_native_to_help_cpu": med_cpu["native"] / med_cpu["help"],
         "ratio_goal": 2.0,
+        "ratio_floor_to_help": med["floor"] / med["help"],
+        "ratio_native_to_floor": med["native"] / med["floor"],
         "first_point_s": statistics.median(point_s),
         "first_point_process_s": med["point"],
         "first_point_goal_s": 3.0,
@@ -137,6 +156,10 @@ def main() -> dict:
     }
     print(f"warm start, medians of {REPEATS} fresh processes each (after one warm-up), wall and CPU time:")
     print(f"  gearcosim --help                 {med['help']:6.2f} s   cpu {med_cpu['help']:5.2f} s")
+    print(
+        f"  numpy + numba + one cached kernel {med['floor']:6.2f} s   cpu {med_cpu['floor']:5.2f} s   "
+        f"x{out['ratio_floor_to_help']:.2f} of --help (the floor of any native run)"
+    )
     print(
         f"  native quickstart, {N_PERIODS} periods    {med['native']:6.2f} s   "
         f"cpu {med_cpu['native']:5.2f} s   x{out['ratio_native_to_help']:.2f} of --help "
