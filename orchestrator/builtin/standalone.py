@@ -74,6 +74,8 @@ _CORE = (
     "gcs_ersfd_damper.c",
     "gcs_ersfd_library.c",
     "gcs_ersfd_ring.c",
+    "gcs_ersfd_ring_dynamics.c",
+    "gcs_ersfd_ring_rate.c",
     "gcs_ersfd_ring_library.c",
     "gcs_ersfd_resource.c",
     "gcs_ersfd_common.c",
@@ -84,6 +86,7 @@ _HEADERS = (
     "gcs_ersfd_damper.h",
     "gcs_ersfd_internal.h",
     "gcs_ersfd_ring.h",
+    "gcs_ersfd_ring_internal.h",
     "gcs_ersfd_resource.h",
     "gcs_fmi_core.h",
 )

@@ -186,6 +186,8 @@ C_LAYERS = (
     ("gcs_ersfd_damper",),
     ("gcs_ersfd_library", "gcs_ersfd_ring_library"),
     ("gcs_ersfd_resource", "gcs_ersfd_surrogate", "gcs_ersfd_hmin", "gcs_ersfd_ring"),
+    ("gcs_ersfd_ring_dynamics",),
+    ("gcs_ersfd_ring_rate",),
     ("gcs_ersfd_common",),
 )
 

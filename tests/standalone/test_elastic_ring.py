@@ -54,13 +54,13 @@ def run(d, orbit, h: float, n: int, step_end: bool) -> np.ndarray:
 # ------------------------------------------------------------------------------------------------ kernel
 @pytest.fixture(scope="module")
 def ring_kernel(tmp_path_factory):
-    """gcs_ersfd_ring.c with its test entry points, and the packed ring of the default damper."""
+    """The elastic ring's C files (gcs_ersfd_ring.c with its test entry points, gcs_ersfd_ring_dynamics.c,
+    gcs_ersfd_ring_rate.c), and the packed ring of the default damper."""
     import ersfd
 
     lib = tmp_path_factory.mktemp("ring") / "gcs_ring.so"
-    compile_shared_library(
-        [C_SOURCE_DIR / "gcs_ersfd_ring.c"], lib, defines={"GCS_RING_TEST_API": "1"}, flags=("-O2",)
-    )
+    sources = [C_SOURCE_DIR / f"gcs_ersfd_ring{part}.c" for part in ("", "_dynamics", "_rate")]
+    compile_shared_library(sources, lib, defines={"GCS_RING_TEST_API": "1"}, flags=("-O2",))
     k = ctypes.CDLL(str(lib))
     p = ctypes.POINTER(ctypes.c_double)
     k.gcs_ring_test_size.argtypes = [p, p]

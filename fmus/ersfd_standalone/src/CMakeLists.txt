@@ -29,7 +29,8 @@ endif()
 
 add_library(${MODEL_IDENTIFIER} SHARED
   gcs_ersfd_surrogate.c gcs_ersfd_hmin.c gcs_ersfd_damper.c gcs_ersfd_library.c gcs_ersfd_ring.c
-  gcs_ersfd_ring_library.c gcs_ersfd_resource.c gcs_ersfd_common.c gcs_fmi_core.c ${INTERFACE_SOURCES})
+  gcs_ersfd_ring_dynamics.c gcs_ersfd_ring_rate.c gcs_ersfd_ring_library.c gcs_ersfd_resource.c
+  gcs_ersfd_common.c gcs_fmi_core.c ${INTERFACE_SOURCES})
 target_include_directories(${MODEL_IDENTIFIER} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 set_target_properties(${MODEL_IDENTIFIER} PROPERTIES PREFIX "" C_VISIBILITY_PRESET hidden)
 if(NOT MSVC)

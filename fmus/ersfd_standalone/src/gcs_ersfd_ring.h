@@ -4,16 +4,19 @@
  * The model is the packed float64 array of ersfd.ring_nb.pack (the ring with its mass) and an "extra" block
  * written by gearcosim.builtin.standalone.pack_ring (the axial mode shapes and the outer film's force
  * weights for the outputs, the cavities' unit damping S_c of the cheap stability bound, M^-1/2). Both are
- * read from a .gcsring resource by gcs_ersfd_ring_library.c; this file only computes:
+ * read from a .gcsring resource by gcs_ersfd_ring_library.c; the ring's files only compute (calls going
+ * one way, gcs_ersfd_ring.c -> gcs_ersfd_ring_dynamics.c -> gcs_ersfd_ring_rate.c, through
+ * gcs_ersfd_ring_internal.h):
  *
- *   - gcs_ring_rate: ring_nb._rate (journal admission, film thickness from the shape functions, one
- *     Reynolds solve per film, boss contacts, the ring's acceleration, the force on the journal), with the
- *     cavities' smallest thickness and the outputs of ElasticERSFD._film_result when asked;
- *   - gcs_ring_rate_lin: ElasticERSFD.rate(..., linearise=True) for the ring with its mass: the films'
- *     damping D and the Jacobian [[0, I], [-M^-1 (K + K_contact), M^-1 D]];
- *   - the cheap and the tight stability bounds (ElasticERSFD.cheap_rate_bound, rate_bound), RK4, the
- *     L-stable SDIRK step with Newton, line search and halving, advance with max_step
- *     (ring_dynamics.advance), the static ring (ElasticERSFD.static_ring).
+ *   - gcs_ersfd_ring.c: the check of the packed model (gcs_ring_problem), the work layout, gcs_ring_init;
+ *   - gcs_ersfd_ring_rate.c: gcs_ring_rate: ring_nb._rate (journal admission, film thickness from the
+ *     shape functions, one Reynolds solve per film, boss contacts, the ring's acceleration, the force on
+ *     the journal), with the cavities' smallest thickness and the outputs of ElasticERSFD._film_result
+ *     when asked; gcs_ring_rate_lin: ElasticERSFD.rate(..., linearise=True) for the ring with its mass:
+ *     the films' damping D and the Jacobian [[0, I], [-M^-1 (K + K_contact), M^-1 D]];
+ *   - gcs_ersfd_ring_dynamics.c: the cheap and the tight stability bounds (ElasticERSFD.cheap_rate_bound,
+ *     rate_bound), RK4, the L-stable SDIRK step with Newton, line search and halving, advance with
+ *     max_step (ring_dynamics.advance), the static ring (ElasticERSFD.static_ring).
  *
  * No allocation (the work array is the caller's: gcs_ring_work_size doubles), no I/O, no globals.
  */
