@@ -6,7 +6,8 @@
 - the physics packages (``ersfd``, ``gearpair``) import neither each other, nor `gearcosim`, nor any
   FMI layer (pythonfmu, fmpy, the slaves' shared modules), and have no import cycle; the FMU slaves
   and their shared modules (``fmus/common``) do not import `gearcosim`;
-- no module of any package (``orchestrator/``, ``fmus/``, ``benchmarks/``) is over 700 lines;
+- no module of any package (``orchestrator/``, ``fmus/``, ``benchmarks/``) and no C source or header
+  (``.c``, ``.h`` under ``fmus/``) is over 700 lines;
 - every design citation (``docs/design.md section N``) names a section that exists.
 """
 
@@ -206,11 +207,13 @@ def test_the_fmu_slaves_do_not_import_gearcosim():
 
 def test_no_module_over_700_lines():
     roots = [PKG, REPO / "fmus", REPO / "benchmarks"]
+    files = [p for root in roots for p in root.rglob("*.py")]
+    files += [p for pattern in ("*.c", "*.h") for p in (REPO / "fmus").rglob(pattern)]
+    # (errors="replace": the FMI 2.0 headers vendored in fmus/pythonfmu_export are Latin-1)
     long = {
         str(p.relative_to(REPO)): n
-        for root in roots
-        for p in root.rglob("*.py")
-        if (n := len(p.read_text().splitlines())) > 700
+        for p in files
+        if (n := len(p.read_text(errors="replace").splitlines())) > 700
     }
     assert not long, long
 
