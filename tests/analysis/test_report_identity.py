@@ -103,7 +103,9 @@ def test_cross_check_records_the_message_of_a_failed_run(stub_check, monkeypatch
     monkeypatch.setattr(
         fmu_check_module, "scenario_from_data", lambda *a, **k: SimpleNamespace(outputs=["gear.x_p"])
     )
-    outcome = SimpleNamespace(status="failed", message="unit 'damper_p': contact\nat t = 0.01 s")
+    outcome = SimpleNamespace(
+        status="failed", message="unit 'damper_p': contact\nat t = 0.01 s", unit_messages=[]
+    )
     monkeypatch.setattr(fmu_check_module, "run_scenario", lambda *a, **k: outcome)
     res = fmu_check_module.fmu_check(stub_check, Path(tmp_path), n_mesh_periods=4)
     assert [p["status"] for p in res["points"]] == ["failed", "failed"]
