@@ -61,7 +61,7 @@ from gearcosim.run.resume import (
     scenario_of_run,
 )
 from gearcosim.run.scratch import scratch_dir
-from gearcosim.run.signals import RunInterrupted, interruptible
+from gearcosim.run.signals import RunInterrupted, StopFlag, interruptible
 from gearcosim.scenario import Scenario
 
 __all__ = ["RunOutcome", "resume_run", "run_scenario"]
@@ -222,7 +222,14 @@ def run_scenario(
             target.discard()
             raise RunFolderError(describe_os_error(exc, f"cannot write the run folder {out_dir}")) from None
         with scratch_dir():
-            outcome = _execute(folder, scenario, progress, checkpoint_seconds, figures, log_level=log_level)
+            outcome = _execute(
+                folder,
+                scenario,
+                progress=progress,
+                checkpoint_seconds=checkpoint_seconds,
+                figures=figures,
+                log_level=log_level,
+            )
         return _commit(target, outcome, Path(out_dir))
     finally:
         target.release()
@@ -281,38 +288,74 @@ def resume_run(
     folder.manifest = manifest
     try:
         scenario, state = _resumable_state(target.partial, manifest, scenario)
-        resumed = {"from_step": state[0]["steps"], "from_t": state[0]["t"], "at": now(), "pid": os.getpid()}
-        running = {"status": "running", "interrupted": False, "error": None} if interrupted else {}
-        try:
-            folder.write_manifest(resumed=[*(manifest.get("resumed") or []), resumed], **running)
-        except OSError as exc:
-            raise RunFolderError(describe_os_error(exc, f"cannot write the run folder {out_dir}")) from None
+        _mark_resumed(folder, state[0], interrupted=interrupted, out_dir=out_dir)
         if figures is None:
             figures = (manifest.get("resume") or {}).get("figures")
-        try:
-            with scratch_dir():
-                outcome = _execute(
-                    folder,
-                    scenario,
-                    progress,
-                    checkpoint_seconds,
-                    figures,
-                    resume=state[1],
-                    log_level=log_level,
-                )
-        except _NotRestored as exc:  # nothing ran: the folder is left as the kill left it
-            raise ResumeError(str(exc), taken=True) from None
+        outcome = _execute_resumed(
+            folder,
+            scenario,
+            state[1],
+            progress=progress,
+            checkpoint_seconds=checkpoint_seconds,
+            figures=figures,
+            log_level=log_level,
+        )
         return _commit(target, outcome, Path(out_dir))
     except (ResumeError, RunFolderError):
-        folder.manifest = original
-        with contextlib.suppress(OSError):
-            folder.write_manifest()
-        if interrupted:  # the interrupted run goes back where it was
-            with contextlib.suppress(OSError):
-                os.rename(target.partial, target.final)
+        _put_back(folder, original, target, interrupted=interrupted)
         raise
     finally:
         target.release()
+
+
+def _execute_resumed(
+    folder: RunFolder,
+    scenario: Scenario,
+    resume: dict[str, np.ndarray],
+    *,
+    progress: bool,
+    checkpoint_seconds: float,
+    figures: bool | None,
+    log_level: str,
+) -> RunOutcome:
+    """:func:`_execute` from the engine state ``resume``: :class:`ResumeError` when the engine
+    refuses it (nothing ran: the folder is left as the kill left it)."""
+    try:
+        with scratch_dir():
+            return _execute(
+                folder,
+                scenario,
+                progress=progress,
+                checkpoint_seconds=checkpoint_seconds,
+                figures=figures,
+                resume=resume,
+                log_level=log_level,
+            )
+    except _NotRestored as exc:  # nothing ran: the folder is left as the kill left it
+        raise ResumeError(str(exc), taken=True) from None
+
+
+def _mark_resumed(folder: RunFolder, header: dict, *, interrupted: bool, out_dir: str | Path) -> None:
+    """Add this resume (from the checkpoint of the resume file's ``header``) to the manifest's
+    ``resumed``; an ``interrupted`` run is ``running`` again. :class:`RunFolderError` if it cannot
+    be written."""
+    resumed = {"from_step": header["steps"], "from_t": header["t"], "at": now(), "pid": os.getpid()}
+    running = {"status": "running", "interrupted": False, "error": None} if interrupted else {}
+    try:
+        folder.write_manifest(resumed=[*(folder.manifest.get("resumed") or []), resumed], **running)
+    except OSError as exc:
+        raise RunFolderError(describe_os_error(exc, f"cannot write the run folder {out_dir}")) from None
+
+
+def _put_back(folder: RunFolder, original: dict[str, Any], target: RunTarget, *, interrupted: bool) -> None:
+    """A refused resume leaves the run as it was: its ``original`` manifest, and an ``interrupted``
+    run back in ``OUT`` (each as far as it can be written)."""
+    folder.manifest = original
+    with contextlib.suppress(OSError):
+        folder.write_manifest()
+    if interrupted:  # the interrupted run goes back where it was
+        with contextlib.suppress(OSError):
+            os.rename(target.partial, target.final)
 
 
 def _resumable_state(
@@ -371,6 +414,7 @@ def _commit(target: RunTarget, outcome: RunOutcome, shown: Path) -> RunOutcome:
 def _execute(
     folder: RunFolder,
     scenario: Scenario,
+    *,
     progress: bool,
     checkpoint_seconds: float,
     figures: bool | None,
@@ -379,114 +423,148 @@ def _execute(
 ) -> RunOutcome:
     """Steps 3 and 4 of the lifecycle, in the claimed folder; ``resume``: the engine state to continue
     from (:func:`resume_run`); ``log_level``: the units' messages kept."""
-    info = _variable_info(scenario)
-    backend: Backend | None = None
+    run = _Checkpoints(folder, scenario)
     status, message, detail = "complete", None, None
     ended: dict[str, Any] | None = None
     bar = None
-    last_checkpoint = _time.perf_counter()
-
-    def write(extra: list[tuple[str, Any]] | None = None) -> list[str]:
-        assert backend is not None  # called once the backend is built
-        return folder.write_timeseries(
-            backend.data(), info, backend.attrs(), csv=scenario.csv, extra=extra or []
-        )
-
-    entry = folder.manifest.get("resume") or {}
-
-    def resume_state(t: float, steps_done: int) -> list[tuple[str, Any]]:
-        """The resume file of a checkpoint (none when the run is not resumable)."""
-        if not entry.get("resumable"):
-            return []
-        assert backend is not None  # called once the backend is built
-        try:
-            arrays = backend.get_run_state()
-        except Exception as exc:  # a unit that says it can serialize its state and cannot: go on
-            entry.update(resumable=False, reason=f"saving the state at t = {t:.9g} s failed: {exc}")
-            folder.write_manifest(resume=entry)
-            with contextlib.suppress(OSError):
-                (folder.path / RESUME_FILE).unlink()
-            return []
-        return [
-            (RESUME_FILE, resume_state_writer(arrays, scenario.backend, steps_done, t, entry["fingerprint"]))
-        ]
-
-    def checkpoint(t: float, steps_done: int) -> None:
-        nonlocal last_checkpoint
-        try:
-            write(resume_state(t, steps_done))  # the engine state in the same group as the data
-            folder.write_manifest(checkpoint={"t": t, "steps": steps_done, "at": now()})
-        except OSError as exc:
-            raise _CheckpointError(describe_os_error(exc, "cannot write the run folder")) from exc
-        last_checkpoint = _time.perf_counter()
-
     try:
         with interruptible() as stop:
             try:
-                backend = make_backend(scenario)
-                backend.setup()
-                if resume is None:
-                    checkpoint(scenario.start, 0)  # a readable folder from the first moment on
-                else:  # the folder holds the checkpoint this state was read from
-                    try:
-                        backend.set_run_state(resume)
-                    except Exception as exc:
-                        raise _NotRestored(
-                            f"{folder.path / RESUME_FILE}: the saved state cannot be restored "
-                            f"({type(exc).__name__}: {exc}); the run cannot be resumed from it: run it "
-                            "again with --overwrite"
-                        ) from exc
-                    last_checkpoint = _time.perf_counter()
+                run.backend = make_backend(scenario)
+                _set_up(run, resume)
                 if progress:
-                    from tqdm import tqdm
-
-                    desc = scenario.name + (" (native)" if scenario.backend == "native" else "")
-                    bar = tqdm(
-                        total=scenario.n_steps,
-                        initial=backend.steps_done,
-                        unit="step",
-                        desc=desc,
-                        mininterval=0.5,
-                    )
-
-                def on_step(t: float, steps_done: int, note: str) -> None:
-                    if bar is not None:
-                        bar.update(steps_done - bar.n)
-                        bar.set_postfix_str(f"t = {t:.5g} s, {note}", refresh=False)
-                    if stop:  # at a step: a resumable run stores its state here (--resume goes on)
-                        if entry.get("resumable"):
-                            with contextlib.suppress(_CheckpointError):  # else the last checkpoint's
-                                checkpoint(t, steps_done)
-                        raise RunInterrupted(f"signal {stop.signal}")
-                    if _time.perf_counter() - last_checkpoint > checkpoint_seconds:
-                        checkpoint(t, steps_done)
-
-                backend.run(on_step)
+                    bar = _progress_bar(scenario, run.backend)
+                run.backend.run(_step_callback(run, bar, stop, checkpoint_seconds))
             except _NotRestored:
                 raise
             except _CheckpointError as exc:  # a checkpoint that cannot be written (full disk...)
-                status, message = "failed", _at(backend, str(exc))
+                status, message = "failed", _at(run.backend, str(exc))
             except UnitTerminated as exc:  # a unit ended the simulation (FMI): complete, shorter
                 t_end = exc.last_time if exc.last_time is not None else exc.time
                 ended = {"unit": exc.unit, "t": t_end, "reason": str(exc)}
             except Exception as exc:
+                backend = run.backend
                 status = "failed"
                 message = backend.failure_message(exc) if backend else f"{type(exc).__name__}: {exc}"
                 if backend is None or not isinstance(exc, backend.failures):
                     detail = traceback.format_exc()
     except KeyboardInterrupt as exc:
-        status, message = "interrupted", f"interrupted ({exc or 'Ctrl-C'}) at t = {_t(backend):.9g} s"
+        status, message = "interrupted", f"interrupted ({exc or 'Ctrl-C'}) at t = {_t(run.backend):.9g} s"
     finally:
         if bar is not None:
             bar.close()
-        if backend is not None:
+        if run.backend is not None:
             try:
-                backend.close()
+                run.backend.close()
             except Exception as exc:  # a unit that fails to terminate does not hide the run's outcome
                 message = (message + "; " if message else "") + f"closing the units: {exc}"
     with interruptible():  # the data is written whole even if a signal arrives now (a second one stops)
         ending = _Ending(status, message, detail, ended, log_level)
-        return _finish(folder, scenario, backend, ending, write, figures)
+        return _finish(folder, scenario, run.backend, ending, run.write, figures)
+
+
+class _Checkpoints:
+    """A run's data writes and checkpoints in its folder (:func:`_execute`).
+
+    Attributes
+    ----------
+    backend : Backend or None
+        Set once built; the writes need it.
+    entry : dict
+        The manifest's ``resume`` (:func:`_resume_entry`), updated when saving the state fails.
+    last : float
+        When the last checkpoint was written (``time.perf_counter``, s).
+    """
+
+    def __init__(self, folder: RunFolder, scenario: Scenario) -> None:
+        self.folder = folder
+        self.scenario = scenario
+        self.info = _variable_info(scenario)
+        self.backend: Backend | None = None
+        self.last = _time.perf_counter()
+        self.entry: dict[str, Any] = folder.manifest.get("resume") or {}
+
+    def write(self, extra: list[tuple[str, Any]] | None = None) -> list[str]:
+        """Write the data so far (and ``extra`` files in the same group); the files written."""
+        assert self.backend is not None  # called once the backend is built
+        return self.folder.write_timeseries(
+            self.backend.data(), self.info, self.backend.attrs(), csv=self.scenario.csv, extra=extra or []
+        )
+
+    def resume_state(self, t: float, steps_done: int) -> list[tuple[str, Any]]:
+        """The resume file of a checkpoint at ``t`` (s) (none when the run is not resumable)."""
+        entry = self.entry
+        if not entry.get("resumable"):
+            return []
+        assert self.backend is not None  # called once the backend is built
+        try:
+            arrays = self.backend.get_run_state()
+        except Exception as exc:  # a unit that says it can serialize its state and cannot: go on
+            entry.update(resumable=False, reason=f"saving the state at t = {t:.9g} s failed: {exc}")
+            self.folder.write_manifest(resume=entry)
+            with contextlib.suppress(OSError):
+                (self.folder.path / RESUME_FILE).unlink()
+            return []
+        writer = resume_state_writer(arrays, self.scenario.backend, steps_done, t, entry["fingerprint"])
+        return [(RESUME_FILE, writer)]
+
+    def checkpoint(self, t: float, steps_done: int) -> None:
+        """Write a checkpoint at ``t`` (s): :class:`_CheckpointError` when a file cannot be written."""
+        try:
+            self.write(self.resume_state(t, steps_done))  # the engine state in the same group as the data
+            self.folder.write_manifest(checkpoint={"t": t, "steps": steps_done, "at": now()})
+        except OSError as exc:
+            raise _CheckpointError(describe_os_error(exc, "cannot write the run folder")) from exc
+        self.last = _time.perf_counter()
+
+
+def _set_up(run: _Checkpoints, resume: dict[str, np.ndarray] | None) -> None:
+    """Set the backend up: from the start (a first checkpoint) or from the state ``resume``
+    (:class:`_NotRestored` when the engine refuses it)."""
+    backend, folder, scenario = run.backend, run.folder, run.scenario
+    assert backend is not None  # built by the caller
+    backend.setup()
+    if resume is None:
+        run.checkpoint(scenario.start, 0)  # a readable folder from the first moment on
+    else:  # the folder holds the checkpoint this state was read from
+        try:
+            backend.set_run_state(resume)
+        except Exception as exc:
+            raise _NotRestored(
+                f"{folder.path / RESUME_FILE}: the saved state cannot be restored "
+                f"({type(exc).__name__}: {exc}); the run cannot be resumed from it: run it "
+                "again with --overwrite"
+            ) from exc
+        run.last = _time.perf_counter()
+
+
+def _progress_bar(scenario: Scenario, backend: Backend) -> Any:
+    """The tqdm progress bar of a run (steps), from the steps already done."""
+    from tqdm import tqdm
+
+    desc = scenario.name + (" (native)" if scenario.backend == "native" else "")
+    return tqdm(total=scenario.n_steps, initial=backend.steps_done, unit="step", desc=desc, mininterval=0.5)
+
+
+def _step_callback(
+    run: _Checkpoints, bar: Any, stop: StopFlag, checkpoint_seconds: float
+) -> Callable[[float, int, str], None]:
+    """The backend's ``on_step``: move the progress bar, honour a signal (``stop``, of
+    :func:`interruptible`), write a checkpoint every ``checkpoint_seconds`` (s)."""
+
+    def on_step(t: float, steps_done: int, note: str) -> None:
+        if bar is not None:
+            bar.update(steps_done - bar.n)
+            bar.set_postfix_str(f"t = {t:.5g} s, {note}", refresh=False)
+        if stop:  # at a step: a resumable run stores its state here (--resume goes on)
+            if run.entry.get("resumable"):
+                with contextlib.suppress(_CheckpointError):  # else the last checkpoint's
+                    run.checkpoint(t, steps_done)
+            raise RunInterrupted(f"signal {stop.signal}")
+        if _time.perf_counter() - run.last > checkpoint_seconds:
+            run.checkpoint(t, steps_done)
+
+    return on_step
 
 
 class _NotRestored(Exception):
