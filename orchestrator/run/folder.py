@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 from gearcosim.files import json_default, write_atomic, write_atomic_group
 from gearcosim.netcdf import netcdf_bytes
-from gearcosim.run.data import RunData
+from gearcosim.run.data import MasterSteps, RunData
 
 __all__ = ["RunFolder", "read_manifest"]
 
@@ -69,6 +69,7 @@ class RunFolder:
         data: RunData,
         var_info: Mapping[str, tuple[str, str]],
         attrs: Mapping[str, Any],
+        *,
         csv: bool = True,
         extra: Sequence[tuple[str, Callable[[Path], None]]] = (),
     ) -> list[str]:
@@ -97,26 +98,7 @@ class RunFolder:
             data_vars[n] = ("time", columns[j], {"units": units, "long_name": desc})
         step_t = steps.t if steps is not None else np.zeros(0)
         if steps is not None and step_t.size:
-            data_vars["iterations"] = (
-                "step",
-                np.asarray(steps.iterations, dtype=np.int64),
-                {"long_name": "master iterations of the step"},
-            )
-            data_vars["residual_force"] = (
-                "step",
-                np.asarray(steps.residual_force),
-                {"units": "N", "long_name": "final force residual max|F~ - F|"},
-            )
-            data_vars["residual_displacement"] = (
-                "step",
-                np.asarray(steps.residual_displacement),
-                {"long_name": "final residual of the leader's coupled outputs (SI units of each)"},
-            )
-            data_vars["converged"] = (
-                "step",
-                np.asarray(steps.converged, dtype=np.int8),
-                {"long_name": "1 if the step met the tolerances"},
-            )
+            data_vars.update(_step_variables(steps))
         coords = {"time": ("time", np.asarray(t), {"units": "s", "long_name": "time"})}
         if step_t.size:
             coords["step_time"] = ("step", step_t, {"units": "s", "long_name": "end time of the step"})
@@ -129,52 +111,82 @@ class RunFolder:
         nc_bytes = netcdf_bytes(data_vars, coords=coords, attrs=clean_attrs)
         group: list[tuple[Path, Any]] = [(self.path / "timeseries.nc", lambda p: p.write_bytes(nc_bytes))]
         if csv:
-            header = ",".join(["time", *names])
-            if all(x == "Real" for x in types):
-                table = np.column_stack([t, values]) if len(names) else np.asarray(t)[:, None]
-                group.append(
-                    (
-                        self.path / "timeseries.csv",
-                        lambda p: np.savetxt(
-                            p, table, delimiter=",", header=header, comments="", fmt="%.17g"
-                        ),
-                    )
-                )
-            else:
-                text = _typed_csv(header, np.asarray(t), types, columns)
-                group.append((self.path / "timeseries.csv", lambda p: p.write_text(text, encoding="utf-8")))
-            units = _units_csv(names, types, var_info)
-            group.append((self.path / UNITS_CSV, lambda p: p.write_text(units, encoding="utf-8")))
-            conv = (
-                np.column_stack(
-                    [
-                        step_t,
-                        steps.iterations,
-                        steps.residual_force,
-                        steps.residual_displacement,
-                        steps.converged,
-                    ]
-                )
-                if steps is not None and step_t.size
-                else np.zeros((0, 5))
-            )
-            group.append(
-                (
-                    self.path / "convergence.csv",
-                    lambda p: np.savetxt(
-                        p,
-                        conv,
-                        delimiter=",",
-                        comments="",
-                        fmt="%.17g",
-                        header="step_time,iterations,residual_force,residual_displacement,converged",
-                    ),
-                )
-            )
+            group += _csv_files(self.path, data, var_info, columns)
         group += [(self.path / name, write) for name, write in extra]
         # all or none: a write that fails half-way (full disk) leaves the previous checkpoint's files
         files = [p.name for p in write_atomic_group(group)]
         return files
+
+
+def _step_variables(steps: MasterSteps) -> dict[str, Any]:
+    """The NetCDF variables (dimension ``step``) of the master's statistics of each step."""
+    return {
+        "iterations": (
+            "step",
+            np.asarray(steps.iterations, dtype=np.int64),
+            {"long_name": "master iterations of the step"},
+        ),
+        "residual_force": (
+            "step",
+            np.asarray(steps.residual_force),
+            {"units": "N", "long_name": "final force residual max|F~ - F|"},
+        ),
+        "residual_displacement": (
+            "step",
+            np.asarray(steps.residual_displacement),
+            {"long_name": "final residual of the leader's coupled outputs (SI units of each)"},
+        ),
+        "converged": (
+            "step",
+            np.asarray(steps.converged, dtype=np.int8),
+            {"long_name": "1 if the step met the tolerances"},
+        ),
+    }
+
+
+def _csv_files(
+    path: Path, data: RunData, var_info: Mapping[str, tuple[str, str]], columns: Sequence[np.ndarray]
+) -> list[tuple[Path, Any]]:
+    """``(file, write)`` of ``timeseries.csv``, :data:`UNITS_CSV` and ``convergence.csv`` in the
+    folder ``path`` (``columns``: the recorded variables in their types)."""
+    names, t, values, types, steps = data.names, data.t, data.values, data.types, data.steps
+    step_t = steps.t if steps is not None else np.zeros(0)
+    group: list[tuple[Path, Any]] = []
+    header = ",".join(["time", *names])
+    if all(x == "Real" for x in types):
+        table = np.column_stack([t, values]) if len(names) else np.asarray(t)[:, None]
+        group.append(
+            (
+                path / "timeseries.csv",
+                lambda p: np.savetxt(p, table, delimiter=",", header=header, comments="", fmt="%.17g"),
+            )
+        )
+    else:
+        text = _typed_csv(header, np.asarray(t), types, columns)
+        group.append((path / "timeseries.csv", lambda p: p.write_text(text, encoding="utf-8")))
+    units = _units_csv(names, types, var_info)
+    group.append((path / UNITS_CSV, lambda p: p.write_text(units, encoding="utf-8")))
+    conv = (
+        np.column_stack(
+            [step_t, steps.iterations, steps.residual_force, steps.residual_displacement, steps.converged]
+        )
+        if steps is not None and step_t.size
+        else np.zeros((0, 5))
+    )
+    group.append(
+        (
+            path / "convergence.csv",
+            lambda p: np.savetxt(
+                p,
+                conv,
+                delimiter=",",
+                comments="",
+                fmt="%.17g",
+                header="step_time,iterations,residual_force,residual_displacement,converged",
+            ),
+        )
+    )
+    return group
 
 
 #: The sidecar of ``timeseries.csv``: the unit, type and description of each of its columns.
