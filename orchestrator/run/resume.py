@@ -296,7 +296,7 @@ def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
     """
     import os
 
-    from gearcosim.run.outdir import FolderLock, RunTarget, lock_path, read_run_manifest
+    from gearcosim.run.outdir import FolderLock, RunTarget, lock_path
 
     shown = Path(out)
     final = Path(os.path.abspath(shown))
@@ -315,51 +315,69 @@ def claim_resume_folder(out: str | Path) -> tuple[Any, dict[str, Any]]:
                 "not followed or resumed; remove it yourself, or choose another --out",
                 taken=True,
             )
-        if not partial.exists():
-            m = read_run_manifest(final) if final.is_dir() else None
-            if m is not None and interrupted_resumable(m, final):
-                # stopped by a signal at a step, its state stored there: it runs on in OUT.partial
-                # again and is moved into place when it ends, as any run
-                try:
-                    os.rename(final, partial)
-                except OSError as exc:
-                    raise ResumeError(
-                        f"cannot take up the interrupted run in {shown}: cannot move it to {partial.name} "
-                        f"({exc.strerror or exc})",
-                        taken=True,
-                    ) from None
-                return RunTarget(final, lock), m
-            if m is not None:
-                raise ResumeError(
-                    f"run folder {shown} holds a run that ended (status {m.get('status')}): there is nothing "
-                    "to resume (only a run killed before it ended, left in OUT.partial, or one interrupted "
-                    "with its state stored, resumes); give --overwrite to run it again",
-                    taken=True,
-                )
-            if final.exists():
-                raise ResumeError(
-                    f"{shown} is not a run folder (no gearcosim manifest.json) and there is no "
-                    f"{partial.name}: nothing to resume",
-                    taken=True,
-                )
-            raise ResumeError(f"no run to resume at {shown}: neither it nor {partial} exists", taken=True)
-        m = read_run_manifest(partial)
-        if m is None:
-            raise ResumeError(
-                f"{partial} holds no run (no readable gearcosim manifest.json): it cannot be resumed; "
-                "look at it, then delete it, or give --overwrite to discard it",
-                taken=True,
-            )
-        if m.get("status") != "running":
-            raise ResumeError(
-                f"{partial} holds a run that ended (status {m.get('status')}) but was not moved into place: "
-                f"there is nothing to resume; move it to {shown} yourself, or give --overwrite",
-                taken=True,
-            )
-        for tmp in partial.glob(".*.tmp"):  # the killed process's half-written files (write_atomic)
-            if tmp.is_file() and not tmp.is_symlink():
-                tmp.unlink()
+        m = _take_up_interrupted(shown, final, partial) if not partial.exists() else _killed(shown, partial)
         return RunTarget(final, lock), m
     except BaseException:
         lock.release()
         raise
+
+
+def _take_up_interrupted(shown: Path, final: Path, partial: Path) -> dict[str, Any]:
+    """The manifest of the interrupted run in ``final`` (``OUT``, shown to the user as ``shown``),
+    moved to ``partial`` (``OUT.partial``, absent) to run on there; :class:`ResumeError` when there
+    is none to resume."""
+    import os
+
+    from gearcosim.run.outdir import read_run_manifest
+
+    m = read_run_manifest(final) if final.is_dir() else None
+    if m is not None and interrupted_resumable(m, final):
+        # stopped by a signal at a step, its state stored there: it runs on in OUT.partial
+        # again and is moved into place when it ends, as any run
+        try:
+            os.rename(final, partial)
+        except OSError as exc:
+            raise ResumeError(
+                f"cannot take up the interrupted run in {shown}: cannot move it to {partial.name} "
+                f"({exc.strerror or exc})",
+                taken=True,
+            ) from None
+        return m
+    if m is not None:
+        raise ResumeError(
+            f"run folder {shown} holds a run that ended (status {m.get('status')}): there is nothing "
+            "to resume (only a run killed before it ended, left in OUT.partial, or one interrupted "
+            "with its state stored, resumes); give --overwrite to run it again",
+            taken=True,
+        )
+    if final.exists():
+        raise ResumeError(
+            f"{shown} is not a run folder (no gearcosim manifest.json) and there is no "
+            f"{partial.name}: nothing to resume",
+            taken=True,
+        )
+    raise ResumeError(f"no run to resume at {shown}: neither it nor {partial} exists", taken=True)
+
+
+def _killed(shown: Path, partial: Path) -> dict[str, Any]:
+    """The manifest of the killed run in the folder ``partial`` (``OUT.partial`` of ``shown``), its
+    half-written temporary files removed; :class:`ResumeError` when it holds none to resume."""
+    from gearcosim.run.outdir import read_run_manifest
+
+    m = read_run_manifest(partial)
+    if m is None:
+        raise ResumeError(
+            f"{partial} holds no run (no readable gearcosim manifest.json): it cannot be resumed; "
+            "look at it, then delete it, or give --overwrite to discard it",
+            taken=True,
+        )
+    if m.get("status") != "running":
+        raise ResumeError(
+            f"{partial} holds a run that ended (status {m.get('status')}) but was not moved into place: "
+            f"there is nothing to resume; move it to {shown} yourself, or give --overwrite",
+            taken=True,
+        )
+    for tmp in partial.glob(".*.tmp"):  # the killed process's half-written files (write_atomic)
+        if tmp.is_file() and not tmp.is_symlink():
+            tmp.unlink()
+    return m
