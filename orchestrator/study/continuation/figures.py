@@ -85,7 +85,7 @@ def _runs(points: list[dict[str, Any]]) -> list[tuple[bool, list[dict[str, Any]]
     return out
 
 
-def branch_figure(out_dir: str | Path, over: str | Path | None = None, case: int | None = None) -> Path:
+def branch_figure(out_dir: str | Path, *, over: str | Path | None = None, case: int | None = None) -> Path:
     """Write ``branch.png`` (:func:`branch_plot`) into a continuation folder; returns its path.
 
     Parameters and errors as :func:`branch_plot`.
@@ -95,7 +95,7 @@ def branch_figure(out_dir: str | Path, over: str | Path | None = None, case: int
     return path
 
 
-def branch_plot(out_dir: str | Path, over: str | Path | None = None, case: int | None = None) -> Figure:
+def branch_plot(out_dir: str | Path, *, over: str | Path | None = None, case: int | None = None) -> Figure:
     """The continuation figure of a folder (the module docstring), as a :class:`matplotlib.figure.Figure`
     (no pyplot, no backend switch: :mod:`gearcosim.plots.canvas`).
 
@@ -118,7 +118,6 @@ def branch_plot(out_dir: str | Path, over: str | Path | None = None, case: int |
         No ``branch.json``; ``over`` is no sweep folder, sweeps another parameter or has no such case.
     """
     from gearcosim.plots.canvas import new_figure
-    from gearcosim.study.figures import CLASS_COLOURS, class_legend
 
     out = Path(out_dir)
     br = require_branch(out)
@@ -133,30 +132,52 @@ def branch_plot(out_dir: str | Path, over: str | Path | None = None, case: int |
     if over is not None:
         ds, c = _sweep(over, br["parameter"], case)
         title += f", over the sweep's case {ds['case'].values[c]!s}"
-        v = ds["value"].values
-        colours = {"up": "#1f1f1f", "down": "#ff7f0e"}
-        dv = float(np.median(np.diff(v))) if v.size > 1 else 1.0
-        for di, d in enumerate(ds["direction"].values):
-            pc = ds["poincare"].values[c, di] * _SCALE
-            done = ds["done"].values[c, di]
-            xs, ys = np.repeat(v[done], pc.shape[1]), pc[done].ravel()
-            ok = np.isfinite(ys)
-            col = colours.get(str(d), "k")
-            ax.plot(xs[ok], ys[ok], ".", ms=1.0, color=col, alpha=0.35, rasterized=True)
-            ax.plot([], [], "o", ms=3, color=col, alpha=0.6, label=f"brute force {d}")
-            ptp = ds["ptp"].values[c, di, :, 0] * _SCALE
-            amp.plot(v[done], ptp[done], "o", ms=2.2, color=col, alpha=0.6, label=f"brute force {d}")
-            for x, lab, ok_ in zip(v, ds["label"].values[c, di], done, strict=True):
-                if ok_:
-                    fam = (
-                        "period-k" if str(lab).startswith("period-") and str(lab) != "period-1" else str(lab)
-                    )
-                    band.bar(x, 0.9, width=dv, bottom=di, color=CLASS_COLOURS.get(fam, "w"), lw=0)
-        band.set_yticks(np.arange(ds.sizes["direction"]) + 0.45, [str(d) for d in ds["direction"].values])
-        band.set_ylim(0, ds.sizes["direction"])
-        class_legend(band, ds["label"].values[c])
+        _draw_sweep(ax, band, amp, ds, c)
+    _draw_branches(ax, amp, br["points"])
+    _draw_bifurcations(ax, amp, br["bifurcations"])
+    ax.set_ylabel("Poincaré x_p (um)" if br.get("observable", 0) == 0 else "Poincaré observable (um)")
+    ax.set_title(title)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    amp.set_yscale("log")
+    amp.set_ylabel("peak-to-peak (um)")
+    unit = key_unit(br["parameter"])
+    amp.set_xlabel("speed (rpm)" if br["parameter"].endswith("speed_rpm") else f"{br['parameter']} ({unit})")
+    amp.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    return fig
+
+
+def _draw_sweep(ax: Any, band: Any, amp: Any, ds: Any, c: int) -> None:
+    """The brute-force sweep ``ds`` (its case ``c``) underneath: its Poincaré points on ``ax``, its
+    peak-to-peak on ``amp`` and the class band of each direction on ``band``."""
+    from gearcosim.study.figures import CLASS_COLOURS, class_legend
+
+    v = ds["value"].values
+    colours = {"up": "#1f1f1f", "down": "#ff7f0e"}
+    dv = float(np.median(np.diff(v))) if v.size > 1 else 1.0
+    for di, d in enumerate(ds["direction"].values):
+        pc = ds["poincare"].values[c, di] * _SCALE
+        done = ds["done"].values[c, di]
+        xs, ys = np.repeat(v[done], pc.shape[1]), pc[done].ravel()
+        ok = np.isfinite(ys)
+        col = colours.get(str(d), "k")
+        ax.plot(xs[ok], ys[ok], ".", ms=1.0, color=col, alpha=0.35, rasterized=True)
+        ax.plot([], [], "o", ms=3, color=col, alpha=0.6, label=f"brute force {d}")
+        ptp = ds["ptp"].values[c, di, :, 0] * _SCALE
+        amp.plot(v[done], ptp[done], "o", ms=2.2, color=col, alpha=0.6, label=f"brute force {d}")
+        for x, lab, ok_ in zip(v, ds["label"].values[c, di], done, strict=True):
+            if ok_:
+                fam = "period-k" if str(lab).startswith("period-") and str(lab) != "period-1" else str(lab)
+                band.bar(x, 0.9, width=dv, bottom=di, color=CLASS_COLOURS.get(fam, "w"), lw=0)
+    band.set_yticks(np.arange(ds.sizes["direction"]) + 0.45, [str(d) for d in ds["direction"].values])
+    band.set_ylim(0, ds.sizes["direction"])
+    class_legend(band, ds["label"].values[c])
+
+
+def _draw_branches(ax: Any, amp: Any, points: list[dict[str, Any]]) -> None:
+    """The branch segments of ``points`` (``branch.json``): their Poincaré crossings on ``ax`` and
+    peak-to-peak on ``amp``, solid where stable, dashed where not, one colour per period."""
     by_seg: dict[str, list[dict[str, Any]]] = {}
-    for p in br["points"]:
+    for p in points:
         by_seg.setdefault(p["segment"], []).append(p)
     shown = set()
     for _, pts in by_seg.items():
@@ -179,12 +200,17 @@ def branch_plot(out_dir: str | Path, over: str | Path | None = None, case: int |
                 label=None if label in shown else label,
             )
             shown.add(label)
+
+
+def _draw_bifurcations(ax: Any, amp: Any, bifurcations: list[dict[str, Any]]) -> None:
+    """The bifurcations (``branch.json``) on ``ax`` and ``amp``: large and red where the orbit gains
+    or loses stability, small and grey between unstable orbits, filled where the crossing is smooth."""
     for kind, marker in MARKERS.items():
         for smooth in (True, False):
             for seen in (True, False):
                 sel = [
                     b
-                    for b in br["bifurcations"]
+                    for b in bifurcations
                     if b["type"] == kind and b["smooth"] == smooth and observable(b) == seen
                 ]
                 if not sel:
@@ -216,15 +242,6 @@ def branch_plot(out_dir: str | Path, over: str | Path | None = None, case: int |
                     mec=col,
                     ls="none",
                 )
-    ax.set_ylabel("Poincaré x_p (um)" if br.get("observable", 0) == 0 else "Poincaré observable (um)")
-    ax.set_title(title)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
-    amp.set_yscale("log")
-    amp.set_ylabel("peak-to-peak (um)")
-    unit = key_unit(br["parameter"])
-    amp.set_xlabel("speed (rpm)" if br["parameter"].endswith("speed_rpm") else f"{br['parameter']} ({unit})")
-    amp.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
-    return fig
 
 
 def _sweep(sweep_dir: str | Path, parameter: str, case: int | None) -> tuple[Any, int]:
