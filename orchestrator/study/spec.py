@@ -360,6 +360,7 @@ SWEEP_KEYS = {
 
 def load_sweep(
     block: Mapping[str, Any],
+    *,
     base: Mapping[str, Any] | None = None,
     where: str = "sweep",
     native: NativeSetup | None = None,
@@ -389,54 +390,25 @@ def load_sweep(
     if "parameter" not in block or not isinstance(block["parameter"], str) or not block["parameter"]:
         raise SweepError(f"{where}.parameter: required, a dotted parameter key such as 'gear.speed_rpm'")
     values = _values(block.get("values"), f"{where}.values")
-    dirs = block.get("directions", ["up", "down"])
-    if (
-        not isinstance(dirs, list | tuple)
-        or not dirs
-        or any(d not in ("up", "down") for d in dirs)
-        or len(set(dirs)) != len(dirs)
-    ):
-        raise SweepError(f"{where}.directions: a non-empty list of distinct 'up'/'down', got {dirs!r}")
+    dirs = _directions(block.get("directions", ["up", "down"]), f"{where}.directions")
     cases = _cases(block.get("cases", {}), block["parameter"], f"{where}.cases")
     point = block.get("point", "native")
     if not isinstance(point, str) or not (point in BUILTIN_POINTS or ":" in point):
         raise SweepError(f"{where}.point: {point!r}; allowed: {list(BUILTIN_POINTS)} or 'module:function'")
-    an = block.get("analysis", {})
-    if not isinstance(an, Mapping):
-        raise SweepError(f"{where}.analysis: a table, got {type(an).__name__}")
-    allowed = set(AnalysisSettings.__dataclass_fields__)
-    bad = set(an) - allowed
-    if bad:
-        raise SweepError(f"{where}.analysis: unknown key(s) {sorted(bad)}; allowed: {sorted(allowed)}")
-    an = dict(an)
-    if "poincare_coords" in an:
-        pc = an["poincare_coords"]
-        if not isinstance(pc, list | tuple):
-            raise SweepError(f"{where}.analysis.poincare_coords: a list of state indices, got {pc!r}")
-        an["poincare_coords"] = tuple(pc)
-    try:
-        analysis = AnalysisSettings(**an)
-    except SweepError as exc:
-        raise SweepError(str(exc).replace("sweep.analysis", f"{where}.analysis", 1)) from None
-    workers = block.get("workers", 2)
-    if not isinstance(workers, int) or workers < 1:
-        raise SweepError(f"{where}.workers: an integer >= 1, got {workers!r}")
+    analysis = _analysis(block.get("analysis", {}), f"{where}.analysis")
+    workers = _integer(block, "workers", where, default=2, minimum=1)
     scheduler = block.get("scheduler", "")
     if not isinstance(scheduler, str):
         raise SweepError(f"{where}.scheduler: a string such as 'tcp://host:8786', got {scheduler!r}")
-    check_points = block.get("fmu_check_points", 0)
-    if not isinstance(check_points, int) or check_points < 0:
-        raise SweepError(f"{where}.fmu_check_points: an integer >= 0, got {check_points!r}")
+    check_points = _integer(block, "fmu_check_points", where, default=0, minimum=0)
     report = _report(block.get("report"), len(cases), f"{where}.report")
-    check_periods = block.get("fmu_check_mesh_periods", 100)
-    if not isinstance(check_periods, int) or check_periods < 2:
-        raise SweepError(f"{where}.fmu_check_mesh_periods: an integer >= 2, got {check_periods!r}")
+    check_periods = _integer(block, "fmu_check_mesh_periods", where, default=100, minimum=2)
     return SweepSpec(
         fmu_check_mesh_periods=check_periods,
         report=report,
         parameter=block["parameter"],
         values=values,
-        directions=tuple(dirs),
+        directions=dirs,
         cases=cases,
         point=point,
         analysis=analysis,
@@ -446,6 +418,47 @@ def load_sweep(
         base=dict(base or {}),
         native=native if point == "native" else None,
     )
+
+
+def _directions(dirs: Any, where: str) -> tuple[str, ...]:
+    """A sweep's ``directions``: a non-empty list of distinct ``up``/``down`` (``where``: its key)."""
+    if (
+        not isinstance(dirs, list | tuple)
+        or not dirs
+        or any(d not in ("up", "down") for d in dirs)
+        or len(set(dirs)) != len(dirs)
+    ):
+        raise SweepError(f"{where}: a non-empty list of distinct 'up'/'down', got {dirs!r}")
+    return tuple(dirs)
+
+
+def _analysis(an: Any, where: str) -> AnalysisSettings:
+    """A sweep's ``analysis`` table (``where``: its key) as :class:`AnalysisSettings`."""
+    if not isinstance(an, Mapping):
+        raise SweepError(f"{where}: a table, got {type(an).__name__}")
+    allowed = set(AnalysisSettings.__dataclass_fields__)
+    bad = set(an) - allowed
+    if bad:
+        raise SweepError(f"{where}: unknown key(s) {sorted(bad)}; allowed: {sorted(allowed)}")
+    an = dict(an)
+    if "poincare_coords" in an:
+        pc = an["poincare_coords"]
+        if not isinstance(pc, list | tuple):
+            raise SweepError(f"{where}.poincare_coords: a list of state indices, got {pc!r}")
+        an["poincare_coords"] = tuple(pc)
+    try:
+        return AnalysisSettings(**an)
+    except SweepError as exc:
+        raise SweepError(str(exc).replace("sweep.analysis", where, 1)) from None
+
+
+def _integer(block: Mapping[str, Any], key: str, where: str, *, default: int, minimum: int) -> int:
+    """The integer ``block[key]`` (``default`` when absent), at least ``minimum`` (``where``: the
+    table's key path)."""
+    value = block.get(key, default)
+    if not isinstance(value, int) or value < minimum:
+        raise SweepError(f"{where}.{key}: an integer >= {minimum}, got {value!r}")
+    return value
 
 
 def _report(r: Any, n_cases: int, where: str) -> ReportSettings | None:
