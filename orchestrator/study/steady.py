@@ -10,11 +10,12 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 from gearcosim.analysis.measures import LyapunovResult, classify, period_k_test, zero_one_test
-from gearcosim.analysis.spectra import order_spectrum, peak_to_peak, settling_check
+from gearcosim.analysis.spectra import SettlingResult, order_spectrum, peak_to_peak, settling_check
 from gearcosim.study.spec import AnalysisSettings
 
 __all__ = ["PointEngine", "steady_point"]
@@ -68,13 +69,86 @@ def steady_point(
     t_start = time.perf_counter()
     T, spp = engine.period, a.steps_per_period
     obs = a.observable
-    # transient: at least transient_periods, then blocks until the Poincaré cloud settles. One
-    # continuous trajectory: every call starts where (and when) the previous one ended.
+    tr = _settle(engine, y0, a, record_transient=check is not None)
+    t_sim = time.perf_counter() - t_start
+    y_final = tr.P[-1].copy()
+    pk = period_k_test(tr.P[:, obs], tr.scale[obs], k_max=a.k_max, rel_tol=a.period_rel_tol)
+    K = zero_one_test(tr.P[:, obs], scale=tr.scale[obs]).K
+    if a.lyapunov_periods:
+        ly = engine.lyapunov(y_final, a.lyapunov_periods, spp, (tr.used + a.record_periods) * T)
+        lam_T, err_T, running = ly.lam * T, ly.err * T, ly.running * T
+    else:
+        lam_T, err_T, running = float("nan"), float("nan"), np.zeros(0)
+    cls = classify(pk, lam_T, err_T, K)
+    arrays = _recorded_arrays(tr, a, T)
+    scalars = {
+        "label": cls.label,
+        "family": cls.family,
+        "period": cls.period,
+        "lam_T": _finite_or_none(lam_T),
+        "lam_err_T": _finite_or_none(err_T),
+        "K": _finite_or_none(K),
+        "reason": cls.reason,
+        "period_residual_min": _finite_or_none(pk.residuals.min()),
+        "ptp": [_finite_or_none(peak_to_peak(tr.Y[:, i])) for i in a.poincare_coords],
+        "settled": tr.settling.settled,
+        "drift_mean": tr.settling.drift_mean,
+        "drift_spread": tr.settling.drift_spread,
+        "transient_periods": tr.used,
+        "mesh_period": T,
+        "seconds_simulation": time.perf_counter() - t_start if not a.lyapunov_periods else t_sim,
+        "seconds_total": time.perf_counter() - t_start,
+    }
+    if check is not None:
+        scalars.update(check(tr.Y, tr.Y_transient))
+    return {"y_final": y_final, **arrays, "lyap_running": np.asarray(running, np.float32), "scalars": scalars}
+
+
+@dataclass
+class _Trajectory:
+    """The settled recording of :func:`_settle`.
+
+    Attributes
+    ----------
+    t : ndarray
+        The recording's times (s).
+    Y : ndarray
+        Its states (samples x state, SI).
+    P : ndarray
+        The Poincaré states after each recorded period.
+    Y_transient : ndarray
+        The states of the first transient (at the record's rate when asked for, else once per
+        period; only ``y0`` without a transient).
+    used : int
+        The transient periods used.
+    settling : SettlingResult
+        The last settling check (:func:`gearcosim.analysis.spectra.settling_check`).
+    scale : ndarray
+        The peak-to-peak of each coordinate of ``Y``.
+    """
+
+    t: np.ndarray
+    Y: np.ndarray
+    P: np.ndarray
+    Y_transient: np.ndarray
+    used: int
+    settling: SettlingResult
+    scale: np.ndarray
+
+
+def _settle(
+    engine: PointEngine, y0: np.ndarray, a: AnalysisSettings, *, record_transient: bool
+) -> _Trajectory:
+    """The transient (at least ``transient_periods``, then blocks until the Poincaré cloud settles)
+    and the recording: one continuous trajectory, every call starting where (and when) the previous
+    one ended. ``record_transient``: the first transient at the record's rate (for a check)."""
+    T, spp = engine.period, a.steps_per_period
+    obs = a.observable
     y = np.asarray(y0, float)
     Y_transient = y[None, :]
     if a.transient_periods:  # recorded at the record's rate only when a check looks at it
         _, Y_transient, P = engine.advance(
-            y, a.transient_periods, spp, a.record_every if check is not None else spp, 0.0
+            y, a.transient_periods, spp, a.record_every if record_transient else spp, 0.0
         )
         y = P[-1]
     used = a.transient_periods
@@ -91,49 +165,24 @@ def steady_point(
         Y = np.concatenate([Y[a.settle_block * per :], Yb[1:]])
         P = np.concatenate([P[a.settle_block :], Pb[1:]])
         used += a.settle_block
-    t_sim = time.perf_counter() - t_start
-    y_final = P[-1].copy()
-    pk = period_k_test(P[:, obs], scale[obs], k_max=a.k_max, rel_tol=a.period_rel_tol)
-    K = zero_one_test(P[:, obs], scale=scale[obs]).K
-    if a.lyapunov_periods:
-        ly = engine.lyapunov(y_final, a.lyapunov_periods, spp, (used + a.record_periods) * T)
-        lam_T, err_T, running = ly.lam * T, ly.err * T, ly.running * T
-    else:
-        lam_T, err_T, running = float("nan"), float("nan"), np.zeros(0)
-    cls = classify(pk, lam_T, err_T, K)
-    orders, amp = order_spectrum(t, Y[:, obs], T)
+    return _Trajectory(t, Y, P, Y_transient, used, st, scale)
+
+
+def _recorded_arrays(tr: _Trajectory, a: AnalysisSettings, T: float) -> dict[str, np.ndarray]:
+    """The stored arrays of a point but ``lyap_running``: the Poincaré points, the last
+    ``orbit_periods`` of the orbit, and the order spectrum (mesh period ``T``, s) up to
+    ``max_order``."""
+    obs, spp = a.observable, a.steps_per_period
+    orders, amp = order_spectrum(tr.t, tr.Y[:, obs], T)
     keep = orders <= a.max_order
     n_orb = a.orbit_periods * spp // a.record_every + 1
     coords = list(a.poincare_coords)
-    scalars = {
-        "label": cls.label,
-        "family": cls.family,
-        "period": cls.period,
-        "lam_T": _finite_or_none(lam_T),
-        "lam_err_T": _finite_or_none(err_T),
-        "K": _finite_or_none(K),
-        "reason": cls.reason,
-        "period_residual_min": _finite_or_none(pk.residuals.min()),
-        "ptp": [_finite_or_none(peak_to_peak(Y[:, i])) for i in coords],
-        "settled": st.settled,
-        "drift_mean": st.drift_mean,
-        "drift_spread": st.drift_spread,
-        "transient_periods": used,
-        "mesh_period": T,
-        "seconds_simulation": time.perf_counter() - t_start if not a.lyapunov_periods else t_sim,
-        "seconds_total": time.perf_counter() - t_start,
-    }
-    if check is not None:
-        scalars.update(check(Y, Y_transient))
     return {
-        "y_final": y_final,
-        "poincare": P[:, coords].astype(np.float64),
-        "orbit_t": (t[-n_orb:] - t[-n_orb]).astype(np.float32),
-        "orbit": Y[-n_orb:][:, coords].astype(np.float32),
+        "poincare": tr.P[:, coords].astype(np.float64),
+        "orbit_t": (tr.t[-n_orb:] - tr.t[-n_orb]).astype(np.float32),
+        "orbit": tr.Y[-n_orb:][:, coords].astype(np.float32),
         "orders": orders[keep].astype(np.float32),
         "spectrum": amp[keep].astype(np.float32),
-        "lyap_running": np.asarray(running, np.float32),
-        "scalars": scalars,
     }
 
 
