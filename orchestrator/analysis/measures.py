@@ -36,6 +36,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
@@ -190,12 +191,14 @@ def rk4_tangent_step(rhs, jac, t, y, V, dt, p):
 rk4_tangent_step_jit = numba.njit(cache=False)(rk4_tangent_step)
 
 
-def _benettin_loop(step, rhs, jac, y0, v0, t0, dt, n_steps, renorm_every, p, proj):
+def _benettin_loop(step, rhs, jac, y0, v0, p, proj, clock):
     """RK4 on the state and one tangent vector; returns (y, t, log-growth per renormalisation block).
 
     ``step`` is :func:`rk4_tangent_step` (or its compiled twin): the tangent integration is the exact
-    linearisation of the discrete RK4 map of the state.
+    linearisation of the discrete RK4 map of the state. ``clock`` is ``(t0, dt, n_steps,
+    renorm_every)``: start time and step (s), the steps, and the steps between renormalisations.
     """
+    t0, dt, n_steps, renorm_every = clock
     y = y0.copy()
     v = proj @ v0
     nv = np.sqrt(np.sum(v * v))
@@ -294,6 +297,7 @@ def largest_lyapunov(
     dt: float,
     n_steps: int,
     renorm_every: int = 1,
+    *,
     params: np.ndarray | None = None,
     v0: np.ndarray | None = None,
     projector: np.ndarray | None = None,
@@ -344,9 +348,23 @@ def largest_lyapunov(
         )
     if not dt > 0:
         raise ValueError(f"dt must be > 0, got {dt}")
+    v0, p, P = _tangent_inputs(n, v0, params, projector)
+    jit = _is_numba_function(rhs) and _is_numba_function(jac)
+    loop, step = (_benettin_loop_jit, rk4_tangent_step_jit) if jit else (_benettin_loop, rk4_tangent_step)
+    clock = (float(t0), float(dt), int(n_steps), int(renorm_every))
+    y, _t, logs = loop(step, rhs, jac, y0, v0, p, P, clock)
+    return lyapunov_result(logs, renorm_every * dt, y, discard_blocks)
+
+
+def _tangent_inputs(
+    n: int, v0: np.ndarray | None, params: np.ndarray | tuple | None, projector: np.ndarray | None
+) -> tuple[np.ndarray, Any, np.ndarray]:
+    """The initial tangent vector, the ``p`` of ``rhs`` and ``jac`` and the projector (n, n) of
+    :func:`largest_lyapunov` from its arguments (ValueError for a projector of another shape)."""
     if v0 is None:
         v0 = default_tangent(n)
     v0 = np.ascontiguousarray(v0, dtype=float)
+    p: Any
     if params is None:
         p = np.zeros(0)
     elif isinstance(params, tuple):  # structured data for compiled kernels, passed as is
@@ -356,10 +374,7 @@ def largest_lyapunov(
     P = np.eye(n) if projector is None else np.ascontiguousarray(projector, dtype=float)
     if P.shape != (n, n):
         raise ValueError(f"projector must be ({n}, {n}), got {P.shape}")
-    jit = _is_numba_function(rhs) and _is_numba_function(jac)
-    loop, step = (_benettin_loop_jit, rk4_tangent_step_jit) if jit else (_benettin_loop, rk4_tangent_step)
-    y, _t, logs = loop(step, rhs, jac, y0, v0, float(t0), float(dt), int(n_steps), int(renorm_every), p, P)
-    return lyapunov_result(logs, renorm_every * dt, y, discard_blocks)
+    return v0, p, P
 
 
 def default_tangent(n: int) -> np.ndarray:

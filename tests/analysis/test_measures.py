@@ -55,7 +55,7 @@ def test_linear_forced_oscillator_is_period_1_with_exponent_minus_zeta_omega():
     pk = period_k_test(P, scale)
     assert pk.k == 1
     # closed form: both eigenvalues have real part -zeta*omega
-    lyap = largest_lyapunov(osc_rhs, osc_jac, orbit[-1], t[-1], T / 128, 128 * 400, 16, p)
+    lyap = largest_lyapunov(osc_rhs, osc_jac, orbit[-1], t[-1], T / 128, 128 * 400, 16, params=p)
     assert lyap.lam == pytest.approx(-p[0] * p[1], rel=0.02)
     assert lyap.err < 0.02 * abs(lyap.lam)
     # same answer with the pure-Python loop (same code, not compiled)
@@ -67,7 +67,7 @@ def test_linear_forced_oscillator_is_period_1_with_exponent_minus_zeta_omega():
         T / 64,
         64 * 40,
         16,
-        p,
+        params=p,
     )
     assert slow.lam == pytest.approx(-p[0] * p[1], rel=0.1)
     c = classify(pk, lyap.lam * T, lyap.err * T, zero_one_test(P[:, 0]).K)
@@ -106,7 +106,7 @@ def test_undamped_oscillator_forced_off_resonance_is_quasi_periodic():
     t, orbit, P, T = _osc_poincare(p, 0, 1200)
     pk = period_k_test(P, np.ptp(orbit, axis=0))
     K = zero_one_test(P[:, 0]).K
-    lyap = largest_lyapunov(osc_rhs, osc_jac, orbit[-1], t[-1], T / 128, 128 * 400, 16, p)
+    lyap = largest_lyapunov(osc_rhs, osc_jac, orbit[-1], t[-1], T / 128, 128 * 400, 16, params=p)
     assert pk.k is None
     assert abs(lyap.lam * T) < 0.01
     c = classify(pk, lyap.lam * T, lyap.err * T, K)
@@ -215,7 +215,7 @@ def test_stable_motion_forced_at_two_incommensurate_frequencies_is_a_forced_toru
     t, orbit = rk4_orbit(two_tone_rhs, y[-1], 300 * T, T / 128, 1024 * 128, 1, p)
     P = orbit[::128]
     pk = period_k_test(P, np.ptp(orbit, axis=0))
-    lyap = largest_lyapunov(two_tone_rhs, osc_jac, orbit[-1], t[-1], T / 128, 128 * 200, 128, p)
+    lyap = largest_lyapunov(two_tone_rhs, osc_jac, orbit[-1], t[-1], T / 128, 128 * 200, 128, params=p)
     assert pk.k is None
     assert lyap.lam == pytest.approx(-p[0] * p[1], rel=0.02)  # all exponents negative: no neutral phase
     c = classify(pk, lyap.lam * T, lyap.err * T, zero_one_test(P[:, 0], scale=np.ptp(orbit[:, 0])).K)

@@ -61,7 +61,7 @@ class DuffingEngine(PointEngine):
     def lyapunov(self, y0, n_periods, steps_per_period, t0=0.0):
         dt = self.period / steps_per_period
         return largest_lyapunov(
-            self.rhs, self.jac, y0, t0, dt, n_periods * steps_per_period, steps_per_period, self.p
+            self.rhs, self.jac, y0, t0, dt, n_periods * steps_per_period, steps_per_period, params=self.p
         )
 
 
