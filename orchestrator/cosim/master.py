@@ -165,6 +165,7 @@ class NonConvergenceError(RuntimeError):
         t: float,
         h: float,
         iterations: int,
+        *,
         residual_force: float,
         tol_force: float,
         residual_displacement: float,
@@ -584,7 +585,16 @@ class Master:
                 x.free_state(st)
         relax.accept()
         if s.on_nonconvergence == "error":
-            raise NonConvergenceError(t, h, s.max_iterations, res_f, tol_f, res_y, tol_y, changed)
+            raise NonConvergenceError(
+                t,
+                h,
+                s.max_iterations,
+                residual_force=res_f,
+                tol_force=tol_f,
+                residual_displacement=res_y,
+                tol_displacement=tol_y,
+                unsettled=changed,
+            )
         if not self._warned:
             self._warned = True
             note = f", non-Real values still changing: {', '.join(changed)}" if changed else ""
