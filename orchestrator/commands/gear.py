@@ -159,8 +159,18 @@ def _pair(args: argparse.Namespace):
 
 
 def _modes(args: argparse.Namespace) -> int:
-    from gearpair import campbell, critical_speeds, modal_analysis
+    orders, (lo, hi) = _modes_options(args)
+    out = _modes_result(args, orders, lo, hi)
+    if args.format == "json":
+        json.dump(out, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        _write_modes_text(out)
+    return 0
 
+
+def _modes_options(args: argparse.Namespace) -> tuple[tuple[float, ...], tuple[float, float]]:
+    """The mesh orders (``--orders``) and the speed range (``--rpm-range``, rpm), validated."""
     try:
         orders = tuple(float(o) for o in args.orders.split(",") if o.strip())
     except ValueError:
@@ -170,6 +180,16 @@ def _modes(args: argparse.Namespace) -> int:
     lo, hi = args.rpm_range
     if not 0 <= lo < hi:
         raise _refuse(f"modes: --rpm-range {lo} {hi}: need 0 <= MIN < MAX")
+    return orders, (lo, hi)
+
+
+def _modes_result(
+    args: argparse.Namespace, orders: tuple[float, ...], lo: float, hi: float
+) -> dict[str, Any]:
+    """The modes, critical speeds between ``lo`` and ``hi`` (rpm) and source comparison of the pair the
+    arguments give, as the JSON record of ``--format json`` (with ``plot`` when ``--plot`` drew one)."""
+    from gearpair import campbell, critical_speeds, modal_analysis
+
     pair, scenario, unit = _pair(args)
     film_K = args.film_k * np.eye(4) if args.film_k else None
     film_C = args.film_c * np.eye(4) if args.film_c else None
@@ -191,9 +211,57 @@ def _modes(args: argparse.Namespace) -> int:
 
     lateral = dm.lateral if dm is not None else lateral_share(res, pair)
     crits = critical_speeds(pair, (lo, hi), orders, film_K, film_C)
+    low = lowest_lateral(res.f_hz, res.zeta, lateral)
+    out = {
+        "support": pair.params.support,
+        "damper": _damper_json(args, damper, dm),
+        "lowest_lateral_mode": None if low is None else {"mode": low, "f_hz": float(res.f_hz[low])},
+        "omega_n_hz": pair.omega_n / (2 * math.pi),
+        "rigid_mode": {
+            "f_hz": 0.0,
+            "shape": res.rigid_mode.tolist(),
+            "note": "rigid rotation of the pair (mesh undeformed); decoupled, excluded below",
+        },
+        "modes": _modes_json(res, lateral),
+        "critical_speeds": [
+            {"rpm": c.rpm, "mode": c.mode, "order": c.order, "f_hz": c.f_hz, "mesh_coupled": c.mesh_coupled}
+            for c in crits
+        ],
+        "rpm_range": [lo, hi],
+        "orders": list(orders),
+        "source_comparison": _source_comparison(crits),
+    }
+    if args.plot:
+        from gearcosim.plots.gear import plot_campbell
+
+        fixed = (film_K, film_C)
+        data = campbell(pair, np.linspace(lo, hi, 200), orders, film=None if dm is None else lambda r: fixed)
+        out["plot"] = str(plot_campbell(data, res, crits, args.plot, SOURCE_CRITICALS_RPM))
+    return out
+
+
+def _modes_json(res: Any, lateral: Any) -> list[dict[str, Any]]:
+    """The JSON records of the modes of the modal analysis ``res``, with their lateral shares."""
+    return [
+        {
+            "f_hz": float(res.f_hz[i]),
+            "zeta": float(res.zeta[i]),
+            "f_undamped_hz": float(res.f_undamped_hz[i]),
+            "dominant_dof": res.dominant_dof(i),
+            "mesh_energy": float(res.mesh_energy[i]),
+            "lateral_share": float(lateral[i]),
+            "support_mode": bool(lateral[i] > 0.5),
+        }
+        for i in range(len(res.f_hz))
+    ]
+
+
+def _source_comparison(crits: list[Any]) -> list[dict[str, Any]]:
+    """For each of the source's criticals (rpm), the nearest mesh-coupled critical of order 1 and of
+    any order (JSON records)."""
     coupled = [c for c in crits if c.mesh_coupled]
     coupled1 = [c for c in coupled if c.order == 1.0]
-    comparison: list[dict[str, Any]] = []  # JSON records (the --json output)
+    comparison: list[dict[str, Any]] = []
     for r in SOURCE_CRITICALS_RPM:
         near = min(coupled1, key=lambda c: abs(c.rpm - r), default=None)
         any_order = min(coupled, key=lambda c: abs(c.rpm - r), default=None)
@@ -208,53 +276,17 @@ def _modes(args: argparse.Namespace) -> int:
                 else {"rpm": any_order.rpm, "mode": any_order.mode, "order": any_order.order},
             }
         )
-    low = lowest_lateral(res.f_hz, res.zeta, lateral)
-    out = {
-        "support": pair.params.support,
-        "damper": _damper_json(args, damper, dm),
-        "lowest_lateral_mode": None if low is None else {"mode": low, "f_hz": float(res.f_hz[low])},
-        "omega_n_hz": pair.omega_n / (2 * math.pi),
-        "rigid_mode": {
-            "f_hz": 0.0,
-            "shape": res.rigid_mode.tolist(),
-            "note": "rigid rotation of the pair (mesh undeformed); decoupled, excluded below",
-        },
-        "modes": [
-            {
-                "f_hz": float(res.f_hz[i]),
-                "zeta": float(res.zeta[i]),
-                "f_undamped_hz": float(res.f_undamped_hz[i]),
-                "dominant_dof": res.dominant_dof(i),
-                "mesh_energy": float(res.mesh_energy[i]),
-                "lateral_share": float(lateral[i]),
-                "support_mode": bool(lateral[i] > 0.5),
-            }
-            for i in range(len(res.f_hz))
-        ],
-        "critical_speeds": [
-            {"rpm": c.rpm, "mode": c.mode, "order": c.order, "f_hz": c.f_hz, "mesh_coupled": c.mesh_coupled}
-            for c in crits
-        ],
-        "rpm_range": [lo, hi],
-        "orders": list(orders),
-        "source_comparison": comparison,
-    }
-    if args.plot:
-        from gearcosim.plots.gear import plot_campbell
+    return comparison
 
-        fixed = (film_K, film_C)
-        data = campbell(pair, np.linspace(lo, hi, 200), orders, film=None if dm is None else lambda r: fixed)
-        out["plot"] = str(plot_campbell(data, res, crits, args.plot, SOURCE_CRITICALS_RPM))
-    if args.format == "json":
-        json.dump(out, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-        return 0
+
+def _write_modes_text(out: dict[str, Any]) -> None:
+    """Write the record of :func:`_modes_result` as the ``--format table`` text."""
     w = sys.stdout.write
     w(
-        f"8-DOF spiral bevel pair ({pair.params.support} support): omega_n = sqrt(k_m/m_e) = "
+        f"8-DOF spiral bevel pair ({out['support']} support): omega_n = sqrt(k_m/m_e) = "
         f"{out['omega_n_hz']:.1f} Hz; rigid rotation mode at 0 Hz excluded\n"
     )
-    if dm is not None:
+    if out["damper"] is not None:
         d = out["damper"]
         w(f"dampers ({d['model']}, {d['force']} force) linearised about the static journal positions:\n")
         for body, j in d["journals"].items():
@@ -267,10 +299,22 @@ def _modes(args: argparse.Namespace) -> int:
             f"{md['lateral_share']:>8.2f}  {md['dominant_dof']}"
             f"{'  (support mode)' if md['support_mode'] else ''}\n"
         )
+    lo, hi = out["rpm_range"]
     w(f"\ncritical speeds {lo:g}-{hi:g} rpm (order x mesh frequency = mode; * = mesh cannot excite it)\n")
     w(f"{'rpm':>8} {'order':>6} {'mode':>5} {'f (Hz)':>9}\n")
-    for c in crits:
-        w(f"{c.rpm:>8.0f} {c.order:>6g} {c.mode:>5} {c.f_hz:>9.1f}{'' if c.mesh_coupled else '  *'}\n")
+    for c in out["critical_speeds"]:
+        w(
+            f"{c['rpm']:>8.0f} {c['order']:>6g} {c['mode']:>5} {c['f_hz']:>9.1f}"
+            f"{'' if c['mesh_coupled'] else '  *'}\n"
+        )
+    _write_source_comparison(out["source_comparison"])
+    if "plot" in out:
+        w(f"\nCampbell diagram: {out['plot']}\n")
+
+
+def _write_source_comparison(comparison: list[dict[str, Any]]) -> None:
+    """Write the comparison with the source's criticals (records of :func:`_source_comparison`)."""
+    w = sys.stdout.write
     w("\nsource criticals vs nearest mesh-coupled order-1 critical:\n")
     for cmp in comparison:
         if cmp["mode"] is None:
@@ -285,9 +329,6 @@ def _modes(args: argparse.Namespace) -> int:
             if a["order"] != 1.0:
                 w(f"; nearest of any order: {a['rpm']:.0f} rpm (mode {a['mode']}, order {a['order']:g})")
             w("\n")
-    if args.plot:
-        w(f"\nCampbell diagram: {out['plot']}\n")
-    return 0
 
 
 def _scenario_damper(scenario: Any, gear: str | None, body: str) -> dict[str, Any]:
