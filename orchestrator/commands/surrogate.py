@@ -163,9 +163,20 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _check(args: argparse.Namespace) -> int:
+    sur = _check_surrogate(args)
+    out = _check_result(args, sur)
+    if args.format == "json":
+        print(json.dumps(out, indent=2))
+        return 0
+    _print_check(out)
+    return 0
+
+
+def _check_surrogate(args: argparse.Namespace) -> Any:
+    """The surrogate to check (``--file``, or the shipped / cached one for the parameters), its kernels
+    compiled."""
     from ersfd.surrogate import SurrogateMismatch, for_params, load
-    from ersfd.surrogate_check import accuracy, source_form_check, speed
-    from gearcosim.status import CountedModel, say, step
+    from gearcosim.status import say, step
 
     params, film, grid = _params(args)
     if args.file:
@@ -183,7 +194,14 @@ def _check(args: argparse.Namespace) -> int:
         c1 = sur.params.c1
         assert c1 is not None  # ERSFDParams.__post_init__ fills it in
         sur.evaluate(0.1 * c1, 0.0, 0.0, 1e-3)  # compiles here, not inside the timed checks
+    return sur
+
+
+def _check_result(args: argparse.Namespace, sur: Any) -> dict[str, Any]:
+    """The accuracy and speed of the surrogate ``sur`` against the full model (the JSON record)."""
     from ersfd import ERSFD
+    from ersfd.surrogate_check import accuracy, source_form_check, speed
+    from gearcosim.status import CountedModel, step
 
     full = ERSFD(sur.params, grid=sur.grid, film=sur.film)
     counted = CountedModel(full, "full-model states")  # a bar over the full model's evaluations
@@ -217,12 +235,15 @@ def _check(args: argparse.Namespace) -> int:
     }
     if not args.no_source_form:
         out["source_form"] = source_form_check(sur, counted, n_dirs=args.dirs)
-    if args.format == "json":
-        print(json.dumps(out, indent=2))
-        return 0
+    return out
+
+
+def _print_check(out: dict[str, Any]) -> None:
+    """Print the record of :func:`_check_result` as text."""
+    acc, spd = out["accuracy"], out["timing"]
     print(
-        f"surrogate {sur.film} h_boss = {sur.params.h_boss * 1e3:.3g} mm, hash {sur.hash[:16]}, "
-        f"n_centres {sur.n_centres}"
+        f"surrogate {out['film']} h_boss = {out['h_boss'] * 1e3:.3g} mm, hash {out['hash'][:16]}, "
+        f"n_centres {out['n_centres']}"
     )
     print(
         f"inner force error / local scale on {acc['n_states']} held-out states: "
@@ -248,4 +269,3 @@ def _check(args: argparse.Namespace) -> int:
             f"on random motion max {sf['source_on_random']['max']:.3e}; ours on that orbit max "
             f"{sf['ours_on_orbit']['max']:.3e}"
         )
-    return 0
