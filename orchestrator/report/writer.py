@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gearcosim.report.claims import _family, _load, study_claims
+from gearcosim.report.claims import Claim, _family, _load, study_claims
 from gearcosim.report.continuation import continuation_section
 from gearcosim.report.damper_claims import damper_claims, damper_figures
 from gearcosim.status import value_text
@@ -71,6 +71,7 @@ _OURS = (
 def write_report(
     sweep_dir: str | Path,
     out: str | Path | None = None,
+    *,
     figures: dict[str, Path] | None = None,
     sensitivity_dir: str | Path | None = None,
     wall_seconds: float | None = None,
@@ -102,19 +103,48 @@ def write_report(
     out = Path(out) if out is not None else sweep_dir / "report.md"
     claims, caveats = study_claims(sweep_dir)
     if damper:
-        measured = damper_claims()
-        if "elastic" in _rings(_base(sweep_dir)):  # claims 1-2 are measured on the kinematic ring's model
-            measured = [
-                dataclasses.replace(c, reason=f"{c.reason} {KINEMATIC_DAMPER_NOTE}".strip()) for c in measured
-            ]
-        claims = measured + claims
+        claims = _damper_claims(sweep_dir) + claims
         if figures is not None:
             figures = {**damper_figures(out.parent / "figures"), **figures}
     info = json.loads((sweep_dir / "sweep.json").read_text()) if (sweep_dir / "sweep.json").exists() else {}
     lines = ["# Boss-thickness study: the source's claims beside our measured results", ""]
     lines += study_identity(info, _base(sweep_dir))
+    lines += _sweep_lines(info, wall_seconds)
+    lines += _runs_lines(info.get("runs") or [])
+    check = info.get("fmu_check")
+    if check:
+        lines += _fmu_check_lines(check)
+    lines += _claim_lines(claims, caveats)
+    if continuation_dirs is None:
+        continuation_dirs = sorted(p.parent for p in sweep_dir.glob("continuation/*/branch.json"))
+    lines += continuation_section(continuation_dirs, sweep_dir)
+    lines += ["## Our parameters and sensitivity", "", _OURS, ""]
+    sdir = Path(sensitivity_dir) if sensitivity_dir is not None else sweep_dir / "sensitivity"
+    lines += _sensitivity_lines(sdir)
+    if figures:
+        lines += ["## Figures", ""]
+        for name, p in figures.items():
+            rel = Path(p).resolve().relative_to(out.parent.resolve()) if _inside(p, out.parent) else Path(p)
+            lines += [f"![{name}]({rel.as_posix()})", ""]
+    out.write_text("\n".join(lines))
+    return out
+
+
+def _damper_claims(sweep_dir: Path) -> list[Claim]:
+    """The damper claims measured with the full models (:func:`damper_claims`), each noting the
+    kinematic ring's model when the sweep's rings are elastic."""
+    measured = damper_claims()
+    if "elastic" in _rings(_base(sweep_dir)):  # claims 1-2 are measured on the kinematic ring's model
+        measured = [
+            dataclasses.replace(c, reason=f"{c.reason} {KINEMATIC_DAMPER_NOTE}".strip()) for c in measured
+        ]
+    return measured
+
+
+def _sweep_lines(info: dict[str, Any], wall_seconds: float | None) -> list[str]:
+    """The report's paragraphs on the sweep (``sweep.json`` as ``info``) and its wall time (s)."""
     an = info.get("analysis", {})
-    lines += [
+    lines = [
         f"Sweep: {info.get('parameter', '?')} {info.get('values', ['?', '?'])[0]:g}-"
         f"{info.get('values', ['?', '?'])[-1]:g}, {info.get('n_values', '?')} values, directions "
         f"{info.get('directions')}, cases {[_case_name(c) for c in info.get('cases', [])]}; per point "
@@ -134,31 +164,38 @@ def write_report(
             f"(over {info.get('workers', '?')} workers).",
             "",
         ]
-    runs = info.get("runs") or []
-    if runs:
-        computing = [r for r in runs if r.get("computed")]
-        total = sum(float(r.get("wall_seconds") or 0.0) for r in computing)
-        lines += [
-            f"Wall time to compute the stored points: {total:.0f} s ({total / 60:.1f} min) over "
-            f"{len(computing)} run(s) that computed points, excluding the report step.",
-            "",
-            "Runs that produced this folder:",
-            "",
-        ]
-        for r in runs:
-            git = r.get("git") or {}
-            rev = str(git.get("revision") or git.get("commit") or "?")[:10]
-            dirty = " (uncommitted changes)" if git.get("dirty") else ""
-            lines.append(
-                f"- {r.get('finished', '?')}: {r.get('computed', '?')} points computed, "
-                f"{r.get('skipped', '?')} resumed, {float(r.get('wall_seconds') or 0.0):.0f} s, "
-                f"revision {rev}{dirty}"
-            )
-        lines.append("")
-    check = info.get("fmu_check")
-    if check:
-        lines += _fmu_check_lines(check)
-    lines += [
+    return lines
+
+
+def _runs_lines(runs: list[dict[str, Any]]) -> list[str]:
+    """The report's list of the runs that produced the sweep folder (``sweep.json``'s ``runs``)."""
+    if not runs:
+        return []
+    computing = [r for r in runs if r.get("computed")]
+    total = sum(float(r.get("wall_seconds") or 0.0) for r in computing)
+    lines = [
+        f"Wall time to compute the stored points: {total:.0f} s ({total / 60:.1f} min) over "
+        f"{len(computing)} run(s) that computed points, excluding the report step.",
+        "",
+        "Runs that produced this folder:",
+        "",
+    ]
+    for r in runs:
+        git = r.get("git") or {}
+        rev = str(git.get("revision") or git.get("commit") or "?")[:10]
+        dirty = " (uncommitted changes)" if git.get("dirty") else ""
+        lines.append(
+            f"- {r.get('finished', '?')}: {r.get('computed', '?')} points computed, "
+            f"{r.get('skipped', '?')} resumed, {float(r.get('wall_seconds') or 0.0):.0f} s, "
+            f"revision {rev}{dirty}"
+        )
+    lines.append("")
+    return lines
+
+
+def _claim_lines(claims: list[Claim], caveats: list[str]) -> list[str]:
+    """The report's table of the claims beside our results, with the caveats and the verdict counts."""
+    lines = [
         "Classes are given by measures (period-k test, largest Lyapunov exponent, 0-1 test); a point"
         " where they disagree is *unclassified* (docs/analysis.md).",
         "",
@@ -173,34 +210,26 @@ def write_report(
     for c in claims:
         counts[c.verdict] = counts.get(c.verdict, 0) + 1
     lines += ["Summary: " + ", ".join(f"{n} {k}" for k, n in counts.items()) + ".", ""]
-    if continuation_dirs is None:
-        continuation_dirs = sorted(p.parent for p in sweep_dir.glob("continuation/*/branch.json"))
-    lines += continuation_section(continuation_dirs, sweep_dir)
-    lines += ["## Our parameters and sensitivity", "", _OURS, ""]
-    sdir = Path(sensitivity_dir) if sensitivity_dir is not None else sweep_dir / "sensitivity"
-    if (sdir / "sweep.nc").exists():
-        table, summary = sensitivity_table(sdir)
-        lines += [
-            "Sensitivity (baseline case, selected speeds, each of our parameters varied alone; first row "
-            f"is the baseline): {summary}.",
-            "",
-            table,
-            "A conclusion above that rests on a class at one of these speeds is only as firm as this "
-            "table: where the class changes under a factor-2 change of b_c, e_n or the k_h variation "
-            "(our parameters), the agreement or difference is a property of our parameter choice, not "
-            "of the ERSFD. Rows of the source's own parameters (e.g. the input torque T_p) show how far "
-            "its operating point lies from other regimes of the same model.",
-            "",
-        ]
-    else:
-        lines += ["Sensitivity: not run for this sweep (set `[sweep.report] sensitivity = true`).", ""]
-    if figures:
-        lines += ["## Figures", ""]
-        for name, p in figures.items():
-            rel = Path(p).resolve().relative_to(out.parent.resolve()) if _inside(p, out.parent) else Path(p)
-            lines += [f"![{name}]({rel.as_posix()})", ""]
-    out.write_text("\n".join(lines))
-    return out
+    return lines
+
+
+def _sensitivity_lines(sdir: Path) -> list[str]:
+    """The report's paragraph and table of the sensitivity sweep in ``sdir``, or the note that none ran."""
+    if not (sdir / "sweep.nc").exists():
+        return ["Sensitivity: not run for this sweep (set `[sweep.report] sensitivity = true`).", ""]
+    table, summary = sensitivity_table(sdir)
+    return [
+        "Sensitivity (baseline case, selected speeds, each of our parameters varied alone; first row "
+        f"is the baseline): {summary}.",
+        "",
+        table,
+        "A conclusion above that rests on a class at one of these speeds is only as firm as this "
+        "table: where the class changes under a factor-2 change of b_c, e_n or the k_h variation "
+        "(our parameters), the agreement or difference is a property of our parameter choice, not "
+        "of the ERSFD. Rows of the source's own parameters (e.g. the input torque T_p) show how far "
+        "its operating point lies from other regimes of the same model.",
+        "",
+    ]
 
 
 def _base(sweep_dir: Path) -> dict[str, Any]:
