@@ -129,61 +129,75 @@ def continuation_section(
         "",
     ]
     for folder, br in branches:
-        pts = br["points"]
-        k0 = br["period"]
-        main = [p for p in pts if p["period"] == k0]
-        stable = [p for p in main if p["stable"]]
-        lo, hi = br["range"]
-        lines += [
-            f"**{br.get('scenario', {}).get('name', folder.name)}** ({folder.name}): {len(pts)} orbits, "
-            f"{100 * br['coverage']:.0f} % of {lo:g}-{hi:g} rpm covered by the period-{k0} branch, "
-            f"{len(stable)} of its {len(main)} points stable (largest |mu| "
-            f"{max((p['max_abs_multiplier'] for p in main), default=float('nan')):.3f}); "
-            f"{len(br['bifurcations'])} bifurcations, "
-            f"{sum(_observable(b) for b in br['bifurcations'])} of them where the stability changes; "
-            f"{br.get('compute_seconds', br.get('wall_seconds', float('nan'))):.0f} s of computing.",
-            "",
-        ]
-        seen = [b for b in br["bifurcations"] if _observable(b)]
-        if seen:
-            lines += [
-                "| type | speed (rpm) | period | multiplier | stability | nearest brute-force change "
-                "| steps |",
-                "|---|---|---|---|---|---|---|",
-            ]
-            for b in sorted(seen, key=lambda x: x["value"]):
-                c, dist = nearest_change(b["value"], changes, step) if changes else (None, np.inf)
-                where = (
-                    f"{c['direction']} {c['lo']:g}-{c['hi']:g}: {c['from']} -> {c['to']}"
-                    if c is not None
-                    else "-"
-                )
-                smooth = "" if b["smooth"] else " (jumps)"
-                lines.append(
-                    f"| {b['type']}{smooth} | {b['value']:.1f} | {b['period']} | "
-                    f"{_fmt_mu(b['multiplier'])} | "
-                    f"{'stable' if b['stable_before'] else 'unstable'} -> "
-                    f"{'stable' if b['stable_after'] else 'unstable'} | {where} | "
-                    f"{'-' if not np.isfinite(dist) else f'{dist:.1f}'} |"
-                )
-            lines.append("")
-        lines += ["Against the source's claims:", ""]
-        for claim, kind, speed, width in CLAIMS:
-            near = [b for b in br["bifurcations"] if b["type"] == kind and abs(b["value"] - speed) <= width]
-            if near:
-                items = ", ".join(
-                    f"{b['value']:.0f} rpm (period {b['period']}, "
-                    f"{'stability changes' if _observable(b) else 'between unstable orbits'})"
-                    for b in sorted(near, key=lambda x: x["value"])
-                )
-                lines.append(f"- {claim}: {kind} within +-{width:.0f} rpm at {items}.")
-            else:
-                any_kind = sorted(b["value"] for b in br["bifurcations"] if b["type"] == kind)
-                rest = (
-                    f"; the nearest at {min(any_kind, key=lambda x: abs(x - speed)):.0f} rpm"
-                    if any_kind
-                    else ""
-                )
-                lines.append(f"- {claim}: no {kind} within +-{width:.0f} rpm{rest}.")
-        lines.append("")
+        lines += _branch_summary(folder, br)
+        lines += _bifurcation_table(br, changes, step)
+        lines += _claim_lines(br)
+    return lines
+
+
+def _branch_summary(folder: Path, br: dict[str, Any]) -> list[str]:
+    """The paragraph on the branch ``br`` (``branch.json`` of ``folder``): orbits, coverage, stability."""
+    pts = br["points"]
+    k0 = br["period"]
+    main = [p for p in pts if p["period"] == k0]
+    stable = [p for p in main if p["stable"]]
+    lo, hi = br["range"]
+    return [
+        f"**{br.get('scenario', {}).get('name', folder.name)}** ({folder.name}): {len(pts)} orbits, "
+        f"{100 * br['coverage']:.0f} % of {lo:g}-{hi:g} rpm covered by the period-{k0} branch, "
+        f"{len(stable)} of its {len(main)} points stable (largest |mu| "
+        f"{max((p['max_abs_multiplier'] for p in main), default=float('nan')):.3f}); "
+        f"{len(br['bifurcations'])} bifurcations, "
+        f"{sum(_observable(b) for b in br['bifurcations'])} of them where the stability changes; "
+        f"{br.get('compute_seconds', br.get('wall_seconds', float('nan'))):.0f} s of computing.",
+        "",
+    ]
+
+
+def _bifurcation_table(br: dict[str, Any], changes: list[dict[str, Any]], step: float) -> list[str]:
+    """The table of the branch's bifurcations where the stability changes, each beside the nearest of
+    the brute-force ``changes`` (grid ``step``, rpm); empty when there are none."""
+    seen = [b for b in br["bifurcations"] if _observable(b)]
+    if not seen:
+        return []
+    lines = [
+        "| type | speed (rpm) | period | multiplier | stability | nearest brute-force change | steps |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for b in sorted(seen, key=lambda x: x["value"]):
+        c, dist = nearest_change(b["value"], changes, step) if changes else (None, np.inf)
+        where = (
+            f"{c['direction']} {c['lo']:g}-{c['hi']:g}: {c['from']} -> {c['to']}" if c is not None else "-"
+        )
+        smooth = "" if b["smooth"] else " (jumps)"
+        lines.append(
+            f"| {b['type']}{smooth} | {b['value']:.1f} | {b['period']} | "
+            f"{_fmt_mu(b['multiplier'])} | "
+            f"{'stable' if b['stable_before'] else 'unstable'} -> "
+            f"{'stable' if b['stable_after'] else 'unstable'} | {where} | "
+            f"{'-' if not np.isfinite(dist) else f'{dist:.1f}'} |"
+        )
+    lines.append("")
+    return lines
+
+
+def _claim_lines(br: dict[str, Any]) -> list[str]:
+    """The branch's bifurcations against the source's claims (:data:`CLAIMS`)."""
+    lines = ["Against the source's claims:", ""]
+    for claim, kind, speed, width in CLAIMS:
+        near = [b for b in br["bifurcations"] if b["type"] == kind and abs(b["value"] - speed) <= width]
+        if near:
+            items = ", ".join(
+                f"{b['value']:.0f} rpm (period {b['period']}, "
+                f"{'stability changes' if _observable(b) else 'between unstable orbits'})"
+                for b in sorted(near, key=lambda x: x["value"])
+            )
+            lines.append(f"- {claim}: {kind} within +-{width:.0f} rpm at {items}.")
+        else:
+            any_kind = sorted(b["value"] for b in br["bifurcations"] if b["type"] == kind)
+            rest = (
+                f"; the nearest at {min(any_kind, key=lambda x: abs(x - speed)):.0f} rpm" if any_kind else ""
+            )
+            lines.append(f"- {claim}: no {kind} within +-{width:.0f} rpm{rest}.")
+    lines.append("")
     return lines
