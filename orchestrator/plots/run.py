@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gearcosim.analysis.spectra import order_spectrum
@@ -100,7 +100,6 @@ def run_figures(folder: str | Path) -> dict[str, Figure]:
         Shown by a notebook as they are; saved with ``fig.savefig``.
     """
     import xarray as xr
-    from gearcosim.plots.canvas import new_figure
 
     folder = Path(folder)
     manifest = (
@@ -117,79 +116,107 @@ def run_figures(folder: str | Path) -> dict[str, Figure]:
     )
     keep = t >= t[0] + frac * (t[-1] - t[0])
     figs: dict[str, Figure] = {}
-
-    def label(n: str) -> str:
-        u = display_unit(ds[n].attrs.get("units", ""))[0]
-        return f"{n} [{u}]" if u else n
-
-    def values(n: str) -> np.ndarray:
-        """A variable's values in the unit its label names (:func:`display_unit`)."""
-        return ds[n].values * display_unit(ds[n].attrs.get("units", ""))[1]
-
-    # time histories
     shown = [n for n in PREFERRED if n in names] + [n for n in names if n not in PREFERRED]
     shown = shown[:6]
     if shown:
-        fig = new_figure((8, 1.6 * len(shown) + 0.8))
-        axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)
-        for ax, n in zip(axes[:, 0], shown, strict=True):
-            ax.plot(t * 1e3, values(n), lw=0.8)
-            ax.set_ylabel(label(n), fontsize=7)
-            ax.grid(alpha=0.3)
-            _plain_ticks(ax)
-        axes[-1, 0].set_xlabel("time [ms]")
-        fig.suptitle(f"{ds.attrs.get('scenario', folder.name)}: time histories", fontsize=10)
-        fig.tight_layout()
-        figs["time_histories"] = fig
-    # orbits
+        figs["time_histories"] = _time_histories(ds, shown, str(ds.attrs.get("scenario", folder.name)))
     pairs = _orbit_pairs(names)
     if pairs:
-        fig = new_figure((4 * len(pairs), 4))
-        axes = fig.subplots(1, len(pairs), squeeze=False)
-        for ax, (nx, ny) in zip(axes[0], pairs, strict=True):
-            ax.plot(values(nx)[keep], values(ny)[keep], lw=0.6)
-            ax.set_xlabel(label(nx))
-            ax.set_ylabel(label(ny))
-            ax.set_aspect("equal", adjustable="datalim")
-            ax.grid(alpha=0.3)
-            _plain_ticks(ax)
-        fig.suptitle(f"orbits (last {100 * (1 - frac):.0f} % of the run)", fontsize=10)
-        fig.tight_layout()
-        figs["orbits"] = fig
-    # spectrum
+        figs["orbits"] = _orbits(ds, pairs, keep, frac)
     target = pairs[0][0] if pairs else (names[0] if names else None)
     if target is not None and keep.sum() >= 16:
-        x = values(target)[keep]
-        tk = t[keep]
-        fig = new_figure((8, 3.5))
-        ax = fig.subplots()
-        if mesh_period:
-            orders, amp = order_spectrum(tk, x - x.mean(), float(mesh_period))
-            ax.semilogy(orders, np.maximum(amp, 1e-30), lw=0.8)
-            ax.set_xlabel("order of the mesh frequency [-]")
-            ax.set_xlim(0, min(orders[-1], 4.0))
-        else:
-            w = np.hanning(x.size)
-            amp = 2 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
-            f = np.fft.rfftfreq(x.size, d=float(tk[1] - tk[0]))
-            ax.semilogy(f, np.maximum(amp, 1e-30), lw=0.8)
-            ax.set_xlabel("frequency [Hz]")
-        ax.set_ylabel(f"amplitude of {label(target)}", fontsize=8)
-        ax.grid(alpha=0.3, which="both")
-        fig.tight_layout()
-        figs["spectrum"] = fig
-    # convergence
+        figs["spectrum"] = _spectrum(ds, target, keep, mesh_period)
     if "iterations" in ds:
-        st = ds["step_time"].values
-        fig = new_figure((8, 4))
-        a1, a2 = fig.subplots(2, 1, sharex=True)
-        a1.plot(st * 1e3, ds["iterations"].values, lw=0.8, drawstyle="steps-mid")
-        a1.set_ylabel("iterations")
-        a2.semilogy(st * 1e3, np.maximum(ds["residual_force"].values, 1e-30), lw=0.8)
-        a2.set_ylabel("force residual [N]")
-        a2.set_xlabel("time [ms]")
-        for a in (a1, a2):
-            a.grid(alpha=0.3)
-        fig.tight_layout()
-        figs["convergence"] = fig
+        figs["convergence"] = _convergence(ds)
     return figs
+
+
+def _label(ds: Any, n: str) -> str:
+    """The axis label of variable ``n``: its name and the unit it is drawn in."""
+    u = display_unit(ds[n].attrs.get("units", ""))[0]
+    return f"{n} [{u}]" if u else n
+
+
+def _values(ds: Any, n: str) -> np.ndarray:
+    """A variable's values in the unit its label names (:func:`display_unit`)."""
+    return ds[n].values * display_unit(ds[n].attrs.get("units", ""))[1]
+
+
+def _time_histories(ds: Any, shown: list[str], scenario: str) -> Figure:
+    """The variables ``shown`` against time (ms), one axis each."""
+    from gearcosim.plots.canvas import new_figure
+
+    t = ds["time"].values
+    fig = new_figure((8, 1.6 * len(shown) + 0.8))
+    axes = fig.subplots(len(shown), 1, sharex=True, squeeze=False)
+    for ax, n in zip(axes[:, 0], shown, strict=True):
+        ax.plot(t * 1e3, _values(ds, n), lw=0.8)
+        ax.set_ylabel(_label(ds, n), fontsize=7)
+        ax.grid(alpha=0.3)
+        _plain_ticks(ax)
+    axes[-1, 0].set_xlabel("time [ms]")
+    fig.suptitle(f"{scenario}: time histories", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _orbits(ds: Any, pairs: list[tuple[str, str]], keep: np.ndarray, frac: float) -> Figure:
+    """The orbits of the ``pairs`` (x, y) over the samples ``keep`` (after the transient share ``frac``)."""
+    from gearcosim.plots.canvas import new_figure
+
+    fig = new_figure((4 * len(pairs), 4))
+    axes = fig.subplots(1, len(pairs), squeeze=False)
+    for ax, (nx, ny) in zip(axes[0], pairs, strict=True):
+        ax.plot(_values(ds, nx)[keep], _values(ds, ny)[keep], lw=0.6)
+        ax.set_xlabel(_label(ds, nx))
+        ax.set_ylabel(_label(ds, ny))
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        _plain_ticks(ax)
+    fig.suptitle(f"orbits (last {100 * (1 - frac):.0f} % of the run)", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _spectrum(ds: Any, target: str, keep: np.ndarray, mesh_period: Any) -> Figure:
+    """The amplitude spectrum of ``target`` over the samples ``keep``: against orders of the mesh
+    frequency with a ``mesh_period`` (s), else against frequency (Hz)."""
+    from gearcosim.plots.canvas import new_figure
+
+    x = _values(ds, target)[keep]
+    tk = ds["time"].values[keep]
+    fig = new_figure((8, 3.5))
+    ax = fig.subplots()
+    if mesh_period:
+        orders, amp = order_spectrum(tk, x - x.mean(), float(mesh_period))
+        ax.semilogy(orders, np.maximum(amp, 1e-30), lw=0.8)
+        ax.set_xlabel("order of the mesh frequency [-]")
+        ax.set_xlim(0, min(orders[-1], 4.0))
+    else:
+        w = np.hanning(x.size)
+        amp = 2 * np.abs(np.fft.rfft((x - x.mean()) * w)) / w.sum()
+        f = np.fft.rfftfreq(x.size, d=float(tk[1] - tk[0]))
+        ax.semilogy(f, np.maximum(amp, 1e-30), lw=0.8)
+        ax.set_xlabel("frequency [Hz]")
+    ax.set_ylabel(f"amplitude of {_label(ds, target)}", fontsize=8)
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig
+
+
+def _convergence(ds: Any) -> Figure:
+    """Master iterations and final force residual (N) per step."""
+    from gearcosim.plots.canvas import new_figure
+
+    st = ds["step_time"].values
+    fig = new_figure((8, 4))
+    a1, a2 = fig.subplots(2, 1, sharex=True)
+    a1.plot(st * 1e3, ds["iterations"].values, lw=0.8, drawstyle="steps-mid")
+    a1.set_ylabel("iterations")
+    a2.semilogy(st * 1e3, np.maximum(ds["residual_force"].values, 1e-30), lw=0.8)
+    a2.set_ylabel("force residual [N]")
+    a2.set_xlabel("time [ms]")
+    for a in (a1, a2):
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
