@@ -214,7 +214,6 @@ def scenario_data(
     units: dict[str, dict[str, Any]] = {}
     unit_defs = dict(system.units)  # the SSD's, then those of the FMUs
     ifaces: dict[str, Interface] = {}
-    fed = {link.target for link in system.links}
     for name, comp in system.components.items():
         if name not in fmus:
             continue
@@ -222,68 +221,126 @@ def scenario_data(
         if iface is None:
             continue
         ifaces[name] = iface
-        for con in comp.connectors.values():
-            if con.name not in iface.variables:
+        fmu = (fmu_text or {}).get(name, str(fmus[name]))
+        units[name] = _unit_table(system, name, iface, fmus[name], fmu, bad=bad, unit_defs=unit_defs)
+    connections, linear = _coupling(system, ifaces, bad, unit_defs)
+    data: dict[str, Any] = {"scenario": {"name": system.name or "ssp", "backend": "fmu"}}
+    if system.description:
+        data["scenario"]["description"] = system.description
+    time = {
+        "start": system.start,
+        "stop": system.stop,
+        "step": system.step,
+        "record_every": system.record_every,
+    }
+    data["time"] = {k: v for k, v in time.items() if v is not None}
+    master = _master_table(system, units, bad)
+    if master:
+        data["master"] = master
+    data["units"] = units
+    data["coupling"] = {"connections": connections, **({"linear": linear} if linear else {})}
+    if system.outputs is not None:
+        data["outputs"] = {"variables": system.outputs}
+    return data
+
+
+def _unit_table(
+    system: SspSystem,
+    name: str,
+    iface: Interface,
+    path: Path,
+    fmu: str,
+    *,
+    bad: Refusals,
+    unit_defs: dict[str, UnitDef],
+) -> dict[str, Any]:
+    """The ``[units.NAME]`` table of component ``name`` (its FMU file ``path`` with interface
+    ``iface``, written as ``fmu``): parameters and inputs of its bindings, start values of the inputs
+    nobody sets, ``memoryless``; every problem into ``bad``."""
+    comp = system.components[name]
+    fed = {link.target for link in system.links}
+    for con in comp.connectors.values():
+        if con.name not in iface.variables:
+            bad.add(f"{comp.element}: connector {con.name!r}", f"no variable of that name in {path.name}")
+    unit: dict[str, Any] = {"fmu": fmu}
+    params, inputs = _bound_values(system, name, iface, path, bad=bad, unit_defs=unit_defs)
+    for var in iface.variables.values():  # FMI: an input nobody sets keeps its start value
+        if var.causality == "input" and (name, var.name) not in fed and var.name not in inputs:
+            if var.start is None:
                 bad.add(
-                    f"{comp.element}: connector {con.name!r}",
-                    f"no variable of that name in {fmus[name].name}",
-                )
-        unit: dict[str, Any] = {"fmu": (fmu_text or {}).get(name, str(fmus[name]))}
-        params: dict[str, Any] = {}
-        inputs: dict[str, Any] = {}
-        for b in comp.bindings:
-            el = f"{b.where}: ssv:Parameter {b.name!r}"
-            var = iface.variables.get(b.name)
-            if var is None:
-                pnames = ", ".join(iface.names("parameter")) or "none"
-                bad.add(el, f"no variable {b.name!r} in {fmus[name].name} (its parameters: {pnames})")
-                continue
-            try:
-                connector = comp.connectors.get(b.name)
-                con_unit = connector.unit if connector is not None else None
-                value = _value(b, var, con_unit or var.unit, unit_defs)
-            except ValueError as exc:
-                bad.add(el, str(exc))
-                continue
-            if var.causality == "parameter":
-                params[b.name] = value
-            elif var.causality == "input" and (name, b.name) not in fed:
-                inputs[b.name] = value
-            elif var.causality == "input":
-                bad.add(
-                    el,
-                    f"a start value of {b.name!r}, an input fed by a connection: "
-                    "the connection gives its value",
+                    comp.element,
+                    f"input {var.name!r} is neither connected nor bound, and its FMU gives no start "
+                    "value: connect it or bind a value to it",
                 )
             else:
-                bad.add(
-                    el,
-                    f"{b.name!r} is {describe(var)}: a binding may set parameters and "
-                    "inputs that are not connected",
-                )
-        for var in iface.variables.values():  # FMI: an input nobody sets keeps its start value
-            if var.causality == "input" and (name, var.name) not in fed and var.name not in inputs:
-                if var.start is None:
-                    bad.add(
-                        comp.element,
-                        f"input {var.name!r} is neither connected nor bound, and its FMU gives no start "
-                        "value: connect it or bind a value to it",
-                    )
-                else:
-                    inputs[var.name] = var.start
-        if params:
-            unit["parameters"] = params
-        if inputs:
-            unit["inputs"] = inputs
-        if comp.memoryless is not None:
-            unit["memoryless"] = comp.memoryless
-        if comp.step_hint and system.step and not math.isclose(comp.step_hint, system.step, rel_tol=1e-9):
+                inputs[var.name] = var.start
+    if params:
+        unit["parameters"] = params
+    if inputs:
+        unit["inputs"] = inputs
+    if comp.memoryless is not None:
+        unit["memoryless"] = comp.memoryless
+    if comp.step_hint and system.step and not math.isclose(comp.step_hint, system.step, rel_tol=1e-9):
+        bad.add(
+            comp.element,
+            f"osp:StepSizeHint {comp.step_hint:g} s: the master steps every unit with one "
+            f"communication step ({system.step:g} s); remove the hint",
+        )
+    return unit
+
+
+def _bound_values(
+    system: SspSystem,
+    name: str,
+    iface: Interface,
+    path: Path,
+    *,
+    bad: Refusals,
+    unit_defs: dict[str, UnitDef],
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The parameter values and input start values the bindings of component ``name`` set (each in
+    the variable's unit); a binding that cannot be set goes into ``bad``."""
+    comp = system.components[name]
+    fed = {link.target for link in system.links}
+    params: dict[str, Any] = {}
+    inputs: dict[str, Any] = {}
+    for b in comp.bindings:
+        el = f"{b.where}: ssv:Parameter {b.name!r}"
+        var = iface.variables.get(b.name)
+        if var is None:
+            pnames = ", ".join(iface.names("parameter")) or "none"
+            bad.add(el, f"no variable {b.name!r} in {path.name} (its parameters: {pnames})")
+            continue
+        try:
+            connector = comp.connectors.get(b.name)
+            con_unit = connector.unit if connector is not None else None
+            value = _value(b, var, con_unit or var.unit, unit_defs)
+        except ValueError as exc:
+            bad.add(el, str(exc))
+            continue
+        if var.causality == "parameter":
+            params[b.name] = value
+        elif var.causality == "input" and (name, b.name) not in fed:
+            inputs[b.name] = value
+        elif var.causality == "input":
             bad.add(
-                comp.element,
-                f"osp:StepSizeHint {comp.step_hint:g} s: the master steps every unit with one "
-                f"communication step ({system.step:g} s); remove the hint",
+                el,
+                f"a start value of {b.name!r}, an input fed by a connection: the connection gives its value",
             )
-        units[name] = unit
+        else:
+            bad.add(
+                el,
+                f"{b.name!r} is {describe(var)}: a binding may set parameters and "
+                "inputs that are not connected",
+            )
+    return params, inputs
+
+
+def _coupling(
+    system: SspSystem, ifaces: Mapping[str, Interface], bad: Refusals, unit_defs: dict[str, UnitDef]
+) -> tuple[list[str], dict[str, dict[str, float]]]:
+    """The ``coupling`` connections of the system's links, and the ``linear`` factor and offset of each
+    link whose ends' units differ (by target); problems into ``bad``."""
     connections, linear = [], {}
     for link in system.links:
         (su, sv), (tu, tv) = link.source, link.target
@@ -301,16 +358,12 @@ def scenario_data(
             bad.add(link.element, got)
         elif got != (1.0, 0.0):
             linear[f"{tu}.{tv}"] = {"factor": got[0], "offset": got[1]}
-    data: dict[str, Any] = {"scenario": {"name": system.name or "ssp", "backend": "fmu"}}
-    if system.description:
-        data["scenario"]["description"] = system.description
-    time = {
-        "start": system.start,
-        "stop": system.stop,
-        "step": system.step,
-        "record_every": system.record_every,
-    }
-    data["time"] = {k: v for k, v in time.items() if v is not None}
+    return connections, linear
+
+
+def _master_table(system: SspSystem, units: Mapping[str, Any], bad: Refusals) -> dict[str, Any]:
+    """The ``master`` table: the system's, with the order of the ``units`` when it is not file order
+    (the block iteration's leader first; refused into ``bad`` when there is none)."""
     master = dict(system.master)
     names = [n for n in system.components if n in units]
     order = system.order
@@ -324,13 +377,7 @@ def scenario_data(
             )
     if order and order != names:
         master["order"] = order
-    if master:
-        data["master"] = master
-    data["units"] = units
-    data["coupling"] = {"connections": connections, **({"linear": linear} if linear else {})}
-    if system.outputs is not None:
-        data["outputs"] = {"variables": system.outputs}
-    return data
+    return master
 
 
 _BARE = re.compile(r"^[A-Za-z0-9_-]+$")
