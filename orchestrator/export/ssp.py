@@ -36,7 +36,7 @@ from xml.etree import ElementTree as ET
 from gearcosim.builtin import build_fmu, builtin_fmu_path
 from gearcosim.cosim.interface import Variable, physical_unit
 from gearcosim.files import write_atomic
-from gearcosim.scenario import Scenario
+from gearcosim.scenario import Scenario, UnitSpec
 from gearcosim.scenario.surrogate_file import PARAMETER, bundled_value
 
 __all__ = ["PARAMETER_SET", "SI_BASE_UNITS", "export_ssp", "host_step", "system_structure"]
@@ -141,41 +141,60 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
     used_units: set[str] = set()
     connected = {c.source for c in scenario.connections} | {c.target for c in scenario.connections}
     for name in scenario.order:
-        spec = scenario.units[name]
-        assert spec.interface is not None  # validated, with the units' interfaces
         comp = ET.SubElement(
             elements,
             _q("ssd", "Component"),
             {"name": name, "type": "application/x-fmu-sharedlibrary", "source": sources[name]},
         )
-        connectors = ET.SubElement(comp, _q("ssd", "Connectors"))
-        for var in spec.interface.variables.values():
-            if var.causality not in ("input", "output") or var.type not in _TYPES:
-                continue
-            if var.causality == "output" and f"{name}.{var.name}" not in connected:
-                continue  # outputs nobody reads stay off the structure (a host may record any)
-            con = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": var.name, "kind": var.causality})
-            typed = ET.SubElement(con, _q("ssc", _TYPES[var.type]))
-            unit = _unit_of(var) if var.type == "Real" else None
-            if unit:
-                typed.set("unit", unit)
-                used_units.add(unit)
-        values = {**spec.fmi_parameters, **spec.inputs}
-        if (bundled := bundled_value(spec)) is not None:
-            values[PARAMETER] = bundled  # the copy inside the exported FMU, not this machine's path
-        if values:
-            bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
-            binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
-            pv = ET.SubElement(binding, _q("ssd", "ParameterValues"))
-            pset = ET.SubElement(pv, _q("ssv", "ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
-            params = ET.SubElement(pset, _q("ssv", "Parameters"))
-            for vname, value in values.items():
-                vtype = spec.interface.variables[vname].type
-                p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": vname})
-                ET.SubElement(p, _q("ssv", _TYPES[vtype]), {"value": _value_text(vtype, value)})
-        ann = _annotation(comp)
-        ET.SubElement(ann, _q("gcs", "Unit"), {"memoryless": _value_text("Boolean", spec.memoryless)})
-    conns = ET.SubElement(system, _q("ssd", "Connections"))
+        _component(comp, name, scenario.units[name], connected, used_units)
+    _connections(ET.SubElement(system, _q("ssd", "Connections")), scenario)
+    if used_units:
+        units_el = ET.SubElement(root, _q("ssd", "Units"))
+        for unit in sorted(used_units):
+            u = ET.SubElement(units_el, _q("ssc", "Unit"), {"name": unit})
+            ET.SubElement(u, _q("ssc", "BaseUnit"), {k: str(v) for k, v in SI_BASE_UNITS[unit].items()})
+    _default_experiment(root, scenario)
+    ET.indent(root)
+    return ET.ElementTree(root)
+
+
+def _component(
+    comp: ET.Element, name: str, spec: UnitSpec, connected: set[str], used_units: set[str]
+) -> None:
+    """Fill the ``ssd:Component`` of unit ``name``: its connectors (inputs, and the outputs in
+    ``connected``; their units into ``used_units``), its parameter bindings and our annotation."""
+    assert spec.interface is not None  # validated, with the units' interfaces
+    connectors = ET.SubElement(comp, _q("ssd", "Connectors"))
+    for var in spec.interface.variables.values():
+        if var.causality not in ("input", "output") or var.type not in _TYPES:
+            continue
+        if var.causality == "output" and f"{name}.{var.name}" not in connected:
+            continue  # outputs nobody reads stay off the structure (a host may record any)
+        con = ET.SubElement(connectors, _q("ssd", "Connector"), {"name": var.name, "kind": var.causality})
+        typed = ET.SubElement(con, _q("ssc", _TYPES[var.type]))
+        unit = _unit_of(var) if var.type == "Real" else None
+        if unit:
+            typed.set("unit", unit)
+            used_units.add(unit)
+    values = {**spec.fmi_parameters, **spec.inputs}
+    if (bundled := bundled_value(spec)) is not None:
+        values[PARAMETER] = bundled  # the copy inside the exported FMU, not this machine's path
+    if values:
+        bindings = ET.SubElement(comp, _q("ssd", "ParameterBindings"))
+        binding = ET.SubElement(bindings, _q("ssd", "ParameterBinding"))
+        pv = ET.SubElement(binding, _q("ssd", "ParameterValues"))
+        pset = ET.SubElement(pv, _q("ssv", "ParameterSet"), {"version": "1.0", "name": PARAMETER_SET})
+        params = ET.SubElement(pset, _q("ssv", "Parameters"))
+        for vname, value in values.items():
+            vtype = spec.interface.variables[vname].type
+            p = ET.SubElement(params, _q("ssv", "Parameter"), {"name": vname})
+            ET.SubElement(p, _q("ssv", _TYPES[vtype]), {"value": _value_text(vtype, value)})
+    ann = _annotation(comp)
+    ET.SubElement(ann, _q("gcs", "Unit"), {"memoryless": _value_text("Boolean", spec.memoryless)})
+
+
+def _connections(conns: ET.Element, scenario: Scenario) -> None:
+    """Fill ``ssd:Connections`` with the scenario's connections (and their linear transformations)."""
     for c in scenario.connections:
         conn = ET.SubElement(
             conns,
@@ -190,11 +209,11 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
         if c.linear:  # [coupling.linear]
             lin = {"factor": repr(float(c.factor)), "offset": repr(float(c.offset))}
             ET.SubElement(conn, _q("ssc", "LinearTransformation"), lin)
-    if used_units:
-        units_el = ET.SubElement(root, _q("ssd", "Units"))
-        for unit in sorted(used_units):
-            u = ET.SubElement(units_el, _q("ssc", "Unit"), {"name": unit})
-            ET.SubElement(u, _q("ssc", "BaseUnit"), {k: str(v) for k, v in SI_BASE_UNITS[unit].items()})
+
+
+def _default_experiment(root: ET.Element, scenario: Scenario) -> None:
+    """Add the ``ssd:DefaultExperiment``: start and stop (s), the step as the OSP annotation gives it,
+    and ours with the step, recording, master settings, order and outputs."""
     exp = ET.SubElement(
         root,
         _q("ssd", "DefaultExperiment"),
@@ -218,8 +237,6 @@ def system_structure(scenario: Scenario, sources: Mapping[str, str]) -> ET.Eleme
     outputs = ET.SubElement(ours, _q("gcs", "Outputs"))
     for name in scenario.outputs:
         ET.SubElement(outputs, _q("gcs", "Variable"), {"name": name})
-    ET.indent(root)
-    return ET.ElementTree(root)
 
 
 def _libcosim_ns(seconds: float) -> int:
