@@ -287,24 +287,41 @@ def model_description(
     rings : sequence of PackedSurrogate
         The shipped elastic rings (:func:`pack_ring`; named in the description).
     """
-    name = next(n for n, (v, _) in STANDALONE_FMUS.items() if v == fmi_version)
-    _, model_id = STANDALONE_FMUS[name]
-    interface = _INTERFACE[fmi_version][0]
+    fmi3 = fmi_version == "3.0"
+    lines = ['<?xml version="1.0" encoding="UTF-8"?>']
+    lines += _description_head(fmi_version, token, _description_text(surrogates, rings))
+    lines += _unit_definitions(variables, extra=("s",) if fmi3 else ())
+    lines += _log_categories()
+    lines.append(f"  <DefaultExperiment{_attrs(**_DEFAULT_EXPERIMENT)}/>")
+    lines += _model_variables(variables, fmi3)
+    lines += _model_structure(variables, fmi3)
+    lines += ["</fmiModelDescription>", ""]
+    return "\n".join(lines)
+
+
+def _description_text(surrogates: Sequence[PackedSurrogate], rings: Sequence[PackedSurrogate]) -> str:
+    """The FMU's ``description``: what it is, and the surrogates and elastic rings it ships."""
     hb = sorted({f"{s.info['film']} h_boss = {s.info['params']['h_boss'] * 1e3:.2f} mm" for s in surrogates})
     rb = sorted(
         {f"h_boss = {r.info['params']['h_boss'] * 1e3:.2f} mm n_per = {r.info['n_per']}" for r in rings}
     )
-    description = (
+    return (
         "Elastic ring squeeze film damper (ERSFD): the trained RBF surrogates of ErsfdDamper.fmu and its "
         f"elastic ring in C, no Python on the host (SI units). Surrogates: {', '.join(hb)}"
         + (f". Elastic rings (2pi film): {', '.join(rb)}" if rb else "")
     )
-    fmi3 = fmi_version == "3.0"
-    inputs = [v for v in variables if v.causality == "input"]
-    lines = ['<?xml version="1.0" encoding="UTF-8"?>']
+
+
+def _description_head(fmi_version: str, token: str, description: str) -> list[str]:
+    """The ``fmiModelDescription`` start tag and its ``CoSimulation`` element (FMI 2.0: with the
+    source files)."""
+    name = next(n for n, (v, _) in STANDALONE_FMUS.items() if v == fmi_version)
+    _, model_id = STANDALONE_FMUS[name]
+    interface = _INTERFACE[fmi_version][0]
+    lines: list[str] = []
     common = dict(modelName="ErsfdDamperStandalone", description=description, author="gearcosim")
     common.update(generationTool="gearcosim.builtin.standalone", variableNamingConvention="structured")
-    if fmi3:
+    if fmi_version == "3.0":
         lines.append(f"<fmiModelDescription{_attrs(fmiVersion='3.0', instantiationToken=token, **common)}>")
         cs = dict(
             modelIdentifier=model_id,
@@ -338,10 +355,12 @@ def model_description(
         lines.append("    <SourceFiles>")
         lines += [f"      <File name={quoteattr(f)}/>" for f in (*_CORE, *interface)]
         lines += ["    </SourceFiles>", "  </CoSimulation>"]
-    lines += _unit_definitions(variables, extra=("s",) if fmi3 else ())
-    lines += _log_categories()
-    lines.append(f"  <DefaultExperiment{_attrs(**_DEFAULT_EXPERIMENT)}/>")
-    lines.append("  <ModelVariables>")
+    return lines
+
+
+def _model_variables(variables: Sequence[FmuVariable], fmi3: bool) -> list[str]:
+    """The ``ModelVariables`` element (FMI 3.0: with the independent ``time``, s)."""
+    lines = ["  <ModelVariables>"]
     if fmi3:
         time_var = _attrs(
             name="time",
@@ -366,7 +385,14 @@ def model_description(
             lines.append(f"    <ScalarVariable{_attrs(**kw)}>")
             lines.append(f"      <{v.type}{_attrs(start=_start_text(v), unit=v.unit)}/>")
             lines.append("    </ScalarVariable>")
-    lines += ["  </ModelVariables>", "  <ModelStructure>"]
+    lines.append("  </ModelVariables>")
+    return lines
+
+
+def _model_structure(variables: Sequence[FmuVariable], fmi3: bool) -> list[str]:
+    """The ``ModelStructure`` element: each output and the inputs it depends on."""
+    inputs = [v for v in variables if v.causality == "input"]
+    lines = ["  <ModelStructure>"]
     index = {v.name: i + 1 for i, v in enumerate(variables)}  # FMI 2.0: the 1-based position in the list
     if not fmi3:
         lines.append("    <Outputs>")
@@ -388,8 +414,8 @@ def model_description(
             )
     if not fmi3:
         lines.append("    </Outputs>")
-    lines += ["  </ModelStructure>", "</fmiModelDescription>", ""]
-    return "\n".join(lines)
+    lines.append("  </ModelStructure>")
+    return lines
 
 
 def _c_string(s: str) -> str:
