@@ -252,41 +252,81 @@ def build_c_fmu(
     if len(set(names)) != len(names):
         raise ValueError(f"source and header names must be unique: {names}")
     with tempfile.TemporaryDirectory(prefix="gcs_cfmu_") as tmp:
-        gen_dir = Path(tmp) / "generated"
-        gen_dir.mkdir()
-        for name, content in generated.items():
-            (gen_dir / name).write_bytes(content)
-        binary = Path(tmp) / f"{model_identifier}.so"
-        include_dirs = [
-            gen_dir,
-            *sorted({h.parent for h in headers} | {s.parent for s in sources}),
-            fmi_headers,
-        ]
-        compile_shared_library(
-            [*sources, *(gen_dir / n for n in generated if n.endswith(".c"))],
-            binary,
-            include_dirs=include_dirs,
-            flags=("-O2", "-fvisibility=hidden"),
+        binary = _compile_binary(
+            Path(tmp),
+            model_identifier,
+            sources,
+            headers,
+            generated,
+            fmi_headers=fmi_headers,
+            allowed_libraries=allowed_libraries,
             compiler=compiler,
         )
-        needed = elf_needed(binary)
-        bad = [lib for lib in needed if not lib.startswith(tuple(allowed_libraries))]
-        if bad:
-            raise CBuildError(
-                f"{model_identifier}: the binary needs {bad}; allowed: {list(allowed_libraries)} (check the "
-                "sources' includes and the compiler's default libraries)"
-            )
         files: dict[str, bytes | str | os.PathLike] = {
             "modelDescription.xml": model_description.encode("utf-8"),
             f"binaries/{platform}/{model_identifier}.so": binary.read_bytes(),
         }
-        for p in (*sources, *headers):
-            files[f"sources/{p.name}"] = p
-        for name, content in generated.items():
-            files[f"sources/{name}"] = content
-        for name in FMI_HEADERS[fmi_version]:
-            files[f"sources/{name}"] = fmi_headers / name
+        files.update(_source_entries(sources, headers, generated, fmi_version, fmi_headers))
         for name, resource in (resources or {}).items():
             files[f"resources/{name}"] = resource
         files.update(extra_files or {})
         return write_fmu(fmu_path, files)
+
+
+def _source_entries(
+    sources: list[Path],
+    headers: list[Path],
+    generated: Mapping[str, bytes],
+    fmi_version: str,
+    fmi_headers: Path,
+) -> dict[str, bytes | str | os.PathLike]:
+    """The archive's ``sources/`` entries: the sources, headers, generated files and FMI headers."""
+    files: dict[str, bytes | str | os.PathLike] = {}
+    for p in (*sources, *headers):
+        files[f"sources/{p.name}"] = p
+    for name, content in generated.items():
+        files[f"sources/{name}"] = content
+    for name in FMI_HEADERS[fmi_version]:
+        files[f"sources/{name}"] = fmi_headers / name
+    return files
+
+
+def _compile_binary(
+    tmp: Path,
+    model_identifier: str,
+    sources: list[Path],
+    headers: list[Path],
+    generated: Mapping[str, bytes],
+    *,
+    fmi_headers: Path,
+    allowed_libraries: Sequence[str],
+    compiler: str | None,
+) -> Path:
+    """Compile the ``sources`` (and the ``generated`` ``.c`` files, written into ``tmp/generated``)
+    into ``tmp/<model_identifier>.so``; :class:`CBuildError` when it needs a library outside
+    ``allowed_libraries``."""
+    gen_dir = tmp / "generated"
+    gen_dir.mkdir()
+    for name, content in generated.items():
+        (gen_dir / name).write_bytes(content)
+    binary = tmp / f"{model_identifier}.so"
+    include_dirs = [
+        gen_dir,
+        *sorted({h.parent for h in headers} | {s.parent for s in sources}),
+        fmi_headers,
+    ]
+    compile_shared_library(
+        [*sources, *(gen_dir / n for n in generated if n.endswith(".c"))],
+        binary,
+        include_dirs=include_dirs,
+        flags=("-O2", "-fvisibility=hidden"),
+        compiler=compiler,
+    )
+    needed = elf_needed(binary)
+    bad = [lib for lib in needed if not lib.startswith(tuple(allowed_libraries))]
+    if bad:
+        raise CBuildError(
+            f"{model_identifier}: the binary needs {bad}; allowed: {list(allowed_libraries)} (check the "
+            "sources' includes and the compiler's default libraries)"
+        )
+    return binary
