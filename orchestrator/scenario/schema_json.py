@@ -248,62 +248,7 @@ def scenario_json_schema(
     """
     if builtin_parameters is None:
         builtin_parameters = {name: parameters(name) for name in BUILTIN_UNITS}
-    time = _table("time", SCHEMA["time"], _ranged("time"))
-    time["allOf"] = [
-        {"oneOf": [{"required": ["stop"]}, {"required": ["n_mesh_periods"]}]},
-        {"oneOf": [{"required": ["step"]}, {"required": ["steps_per_mesh_period"]}]},
-    ]
-    outputs = _table(
-        "outputs",
-        SCHEMA["outputs"],
-        {
-            **_ranged("outputs"),
-            "variables": {"items": {"type": "string", "pattern": _VARIABLE}},
-            "csv": {"default": True},
-            "figures": {"default": True},
-            "transient_fraction": {**_ranged("outputs")["transient_fraction"], "default": 0.5},
-        },
-    )
-    coupling = _table(
-        "coupling",
-        SCHEMA["coupling"],
-        {
-            "connections": {"items": {"type": "string", "pattern": _CONNECTION}},
-            "linear": {
-                "propertyNames": {"pattern": _VARIABLE},
-                "additionalProperties": {
-                    "type": "object",
-                    "properties": {"factor": {"type": "number"}, "offset": {"type": "number"}},
-                    "additionalProperties": False,
-                },
-            },
-        },
-    )
-    scenario = _table(
-        "scenario", SCHEMA["scenario"], {"backend": {"enum": list(BACKENDS), "default": BACKENDS[0]}}
-    )
-    props: dict[str, Any] = {
-        "scenario": scenario,
-        "time": time,
-        "master": _master(),
-        "units": {
-            "type": "object",
-            "description": KEY_TEXT["units"],
-            "minProperties": 1,
-            "propertyNames": {"pattern": r"^[^.]+$"},
-            "additionalProperties": {"$ref": "#/$defs/unit"},
-        },
-        "coupling": coupling,
-        "outputs": outputs,
-    }
-    for name in SCHEMA:
-        if name not in props:  # the tables other layers check
-            props[name] = {
-                "type": "object",
-                "description": KEY_TEXT.get(name, ""),
-                **(tables or {}).get(name, {}),
-            }
-    assert set(props) == set(SCHEMA)
+    props = _top_level_tables(tables)
     return {
         "$schema": DRAFT,
         "$id": f"urn:gearcosim:scenario:{__version__}",
@@ -319,3 +264,72 @@ def scenario_json_schema(
             **{f"parameters_{n}": parameters_schema(e) for n, e in builtin_parameters.items()},
         },
     }
+
+
+def _top_level_tables(tables: Mapping[str, dict[str, Any]] | None) -> dict[str, Any]:
+    """The schemas of the scenario's top-level tables (those of other layers from ``tables``)."""
+    time = _table("time", SCHEMA["time"], _ranged("time"))
+    time["allOf"] = [
+        {"oneOf": [{"required": ["stop"]}, {"required": ["n_mesh_periods"]}]},
+        {"oneOf": [{"required": ["step"]}, {"required": ["steps_per_mesh_period"]}]},
+    ]
+    scenario = _table(
+        "scenario", SCHEMA["scenario"], {"backend": {"enum": list(BACKENDS), "default": BACKENDS[0]}}
+    )
+    props: dict[str, Any] = {
+        "scenario": scenario,
+        "time": time,
+        "master": _master(),
+        "units": {
+            "type": "object",
+            "description": KEY_TEXT["units"],
+            "minProperties": 1,
+            "propertyNames": {"pattern": r"^[^.]+$"},
+            "additionalProperties": {"$ref": "#/$defs/unit"},
+        },
+        "coupling": _coupling_table(),
+        "outputs": _outputs_table(),
+    }
+    for name in SCHEMA:
+        if name not in props:  # the tables other layers check
+            props[name] = {
+                "type": "object",
+                "description": KEY_TEXT.get(name, ""),
+                **(tables or {}).get(name, {}),
+            }
+    assert set(props) == set(SCHEMA)
+    return props
+
+
+def _outputs_table() -> dict[str, Any]:
+    """The schema of ``[outputs]``."""
+    return _table(
+        "outputs",
+        SCHEMA["outputs"],
+        {
+            **_ranged("outputs"),
+            "variables": {"items": {"type": "string", "pattern": _VARIABLE}},
+            "csv": {"default": True},
+            "figures": {"default": True},
+            "transient_fraction": {**_ranged("outputs")["transient_fraction"], "default": 0.5},
+        },
+    )
+
+
+def _coupling_table() -> dict[str, Any]:
+    """The schema of ``[coupling]``: connections and their linear transformations."""
+    return _table(
+        "coupling",
+        SCHEMA["coupling"],
+        {
+            "connections": {"items": {"type": "string", "pattern": _CONNECTION}},
+            "linear": {
+                "propertyNames": {"pattern": _VARIABLE},
+                "additionalProperties": {
+                    "type": "object",
+                    "properties": {"factor": {"type": "number"}, "offset": {"type": "number"}},
+                    "additionalProperties": False,
+                },
+            },
+        },
+    )
