@@ -219,27 +219,70 @@ def read_input_table(
         The table (None when there are problems) and every problem found, each naming the file and,
         where it applies, the line and the column.
     """
+    try:
+        rows = _rows(path)
+    except _Unreadable as exc:
+        return None, [str(exc)]
+    if len(rows) < 2:
+        return None, [f"{path}: needs a header row (time, then one input per column) and at least one row"]
     problems: list[str] = []
+    names, var_list = _header(path, rows[0][1], unit, variables, problems)
+    times, cols = _body(path, rows[1:], names, var_list, problems)
+    if len(problems) > MAX_PROBLEMS:
+        problems = [*problems[:MAX_PROBLEMS], f"{path}: and {len(problems) - MAX_PROBLEMS} more problems"]
+    if problems:
+        return None, problems
+    linear = tuple(
+        interpolation == "linear" and v.base_type == "Real" and v.variability == "continuous"
+        for v in var_list
+        if v is not None
+    )
+    table = InputTable(
+        path=path,
+        names=tuple(names),
+        time=tuple(times),
+        columns=tuple(tuple(c) for c in cols),
+        linear=linear,
+        interpolation=interpolation,
+    )
+    return table, []
+
+
+class _Unreadable(Exception):
+    """An input table that cannot be read at all (the message names the file and why)."""
+
+
+def _rows(path: Path) -> list[tuple[int, list[str]]]:
+    """The table's non-blank rows with their line numbers; :class:`_Unreadable` if too large, with a
+    too long line, or not readable as UTF-8 CSV."""
     try:
         size = path.stat().st_size
         if size > MAX_TABLE_BYTES:
-            return None, [
+            raise _Unreadable(
                 f"{path}: {size / 2**20:.0f} MiB, larger than the {MAX_TABLE_BYTES // 2**20} MiB an input "
                 "table may have (its rows are held in memory): thin it out, or split the run"
-            ]
+            )
         with path.open(newline="", encoding="utf-8") as f:
             reader = csv.reader(_bounded_lines(f, path))
-            rows = [(i, r) for i, r in enumerate(reader, start=1) if r and any(c.strip() for c in r)]
+            return [(i, r) for i, r in enumerate(reader, start=1) if r and any(c.strip() for c in r)]
     except _LongLine as exc:
-        return None, [str(exc)]
+        raise _Unreadable(str(exc)) from None
     except (OSError, UnicodeDecodeError, csv.Error) as exc:
-        return None, [f"cannot read {path}: {exc}"]
-    if len(rows) < 2:
-        return None, [f"{path}: needs a header row (time, then one input per column) and at least one row"]
-    names, var_list = _header(path, rows[0][1], unit, variables, problems)
+        raise _Unreadable(f"cannot read {path}: {exc}") from None
+
+
+def _body(
+    path: Path,
+    rows: list[tuple[int, list[str]]],
+    names: list[str],
+    var_list: list[Variable | None],
+    problems: list[str],
+) -> tuple[list[float], list[list[Any]]]:
+    """The times (s) and the columns' values of the data rows; every problem appended to ``problems``
+    with its line (and column)."""
     times: list[float] = []
     cols: list[list[Any]] = [[] for _ in var_list]
-    for line, row in rows[1:]:
+    for line, row in rows:
         if len(row) != len(names) + 1:
             problems.append(f"{path} line {line}: {len(row)} fields, the header has {len(names) + 1}")
             continue
@@ -261,24 +304,7 @@ def read_input_table(
                 cols[j].append(cell_value(var, row[j + 1]))
             except ValueError as exc:
                 problems.append(f"{path} line {line}, column {name!r}: {exc}")
-    if len(problems) > MAX_PROBLEMS:
-        problems = [*problems[:MAX_PROBLEMS], f"{path}: and {len(problems) - MAX_PROBLEMS} more problems"]
-    if problems:
-        return None, problems
-    linear = tuple(
-        interpolation == "linear" and v.base_type == "Real" and v.variability == "continuous"
-        for v in var_list
-        if v is not None
-    )
-    table = InputTable(
-        path=path,
-        names=tuple(names),
-        time=tuple(times),
-        columns=tuple(tuple(c) for c in cols),
-        linear=linear,
-        interpolation=interpolation,
-    )
-    return table, []
+    return times, cols
 
 
 class _LongLine(ValueError):
