@@ -617,31 +617,16 @@ def make_damper(
         surrogate or trained for other settings (naming the file and the differences), or a rejected
         option.
     """
-    if surrogate_file is not None and (model == "flsfd" or ring == "elastic" or backend == "full"):
-        what = (
-            f"model = {model!r}"
-            if model == "flsfd"
-            else (f"ring = {ring!r}" if ring == "elastic" else f"backend = {backend!r}")
-        )
-        raise ValueError(
-            f"parameter surrogate_file = {str(surrogate_file)!r}: {what} uses no surrogate; give it with "
-            "model = 'ersfd', ring = 'kinematic' and backend 'surrogate' or 'auto', or leave it empty"
-        )
+    _check_surrogate_options(surrogate_file, model=model, backend=backend, ring=ring)
     if model == "flsfd":  # the plain SFD has no ring: ``ring`` (default "elastic") applies to the ERSFD
         return ersfd.FLSFD(ersfd.FLSFDParams.from_ersfd(params), grid=grid, film=film, contact=contact)
     if ring == "elastic":
-        if backend == "surrogate":
-            raise ValueError(
-                "ring = 'elastic' has no surrogate (it runs its exact compiled model, docs/ersfd.md): set "
-                "backend = 'auto' or 'full', or ring = 'kinematic' for the source's ring and its surrogate"
-            )
         rp = ersfd.elastic_ring.ElasticRingParams(*ring_params) if ring_params else None
-        unit = ersfd.ring_unit.RingUnit(
+        return ersfd.ring_unit.RingUnit(
             ersfd.elastic_ring.ElasticERSFD(
                 params, rp, grid=grid, film=film, journal_force=journal_force, contact=contact
             )
         )
-        return unit
 
     def full() -> Any:
         return ersfd.ERSFD(params, grid=grid, film=film, journal_force=journal_force, contact=contact)
@@ -660,6 +645,23 @@ def make_damper(
             return _Fallback(full(), f"no surrogate for these settings, the full model is used: {exc}")
         raise
     return trained.configured(journal_force=journal_force, contact=contact)
+
+
+def _check_surrogate_options(surrogate_file: Path | None, *, model: str, backend: str, ring: str) -> None:
+    """Refuse a ``surrogate_file`` or ``backend = "surrogate"`` the settings use no surrogate with
+    (:func:`make_damper`; ValueError naming the setting)."""
+    if surrogate_file is not None and (model == "flsfd" or ring == "elastic" or backend == "full"):
+        what = f"ring = {ring!r}" if ring == "elastic" else f"backend = {backend!r}"
+        what = f"model = {model!r}" if model == "flsfd" else what
+        raise ValueError(
+            f"parameter surrogate_file = {str(surrogate_file)!r}: {what} uses no surrogate; give it with "
+            "model = 'ersfd', ring = 'kinematic' and backend 'surrogate' or 'auto', or leave it empty"
+        )
+    if model != "flsfd" and ring == "elastic" and backend == "surrogate":  # the plain SFD has no ring
+        raise ValueError(
+            "ring = 'elastic' has no surrogate (it runs its exact compiled model, docs/ersfd.md): set "
+            "backend = 'auto' or 'full', or ring = 'kinematic' for the source's ring and its surrogate"
+        )
 
 
 def load_surrogate_file(path: Path, params: Any, film: str, grid: Any) -> Any:
