@@ -148,6 +148,43 @@ class RingRate:
     cavity_h_min: tuple[np.ndarray, np.ndarray] | None = None
 
 
+@dataclass
+class _Balance:
+    """The ring's balance at one state before the films are solved (:meth:`ElasticERSFD.rate`).
+
+    Attributes
+    ----------
+    x, y : float
+        Journal position after the admission rule, m.
+    h_min : float
+        Smallest film thickness, m.
+    saturated : bool
+        The journal or a film is at the contact limit (``contact = "saturate"``).
+    inner, outer : (ndarray, ndarray)
+        Film thickness at the nodes and half nodes of the inner and the outer film, m.
+    g0 : ndarray
+        The journal's squeeze velocity at the inner film's nodes, m/s.
+    fin, fout : ndarray (n_boss,)
+        Boss contact forces, N.
+    b : ndarray (n_nodes,)
+        ``K d - Q_contact``: the ring's elastic force less the contacts' on it, N.
+    cavity_h_min : tuple of ndarray
+        As :attr:`RingRate.cavity_h_min`.
+    """
+
+    x: float
+    y: float
+    h_min: float
+    saturated: bool
+    inner: tuple[np.ndarray, np.ndarray]
+    outer: tuple[np.ndarray, np.ndarray]
+    g0: np.ndarray
+    fin: np.ndarray
+    fout: np.ndarray
+    b: np.ndarray
+    cavity_h_min: tuple[np.ndarray, np.ndarray]
+
+
 class ElasticERSFD:
     """ERSFD with the elastic ring (module docstring); the ring state ``d`` is the caller's.
 
@@ -521,7 +558,7 @@ class ElasticERSFD:
         return (h1.reshape(no), h1m.reshape(nm)), (h2.reshape(no2), h2m.reshape(nm2)), h_min
 
     def rate(
-        self, x: float, y: float, vx: float, vy: float, state: np.ndarray, linearise: bool = True
+        self, x: float, y: float, vx: float, vy: float, state: np.ndarray, *, linearise: bool = True
     ) -> RingRate:
         """The ring's state rate and the forces at journal ``(x, y, vx, vy)`` (m, m/s) and ring
         ``state`` (node displacements, m; with inertia followed by the node velocities, m/s).
@@ -538,12 +575,24 @@ class ElasticERSFD:
             A film closes (``h_min <= (1 - eps_limit)`` of its clearance) or the journal is at the
             contact limit, under ``contact = "error"``.
         """
-        p = self.params
         state = np.asarray(state, dtype=float)
         if state.shape != (self.n_state,):
             raise ValueError(f"ring state must have shape ({self.n_state},); got {state.shape}")
-        n = self.n_nodes
-        d = state[:n]
+        bal = self._balance(x, y, vx, vy, state[: self.n_nodes])
+        if self.M_inv is not None and not linearise:
+            return self._rate_one_pattern(bal, state)
+        return self._rate_linearised(bal, state)
+
+    def _balance(self, x: float, y: float, vx: float, vy: float, d: np.ndarray) -> _Balance:
+        """The films' geometry, the journal's squeeze and the ring's elastic and contact forces at
+        journal ``(x, y, vx, vy)`` (m, m/s) and ring node displacements ``d`` (m) (:meth:`rate`).
+
+        Raises
+        ------
+        ContactError
+            As :meth:`rate`.
+        """
+        p = self.params
         x, y, saturated = self.admit(x, y)
         (h1, h1m), (h2, h2m), h_min = self._films_at(x, y, d)
         if not h_min > (1.0 - p.eps_limit) * min(p.c1, p.c2):
@@ -557,24 +606,37 @@ class ElasticERSFD:
             np.minimum(h1.min(axis=1), h1m.min(axis=1)) / p.c1,
             np.minimum(h2.min(axis=1), h2m.min(axis=1)) / p.c2,
         )
-        fi, fo = self._films.inner, self._films.outer
-        mi, mo = fi.modes, fo.modes
-        ps = self._psi
         g0 = -(vx * self._cos_in + vy * self._sin_in)
         q_c, fin, fout = self._contact_q(x, y, d)
         b = self.K @ d - q_c
-        if self.M_inv is not None and not linearise:
-            # one squeeze pattern per film: the journal's and the ring's own rate together
-            u = state[n:]
-            G1 = g0 + matvec(ps["in_node"], u)
-            G2 = -matvec(ps["out_node"], u)
-            x1 = film_response_one(h1, h1m, G1, fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src)
-            x2 = film_response_one(h2, h2m, G2, fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src)
-            q = self._s1 * (mi.wint @ x1) @ ps["in_node"] + self._s2 * (mo.wint @ x2) @ ps["out_node"]
-            rate = np.r_[u, matvec(self.M_inv, q - b)]
-            res = self._film_result(x, y, h_min, saturated, x1, x2, fin)
-            return RingRate(res, rate, u, fin, fout, None, None, cavity_h_min)
-        G1 = np.vstack([g0[None, :], ps["in_node"].T])
+        return _Balance(x, y, h_min, saturated, (h1, h1m), (h2, h2m), g0, fin, fout, b, cavity_h_min)
+
+    def _rate_one_pattern(self, bal: _Balance, state: np.ndarray) -> RingRate:
+        """The massive ring's rate with one squeeze pattern per film, the journal's and the ring's own
+        rate together (``linearise = False`` of :meth:`rate`: no ``D``, no Jacobian)."""
+        fi, fo = self._films.inner, self._films.outer
+        mi, mo = fi.modes, fo.modes
+        ps = self._psi
+        (h1, h1m), (h2, h2m) = bal.inner, bal.outer
+        u = state[self.n_nodes :]
+        G1 = bal.g0 + matvec(ps["in_node"], u)
+        G2 = -matvec(ps["out_node"], u)
+        x1 = film_response_one(h1, h1m, G1, fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src)
+        x2 = film_response_one(h2, h2m, G2, fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src)
+        q = self._s1 * (mi.wint @ x1) @ ps["in_node"] + self._s2 * (mo.wint @ x2) @ ps["out_node"]
+        rate = np.r_[u, matvec(self.M_inv, q - bal.b)]
+        res = self._film_result(bal.x, bal.y, bal.h_min, bal.saturated, x1, x2, bal.fin)
+        return RingRate(res, rate, u, bal.fin, bal.fout, None, None, bal.cavity_h_min)
+
+    def _rate_linearised(self, bal: _Balance, state: np.ndarray) -> RingRate:
+        """The ring's rate with the films' damping matrix ``D`` and the Jacobian (:meth:`rate`): the
+        massless ring's balance solved for its velocity, or the massive ring's acceleration."""
+        n = self.n_nodes
+        fi, fo = self._films.inner, self._films.outer
+        mi, mo = fi.modes, fo.modes
+        ps = self._psi
+        (h1, h1m), (h2, h2m) = bal.inner, bal.outer
+        G1 = np.vstack([bal.g0[None, :], ps["in_node"].T])
         G2 = -ps["out_node"].T
         X1 = film_response_modes(
             h1, h1m, np.ascontiguousarray(G1), fi.c, fi.inv_dth2, fi.lam * mi.eig, mi.src
@@ -583,16 +645,16 @@ class ElasticERSFD:
             h2, h2m, np.ascontiguousarray(G2), fo.c, fo.inv_dth2, fo.lam * mo.eig, mo.src
         )
         q0, D = film_matrices(X1, X2, ps["in_node"], ps["out_node"], mi.wint, mo.wint, self._s1, self._s2)
-        Kt = self.K + np.diag(self._contact_stiffness(fin, fout))
+        Kt = self.K + np.diag(self._contact_stiffness(bal.fin, bal.fout))
         # small dense algebra in compiled loops (ring_films.film_matrices' note on threaded BLAS)
         if self.M_inv is None:  # massless: the films balance the ring, D u = K d - Q_contact - q0
-            sol = solve_dense(D, np.column_stack([b - q0, Kt]))
+            sol = solve_dense(D, np.column_stack([bal.b - q0, Kt]))
             u = sol[:, 0].copy()
             rate = u
             jac = sol[:, 1:]
         else:  # M w' = Q_contact + q0 + D w - K d
             u = state[n:]
-            force = (q0 - b + matmul(D, u[:, None])[:, 0])[:, None]
+            force = (q0 - bal.b + matmul(D, u[:, None])[:, 0])[:, None]
             MK = matmul(self.M_inv, np.column_stack([force, Kt, D]))
             rate = np.r_[u, MK[:, 0]]
             jac = np.zeros((2 * n, 2 * n))
@@ -600,8 +662,8 @@ class ElasticERSFD:
             jac[n:, :n] = -MK[:, 1 : n + 1]
             jac[n:, n:] = MK[:, n + 1 :]
         x1, x2 = modal_solutions(X1, X2, u)
-        res = self._film_result(x, y, h_min, saturated, x1, x2, fin)
-        return RingRate(res, rate, u, fin, fout, D, jac, cavity_h_min)
+        res = self._film_result(bal.x, bal.y, bal.h_min, bal.saturated, x1, x2, bal.fin)
+        return RingRate(res, rate, u, bal.fin, bal.fout, D, jac, bal.cavity_h_min)
 
     def _film_result(self, x, y, h_min, saturated, x1, x2, fin) -> DamperResult:
         """Forces and film measures of the films' modal solutions ``x1``, ``x2`` ((M, N) each) and the
