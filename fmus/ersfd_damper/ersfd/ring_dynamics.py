@@ -93,44 +93,79 @@ def ring_step(model, d: np.ndarray, h: float, journal: Journal) -> RingStep:
         except ContactError:
             z = base.copy()
             rr = model.rate(*state, z)
-        g = z - base - GAMMA * h * rr.state_rate
-        gn = float(np.linalg.norm(g))
-        it = 0
-        while np.max(np.abs(g)) > tol:
-            it += 1
-            if it > MAX_STAGE_NEWTON:
-                raise RingStepError(
-                    f"elastic ring: stage {i + 1} of a {h:.6g} s step did not converge in {MAX_STAGE_NEWTON} "
-                    f"iterations (residual {np.max(np.abs(g)):.3g} m); take a shorter step"
-                )
-            # Newton with the contact set and film damping where the iterate is, and a backtracking
-            # line search on the stage residual: a contact that opens or closes makes the rate
-            # piecewise smooth, and full steps can cycle across the kink
-            A = np.eye(model.n_state) - GAMMA * h * rr.jacobian
-            dz = solve_dense(A, g[:, None])[:, 0]
-            alpha = 1.0
-            for _ in range(20):
-                zt = z - alpha * dz
-                try:
-                    rrt = model.rate(*state, zt)
-                except ContactError:  # the trial closes a film: a shorter step along dz
-                    alpha *= 0.5
-                    continue
-                gt = zt - base - GAMMA * h * rrt.state_rate
-                gtn = float(np.linalg.norm(gt))
-                if gtn < (1.0 - 1e-4 * alpha) * gn:
-                    break
-                alpha *= 0.5
-            else:
-                raise RingStepError(
-                    f"elastic ring: stage {i + 1} of a {h:.6g} s step: no descent (residual "
-                    f"{np.max(np.abs(g)):.3g} m); take a shorter step"
-                )
-            z, rr, g, gn = zt, rrt, gt, gtn
+        z, rr, it = _solve_stage(model, state, z, rr, base=base, h=h, tol=tol, stage=i + 1)
         total += it
         stages.append(rr.state_rate)
         guess_rate = rr.state_rate
     return RingStep(z, stages[1], total)
+
+
+def _solve_stage(model, state, z: np.ndarray, rr, *, base: np.ndarray, h: float, tol: float, stage: int):
+    """Newton's iteration on the SDIRK stage ``z = base + GAMMA h f(z)`` from ``z`` (m) and its rate
+    ``rr`` (:class:`ersfd.elastic_ring.RingRate`), the journal at ``state`` (m, m/s); ``tol`` (m) on
+    the residual's largest entry. Returns the stage, its rate and the iterations.
+
+    Raises
+    ------
+    RingStepError
+        No convergence in :data:`MAX_STAGE_NEWTON` iterations, or no descent.
+    """
+    g = z - base - GAMMA * h * rr.state_rate
+    gn = float(np.linalg.norm(g))
+    it = 0
+    while np.max(np.abs(g)) > tol:
+        it += 1
+        if it > MAX_STAGE_NEWTON:
+            raise RingStepError(
+                f"elastic ring: stage {stage} of a {h:.6g} s step did not converge in {MAX_STAGE_NEWTON} "
+                f"iterations (residual {np.max(np.abs(g)):.3g} m); take a shorter step"
+            )
+        # Newton with the contact set and film damping where the iterate is, and a backtracking
+        # line search on the stage residual: a contact that opens or closes makes the rate
+        # piecewise smooth, and full steps can cycle across the kink
+        A = np.eye(model.n_state) - GAMMA * h * rr.jacobian
+        dz = solve_dense(A, g[:, None])[:, 0]
+        z, rr, g, gn = _line_search(model, state, z, dz, g, gn, base=base, h=h, stage=stage)
+    return z, rr, it
+
+
+def _line_search(
+    model,
+    state,
+    z: np.ndarray,
+    dz: np.ndarray,
+    g: np.ndarray,
+    gn: float,
+    *,
+    base: np.ndarray,
+    h: float,
+    stage: int,
+):
+    """The backtracking step ``z - alpha dz`` (m) of a stage's Newton iteration (:func:`_solve_stage`)
+    that lowers the residual norm ``gn`` of ``g``: the new iterate, its rate, residual and norm.
+
+    Raises
+    ------
+    RingStepError
+        No descent in 20 halvings.
+    """
+    alpha = 1.0
+    for _ in range(20):
+        zt = z - alpha * dz
+        try:
+            rrt = model.rate(*state, zt)
+        except ContactError:  # the trial closes a film: a shorter step along dz
+            alpha *= 0.5
+            continue
+        gt = zt - base - GAMMA * h * rrt.state_rate
+        gtn = float(np.linalg.norm(gt))
+        if gtn < (1.0 - 1e-4 * alpha) * gn:
+            return zt, rrt, gt, gtn
+        alpha *= 0.5
+    raise RingStepError(
+        f"elastic ring: stage {stage} of a {h:.6g} s step: no descent (residual "
+        f"{np.max(np.abs(g)):.3g} m); take a shorter step"
+    )
 
 
 #: Halvings of a step whose stage Newton fails before the failure is reported.
