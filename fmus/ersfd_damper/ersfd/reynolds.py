@@ -357,6 +357,7 @@ def solve_film(
     lam: float,
     modes: AxialModes,
     film: str,
+    *,
     periodic: bool = False,
     pins: np.ndarray | None = None,
 ) -> FilmSolution:
