@@ -77,6 +77,7 @@ class Film:
         L: float,
         mu: float,
         film: str,
+        *,
         pins: np.ndarray | None = None,
         theta_term: bool = True,
     ) -> None:
