@@ -63,8 +63,10 @@ def solve_cavity(h_node, h_mid, g, dtheta, lam, n_z, c, periodic=False):
     return spsolve(A, rhs).reshape(len(h_node), n_z - 1)
 
 
-def film_force(layout, h_node, h_mid, g, R, c, L, mu, n_z, film):
-    """Force (N) and maximum pressure (Pa) of one film, cavity by cavity."""
+def film_force(layout, h_node, h_mid, g, R, c, L, mu, *, n_z, film):
+    """Force (N) and maximum pressure (Pa) of one film, cavity by cavity: thickness ``h_node``,
+    ``h_mid`` (m) and squeeze velocity ``g`` (m/s) on ``layout``; radius ``R``, clearance ``c``, length
+    ``L`` (m), viscosity ``mu`` (Pa s); ``n_z`` axial intervals; cavitation rule ``film``."""
     lam = (R / L) ** 2
     fx = fy = 0.0
     pmax = 0.0
@@ -92,8 +94,8 @@ def ersfd_reference(model, x, y, vx, vy):
     li, lo = model.inner_layout, model.outer_layout
     h1, g1, h1m, h2, g2, h2m = fs.h1, fs.g1, fs.h1m, fs.h2, fs.g2, fs.h2m
     n_z = model.grid.n_z
-    fi = film_force(li, h1, h1m, g1, p.Rj, p.c1, p.L, p.mu, n_z, model.film)
-    fo = film_force(lo, h2, h2m, g2, p.R, p.c2, p.L, p.mu, n_z, model.film)
+    fi = film_force(li, h1, h1m, g1, p.Rj, p.c1, p.L, p.mu, n_z=n_z, film=model.film)
+    fo = film_force(lo, h2, h2m, g2, p.R, p.c2, p.L, p.mu, n_z=n_z, film=model.film)
     return {
         "Fx": fi[0],
         "Fy": fi[1],
@@ -111,7 +113,7 @@ def flsfd_reference(model, x, y, vx, vy):
     h = p.c - x * np.cos(lay.theta_node) - y * np.sin(lay.theta_node)
     hm = p.c - x * np.cos(lay.theta_mid) - y * np.sin(lay.theta_mid)
     g = -vx * np.cos(lay.theta_node) - vy * np.sin(lay.theta_node)
-    f = film_force(lay, h, hm, g, p.Rj, p.c, p.L, p.mu, model.grid.n_z, model.film)
+    f = film_force(lay, h, hm, g, p.Rj, p.c, p.L, p.mu, n_z=model.grid.n_z, film=model.film)
     return {"Fx": f[0], "Fy": f[1], "p_max_inner": f[2]}
 
 
