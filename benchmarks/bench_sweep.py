@@ -139,8 +139,36 @@ def native_vs_solve_ivp(n_periods: int = 40, repeats: int = 5) -> dict:
             system.rhs, (0.0, span), y0, method="RK45", rtol=rtol, atol=rtol * scale, first_step=T / 128
         )
 
-    nat = simulate(system, n_periods, 128, y0=y0, record_every=128)
+    def native():
+        return simulate(system, n_periods, 128, y0=y0, record_every=128)
+
+    nat = native()
     e_nat = err(nat.y_final)
+    chosen, ladder = _ivp_ladder(ivp, err, e_nat)
+    if chosen is None:
+        return {
+            "status": f"solve_ivp did not reach the native accuracy within rtol {RTOL_LADDER[-1]:g}",
+            "native_error": e_nat,
+            "solve_ivp_ladder": ladder,
+        }
+    samples = _interleaved_times(native, lambda: ivp(chosen["rtol"]), system.rhs, nat.y_final, repeats)
+    interp = interpreted_solve_ivp(y0, scale, chosen["rtol"], n_periods)
+    return _comparison(
+        n_periods=n_periods,
+        native_path=nat.path,
+        native_error=e_nat,
+        chosen=chosen,
+        ladder=ladder,
+        samples=samples,
+        interp=interp,
+        err=err,
+    )
+
+
+def _ivp_ladder(ivp, err, e_nat: float) -> tuple[dict | None, list[dict]]:
+    """The loosest rtol of :data:`RTOL_LADDER` whose solve_ivp run ``ivp(rtol)`` has an error
+    ``err(y_final)`` at most the native ``e_nat`` (its rtol, error and nfev; None if none), and the
+    ladder tried."""
     chosen = None
     ladder = []
     for rtol in RTOL_LADDER:
@@ -154,29 +182,44 @@ def native_vs_solve_ivp(n_periods: int = 40, repeats: int = 5) -> dict:
         if e <= e_nat:
             chosen = {"rtol": rtol, "error": e, "nfev": int(sol.nfev)}
             break
-    if chosen is None:
-        return {
-            "status": f"solve_ivp did not reach the native accuracy within rtol {RTOL_LADDER[-1]:g}",
-            "native_error": e_nat,
-            "solve_ivp_ladder": ladder,
-        }
+    return chosen, ladder
+
+
+def _interleaved_times(native, ivp, rhs, y_probe: np.ndarray, repeats: int) -> tuple[list[float], ...]:
+    """``repeats`` interleaved timings (s) of the native run, the solve_ivp run and one call of the
+    right-hand side ``rhs`` at ``y_probe`` (mean of 2000)."""
     t_nat, t_ivp, t_rhs = [], [], []
-    y_probe = nat.y_final
     for _ in range(repeats):  # interleaved
         t0 = time.perf_counter()
-        simulate(system, n_periods, 128, y0=y0, record_every=128)
+        native()
         t_nat.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        ivp(chosen["rtol"])
+        ivp()
         t_ivp.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         for _k in range(2000):
-            system.rhs(0.0, y_probe)
+            rhs(0.0, y_probe)
         t_rhs.append((time.perf_counter() - t0) / 2000)
+    return t_nat, t_ivp, t_rhs
+
+
+def _comparison(
+    *,
+    n_periods: int,
+    native_path,
+    native_error: float,
+    chosen: dict,
+    ladder: list,
+    samples,
+    interp: dict,
+    err,
+) -> dict:
+    """The record of :func:`native_vs_solve_ivp` from the timing ``samples`` (s: native, solve_ivp,
+    one rhs call) and the interpreted run ``interp`` (:func:`interpreted_solve_ivp`)."""
+    t_nat, t_ivp, t_rhs = samples
     tn, ti, tr = statistics.median(t_nat), statistics.median(t_ivp), statistics.median(t_rhs)
     r_nat, r_ivp = n_periods / tn, n_periods / ti
     stepping = max(ti - chosen["nfev"] * tr, 1e-12)
-    interp = interpreted_solve_ivp(y0, scale, chosen["rtol"], n_periods)
     if "seconds" in interp:
         t_int = statistics.median(interp["seconds"])
         interp = {
@@ -191,10 +234,10 @@ def native_vs_solve_ivp(n_periods: int = 40, repeats: int = 5) -> dict:
         }
     return {
         "n_mesh_periods": n_periods,
-        "native_path": nat.path,
+        "native_path": native_path,
         "native_steps_per_period": 128,
         "native_rhs_evaluations_per_period": 4 * 128,
-        "native_error": e_nat,
+        "native_error": native_error,
         "native_mesh_periods_per_s": r_nat,
         "solve_ivp": {**chosen, "seconds": ti, "nfev_per_period": chosen["nfev"] / n_periods},
         "solve_ivp_ladder": ladder,
