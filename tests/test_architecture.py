@@ -7,7 +7,8 @@
   FMI layer (pythonfmu, fmpy, the slaves' shared modules), and have no import cycle; the FMU slaves
   and their shared modules (``fmus/common``) do not import `gearcosim`;
 - no module of any package (``orchestrator/``, ``fmus/``, ``benchmarks/``) and no C source or header
-  (``.c``, ``.h`` under ``fmus/``) is over 700 lines;
+  (``.c``, ``.h`` under ``fmus/``) is over 700 lines, and no function outside the numba kernels is over
+  80 lines or takes more than 8 positional parameters;
 - every design citation (``docs/design.md section N``) names a section that exists.
 """
 
@@ -216,6 +217,34 @@ def test_no_module_over_700_lines():
         if (n := len(p.read_text(errors="replace").splitlines())) > 700
     }
     assert not long, long
+
+
+#: Longest function body (lines, decorators and docstring included) and most positional parameters
+#: (``self`` included) outside compiled kernels; keyword-only parameters are not counted (options).
+MAX_FUNCTION_LINES, MAX_POSITIONAL = 80, 8
+
+
+def _is_compiled(fn: ast.FunctionDef | ast.AsyncFunctionDef) -> bool:
+    """A numba kernel (``@numba.njit``, ``@njit(...)``, ``@overload``): its arguments are the data numba
+    passes without boxing (arrays and tuples), and splitting its loop would cost speed."""
+    return any(re.search(r"\b(njit|jit|overload|vectorize)\b", ast.unparse(d)) for d in fn.decorator_list)
+
+
+def test_no_function_is_over_80_lines_or_takes_more_than_8_positional_parameters():
+    roots = [PKG, REPO / "fmus", REPO / "benchmarks"]
+    bad = []
+    for root in roots:
+        for p in root.rglob("*.py"):
+            for fn in ast.walk(ast.parse(p.read_text())):
+                if not isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef)) or _is_compiled(fn):
+                    continue
+                lines = fn.end_lineno - fn.lineno + 1  # type: ignore[operator]
+                positional = len(fn.args.posonlyargs) + len(fn.args.args)
+                if lines > MAX_FUNCTION_LINES or positional > MAX_POSITIONAL:
+                    bad.append(
+                        f"{p.relative_to(REPO)}:{fn.lineno} {fn.name}: {lines} lines, {positional} positional"
+                    )
+    assert not bad, "\n".join(bad)
 
 
 def _tracked_text_files() -> list[Path]:

@@ -13,6 +13,7 @@ in ``master.order`` beside the broken one, a user FMU in a ``native`` scenario) 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 from gearcosim.builtin import BUILTIN_UNITS
@@ -44,36 +45,7 @@ def root_causes_once(
         for u in broken:
             if key in (f"units.{u}", f"units.{u}.fmu"):
                 root.setdefault(u, i)
-    coupling, master = data.get("coupling"), data.get("master")
-    conns = coupling.get("connections") if isinstance(coupling, dict) else None
-    fed_by = {}  # target "unit.input" -> broken source unit
-    for item in conns if isinstance(conns, list) else ():
-        if isinstance(item, str) and item.count("->") == 1:
-            src, dst = (e.strip() for e in item.split("->"))
-            if src.split(".", 1)[0] in broken:
-                fed_by[dst] = src.split(".", 1)[0]
-    kinds = {u: spec.get("fmu") if isinstance(spec, dict) else None for u, spec in raw.items()}
-    gear = next((u for u in broken if kinds[u] == "gear_8dof"), None)
-    has_gear = any(spec.builtin == "gear_8dof" for spec in units.values())
-    order = master.get("order") if isinstance(master, dict) else None
-
-    def owner(key: str, reason: str) -> str | None:
-        named = [u for u in broken if f"unknown unit {u!r}" in reason]
-        if named:
-            return named[0]
-        if key == "coupling.connections":
-            return next((u for dst, u in fed_by.items() if reason.startswith(f"input {dst!r} is not")), None)
-        if key == "master.order" and isinstance(order, list):
-            extra = [o for o in order if o not in units]
-            if not [u for u in units if u not in order] and extra and set(extra) <= set(broken):
-                return extra[0] if len(set(order)) == len(order) else None
-        if key.startswith("time.") and reason.startswith("needs a gear_8dof unit") and not has_gear:
-            return gear
-        if key == "scenario.backend" and reason.startswith("native needs exactly one gear_8dof"):
-            builtin_only = all(k in BUILTIN_UNITS for k in kinds.values())
-            return gear if builtin_only and list(kinds.values()).count("gear_8dof") == 1 else None
-        return None
-
+    owner = _Owners.of(broken, raw, data, units).owner
     at = {i: u for u, i in root.items()}  # index of a unit's own problem -> that unit
     first = {u: next(v for v, j in root.items() if issues[j][1] == issues[i][1]) for u, i in root.items()}
     dependent: dict[str, list[str]] = {}  # unit -> key paths of the problems counted on it
@@ -102,6 +74,63 @@ def root_causes_once(
                 reason += f"; and {n} dependent problem{'s' if n > 1 else ''} not listed ({where})"
         out.append((key, reason))
     return out
+
+
+@dataclass(frozen=True)
+class _Owners:
+    """What decides which broken unit a problem follows from (:func:`root_causes_once`)."""
+
+    broken: list[str]
+    units: Mapping[str, UnitSpec]
+    fed_by: dict[str, str]  # target "unit.input" -> broken source unit
+    kinds: dict[str, Any]  # unit -> its ``fmu`` entry
+    gear: str | None  # the broken gear_8dof unit, if one is
+    has_gear: bool  # a gear_8dof unit was built
+    order: Any  # master.order as given
+
+    @classmethod
+    def of(
+        cls, broken: list[str], raw: Mapping[str, Any], data: Mapping[str, Any], units: Mapping[str, UnitSpec]
+    ) -> _Owners:
+        coupling, master = data.get("coupling"), data.get("master")
+        conns = coupling.get("connections") if isinstance(coupling, dict) else None
+        fed_by = {}
+        for item in conns if isinstance(conns, list) else ():
+            if isinstance(item, str) and item.count("->") == 1:
+                src, dst = (e.strip() for e in item.split("->"))
+                if src.split(".", 1)[0] in broken:
+                    fed_by[dst] = src.split(".", 1)[0]
+        kinds = {u: spec.get("fmu") if isinstance(spec, dict) else None for u, spec in raw.items()}
+        return cls(
+            broken=broken,
+            units=units,
+            fed_by=fed_by,
+            kinds=kinds,
+            gear=next((u for u in broken if kinds[u] == "gear_8dof"), None),
+            has_gear=any(spec.builtin == "gear_8dof" for spec in units.values()),
+            order=master.get("order") if isinstance(master, dict) else None,
+        )
+
+    def owner(self, key: str, reason: str) -> str | None:
+        """The broken unit the problem ``(key, reason)`` follows from alone, or None."""
+        named = [u for u in self.broken if f"unknown unit {u!r}" in reason]
+        if named:
+            return named[0]
+        if key == "coupling.connections":
+            return next(
+                (u for dst, u in self.fed_by.items() if reason.startswith(f"input {dst!r} is not")), None
+            )
+        if key == "master.order" and isinstance(self.order, list):
+            order = self.order
+            extra = [o for o in order if o not in self.units]
+            if not [u for u in self.units if u not in order] and extra and set(extra) <= set(self.broken):
+                return extra[0] if len(set(order)) == len(order) else None
+        if key.startswith("time.") and reason.startswith("needs a gear_8dof unit") and not self.has_gear:
+            return self.gear
+        if key == "scenario.backend" and reason.startswith("native needs exactly one gear_8dof"):
+            builtin_only = all(k in BUILTIN_UNITS for k in self.kinds.values())
+            return self.gear if builtin_only and list(self.kinds.values()).count("gear_8dof") == 1 else None
+        return None
 
 
 def root_message(exc: BaseException) -> str:
