@@ -434,13 +434,7 @@ def _directions(dirs: Any, where: str) -> tuple[str, ...]:
 
 def _analysis(an: Any, where: str) -> AnalysisSettings:
     """A sweep's ``analysis`` table (``where``: its key) as :class:`AnalysisSettings`."""
-    if not isinstance(an, Mapping):
-        raise SweepError(f"{where}: a table, got {type(an).__name__}")
-    allowed = set(AnalysisSettings.__dataclass_fields__)
-    bad = set(an) - allowed
-    if bad:
-        raise SweepError(f"{where}: unknown key(s) {sorted(bad)}; allowed: {sorted(allowed)}")
-    an = dict(an)
+    an = _table(an, where, AnalysisSettings)
     if "poincare_coords" in an:
         pc = an["poincare_coords"]
         if not isinstance(pc, list | tuple):
@@ -450,6 +444,18 @@ def _analysis(an: Any, where: str) -> AnalysisSettings:
         return AnalysisSettings(**an)
     except SweepError as exc:
         raise SweepError(str(exc).replace("sweep.analysis", where, 1)) from None
+
+
+def _table(value: Any, where: str, settings: type) -> dict[str, Any]:
+    """``value`` as a dict of the dataclass ``settings``' keys; a :class:`SweepError` naming ``where``
+    when it is not a table or has another key."""
+    if not isinstance(value, Mapping):
+        raise SweepError(f"{where}: a table, got {type(value).__name__}")
+    allowed = set(settings.__dataclass_fields__)
+    bad = set(value) - allowed
+    if bad:
+        raise SweepError(f"{where}: unknown key(s) {sorted(bad)}; allowed: {sorted(allowed)}")
+    return dict(value)
 
 
 def _integer(block: Mapping[str, Any], key: str, where: str, *, default: int, minimum: int) -> int:
@@ -464,12 +470,7 @@ def _integer(block: Mapping[str, Any], key: str, where: str, *, default: int, mi
 def _report(r: Any, n_cases: int, where: str) -> ReportSettings | None:
     if r is None:
         return None
-    if not isinstance(r, Mapping):
-        raise SweepError(f"{where}: a table, got {type(r).__name__}")
-    allowed = set(ReportSettings.__dataclass_fields__)
-    bad = set(r) - allowed
-    if bad:
-        raise SweepError(f"{where}: unknown key(s) {sorted(bad)}; allowed: {sorted(allowed)}")
+    r = _table(r, where, ReportSettings)
     kw: dict[str, Any] = {}
     for k in ("speeds", "sensitivity_values"):
         if k in r:
