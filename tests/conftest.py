@@ -26,12 +26,14 @@ FMU_FIXTURES = frozenset(
     | {"rotor_fmu", "rotor_dir"}
 )
 os.environ["PYTHONPATH"] = os.pathsep.join(p for p in (str(SUPPORT), os.environ.get("PYTHONPATH")) if p)
-# The signal tests send SIGINT as Ctrl-C at a terminal does. A suite started as a background job of a
-# script (`cmd &`, nohup) inherits SIGINT ignored, and so would every process it starts (an ignored
-# signal stays ignored across exec, and gearcosim rightly leaves it so): give the processes the tests
-# start the terminal's disposition (a Python handler is reset to the default at exec).
+# The signal tests send SIGINT and SIGHUP as a terminal does (Ctrl-C, the terminal closed). A suite
+# started as a background job of a script (`cmd &`) inherits SIGINT ignored, one started by nohup
+# SIGHUP, and so would every process it starts (an ignored signal stays ignored across exec, and
+# gearcosim rightly leaves it so): give the processes the tests start a terminal's dispositions.
 if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # a Python handler is reset at exec
+if signal.getsignal(signal.SIGHUP) == signal.SIG_IGN:
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
 
 
 @pytest.fixture(scope="session", autouse=True)
