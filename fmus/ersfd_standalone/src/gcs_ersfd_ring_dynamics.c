@@ -407,28 +407,11 @@ GcsRingStatus gcs_ring_static(GcsRing* R, double x, double y, double* z) {
     const int n = R->n;
     double* d = z;
     double *J = R->A, *r = R->dz;
-    int it, i, k;
+    int it, i;
     memset(z, 0, sizeof(double) * 2 * n);
     for (it = 0; it < 100; ++it) {
-        gcs_ring_i_matvec(R->K, d, n, n, r);
-        memcpy(J, R->K, sizeof(double) * (size_t)n * n);
-        for (k = 0; k < R->nb; ++k) {
-            const int a = (int)R->inner[k], o = (int)R->outer[k];
-            const double s_in = x * R->bcos[k] + y * R->bsin[k] - d[a] + R->interf, s_out = d[o] + R->interf;
-            R->fin[k] = R->kc * (s_in < 0.0 ? 0.0 : s_in);
-            R->fout[k] = R->kc * (s_out < 0.0 ? 0.0 : s_out);
-        }
-        {
-            double* q = R->zg;
-            memset(q, 0, sizeof(double) * (size_t)n);
-            for (k = 0; k < R->nb; ++k) q[(int)R->inner[k]] += R->fin[k];
-            for (k = 0; k < R->nb; ++k) q[(int)R->outer[k]] -= R->fout[k];
-            for (i = 0; i < n; ++i) r[i] = r[i] - q[i];
-            memset(q, 0, sizeof(double) * (size_t)n);
-            for (k = 0; k < R->nb; ++k) q[(int)R->inner[k]] = R->fin[k] > 0 ? R->kc : 0.0;
-            for (k = 0; k < R->nb; ++k) q[(int)R->outer[k]] = R->fout[k] > 0 ? R->kc : 0.0;
-            for (i = 0; i < n; ++i) J[(size_t)i * n + i] = J[(size_t)i * n + i] + q[i] + 1e-9 * R->kc;
-        }
+        gcs_ring_i_contact_balance(R, x, y, d, r, J); /* r = K d - Q_contact, J = K + the contact stiffness */
+        for (i = 0; i < n; ++i) J[(size_t)i * n + i] += 1e-9 * R->kc; /* as ring.static_ring's regularisation */
         if (!solve_dense(J, r, n)) {
             snprintf(R->reason, sizeof R->reason, "static ring equilibrium at x = %.17g, y = %.17g: singular matrix", x, y);
             return GCS_RING_SINGULAR;

@@ -14,5 +14,8 @@ double gcs_ring_i_dot(const double* a, const double* b, int n);
 void gcs_ring_i_axpy(double* y, const double* x, double a, int n);
 /* out = A x, A m x n row-major: one gcs_ring_i_dot a row */
 void gcs_ring_i_matvec(const double* A, const double* x, int m, int n, double* out);
+/* The bosses' contact forces at journal (x, y) and ring deflection d into R->fin, R->fout; b = K d - Q_contact
+ * (n) and Kt = K + the active contacts' stiffness on the diagonal (n x n); R->zg is overwritten */
+void gcs_ring_i_contact_balance(GcsRing* R, double x, double y, const double* d, double* b, double* Kt);
 
 #endif

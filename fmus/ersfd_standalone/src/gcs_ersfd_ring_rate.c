@@ -220,6 +220,29 @@ void gcs_ring_i_matvec(const double* A, const double* x, int m, int n, double* o
     for (i = 0; i < m; ++i) out[i] = gcs_ring_i_dot(A + (size_t)i * n, x, n);
 }
 
+void gcs_ring_i_contact_balance(GcsRing* R, double x, double y, const double* d, double* b, double* Kt) {
+    const int n = R->n;
+    double* qc = R->zg;
+    int i, k;
+    gcs_ring_i_matvec(R->K, d, n, n, b);
+    memcpy(Kt, R->K, sizeof(double) * (size_t)n * n);
+    for (k = 0; k < R->nb; ++k) {
+        const int a = (int)R->inner[k], o = (int)R->outer[k];
+        const double s_in = x * R->bcos[k] + y * R->bsin[k] - d[a] + R->interf, s_out = d[o] + R->interf;
+        R->fin[k] = R->kc * (s_in < 0.0 ? 0.0 : s_in);
+        R->fout[k] = R->kc * (s_out < 0.0 ? 0.0 : s_out);
+    }
+    /* q_c as ElasticERSFD._contact_q: zeros, += at the inner bosses, -= at the outer ones */
+    memset(qc, 0, sizeof(double) * (size_t)n);
+    for (k = 0; k < R->nb; ++k) qc[(int)R->inner[k]] += R->fin[k];
+    for (k = 0; k < R->nb; ++k) qc[(int)R->outer[k]] -= R->fout[k];
+    for (i = 0; i < n; ++i) b[i] = b[i] - qc[i];
+    memset(qc, 0, sizeof(double) * (size_t)n); /* the contact stiffness diagonal */
+    for (k = 0; k < R->nb; ++k) qc[(int)R->inner[k]] = R->fin[k] > 0 ? R->kc : 0.0;
+    for (k = 0; k < R->nb; ++k) qc[(int)R->outer[k]] = R->fout[k] > 0 ? R->kc : 0.0;
+    for (i = 0; i < n; ++i) Kt[(size_t)i * n + i] += qc[i];
+}
+
 static double min_of(const double* a, int n) {
     double v = a[0];
     int i;
@@ -441,26 +464,7 @@ GcsRingStatus gcs_ring_rate_lin(GcsRing* R, double x, double y, double vx, doubl
     }
     for (i = 0; i < n; ++i)
         for (j = 0; j < n; ++j) D[(size_t)i * n + j] = R->S[(size_t)j * n + i];
-    /* contacts: Q_contact, the active stiffness; b = K d - Q_contact */
-    gcs_ring_i_matvec(R->K, d, n, n, bvec);
-    memcpy(Kt, R->K, sizeof(double) * (size_t)n * n);
-    for (k = 0; k < R->nb; ++k) {
-        const int a = (int)R->inner[k], o = (int)R->outer[k];
-        const double s_in = x * R->bcos[k] + y * R->bsin[k] - d[a] + R->interf, s_out = d[o] + R->interf;
-        R->fin[k] = R->kc * (s_in < 0.0 ? 0.0 : s_in);
-        R->fout[k] = R->kc * (s_out < 0.0 ? 0.0 : s_out);
-    }
-    { /* q_c as ElasticERSFD._contact_q: zeros, += at the inner bosses, -= at the outer ones */
-        double* qc = R->zg;
-        memset(qc, 0, sizeof(double) * (size_t)n);
-        for (k = 0; k < R->nb; ++k) qc[(int)R->inner[k]] += R->fin[k];
-        for (k = 0; k < R->nb; ++k) qc[(int)R->outer[k]] -= R->fout[k];
-        for (i = 0; i < n; ++i) bvec[i] = bvec[i] - qc[i];
-        memset(qc, 0, sizeof(double) * (size_t)n); /* the contact stiffness diagonal */
-        for (k = 0; k < R->nb; ++k) qc[(int)R->inner[k]] = R->fin[k] > 0 ? R->kc : 0.0;
-        for (k = 0; k < R->nb; ++k) qc[(int)R->outer[k]] = R->fout[k] > 0 ? R->kc : 0.0;
-        for (i = 0; i < n; ++i) Kt[(size_t)i * n + i] += qc[i];
-    }
+    gcs_ring_i_contact_balance(R, x, y, d, bvec, Kt); /* b = K d - Q_contact, Kt = K + the contact stiffness */
     { /* force = q0 - b + D u; MK = M^-1 [force, Kt, D] */
         double* force = R->zg;
         for (i = 0; i < n; ++i) {
