@@ -11,7 +11,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -446,12 +446,12 @@ def _analysis(an: Any, where: str) -> AnalysisSettings:
         raise SweepError(str(exc).replace("sweep.analysis", where, 1)) from None
 
 
-def _table(value: Any, where: str, settings: type) -> dict[str, Any]:
+def _table(value: Any, where: str, settings: Any) -> dict[str, Any]:
     """``value`` as a dict of the dataclass ``settings``' keys; a :class:`SweepError` naming ``where``
     when it is not a table or has another key."""
     if not isinstance(value, Mapping):
         raise SweepError(f"{where}: a table, got {type(value).__name__}")
-    allowed = set(settings.__dataclass_fields__)
+    allowed = {f.name for f in fields(settings)}
     bad = set(value) - allowed
     if bad:
         raise SweepError(f"{where}: unknown key(s) {sorted(bad)}; allowed: {sorted(allowed)}")
